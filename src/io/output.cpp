@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: MIT
+#include "rodem/io/output.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <stdexcept>
+
+namespace rodem {
+
+AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)) {
+    tmp_ = target_;
+    tmp_ += fmt::format(".tmp.{}", ::getpid());
+    f_ = std::fopen(tmp_.c_str(), "wb");
+    if (!f_) throw std::runtime_error(fmt::format("cannot write {}", tmp_.string()));
+}
+
+AtomicFile::~AtomicFile() {
+    if (f_) {
+        std::fclose(f_);
+        std::error_code ec;
+        std::filesystem::remove(tmp_, ec);
+    }
+}
+
+void AtomicFile::write(std::string_view text) {
+    if (std::fwrite(text.data(), 1, text.size(), f_) != text.size())
+        throw std::runtime_error(fmt::format("write failed: {}", tmp_.string()));
+}
+
+void AtomicFile::commit() {
+    if (std::fflush(f_) != 0 || ::fsync(::fileno(f_)) != 0 || std::fclose(f_) != 0) {
+        f_ = nullptr;
+        throw std::runtime_error(fmt::format("write failed: {}", tmp_.string()));
+    }
+    f_ = nullptr;
+    std::filesystem::rename(tmp_, target_);
+}
+
+void write_file_atomic(const std::filesystem::path& target, std::string_view text) {
+    AtomicFile f(target);
+    f.write(text);
+    f.commit();
+}
+
+template <int Dim>
+std::string body_rows(const Bodies<Dim>& b, const std::string& prefix) {
+    std::string out;
+    for (int i = 0; i < b.n_bodies(); ++i) {
+        const auto a = b.axis(i);
+        if constexpr (Dim == 3) {
+            fmt::format_to(std::back_inserter(out),
+                           "{}{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n",
+                           prefix, b.id[i], b.x[i].x(), b.x[i].y(), b.x[i].z(), b.v[i].x(), b.v[i].y(), b.v[i].z(),
+                           b.w[i].x(), b.w[i].y(), b.w[i].z(), a.x(), a.y(), a.z());
+        } else {
+            fmt::format_to(std::back_inserter(out), "{}{},{:.17g},{:.17g},0,{:.17g},{:.17g},0,0,0,{:.17g},{:.17g},{:.17g},0\n",
+                           prefix, b.id[i], b.x[i].x(), b.x[i].y(), b.v[i].x(), b.v[i].y(), b.w[i], a.x(), a.y());
+        }
+    }
+    return out;
+}
+
+template std::string body_rows<2>(const Bodies<2>&, const std::string&);
+template std::string body_rows<3>(const Bodies<3>&, const std::string&);
+
+}  // namespace rodem

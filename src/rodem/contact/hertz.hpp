@@ -1,0 +1,57 @@
+// SPDX-License-Identifier: MIT
+// Hertz: normal law F_n = max(0, k_h delta^(3/2) + c sqrt(m_eff k_h) delta^(1/4) delta_dot) with
+// k_h = 4/3 E* sqrt(R*) (SPEC §2, second law).
+//
+// Clipped at zero like LinearDashpot. With this damping (Tsuji et al. 1992 form) the restitution
+// does not depend on the impact speed: in units delta0 = (m v^2 / k_h)^(2/5), t0 = delta0 / v the
+// contact obeys x'' = -max(0, x^(3/2) + c x^(1/4) x'), so e depends on c alone. c is found from e
+// by solving that equation numerically once per restitution value (no fitted formula), so a
+// single sphere on a wall rebounds with e to the solver's precision.
+#pragma once
+#include <cmath>
+#include <string_view>
+
+#include "rodem/contact/window.hpp"
+
+namespace rodem {
+
+struct Hertz {
+    static constexpr std::string_view keyword = "hertz";
+    double E_star = 0.0;  ///< effective Young's modulus [Pa]
+    double c = 0.0;       ///< dimensionless damping, derived from e
+
+    static Hertz from_restitution(double E_star, double e) { return {E_star, c_for_restitution(e)}; }
+    /// Restitution and dimensionless contact time of the scaled equation for a given c.
+    static void scaled_impact(double c, double& e, double& tau_c);
+    static double c_for_restitution(double e);
+
+    double k_h(double r_star) const { return 4.0 / 3.0 * E_star * std::sqrt(r_star); }
+    double damping_for_restitution(double m_eff, double r_star) const {
+        return c * std::sqrt(m_eff * k_h(r_star));
+    }
+    /// Contact time [s] of an impact at speed v [m/s] with effective mass m_eff and radius r_star.
+    double contact_time(double m_eff, double v, double r_star) const;
+    double stiffness(double delta, double r_star) const {
+        return 1.5 * k_h(r_star) * std::sqrt(std::max(delta, 0.0));
+    }
+
+    NormalResult force(double delta, double delta_dot, double dt, double m_eff, double r_star) const {
+        const double k = k_h(r_star);
+        const double g = c * std::sqrt(m_eff * k);
+        const double threshold = delta_dot < 0.0 ? std::pow(-g * delta_dot / k, 0.8) : 0.0;
+        const Window w = Window::make(delta, delta_dot, dt, threshold);
+        switch (w.kind) {
+            case Window::full:
+                return {k * delta * std::sqrt(delta) + g * std::sqrt(std::sqrt(delta)) * delta_dot, 1.0};
+            case Window::partial: {
+                auto p52 = [](double x) { return x * x * std::sqrt(x); };
+                auto p54 = [](double x) { return x * std::sqrt(std::sqrt(x)); };
+                const double integral = 0.4 * k * (p52(w.hi) - p52(w.a)) + 0.8 * g * delta_dot * (p54(w.hi) - p54(w.a));
+                return {integral / (w.hi - w.lo), w.active_fraction()};
+            }
+            default: return {};
+        }
+    }
+};
+
+}  // namespace rodem

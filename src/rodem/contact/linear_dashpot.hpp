@@ -1,0 +1,51 @@
+// SPDX-License-Identifier: MIT
+// LinearDashpot: normal law F_n = max(0, k_n delta + gamma_n delta_dot) (SPEC §2, the paper's model).
+//
+// The force is clipped at zero: the contact never pulls, and it ends when the force (not the
+// overlap) reaches zero. The restitution of the clipped oscillator m x'' + gamma x' + k x = 0
+// (Schwager & Poeschel 2007), with eta = gamma / (2m), omega = sqrt(k/m - eta^2):
+//   e   = exp(-(eta/omega) (pi - atan2(2 eta omega, omega^2 - eta^2)))
+//   t_c = (pi - atan2(2 eta omega, omega^2 - eta^2)) / omega
+// It depends on the damping ratio zeta = eta / sqrt(k/m) only, so zeta is derived once from e and
+// gamma_n = 2 zeta sqrt(k_n m_eff) follows the mass the contact feels.
+#pragma once
+#include <cmath>
+#include <string_view>
+
+#include "rodem/contact/window.hpp"
+
+namespace rodem {
+
+struct LinearDashpot {
+    static constexpr std::string_view keyword = "linear";
+    double k_n = 0.0;   ///< normal stiffness [N/m]
+    double zeta = 0.0;  ///< damping ratio, derived from the restitution e in (0, 1]
+
+    static LinearDashpot from_restitution(double k_n, double e) { return {k_n, zeta_for_restitution(e)}; }
+    static double restitution_for_zeta(double zeta);
+    static double zeta_for_restitution(double e);
+
+    double damping_for_restitution(double m_eff) const { return 2.0 * zeta * std::sqrt(k_n * m_eff); }
+    /// Duration of an isolated contact with effective mass m_eff [s]; independent of speed.
+    double contact_time(double m_eff, double /*v*/ = 0.0, double /*r_star*/ = 0.0) const;
+    /// Tangent stiffness [N/m] (for the tangential spring and the stability limit).
+    double stiffness(double /*delta*/, double /*r_star*/) const { return k_n; }
+
+    /// Window-averaged force over [t - dt/2, t + dt/2] (see window.hpp). delta [m] > 0 overlap,
+    /// delta_dot [m/s] > 0 approaching.
+    NormalResult force(double delta, double delta_dot, double dt, double m_eff, double /*r_star*/) const {
+        const double gamma = damping_for_restitution(m_eff);
+        const double threshold = delta_dot < 0.0 ? -gamma * delta_dot / k_n : 0.0;
+        const Window w = Window::make(delta, delta_dot, dt, threshold);
+        switch (w.kind) {
+            case Window::full: return {k_n * delta + gamma * delta_dot, 1.0};
+            case Window::partial: {
+                const double integral = 0.5 * k_n * (w.hi * w.hi - w.a * w.a) + gamma * delta_dot * (w.hi - w.a);
+                return {integral / (w.hi - w.lo), w.active_fraction()};
+            }
+            default: return {};
+        }
+    }
+};
+
+}  // namespace rodem

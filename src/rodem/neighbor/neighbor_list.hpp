@@ -1,0 +1,175 @@
+// SPDX-License-Identifier: MIT
+// NeighborList<Dim>: Verlet lists of sphere pairs and sphere-wall pairs within a skin, built with a
+// cell grid (cost linear in the number of spheres) and rebuilt when a sphere has moved more than
+// half the skin. Each entry carries its contact's tangential spring, carried over on rebuild, so
+// history lookup is O(1) in the force pass. Spheres of one body never pair; nor do two fixed ones.
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "rodem/bodies.hpp"
+#include "rodem/walls.hpp"
+
+namespace rodem {
+
+template <int Dim>
+struct PairContact {
+    int i, j;                       ///< sphere indices, i < j
+    typename Space<Dim>::Vec xi;    ///< tangential spring [m]
+};
+
+template <int Dim>
+struct WallContact {
+    int sphere, wall;
+    typename Space<Dim>::Vec xi;
+};
+
+template <int Dim>
+class NeighborList {
+  public:
+    using Vec = typename Space<Dim>::Vec;
+
+    double skin = 0.0;  ///< [m]
+    std::vector<PairContact<Dim>> pairs;
+    std::vector<WallContact<Dim>> wall_contacts;
+    long n_builds = 0;
+
+    bool needs_rebuild(const Bodies<Dim>& b) const {
+        if (built_x_.size() != b.sphere_x.size()) return true;
+        const double lim2 = 0.25 * skin * skin;
+        for (int k : moving_spheres_)
+            if ((b.sphere_x[k] - built_x_[k]).squaredNorm() > lim2) return true;
+        return false;
+    }
+
+    void build(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
+        ++n_builds;
+        const int n = b.n_spheres();
+        built_x_ = b.sphere_x;
+        moving_spheres_.clear();
+        for (int k = 0; k < n; ++k)
+            if (!b.fixed[b.sphere_body[k]]) moving_spheres_.push_back(k);
+        build_pairs(b);
+        build_walls(b, walls, t);
+    }
+
+  private:
+    std::vector<Vec> built_x_;
+    std::vector<int> moving_spheres_;
+    std::vector<int> cell_start_, cell_items_, sphere_cell_;
+    std::vector<PairContact<Dim>> old_pairs_;
+    std::vector<int> old_first_;  ///< CSR of old_pairs_ by i
+    std::vector<WallContact<Dim>> old_walls_;
+
+    void build_pairs(const Bodies<Dim>& b) {
+        const int n = b.n_spheres();
+        old_pairs_.swap(pairs);
+        pairs.clear();
+        old_first_.assign(n + 1, 0);
+        for (const auto& p : old_pairs_)
+            if (p.i < n) ++old_first_[p.i + 1];
+        for (int k = 0; k < n; ++k) old_first_[k + 1] += old_first_[k];
+        if (b.n_bodies() < 2 || b.mobile.empty()) return;  // nothing can pair: no grid at all
+
+        Vec lo = b.sphere_x[0], hi = b.sphere_x[0];
+        double r_max = 0.0;
+        for (int k = 0; k < n; ++k) {
+            lo = lo.cwiseMin(b.sphere_x[k]);
+            hi = hi.cwiseMax(b.sphere_x[k]);
+            r_max = std::max(r_max, b.sphere_r[k]);
+        }
+        double h = 2.0 * r_max + skin;
+        std::array<long, Dim> dims{};
+        for (;;) {
+            long total = 1;
+            for (int a = 0; a < Dim; ++a) {
+                dims[a] = static_cast<long>((hi[a] - lo[a]) / h) + 1;
+                total *= dims[a];
+            }
+            if (total <= 4L * n + 64) break;
+            h *= 1.5;  // sparse scene: coarser cells keep the grid's memory linear in n
+        }
+        auto cell_of = [&](const Vec& x, std::array<long, Dim>& c) {
+            long idx = 0;
+            for (int a = Dim - 1; a >= 0; --a) {
+                c[a] = std::min(dims[a] - 1, static_cast<long>((x[a] - lo[a]) / h));
+                idx = idx * dims[a] + c[a];
+            }
+            return idx;
+        };
+        long n_cells = 1;
+        for (int a = 0; a < Dim; ++a) n_cells *= dims[a];
+        cell_start_.assign(n_cells + 1, 0);
+        sphere_cell_.resize(n);
+        std::array<long, Dim> c{};
+        for (int k = 0; k < n; ++k) {
+            sphere_cell_[k] = static_cast<int>(cell_of(b.sphere_x[k], c));
+            ++cell_start_[sphere_cell_[k] + 1];
+        }
+        for (long k = 0; k < n_cells; ++k) cell_start_[k + 1] += cell_start_[k];
+        cell_items_.resize(n);
+        {
+            std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
+            for (int k = 0; k < n; ++k) cell_items_[fill[sphere_cell_[k]]++] = k;
+        }
+        for (int i = 0; i < n; ++i) {
+            const int bi = b.sphere_body[i];
+            cell_of(b.sphere_x[i], c);
+            std::array<long, Dim> o{};
+            for (int a = 0; a < Dim; ++a) o[a] = -1;
+            for (;;) {
+                long idx = 0;
+                bool ok = true;
+                for (int a = Dim - 1; a >= 0; --a) {
+                    const long ca = c[a] + o[a];
+                    if (ca < 0 || ca >= dims[a]) ok = false;
+                    idx = idx * dims[a] + ca;
+                }
+                if (ok) {
+                    for (int m = cell_start_[idx]; m < cell_start_[idx + 1]; ++m) {
+                        const int j = cell_items_[m];
+                        if (j <= i) continue;
+                        const int bj = b.sphere_body[j];
+                        if (bj == bi || (b.fixed[bi] && b.fixed[bj])) continue;
+                        const double cut = b.sphere_r[i] + b.sphere_r[j] + skin;
+                        if ((b.sphere_x[j] - b.sphere_x[i]).squaredNorm() < cut * cut)
+                            pairs.push_back({i, j, carried_history(i, j)});
+                    }
+                }
+                int a = 0;
+                while (a < Dim && o[a] == 1) o[a++] = -1;
+                if (a == Dim) break;
+                ++o[a];
+            }
+        }
+    }
+
+    Vec carried_history(int i, int j) const {
+        for (int m = old_first_[i]; m < old_first_[i + 1]; ++m)
+            if (old_pairs_[m].j == j) return old_pairs_[m].xi;
+        return Vec::Zero();
+    }
+
+    void build_walls(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
+        old_walls_.swap(wall_contacts);
+        wall_contacts.clear();
+        std::size_t o = 0;  // old entries are ordered by (wall, sphere): merge
+        for (const auto& w : walls) {
+            if (!w.active(t)) continue;
+            for (int k : moving_spheres_) {
+                Vec nrm;
+                if (w.overlap(b.sphere_x[k], b.sphere_r[k], nrm) <= -skin) continue;
+                while (o < old_walls_.size() &&
+                       (old_walls_[o].wall < w.id || (old_walls_[o].wall == w.id && old_walls_[o].sphere < k)))
+                    ++o;
+                Vec xi = Vec::Zero();
+                if (o < old_walls_.size() && old_walls_[o].wall == w.id && old_walls_[o].sphere == k)
+                    xi = old_walls_[o].xi;
+                wall_contacts.push_back({k, w.id, xi});
+            }
+        }
+    }
+};
+
+}  // namespace rodem

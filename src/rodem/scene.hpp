@@ -1,0 +1,100 @@
+// SPDX-License-Identifier: MIT
+// Scene: the plain-data description of a simulation, as loaded from TOML (scene_toml.hpp).
+// Vectors are stored with three components; in 2D the third is 0 (and must be absent in the file).
+#pragma once
+#include <array>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rodem/mass_properties.hpp"
+
+namespace rodem {
+
+using Vec3 = std::array<double, 3>;
+
+/// Bad input: carries `file:line: key: problem`, reported as one line with exit code 2.
+struct SceneError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+enum class NormalLawKind { linear, hertz };
+enum class DampingMassKind { contact, body };
+
+struct MaterialSpec {
+    std::string name;
+    double density = 0.0;  ///< [kg/m^3]
+    NormalLawKind contact = NormalLawKind::linear;
+    double stiffness = 0.0;       ///< linear k_n [N/m]
+    double youngs_modulus = 0.0;  ///< Hertz E [Pa]
+    double poisson_ratio = 0.3;   ///< Hertz nu
+    double restitution = 1.0;     ///< e in (0, 1]
+    double friction = 0.0;        ///< mu >= 0
+    DampingMassKind damping_mass = DampingMassKind::contact;
+    /// k_t / k_n; default 2/7 (linear: tangential and normal periods of a sphere match) or, for
+    /// Hertz, Mindlin's 2(1 - nu)/(2 - nu) of the tangent normal stiffness. Negative = default.
+    double tangential_stiffness_ratio = -1.0;
+    double tangential_damping_ratio = 0.0;  ///< gamma_t / gamma_n
+    int line = 0;
+};
+
+enum class RodModel { bumpy, superposed, sphere, spherocylinder };
+
+struct RodSpec {
+    int material = 0;
+    RodModel model = RodModel::superposed;
+    double diameter = 0.0;  ///< d [m]
+    int spheres = 1;        ///< N
+    double spacing = 0.0;   ///< s [m]
+    double length = 0.0;    ///< spherocylinder core length L [m]
+    MassModel mass_properties = MassModel::union_;
+    Vec3 position{}, axis{0, 0, 1}, velocity{}, angular_velocity{};
+    bool fixed = false;
+    int line = 0;
+};
+
+enum class WallKind { plane, polygon, segment };
+
+struct WallSpec {
+    WallKind type = WallKind::plane;
+    Vec3 point{}, normal{};
+    std::vector<Vec3> vertices;
+    int material = 0;
+    double remove_at = std::numeric_limits<double>::infinity();  ///< [s]
+    int line = 0;
+};
+
+struct SimulationSpec {
+    int dimension = 3;
+    double duration = 0.0;          ///< [s]
+    double time_step = 0.0;         ///< dt [s]; 0 = automatic
+    double steps_per_contact = 50;  ///< automatic dt = shortest contact time / this
+    Vec3 gravity{};                 ///< [m/s^2]
+    double thickness = 0.0;         ///< 2D disk thickness [m]; 0 = each rod's own diameter
+    double skin = -1.0;             ///< neighbour-list skin [m]; negative = 0.2 d_min
+    double impact_velocity = 0.0;   ///< speed for Hertz contact times [m/s]; 0 = estimated from the scene
+    int line_time_step = 0;
+};
+
+struct OutputSpec {
+    std::string directory = "out";
+    int every = 0;  ///< steps between rows of bodies.csv; 0 = none
+};
+
+struct Scene {
+    std::string path;  ///< the file it came from, for messages
+    SimulationSpec simulation;
+    OutputSpec output;
+    std::vector<MaterialSpec> materials;
+    std::vector<RodSpec> rods;
+    std::vector<WallSpec> walls;
+    bool allow_unstable = false;  ///< accept a user time step above the stability limit
+
+    /// `file:line: key: problem` as a SceneError.
+    [[noreturn]] void fail(int line, const std::string& key, const std::string& problem) const {
+        throw SceneError(path + ":" + std::to_string(line) + ": " + key + ": " + problem);
+    }
+};
+
+}  // namespace rodem

@@ -1,0 +1,417 @@
+// SPDX-License-Identifier: MIT
+// Implementation of Solver<Dim>; included only by instantiate_2d.cpp and instantiate_3d.cpp.
+#pragma once
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "rodem/solver.hpp"
+
+namespace rodem {
+
+namespace detail {
+template <int Dim>
+typename Space<Dim>::Vec to_vec(const Vec3& a) {
+    return Space<Dim>::from_array(a.data());
+}
+template <int Dim>
+typename Space<Dim>::AngVel to_angvel(const Vec3& a) {
+    if constexpr (Dim == 3)
+        return {a[0], a[1], a[2]};
+    else
+        return a[2];
+}
+}  // namespace detail
+
+template <int Dim>
+Solver<Dim>::Solver(const Scene& scene) {
+    const auto& sim = scene.simulation;
+    gravity_ = detail::to_vec<Dim>(sim.gravity);
+    n_materials_ = static_cast<int>(scene.materials.size());
+    const auto& mats = scene.materials;
+
+    // Material-pair tables: series springs, geometric means for e and mu.
+    damping_mass_ = mats.front().damping_mass;
+    friction_.resize(n_materials_ * n_materials_);
+    for (const auto& m : mats) frictional_ = frictional_ || m.friction > 0.0;
+    auto pair_e = [&](int a, int b) { return std::sqrt(mats[a].restitution * mats[b].restitution); };
+    auto kt_default = [&](const MaterialSpec& m) {
+        if (m.tangential_stiffness_ratio >= 0.0) return m.tangential_stiffness_ratio;
+        return m.contact == NormalLawKind::linear ? 2.0 / 7.0 : 2.0 * (1 - m.poisson_ratio) / (2 - m.poisson_ratio);
+    };
+    for (int a = 0; a < n_materials_; ++a)
+        for (int b = 0; b < n_materials_; ++b) {
+            auto& f = friction_[a * n_materials_ + b];
+            f.mu = std::sqrt(mats[a].friction * mats[b].friction);
+            f.kt_ratio = 0.5 * (kt_default(mats[a]) + kt_default(mats[b]));
+            f.gt_ratio = 0.5 * (mats[a].tangential_damping_ratio + mats[b].tangential_damping_ratio);
+        }
+    if (mats.front().contact == NormalLawKind::linear) {
+        std::vector<LinearDashpot> t(n_materials_ * n_materials_);
+        for (int a = 0; a < n_materials_; ++a)
+            for (int b = 0; b < n_materials_; ++b) {
+                const double k = 2.0 / (1.0 / mats[a].stiffness + 1.0 / mats[b].stiffness);
+                t[a * n_materials_ + b] = LinearDashpot::from_restitution(k, pair_e(a, b));
+            }
+        normal_ = std::move(t);
+    } else {
+        std::vector<Hertz> t(n_materials_ * n_materials_);
+        for (int a = 0; a < n_materials_; ++a)
+            for (int b = 0; b < n_materials_; ++b) {
+                auto c = [&](int m) { return (1 - mats[m].poisson_ratio * mats[m].poisson_ratio) / mats[m].youngs_modulus; };
+                t[a * n_materials_ + b] = Hertz::from_restitution(1.0 / (c(a) + c(b)), pair_e(a, b));
+            }
+        normal_ = std::move(t);
+    }
+
+    // Bodies and their spheres.
+    auto& B = bodies_;
+    int next_id = 0;
+    B.first_sphere.push_back(0);
+    for (const auto& rod : scene.rods) {
+        const auto& mat = mats[rod.material];
+        RodShape shape{rod.spheres, rod.diameter, rod.spheres > 1 ? rod.spacing : rod.diameter};
+        const double t = sim.thickness > 0.0 ? sim.thickness : rod.diameter;
+        const MassProperties mp = rod_mass_properties<Dim>(shape, mat.density, t, rod.mass_properties);
+        const int b = B.n_bodies();
+        B.id.push_back(next_id++);
+        B.x.push_back(detail::to_vec<Dim>(rod.position));
+        B.v.push_back(rod.fixed ? Vec::Zero() : detail::to_vec<Dim>(rod.velocity));
+        B.q.push_back(S::orientation_from_axis(detail::to_vec<Dim>(rod.axis)));
+        if constexpr (Dim == 3)
+            B.inertia.emplace_back(mp.inertia_perp, mp.inertia_perp, mp.inertia_axial);
+        else
+            B.inertia.push_back(mp.inertia_perp);
+        B.mass.push_back(mp.mass);
+        B.inv_mass.push_back(rod.fixed ? 0.0 : 1.0 / mp.mass);
+        B.shape.push_back(shape);
+        B.material.push_back(rod.material);
+        B.fixed.push_back(rod.fixed);
+        B.force.push_back(Vec::Zero());
+        B.torque.push_back(S::zero_angvel());
+        B.inv_inertia_world.push_back(Bodies<Dim>::zero_inv_inertia());
+        B.update_inverse_inertia(b);
+        const AngVel w0 = rod.fixed ? S::zero_angvel() : detail::to_angvel<Dim>(rod.angular_velocity);
+        if constexpr (Dim == 3) {
+            const Eigen::Matrix3d r = B.q[b].toRotationMatrix();
+            B.l.push_back(r * B.inertia[b].asDiagonal() * r.transpose() * w0);
+        } else {
+            B.l.push_back(B.inertia[b] * w0);
+        }
+        B.w.push_back(w0);
+        for (int k = 0; k < shape.N; ++k) {
+            B.sphere_x.push_back(Vec::Zero());
+            B.sphere_r.push_back(shape.r());
+            B.sphere_offset.push_back(shape.offset(k));
+            B.sphere_body.push_back(b);
+        }
+        B.first_sphere.push_back(B.n_spheres());
+        B.update_spheres(b);
+        if (!rod.fixed) B.mobile.push_back(b);
+    }
+
+    for (const auto& ws : scene.walls) {
+        Wall<Dim> w;
+        w.id = static_cast<int>(walls_.size());
+        w.material = ws.material;
+        w.remove_at = ws.remove_at;
+        if (ws.type == WallKind::plane) {
+            w.kind = Wall<Dim>::plane;
+            w.point = detail::to_vec<Dim>(ws.point);
+            w.normal = detail::to_vec<Dim>(ws.normal).normalized();
+        } else {
+            w.kind = Wall<Dim>::polygon;
+            for (const auto& v : ws.vertices) w.vertices.push_back(detail::to_vec<Dim>(v));
+            w.point = w.vertices[0];
+            if constexpr (Dim == 3) {
+                Vec nrm = Vec::Zero();  // Newell's normal: the vertex order sets its sign
+                for (std::size_t k = 0; k < w.vertices.size(); ++k)
+                    nrm += w.vertices[k].cross(w.vertices[(k + 1) % w.vertices.size()]);
+                w.normal = nrm.normalized();
+            } else {
+                const Vec ab = w.vertices[1] - w.vertices[0];
+                w.normal = Vec(-ab.y(), ab.x()).normalized();
+            }
+        }
+        walls_.push_back(std::move(w));
+    }
+
+    double d_min = 1e300;
+    for (const auto& s : B.shape) d_min = std::min(d_min, s.d);
+    neighbors_.skin = sim.skin >= 0.0 ? sim.skin : 0.2 * d_min;
+    choose_time_step(scene);
+    v_pred_.assign(B.n_bodies(), Vec::Zero());
+    w_pred_.assign(B.n_bodies(), S::zero_angvel());
+    compute_forces();
+}
+
+template <int Dim>
+void Solver<Dim>::choose_time_step(const Scene& scene) {
+    const auto& B = bodies_;
+    const auto& sim = scene.simulation;
+    // Speed for Hertz: the fastest surface point now, or what gravity can give across the scene.
+    double v_est = sim.impact_velocity;
+    if (v_est <= 0.0) {
+        Vec lo = Vec::Constant(1e300), hi = Vec::Constant(-1e300);
+        for (int b = 0; b < B.n_bodies(); ++b) {
+            const double lever = 0.5 * B.shape[b].L() + B.shape[b].r();
+            v_est = std::max(v_est, B.v[b].norm() + std::sqrt(S::dot(B.w[b], B.w[b])) * lever);
+            lo = lo.cwiseMin(B.x[b]);
+            hi = hi.cwiseMax(B.x[b]);
+        }
+        for (const auto& w : walls_)
+            for (const auto& p : w.vertices) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+        const double extent = B.n_bodies() ? (hi - lo).norm() : 0.0;
+        v_est = std::max({v_est, std::sqrt(2.0 * gravity_.norm() * extent), 1e-3});
+    }
+    // The lightest contact: the effective mass at a rod's end hit sideways, 1/(1/M + (L/2)^2/I),
+    // halved when it can meet another mobile body. Stability: the mass one sphere carries when
+    // every sphere of a rod touches at once (a rod lying flat), M/N.
+    double m_contact = 1e300, m_stable = 1e300, r_min = 1e300;
+    int n_mobile = 0;
+    std::vector<char> used(n_materials_, 0), touched(n_materials_, 0);
+    for (const auto& w : walls_) touched[w.material] = 1;
+    for (int b = 0; b < B.n_bodies(); ++b) {
+        touched[B.material[b]] = 1;
+        r_min = std::min(r_min, B.shape[b].r());
+        if (B.fixed[b]) continue;
+        ++n_mobile;
+        used[B.material[b]] = 1;
+        double i_perp;
+        if constexpr (Dim == 3)
+            i_perp = B.inertia[b][0];
+        else
+            i_perp = B.inertia[b];
+        const double lever = 0.5 * B.shape[b].L();
+        m_contact = std::min(m_contact, 1.0 / (1.0 / B.mass[b] + lever * lever / i_perp));
+        m_stable = std::min(m_stable, B.mass[b] / B.shape[b].N);
+    }
+    if (n_mobile >= 2) m_contact *= 0.5, m_stable *= 0.5;
+    m_stable = std::min(m_stable, m_contact);
+    t_c_min_ = 1e300;
+    double t_c_stable = 1e300;
+    std::visit(
+        [&](const auto& table) {
+            for (int a = 0; a < n_materials_; ++a)
+                for (int c = 0; c < n_materials_; ++c) {
+                    if (!used[a] || !touched[c]) continue;
+                    const auto& law = table[a * n_materials_ + c];
+                    t_c_min_ = std::min(t_c_min_, law.contact_time(m_contact, v_est, 0.5 * r_min));
+                    t_c_stable = std::min(t_c_stable, law.contact_time(m_stable, v_est, 0.5 * r_min));
+                }
+        },
+        normal_);
+    if (n_mobile == 0 || t_c_min_ == 1e300) {
+        t_c_min_ = t_c_stable = 1e300;
+    }
+    // Velocity Verlet on an undamped oscillator is stable for omega dt < 2, i.e. dt < (2/pi) t_c.
+    dt_limit_ = 2.0 / std::numbers::pi * t_c_stable;
+    if (sim.time_step > 0.0) {
+        dt_ = sim.time_step;
+        if (dt_ > dt_limit_ && !scene.allow_unstable)
+            scene.fail(sim.line_time_step, "simulation.time_step",
+                       fmt::format("{:.4g} s exceeds the stability limit {:.4g} s (shortest contact time "
+                                   "{:.4g} s); use --allow-unstable to run anyway",
+                                   dt_, dt_limit_, t_c_min_));
+    } else {
+        if (t_c_min_ == 1e300)
+            scene.fail(sim.line_time_step, "simulation.time_step",
+                       "automatic time step needs a contact in the scene; set time_step");
+        dt_ = t_c_min_ / sim.steps_per_contact;
+        if (dt_ > dt_limit_ && !scene.allow_unstable)
+            scene.fail(sim.line_time_step, "simulation.steps_per_contact",
+                       fmt::format("{} steps per contact give dt = {:.4g} s above the stability limit {:.4g} s",
+                                   sim.steps_per_contact, dt_, dt_limit_));
+    }
+}
+
+template <int Dim>
+void Solver<Dim>::set_inertia(int b, const typename S::Inertia& inertia) {
+    auto& B = bodies_;
+    const AngVel w = B.w[b];
+    B.inertia[b] = inertia;
+    B.update_inverse_inertia(b);
+    if constexpr (Dim == 3) {
+        const Eigen::Matrix3d r = B.q[b].toRotationMatrix();
+        B.l[b] = r * inertia.asDiagonal() * r.transpose() * w;
+    } else {
+        B.l[b] = inertia * w;
+    }
+}
+
+template <int Dim>
+void Solver<Dim>::step() {
+    auto& B = bodies_;
+    const double h = 0.5 * dt_;
+    for (int b : B.mobile) {
+        B.v[b] += (h * B.inv_mass[b]) * B.force[b];
+        B.l[b] += h * B.torque[b];
+        B.x[b] += dt_ * B.v[b];
+        S::free_rotate(B.q[b], B.l[b], B.inertia[b], dt_);
+        B.update_inverse_inertia(b);
+        B.update_spheres(b);
+    }
+    t_ += dt_;
+    compute_forces();
+    for (int b : B.mobile) {
+        B.v[b] += (h * B.inv_mass[b]) * B.force[b];
+        B.l[b] += h * B.torque[b];
+        B.w[b] = S::apply(B.inv_inertia_world[b], B.l[b]);
+    }
+    ++steps_;
+}
+
+template <int Dim>
+void Solver<Dim>::compute_forces() {
+    auto& B = bodies_;
+    if (neighbors_.needs_rebuild(B)) neighbors_.build(B, walls_, t_);
+    const double h = 0.5 * dt_;
+    double v_max = 0.0;
+    for (int b : B.mobile) {
+        v_pred_[b] = B.v[b] + (h * B.inv_mass[b]) * B.force[b];
+        w_pred_[b] = S::apply(B.inv_inertia_world[b], AngVel(B.l[b] + h * B.torque[b]));
+        const double lever = 0.5 * B.shape[b].L();
+        v_max = std::max(v_max, v_pred_[b].norm() + std::sqrt(S::dot(w_pred_[b], w_pred_[b])) * lever);
+        B.force[b] = B.mass[b] * gravity_;
+        B.torque[b] = S::zero_angvel();
+    }
+    // A pair further apart than this cannot touch within the step's window.
+    reject_margin_ = 2.0 * v_max * dt_;
+    n_active_ = 0;
+    std::visit(
+        [&](const auto& table) {
+            using Normal = typename std::decay_t<decltype(table)>::value_type;
+            const bool contact = damping_mass_ == DampingMassKind::contact;
+            if (frictional_) {
+                if (contact) contact_pass<Normal, true, DampingMassKind::contact>(table);
+                else contact_pass<Normal, true, DampingMassKind::body>(table);
+            } else {
+                if (contact) contact_pass<Normal, false, DampingMassKind::contact>(table);
+                else contact_pass<Normal, false, DampingMassKind::body>(table);
+            }
+        },
+        normal_);
+}
+
+template <int Dim>
+template <class Normal, bool Frictional, DampingMassKind DM>
+void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
+    auto& B = bodies_;
+    const double dt = dt_;
+    const int nm = n_materials_;
+
+    // Shared by sphere-sphere and sphere-wall: law, damping mass, tangential spring, accumulation.
+    // Body bj may be -1 (a wall). n points from the first to the second body.
+    auto resolve = [&](int bi, int bj, const Vec& c, const Vec& n, double delta, double r_star, int pair,
+                       Vec& xi) -> bool {
+        const Vec ra = c - B.x[bi];
+        const Vec va = B.fixed[bi] ? Vec::Zero() : Vec(v_pred_[bi] + S::cross(w_pred_[bi], ra));
+        Vec rb = Vec::Zero(), vb = Vec::Zero();
+        if (bj >= 0) {
+            rb = c - B.x[bj];
+            if (!B.fixed[bj]) vb = v_pred_[bj] + S::cross(w_pred_[bj], rb);
+        }
+        const Vec v_rel = vb - va;
+        const double delta_dot = -v_rel.dot(n);
+        double inv_m = B.inv_mass[bi] + (bj >= 0 ? B.inv_mass[bj] : 0.0);
+        if constexpr (DM == DampingMassKind::contact) {
+            inv_m += S::rotational_compliance(B.inv_inertia_world[bi], ra, n);
+            if (bj >= 0) inv_m += S::rotational_compliance(B.inv_inertia_world[bj], rb, n);
+        }
+        const Normal& law = table[pair];
+        const NormalResult nr = law.force(delta, delta_dot, dt, 1.0 / inv_m, r_star);
+        if (nr.active == 0.0) {
+            if constexpr (Frictional) xi = Vec::Zero();
+            return false;
+        }
+        Vec f = nr.force * n;
+        if constexpr (Frictional) {
+            const PairFriction& fr = friction_[pair];
+            if (fr.mu > 0.0) {
+                const Vec v_t = v_rel - v_rel.dot(n) * n;
+                const double dpos = std::max(delta, 0.0);
+                const double k_t = fr.kt_ratio * law.stiffness(dpos, r_star);
+                double gamma_t = 0.0;
+                if (fr.gt_ratio > 0.0) {
+                    if constexpr (std::is_same_v<Normal, LinearDashpot>)
+                        gamma_t = fr.gt_ratio * law.damping_for_restitution(1.0 / inv_m);
+                    else
+                        gamma_t = fr.gt_ratio * law.damping_for_restitution(1.0 / inv_m, r_star) *
+                                  std::sqrt(std::sqrt(dpos));
+                }
+                f += CundallStrack::force(xi, n, v_t, k_t, gamma_t, fr.mu, nr.force, dt, nr.active);
+            }
+        }
+        // Force on the second body is f; the first gets -f.
+        if (!B.fixed[bi]) {
+            B.force[bi] -= f;
+            B.torque[bi] -= S::cross(ra, f);
+        }
+        if (bj >= 0 && !B.fixed[bj]) {
+            B.force[bj] += f;
+            B.torque[bj] += S::cross(rb, f);
+        }
+        return true;
+    };
+
+    for (auto& p : neighbors_.pairs) {
+        const Vec d = B.sphere_x[p.j] - B.sphere_x[p.i];
+        const double rs = B.sphere_r[p.i] + B.sphere_r[p.j];
+        const double reach = rs + reject_margin_;
+        const double dist2 = d.squaredNorm();
+        if (dist2 >= reach * reach) {
+            if constexpr (Frictional) p.xi = Vec::Zero();
+            continue;
+        }
+        const double dist = std::sqrt(dist2);
+        const Vec n = d / dist;
+        const double delta = rs - dist;
+        const Vec c = B.sphere_x[p.i] + (B.sphere_r[p.i] - 0.5 * delta) * n;
+        const int bi = B.sphere_body[p.i], bj = B.sphere_body[p.j];
+        const double r_star = B.sphere_r[p.i] * B.sphere_r[p.j] / rs;
+        n_active_ += resolve(bi, bj, c, n, delta, r_star, B.material[bi] * nm + B.material[bj], p.xi);
+    }
+    for (auto& wc : neighbors_.wall_contacts) {
+        const Wall<Dim>& w = walls_[wc.wall];
+        if (!w.active(t_)) continue;
+        Vec n;
+        const Vec& x = B.sphere_x[wc.sphere];
+        const double r = B.sphere_r[wc.sphere];
+        const double delta = w.overlap(x, r, n);
+        if (delta <= -reject_margin_) {
+            if constexpr (Frictional) wc.xi = Vec::Zero();
+            continue;
+        }
+        const Vec c = x - (r - 0.5 * delta) * n;
+        const int b = B.sphere_body[wc.sphere];
+        // The sphere's body is the first body and the wall (-1) the second, so the normal passed
+        // points from the sphere into the wall.
+        n_active_ += resolve(b, -1, c, Vec(-n), delta, r, B.material[b] * nm + w.material, wc.xi);
+    }
+}
+
+template <int Dim>
+double Solver<Dim>::kinetic_energy() const {
+    const auto& B = bodies_;
+    double e = 0.0;
+    for (int b : B.mobile) e += 0.5 * B.mass[b] * B.v[b].squaredNorm() + 0.5 * S::dot(B.w[b], B.l[b]);
+    return e;
+}
+
+template <int Dim>
+typename Solver<Dim>::Vec Solver<Dim>::linear_momentum() const {
+    Vec p = Vec::Zero();
+    for (int b : bodies_.mobile) p += bodies_.mass[b] * bodies_.v[b];
+    return p;
+}
+
+template <int Dim>
+typename Solver<Dim>::AngVel Solver<Dim>::angular_momentum() const {
+    AngVel l = S::zero_angvel();
+    for (int b : bodies_.mobile) l += bodies_.l[b] + S::cross(bodies_.x[b], Vec(bodies_.mass[b] * bodies_.v[b]));
+    return l;
+}
+
+}  // namespace rodem

@@ -1,0 +1,108 @@
+// SPDX-License-Identifier: MIT
+// Space<Dim>: every type and operation that differs between 2D and 3D (SPEC §3). Physics code is
+// written once against this traits type and never asks which dimension it is in at run time.
+#pragma once
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <cmath>
+
+namespace rodem {
+
+template <int Dim>
+struct Space;
+
+/// 2D: disks in the x-y plane; orientation is the angle of the rod axis from +x; angular velocity
+/// and torque are scalars about +z; the inertia is the polar moment.
+template <>
+struct Space<2> {
+    static constexpr int dim = 2;
+    using Vec = Eigen::Vector2d;
+    using Orientation = double;  ///< [rad]
+    using AngVel = double;       ///< [rad/s], also angular momentum [kg m^2/s] and torque [N m]
+    using Inertia = double;      ///< principal (polar) moment [kg m^2]
+    using InvInertiaWorld = double;
+
+    static Orientation orientation_from_axis(const Vec& a) { return std::atan2(a.y(), a.x()); }
+    static Vec axis(Orientation q) { return {std::cos(q), std::sin(q)}; }
+    /// r x f, the out-of-plane component.
+    static AngVel cross(const Vec& r, const Vec& f) { return r.x() * f.y() - r.y() * f.x(); }
+    /// w x r for an out-of-plane w.
+    static Vec cross(AngVel w, const Vec& r) { return {-w * r.y(), w * r.x()}; }
+    static InvInertiaWorld inv_inertia_world(Orientation, const Inertia& i) { return 1.0 / i; }
+    static AngVel apply(InvInertiaWorld inv_i, AngVel l) { return inv_i * l; }
+    /// (r x n)^T I^-1 (r x n): how much the inertia softens a contact at r along n.
+    static double rotational_compliance(InvInertiaWorld inv_i, const Vec& r, const Vec& n) {
+        const double c = cross(r, n);
+        return c * inv_i * c;
+    }
+    static AngVel zero_angvel() { return 0.0; }
+    static double dot(AngVel a, AngVel b) { return a * b; }
+    /// Torque-free motion over dt: exact for a planar rigid body.
+    static void free_rotate(Orientation& q, AngVel l, const Inertia& i, double dt) { q += l / i * dt; }
+    static Vec from_array(const double* a) { return {a[0], a[1]}; }
+};
+
+/// 3D: the body frame has the rod axis along its z axis, so the principal moments of an
+/// axisymmetric rod are (I_perp, I_perp, I_axial).
+template <>
+struct Space<3> {
+    static constexpr int dim = 3;
+    using Vec = Eigen::Vector3d;
+    using Orientation = Eigen::Quaterniond;  ///< body -> world, unit norm
+    using AngVel = Eigen::Vector3d;
+    using Inertia = Eigen::Vector3d;  ///< principal moments in the body frame [kg m^2]
+    using InvInertiaWorld = Eigen::Matrix3d;
+
+    static Orientation orientation_from_axis(const Vec& a) {
+        return Eigen::Quaterniond::FromTwoVectors(Vec::UnitZ(), a.normalized());
+    }
+    static Vec axis(const Orientation& q) { return q * Vec::UnitZ(); }
+    static AngVel cross(const Vec& r, const Vec& f) { return r.cross(f); }
+    static InvInertiaWorld inv_inertia_world(const Orientation& q, const Inertia& i) {
+        const Eigen::Matrix3d r = q.toRotationMatrix();
+        return r * i.cwiseInverse().asDiagonal() * r.transpose();
+    }
+    static AngVel apply(const InvInertiaWorld& inv_i, const AngVel& l) { return inv_i * l; }
+    static double rotational_compliance(const InvInertiaWorld& inv_i, const Vec& r, const Vec& n) {
+        const Vec c = r.cross(n);
+        return c.dot(inv_i * c);
+    }
+    static AngVel zero_angvel() { return AngVel::Zero(); }
+    static double dot(const AngVel& a, const AngVel& b) { return a.dot(b); }
+    /// Torque-free motion over dt with world angular momentum l (conserved exactly).
+    /// Axisymmetric bodies (I_1 = I_2) take the exact solution: H = |L|^2/(2 I_1) +
+    /// L_3^2 (1/I_3 - 1/I_1)/2 splits into two commuting exact flows, a rotation about the fixed
+    /// world L by |L| dt / I_1 and a rotation about the body axis by L_3 (1/I_3 - 1/I_1) dt; so the
+    /// precession of a rod is exact. Triaxial bodies use the symmetric splitting
+    /// R1(dt/2) R2(dt/2) R3(dt) R2(dt/2) R1(dt/2) of Dullweber, Leimkuhler and McLachlan (1997):
+    /// second order, symplectic, time-reversible; each factor is an exact rotation, so |q| = 1.
+    static void free_rotate(Orientation& q, const AngVel& l, const Inertia& i, double dt) {
+        const double l_norm = l.norm();
+        if (l_norm == 0.0) return;
+        if (std::abs(i[0] - i[1]) <= 1e-12 * std::abs(i[0])) {
+            const Vec l_body = q.conjugate() * l;
+            const double body_angle = l_body.z() * (1.0 / i[2] - 1.0 / i[0]) * dt;
+            q = Eigen::Quaterniond(Eigen::AngleAxisd(l_norm / i[0] * dt, l / l_norm)) * q *
+                Eigen::Quaterniond(Eigen::AngleAxisd(body_angle, Vec::UnitZ()));
+        } else {
+            Vec lb = q.conjugate() * l;
+            auto sub = [&](int k, double h) {
+                const double angle = lb[k] / i[k] * h;
+                Vec ax = Vec::Zero();
+                ax[k] = 1.0;
+                const Eigen::AngleAxisd rot(angle, ax);
+                q = q * Eigen::Quaterniond(rot);
+                lb = rot.inverse() * lb;  // body-frame L seen from the rotated frame
+            };
+            sub(0, 0.5 * dt);
+            sub(1, 0.5 * dt);
+            sub(2, dt);
+            sub(1, 0.5 * dt);
+            sub(0, 0.5 * dt);
+        }
+        q.normalize();  // round-off only: every factor above is a unit quaternion
+    }
+    static Vec from_array(const double* a) { return {a[0], a[1], a[2]}; }
+};
+
+}  // namespace rodem

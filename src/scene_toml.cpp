@@ -1,0 +1,408 @@
+// SPDX-License-Identifier: MIT
+#include "rodem/scene_toml.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+namespace rodem {
+namespace {
+
+int line_of(const toml::node& n) { return static_cast<int>(n.source().begin.line); }
+
+/// Reads the keys of one table, remembering which it used, so what is left is unknown.
+class Reader {
+  public:
+    Reader(const Scene& scene, const toml::table& t, std::string prefix)
+        : scene_(scene), t_(t), prefix_(std::move(prefix)) {}
+
+    int line() const { return line_of(t_); }
+    std::string key(const std::string& k) const { return prefix_.empty() ? k : prefix_ + "." + k; }
+    [[noreturn]] void fail(const std::string& k, const std::string& problem) const {
+        const toml::node* n = t_.get(k);
+        scene_.fail(n ? line_of(*n) : line(), key(k), problem);
+    }
+    bool has(const std::string& k) const { return t_.contains(k); }
+    int line(const std::string& k) const {
+        const toml::node* n = t_.get(k);
+        return n ? line_of(*n) : line();
+    }
+
+    const toml::node* node(const std::string& k) {
+        used_.insert(k);
+        return t_.get(k);
+    }
+
+    double number(const std::string& k, std::optional<double> def = {}) {
+        const toml::node* n = node(k);
+        if (!n) {
+            if (def) return *def;
+            fail(k, "missing (required)");
+        }
+        if (!n->is_number()) fail(k, "expected a number");
+        const double v = n->value<double>().value();
+        if (!std::isfinite(v)) fail(k, "must be finite");
+        return v;
+    }
+    double positive(const std::string& k, std::optional<double> def = {}) {
+        const double v = number(k, def);
+        if (!(v > 0.0)) fail(k, fmt::format("must be > 0 (got {})", v));
+        return v;
+    }
+    double non_negative(const std::string& k, std::optional<double> def = {}) {
+        const double v = number(k, def);
+        if (v < 0.0) fail(k, fmt::format("must be >= 0 (got {})", v));
+        return v;
+    }
+    long integer(const std::string& k, std::optional<long> def = {}) {
+        const toml::node* n = node(k);
+        if (!n) {
+            if (def) return *def;
+            fail(k, "missing (required)");
+        }
+        if (!n->is_integer()) fail(k, "expected an integer");
+        return n->value<int64_t>().value();
+    }
+    bool boolean(const std::string& k, bool def) {
+        const toml::node* n = node(k);
+        if (!n) return def;
+        if (!n->is_boolean()) fail(k, "expected true or false");
+        return n->value<bool>().value();
+    }
+    std::string string(const std::string& k, std::optional<std::string> def = {}) {
+        const toml::node* n = node(k);
+        if (!n) {
+            if (def) return *def;
+            fail(k, "missing (required)");
+        }
+        if (!n->is_string()) fail(k, "expected a string");
+        return n->value<std::string>().value();
+    }
+    std::string choice(const std::string& k, std::initializer_list<const char*> options,
+                       std::optional<std::string> def = {}) {
+        const std::string v = string(k, def);
+        std::string list;
+        for (const char* o : options) {
+            if (v == o) return v;
+            list += (list.empty() ? "\"" : ", \"") + std::string(o) + "\"";
+        }
+        fail(k, fmt::format("\"{}\" is not one of {}", v, list));
+    }
+    /// A vector of exactly dim numbers.
+    Vec3 vector(const std::string& k, int dim, std::optional<Vec3> def = {}) {
+        const toml::node* n = node(k);
+        if (!n) {
+            if (def) return *def;
+            fail(k, "missing (required)");
+        }
+        return as_vector(*n, k, dim);
+    }
+    Vec3 as_vector(const toml::node& n, const std::string& k, int dim) const {
+        const toml::array* a = n.as_array();
+        if (!a) fail(k, fmt::format("expected an array of {} numbers", dim));
+        if (static_cast<int>(a->size()) != dim)
+            fail(k, fmt::format("expected {} components for dimension {} (got {})", dim, dim, a->size()));
+        Vec3 v{0, 0, 0};
+        for (int i = 0; i < dim; ++i) {
+            const toml::node& e = *a->get(i);
+            if (!e.is_number()) fail(k, "components must be numbers");
+            v[i] = e.value<double>().value();
+            if (!std::isfinite(v[i])) fail(k, "components must be finite");
+        }
+        return v;
+    }
+
+    /// Every key not read is unknown.
+    void finish() const {
+        for (auto&& [k, v] : t_) {
+            const std::string name(k.str());
+            if (!used_.count(name))
+                scene_.fail(line_of(v), key(name), "unknown key");
+        }
+    }
+
+  private:
+    const Scene& scene_;
+    const toml::table& t_;
+    std::string prefix_;
+    std::set<std::string> used_;
+};
+
+double norm(const Vec3& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
+Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+void apply_override(toml::table& root, const std::string& ov, const std::string& path) {
+    const auto eq = ov.find('=');
+    if (eq == std::string::npos || eq == 0)
+        throw SceneError(fmt::format("{}: --set {}: expected key=value", path, ov));
+    const std::string key = ov.substr(0, eq);
+    toml::table value_table;
+    try {
+        value_table = toml::parse("v = " + ov.substr(eq + 1));
+    } catch (const toml::parse_error& e) {
+        throw SceneError(fmt::format("{}: --set {}: value is not TOML: {}", path, key, e.description()));
+    }
+    std::vector<std::string> parts;
+    std::stringstream ss(key);
+    for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+    toml::table* t = &root;
+    for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+        toml::node* n = t->get(parts[i]);
+        if (n && n->is_array()) {  // array of tables: the next part is the index
+            toml::array& arr = *n->as_array();
+            std::size_t idx = 0;
+            try {
+                idx = std::stoul(parts[++i]);
+            } catch (...) {
+                throw SceneError(fmt::format("{}: --set {}: expected an index after {}", path, key, parts[i - 1]));
+            }
+            if (i + 1 >= parts.size() || idx >= arr.size() || !arr.get(idx)->is_table())
+                throw SceneError(fmt::format("{}: --set {}: no such table", path, key));
+            t = arr.get(idx)->as_table();
+        } else {
+            if (!n) n = t->insert(parts[i], toml::table{}).first->second.as_table();
+            if (!n->is_table()) throw SceneError(fmt::format("{}: --set {}: {} is not a table", path, key, parts[i]));
+            t = n->as_table();
+        }
+    }
+    t->insert_or_assign(parts.back(), *value_table.get("v"));
+}
+
+Scene parse(const toml::table& root, const std::string& path) {
+    Scene s;
+    s.path = path;
+    for (auto&& [k, v] : root) {
+        static const std::set<std::string> known{"simulation", "output", "material", "rod", "wall"};
+        if (!known.count(std::string(k.str()))) s.fail(line_of(v), std::string(k.str()), "unknown table or key");
+    }
+    auto table = [&](const char* name) -> const toml::table* {
+        const toml::node* n = root.get(name);
+        if (!n) return nullptr;
+        if (!n->is_table()) s.fail(line_of(*n), name, "expected a table [" + std::string(name) + "]");
+        return n->as_table();
+    };
+    auto array_of_tables = [&](const char* name) {
+        std::vector<const toml::table*> out;
+        const toml::node* n = root.get(name);
+        if (!n) return out;
+        const toml::array* a = n->as_array();
+        if (!a || !a->is_array_of_tables()) s.fail(line_of(*n), name, "expected [[" + std::string(name) + "]] tables");
+        for (const auto& e : *a) out.push_back(e.as_table());
+        return out;
+    };
+
+    const toml::table* sim_t = table("simulation");
+    if (!sim_t) s.fail(1, "simulation", "missing [simulation] table");
+    {
+        Reader r(s, *sim_t, "simulation");
+        auto& sim = s.simulation;
+        const long dim = r.integer("dimension");
+        if (dim != 2 && dim != 3) r.fail("dimension", fmt::format("must be 2 or 3 (got {})", dim));
+        sim.dimension = static_cast<int>(dim);
+        sim.duration = r.positive("duration");
+        sim.time_step = r.non_negative("time_step", 0.0);
+        sim.line_time_step = r.line("time_step");
+        sim.steps_per_contact = r.positive("steps_per_contact", 50.0);
+        sim.gravity = r.vector("gravity", sim.dimension, Vec3{0, 0, 0});
+        if (sim.dimension == 3 && r.has("thickness")) r.fail("thickness", "only for dimension = 2");
+        if (r.has("thickness")) sim.thickness = r.positive("thickness");  // absent: each rod's diameter
+        if (r.has("skin")) sim.skin = r.non_negative("skin");
+        if (r.has("impact_velocity")) sim.impact_velocity = r.positive("impact_velocity");
+        r.finish();
+    }
+    const int dim = s.simulation.dimension;
+
+    if (const toml::table* out_t = table("output")) {
+        Reader r(s, *out_t, "output");
+        s.output.directory = r.string("directory", "out");
+        if (s.output.directory.empty()) r.fail("directory", "must not be empty");
+        const long every = r.integer("every", 0);
+        if (every < 0) r.fail("every", "must be >= 0");
+        s.output.every = static_cast<int>(every);
+        r.finish();
+    }
+
+    const auto mats = array_of_tables("material");
+    if (mats.empty()) s.fail(1, "material", "at least one [[material]] is required");
+    for (std::size_t i = 0; i < mats.size(); ++i) {
+        Reader r(s, *mats[i], fmt::format("material[{}]", i));
+        MaterialSpec m;
+        m.line = r.line();
+        m.name = r.string("name");
+        for (const auto& o : s.materials)
+            if (o.name == m.name) r.fail("name", fmt::format("duplicate material name \"{}\"", m.name));
+        m.density = r.positive("density");
+        m.contact = r.choice("contact", {"linear", "hertz"}, "linear") == "linear" ? NormalLawKind::linear
+                                                                                   : NormalLawKind::hertz;
+        if (m.contact == NormalLawKind::linear) {
+            m.stiffness = r.positive("stiffness");
+            for (const char* k : {"youngs_modulus", "poisson_ratio"})
+                if (r.has(k)) r.fail(k, "not used by contact = \"linear\" (give stiffness)");
+        } else {
+            m.youngs_modulus = r.positive("youngs_modulus");
+            m.poisson_ratio = r.number("poisson_ratio", 0.3);
+            if (!(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5))
+                r.fail("poisson_ratio", fmt::format("must be in (-1, 0.5) (got {})", m.poisson_ratio));
+            if (r.has("stiffness")) r.fail("stiffness", "not used by contact = \"hertz\" (give youngs_modulus)");
+        }
+        m.restitution = r.number("restitution");
+        if (!(m.restitution > 0.0 && m.restitution <= 1.0))
+            r.fail("restitution", fmt::format("must be in (0, 1] (got {})", m.restitution));
+        m.friction = r.non_negative("friction", 0.0);
+        m.damping_mass = r.choice("damping_mass", {"contact", "body"}, "contact") == "contact"
+                             ? DampingMassKind::contact
+                             : DampingMassKind::body;
+        if (r.has("tangential_stiffness_ratio")) m.tangential_stiffness_ratio = r.positive("tangential_stiffness_ratio");
+        m.tangential_damping_ratio = r.non_negative("tangential_damping_ratio", 0.0);
+        r.finish();
+        if (!s.materials.empty()) {
+            if (m.contact != s.materials.front().contact)
+                r.fail("contact", "all materials of a scene must use the same contact law");
+            if (m.damping_mass != s.materials.front().damping_mass)
+                r.fail("damping_mass", "all materials of a scene must use the same damping mass");
+        }
+        s.materials.push_back(m);
+    }
+    auto material_index = [&](Reader& r) {
+        const std::string name = r.string("material");
+        for (std::size_t i = 0; i < s.materials.size(); ++i)
+            if (s.materials[i].name == name) return static_cast<int>(i);
+        r.fail("material", fmt::format("no [[material]] named \"{}\"", name));
+    };
+
+    const auto rods = array_of_tables("rod");
+    for (std::size_t i = 0; i < rods.size(); ++i) {
+        Reader r(s, *rods[i], fmt::format("rod[{}]", i));
+        RodSpec rod;
+        rod.line = r.line();
+        rod.material = material_index(r);
+        const std::string model = r.choice("model", {"bumpy", "superposed", "sphere"}, "superposed");
+        rod.diameter = r.positive("diameter");
+        const long n = r.integer("spheres", model == "sphere" ? 1 : std::optional<long>{});
+        if (n < 1) r.fail("spheres", fmt::format("must be >= 1 (got {})", n));
+        if (n > 100000) r.fail("spheres", "more than 100000 spheres in one rod");
+        rod.spheres = static_cast<int>(n);
+        if (model == "sphere") {
+            rod.model = RodModel::sphere;
+            if (n != 1) r.fail("spheres", "model = \"sphere\" has exactly 1 sphere");
+            if (r.has("spacing")) r.fail("spacing", "not used by model = \"sphere\"");
+            rod.spacing = rod.diameter;
+        } else if (model == "bumpy") {
+            rod.model = RodModel::bumpy;
+            rod.spacing = r.positive("spacing", rod.diameter);
+            if (std::abs(rod.spacing - rod.diameter) > 1e-12 * rod.diameter)
+                r.fail("spacing", fmt::format("a bumpy rod has spacing = diameter ({}); got {} (use model = \"superposed\")",
+                                              rod.diameter, rod.spacing));
+        } else {
+            rod.model = RodModel::superposed;
+            rod.spacing = r.positive("spacing", n == 1 ? std::optional<double>(rod.diameter) : std::nullopt);
+            if (rod.spacing > rod.diameter)
+                r.fail("spacing", fmt::format("s = {} > d = {}: spheres of a rod must touch or overlap",
+                                              rod.spacing, rod.diameter));
+        }
+        rod.mass_properties = r.choice("mass_properties", {"union", "sum"}, "union") == "union" ? MassModel::union_
+                                                                                               : MassModel::sum;
+        rod.position = r.vector("position", dim);
+        rod.axis = r.vector("axis", dim, dim == 3 ? Vec3{0, 0, 1} : Vec3{1, 0, 0});
+        if (norm(rod.axis) == 0.0) r.fail("axis", "must not be the zero vector");
+        rod.velocity = r.vector("velocity", dim, Vec3{0, 0, 0});
+        if (dim == 3) {
+            rod.angular_velocity = r.vector("angular_velocity", 3, Vec3{0, 0, 0});
+        } else if (r.has("angular_velocity")) {
+            rod.angular_velocity = {0, 0, r.number("angular_velocity")};
+        }
+        rod.fixed = r.boolean("fixed", false);
+        r.finish();
+        s.rods.push_back(rod);
+    }
+
+    const auto walls = array_of_tables("wall");
+    for (std::size_t i = 0; i < walls.size(); ++i) {
+        Reader r(s, *walls[i], fmt::format("wall[{}]", i));
+        WallSpec w;
+        w.line = r.line();
+        const std::string type = r.choice("type", {"plane", "polygon", "segment"});
+        w.material = material_index(r);
+        if (r.has("remove_at")) w.remove_at = r.non_negative("remove_at");
+        if (type == "plane") {
+            w.type = WallKind::plane;
+            w.point = r.vector("point", dim);
+            w.normal = r.vector("normal", dim);
+            if (norm(w.normal) == 0.0) r.fail("normal", "must not be the zero vector");
+        } else {
+            w.type = type == "polygon" ? WallKind::polygon : WallKind::segment;
+            if (type == "polygon" && dim != 3) r.fail("type", "polygon walls are for dimension = 3 (use segment)");
+            if (type == "segment" && dim != 2) r.fail("type", "segment walls are for dimension = 2 (use polygon)");
+            const toml::node* vn = r.node("vertices");
+            if (!vn) r.fail("vertices", "missing (required)");
+            const toml::array* va = vn->as_array();
+            if (!va) r.fail("vertices", "expected an array of points");
+            for (const auto& e : *va) w.vertices.push_back(r.as_vector(e, r.key("vertices"), dim));
+            if (type == "segment") {
+                if (w.vertices.size() != 2) r.fail("vertices", "a segment has exactly 2 vertices");
+                if (norm(sub(w.vertices[1], w.vertices[0])) == 0.0) r.fail("vertices", "degenerate segment (zero length)");
+            } else {
+                const std::size_t nv = w.vertices.size();
+                if (nv < 3) r.fail("vertices", "a polygon needs at least 3 vertices");
+                Vec3 nrm{0, 0, 0};
+                for (std::size_t k = 0; k < nv; ++k) {
+                    const Vec3 c = cross(w.vertices[k], w.vertices[(k + 1) % nv]);
+                    for (int a = 0; a < 3; ++a) nrm[a] += c[a];
+                }
+                const double area2 = norm(nrm);
+                double size = 0.0;
+                for (const auto& v : w.vertices) size = std::max(size, norm(sub(v, w.vertices[0])));
+                if (area2 <= 1e-12 * size * size) r.fail("vertices", "degenerate polygon (zero area)");
+                for (auto& c : nrm) c /= area2;
+                for (std::size_t k = 0; k < nv; ++k) {
+                    if (std::abs(dot(sub(w.vertices[k], w.vertices[0]), nrm)) > 1e-9 * size)
+                        r.fail("vertices", fmt::format("vertex {} is not in the polygon's plane", k));
+                    const Vec3 e1 = sub(w.vertices[(k + 1) % nv], w.vertices[k]);
+                    const Vec3 e2 = sub(w.vertices[(k + 2) % nv], w.vertices[(k + 1) % nv]);
+                    if (dot(cross(e1, e2), nrm) < -1e-12 * size * size)
+                        r.fail("vertices", "polygon is not convex (or its vertices are out of order)");
+                }
+            }
+        }
+        r.finish();
+        s.walls.push_back(w);
+    }
+    if (s.rods.empty()) s.fail(1, "rod", "the scene has no [[rod]]");
+    return s;
+}
+
+Scene load(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
+    toml::table root;
+    try {
+        root = toml::parse(text, path);
+    } catch (const toml::parse_error& e) {
+        throw SceneError(fmt::format("{}:{}: {}", path, e.source().begin.line, e.description()));
+    }
+    for (const auto& ov : overrides) apply_override(root, ov, path);
+    return parse(root, path);
+}
+
+}  // namespace
+
+Scene load_scene_from_string(const std::string& text, const std::string& path,
+                             const std::vector<std::string>& overrides) {
+    return load(text, path, overrides);
+}
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+    std::ifstream in(path);
+    if (!in) throw SceneError(fmt::format("{}:0: cannot open the scene file", path));
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return load(ss.str(), path, overrides);
+}
+
+}  // namespace rodem
