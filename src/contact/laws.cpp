@@ -26,21 +26,36 @@ double invert_decreasing(F&& e_of, double e, double lo, double hi) {
 
 double LinearDashpot::restitution_for_zeta(double z) {
     if (z <= 0.0) return 1.0;
-    const double w = std::sqrt(1.0 - z * z);  // omega / omega0, with eta / omega0 = z
-    return std::exp(-(z / w) * (pi - std::atan2(2.0 * z * w, w * w - z * z)));
+    if (z < 1.0) {
+        const double w = std::sqrt(1.0 - z * z);  // omega / omega0, with eta / omega0 = z
+        return std::exp(-(z / w) * (pi - std::atan2(2.0 * z * w, w * w - z * z)));
+    }
+    // Overdamped: x = A (exp(-l1 t) - exp(-l2 t)); the force vanishes at t_c = 2 ln(l2/l1)/(l2 - l1),
+    // which gives e = r^((1 + r)/(1 - r)) with r = l1/l2 (-> exp(-2) at critical damping).
+    const double sq = std::sqrt(z * z - 1.0);
+    const double r = (z - sq) / (z + sq);
+    if (1.0 - r < 1e-9) return std::exp(-2.0);
+    return std::pow(r, (1.0 + r) / (1.0 - r));
 }
 
 double LinearDashpot::zeta_for_restitution(double e) {
     if (!(e > 0.0 && e <= 1.0)) throw std::invalid_argument("restitution must be in (0, 1]");
     if (e == 1.0) return 0.0;
-    return invert_decreasing(restitution_for_zeta, e, 0.0, 1.0 - 1e-12);
+    double hi = 1.0;
+    while (restitution_for_zeta(hi) > e) hi *= 2.0;
+    return invert_decreasing(restitution_for_zeta, e, 0.0, hi);
 }
 
 double LinearDashpot::contact_time(double m_eff, double, double) const {
     const double w0 = std::sqrt(k_n / m_eff);
-    const double w = w0 * std::sqrt(1.0 - zeta * zeta);
-    const double eta = zeta * w0;
-    return (pi - std::atan2(2.0 * eta * w, w * w - eta * eta)) / w;
+    if (zeta < 1.0 - 1e-9) {
+        const double w = w0 * std::sqrt(1.0 - zeta * zeta);
+        const double eta = zeta * w0;
+        return (pi - std::atan2(2.0 * eta * w, w * w - eta * eta)) / w;
+    }
+    if (zeta <= 1.0 + 1e-9) return 2.0 / w0;  // critical damping
+    const double sq = w0 * std::sqrt(zeta * zeta - 1.0), l1 = zeta * w0 - sq, l2 = zeta * w0 + sq;
+    return 2.0 * std::log(l2 / l1) / (l2 - l1);
 }
 
 void Hertz::scaled_impact(double c, double& e, double& tau_c) {

@@ -171,10 +171,12 @@ void Solver<Dim>::choose_time_step(const Scene& scene) {
     // every sphere of a rod touches at once (a rod lying flat), M/N.
     double m_contact = 1e300, m_stable = 1e300, r_min = 1e300;
     int n_mobile = 0;
-    std::vector<char> used(n_materials_, 0), touched(n_materials_, 0);
-    for (const auto& w : walls_) touched[w.material] = 1;
+    // used: materials of mobile bodies; partner: what they can touch (walls, fixed bodies, and
+    // each other when there are two or more).
+    std::vector<char> used(n_materials_, 0), partner(n_materials_, 0);
+    for (const auto& w : walls_) partner[w.material] = 1;
     for (int b = 0; b < B.n_bodies(); ++b) {
-        touched[B.material[b]] = 1;
+        if (B.fixed[b]) partner[B.material[b]] = 1;
         r_min = std::min(r_min, B.shape[b].r());
         if (B.fixed[b]) continue;
         ++n_mobile;
@@ -188,7 +190,10 @@ void Solver<Dim>::choose_time_step(const Scene& scene) {
         m_contact = std::min(m_contact, 1.0 / (1.0 / B.mass[b] + lever * lever / i_perp));
         m_stable = std::min(m_stable, B.mass[b] / B.shape[b].N);
     }
-    if (n_mobile >= 2) m_contact *= 0.5, m_stable *= 0.5;
+    if (n_mobile >= 2) {
+        m_contact *= 0.5, m_stable *= 0.5;
+        for (int b : B.mobile) partner[B.material[b]] = 1;
+    }
     m_stable = std::min(m_stable, m_contact);
     t_c_min_ = 1e300;
     double t_c_stable = 1e300;
@@ -196,7 +201,7 @@ void Solver<Dim>::choose_time_step(const Scene& scene) {
         [&](const auto& table) {
             for (int a = 0; a < n_materials_; ++a)
                 for (int c = 0; c < n_materials_; ++c) {
-                    if (!used[a] || !touched[c]) continue;
+                    if (!used[a] || !partner[c]) continue;
                     const auto& law = table[a * n_materials_ + c];
                     t_c_min_ = std::min(t_c_min_, law.contact_time(m_contact, v_est, 0.5 * r_min));
                     t_c_stable = std::min(t_c_stable, law.contact_time(m_stable, v_est, 0.5 * r_min));

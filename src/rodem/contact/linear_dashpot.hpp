@@ -6,7 +6,9 @@
 // (Schwager & Poeschel 2007), with eta = gamma / (2m), omega = sqrt(k/m - eta^2):
 //   e   = exp(-(eta/omega) (pi - atan2(2 eta omega, omega^2 - eta^2)))
 //   t_c = (pi - atan2(2 eta omega, omega^2 - eta^2)) / omega
-// It depends on the damping ratio zeta = eta / sqrt(k/m) only, so zeta is derived once from e and
+// and, overdamped (zeta > 1, needed for e < exp(-2)), e = r^((1+r)/(1-r)) with r = l1/l2 the ratio
+// of the two decay rates. It depends on the damping ratio zeta = eta / sqrt(k/m) only, so zeta is
+// derived once from e and
 // gamma_n = 2 zeta sqrt(k_n m_eff) follows the mass the contact feels.
 #pragma once
 #include <cmath>
