@@ -284,8 +284,19 @@ Scene parse(const toml::table& root, const std::string& path) {
         RodSpec rod;
         rod.line = r.line();
         rod.material = material_index(r);
-        const std::string model = r.choice("model", {"bumpy", "superposed", "sphere"}, "superposed");
+        const std::string model = r.choice("model", {"bumpy", "superposed", "sphere", "spherocylinder"}, "superposed");
         rod.diameter = r.positive("diameter");
+        if (model == "spherocylinder") {
+            rod.model = RodModel::spherocylinder;
+            rod.length = r.non_negative("length");  // core length L between the cap centres
+            rod.spheres = 1;
+            rod.spacing = rod.diameter;
+            for (const char* k : {"spheres", "spacing", "mass_properties"})
+                if (r.has(k)) r.fail(k, "not used by model = \"spherocylinder\" (give diameter and length)");
+        } else if (r.has("length")) {
+            r.fail("length", "only for model = \"spherocylinder\" (give spheres and spacing)");
+        }
+        if (model != "spherocylinder") {
         const long n = r.integer("spheres", model == "sphere" ? 1 : std::optional<long>{});
         if (n < 1) r.fail("spheres", fmt::format("must be >= 1 (got {})", n));
         if (n > 100000) r.fail("spheres", "more than 100000 spheres in one rod");
@@ -310,6 +321,7 @@ Scene parse(const toml::table& root, const std::string& path) {
         }
         rod.mass_properties = r.choice("mass_properties", {"union", "sum"}, "union") == "union" ? MassModel::union_
                                                                                                : MassModel::sum;
+        }
         rod.position = r.vector("position", dim);
         rod.axis = r.vector("axis", dim, dim == 3 ? Vec3{0, 0, 1} : Vec3{1, 0, 0});
         if (norm(rod.axis) == 0.0) r.fail("axis", "must not be the zero vector");

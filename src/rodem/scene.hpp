@@ -90,6 +90,9 @@ struct Scene {
     std::vector<RodSpec> rods;
     std::vector<WallSpec> walls;
     bool allow_unstable = false;  ///< accept a user time step above the stability limit
+    /// Rods that will be added during the run (by sources): they count for the automatic time
+    /// step, the stability limit and the neighbour skin as if present from the start.
+    std::vector<RodSpec> expected_rods;
 
     /// `file:line: key: problem` as a SceneError.
     [[noreturn]] void fail(int line, const std::string& key, const std::string& problem) const {

@@ -2,6 +2,9 @@
 // Solver<Dim>: owns the state of a scene and advances it (SPEC §2-3). The one engine used by the
 // command line, the verification harness and the benchmarks.
 #pragma once
+#include <stdexcept>
+#include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -15,6 +18,12 @@
 #include "rodem/walls.hpp"
 
 namespace rodem {
+
+/// A run that went wrong physically (non-finite state, excessive overlap, runaway speed): says
+/// which body, when, and why.
+struct SimulationError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
 
 /// Tangential parameters of a material pair.
 struct PairFriction {
@@ -58,6 +67,31 @@ class Solver {
     /// Sets the principal moments of body b directly (e.g. a triaxial test body).
     void set_inertia(int b, const typename S::Inertia& inertia);
 
+    /// Adds a body during the run (a source pouring rods); returns its index. Its id is the next
+    /// unused one.
+    int add_body(const RodSpec& rod);
+    /// Removes the bodies whose indices are listed (a sink); the others keep their ids and
+    /// their contact histories.
+    void remove_bodies(const std::vector<int>& indices);
+    /// Largest overlap of any sphere pair or sphere-wall contact now [m], and whether a sphere
+    /// of radius r at x (3D/2D) would overlap anything (bodies or active walls) by more than -gap.
+    bool overlaps_anything(const Vec& x, double r, double gap) const;
+
+    void set_gravity(const Vec& g) { gravity_ = g; }
+    const Vec& gravity() const { return gravity_; }
+    /// A constant extra force [N] and torque on body b, added in every force pass until changed.
+    void set_external_load(int b, const Vec& f, const AngVel& torque);
+
+    /// Guards: abort with SimulationError when an overlap exceeds this fraction of the smaller
+    /// diameter, or a speed exceeds speed_limit [m/s].
+    double overlap_limit = 0.1;
+    double speed_limit = 1e300;
+
+    /// The complete dynamic state (bodies, spheres, contact histories, time) as bytes; restoring
+    /// it into a Solver built from the same scene continues bit for bit.
+    std::string save_state() const;
+    void load_state(std::string_view bytes);
+
   private:
     using NormalTable = std::variant<std::vector<LinearDashpot>, std::vector<Hertz>>;
 
@@ -77,7 +111,17 @@ class Solver {
     // second-order velocity instead of the half-step one.
     std::vector<Vec> v_pred_;
     std::vector<AngVel> w_pred_;
+    std::vector<Vec> ext_force_;
+    std::vector<AngVel> ext_torque_;
     double reject_margin_ = 0.0;
+    double max_overlap_ratio_ = 0.0;
+    int max_overlap_body_ = -1;
+    int next_id_ = 0;
+    std::vector<MaterialSpec> materials_;
+    double thickness_ = 0.0;
+    Vec lo_hint_, hi_hint_;
+
+    void check_guards();
 
     void compute_forces();
     template <class Normal, bool Frictional, DampingMassKind DM>

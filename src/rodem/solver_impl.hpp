@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "rodem/io/state_bytes.hpp"
 #include "rodem/solver.hpp"
 
 namespace rodem {
@@ -66,51 +67,10 @@ Solver<Dim>::Solver(const Scene& scene) {
         normal_ = std::move(t);
     }
 
-    // Bodies and their spheres.
-    auto& B = bodies_;
-    int next_id = 0;
-    B.first_sphere.push_back(0);
-    for (const auto& rod : scene.rods) {
-        const auto& mat = mats[rod.material];
-        RodShape shape{rod.spheres, rod.diameter, rod.spheres > 1 ? rod.spacing : rod.diameter};
-        const double t = sim.thickness > 0.0 ? sim.thickness : rod.diameter;
-        const MassProperties mp = rod_mass_properties<Dim>(shape, mat.density, t, rod.mass_properties);
-        const int b = B.n_bodies();
-        B.id.push_back(next_id++);
-        B.x.push_back(detail::to_vec<Dim>(rod.position));
-        B.v.push_back(rod.fixed ? Vec::Zero() : detail::to_vec<Dim>(rod.velocity));
-        B.q.push_back(S::orientation_from_axis(detail::to_vec<Dim>(rod.axis)));
-        if constexpr (Dim == 3)
-            B.inertia.emplace_back(mp.inertia_perp, mp.inertia_perp, mp.inertia_axial);
-        else
-            B.inertia.push_back(mp.inertia_perp);
-        B.mass.push_back(mp.mass);
-        B.inv_mass.push_back(rod.fixed ? 0.0 : 1.0 / mp.mass);
-        B.shape.push_back(shape);
-        B.material.push_back(rod.material);
-        B.fixed.push_back(rod.fixed);
-        B.force.push_back(Vec::Zero());
-        B.torque.push_back(S::zero_angvel());
-        B.inv_inertia_world.push_back(Bodies<Dim>::zero_inv_inertia());
-        B.update_inverse_inertia(b);
-        const AngVel w0 = rod.fixed ? S::zero_angvel() : detail::to_angvel<Dim>(rod.angular_velocity);
-        if constexpr (Dim == 3) {
-            const Eigen::Matrix3d r = B.q[b].toRotationMatrix();
-            B.l.push_back(r * B.inertia[b].asDiagonal() * r.transpose() * w0);
-        } else {
-            B.l.push_back(B.inertia[b] * w0);
-        }
-        B.w.push_back(w0);
-        for (int k = 0; k < shape.N; ++k) {
-            B.sphere_x.push_back(Vec::Zero());
-            B.sphere_r.push_back(shape.r());
-            B.sphere_offset.push_back(shape.offset(k));
-            B.sphere_body.push_back(b);
-        }
-        B.first_sphere.push_back(B.n_spheres());
-        B.update_spheres(b);
-        if (!rod.fixed) B.mobile.push_back(b);
-    }
+    materials_ = scene.materials;
+    thickness_ = sim.thickness;
+    bodies_.first_sphere.push_back(0);
+    for (const auto& rod : scene.rods) add_body(rod);
 
     for (const auto& ws : scene.walls) {
         Wall<Dim> w;
@@ -138,13 +98,161 @@ Solver<Dim>::Solver(const Scene& scene) {
         walls_.push_back(std::move(w));
     }
 
+    // Rods still to come count as present (twice: they will meet each other) while the time
+    // step and skin are chosen.
+    const int n_scene = bodies_.n_bodies();
+    for (int copy = 0; copy < 2; ++copy)
+        for (const auto& rod : scene.expected_rods) add_body(rod);
     double d_min = 1e300;
-    for (const auto& s : B.shape) d_min = std::min(d_min, s.d);
+    for (const auto& s : bodies_.shape) d_min = std::min(d_min, s.d);
     neighbors_.skin = sim.skin >= 0.0 ? sim.skin : 0.2 * d_min;
     choose_time_step(scene);
-    v_pred_.assign(B.n_bodies(), Vec::Zero());
-    w_pred_.assign(B.n_bodies(), S::zero_angvel());
+    std::vector<int> expected;
+    for (int b = n_scene; b < bodies_.n_bodies(); ++b) expected.push_back(b);
+    remove_bodies(expected);
+    next_id_ = n_scene;
     compute_forces();
+}
+
+template <int Dim>
+int Solver<Dim>::add_body(const RodSpec& rod) {
+    auto& B = bodies_;
+    const auto& mat = materials_[rod.material];
+    RodShape shape{rod.spheres, rod.diameter, rod.spheres > 1 ? rod.spacing : rod.diameter};
+    const double t = thickness_ > 0.0 ? thickness_ : rod.diameter;
+    const MassProperties mp = rod_mass_properties<Dim>(shape, mat.density, t, rod.mass_properties);
+    const int b = B.n_bodies();
+    B.id.push_back(next_id_++);
+    B.x.push_back(detail::to_vec<Dim>(rod.position));
+    B.v.push_back(rod.fixed ? Vec::Zero() : detail::to_vec<Dim>(rod.velocity));
+    B.q.push_back(S::orientation_from_axis(detail::to_vec<Dim>(rod.axis)));
+    if constexpr (Dim == 3)
+        B.inertia.emplace_back(mp.inertia_perp, mp.inertia_perp, mp.inertia_axial);
+    else
+        B.inertia.push_back(mp.inertia_perp);
+    B.mass.push_back(mp.mass);
+    B.inv_mass.push_back(rod.fixed ? 0.0 : 1.0 / mp.mass);
+    B.shape.push_back(shape);
+    B.material.push_back(rod.material);
+    B.fixed.push_back(rod.fixed);
+    B.force.push_back(rod.fixed ? Vec::Zero() : Vec(mp.mass * gravity_));
+    B.torque.push_back(S::zero_angvel());
+    B.inv_inertia_world.push_back(Bodies<Dim>::zero_inv_inertia());
+    B.update_inverse_inertia(b);
+    const AngVel w0 = rod.fixed ? S::zero_angvel() : detail::to_angvel<Dim>(rod.angular_velocity);
+    if constexpr (Dim == 3) {
+        const Eigen::Matrix3d r = B.q[b].toRotationMatrix();
+        B.l.push_back(r * B.inertia[b].asDiagonal() * r.transpose() * w0);
+    } else {
+        B.l.push_back(B.inertia[b] * w0);
+    }
+    B.w.push_back(w0);
+    for (int k = 0; k < shape.N; ++k) {
+        B.sphere_x.push_back(Vec::Zero());
+        B.sphere_r.push_back(shape.r());
+        B.sphere_offset.push_back(shape.offset(k));
+        B.sphere_body.push_back(b);
+    }
+    B.first_sphere.push_back(B.n_spheres());
+    B.update_spheres(b);
+    if (!rod.fixed) B.mobile.push_back(b);
+    v_pred_.push_back(B.v[b]);
+    w_pred_.push_back(w0);
+    ext_force_.push_back(Vec::Zero());
+    ext_torque_.push_back(S::zero_angvel());
+    neighbors_.invalidate();
+    return b;
+}
+
+template <int Dim>
+void Solver<Dim>::remove_bodies(const std::vector<int>& indices) {
+    if (indices.empty()) return;
+    auto& B = bodies_;
+    std::vector<char> gone(B.n_bodies(), 0);
+    for (int b : indices) gone[b] = 1;
+    std::vector<int> new_sphere(B.n_spheres(), -1);
+    Bodies<Dim> N;
+    N.first_sphere.push_back(0);
+    std::vector<Vec> vp, ef;
+    std::vector<AngVel> wp, et;
+    for (int b = 0; b < B.n_bodies(); ++b) {
+        if (gone[b]) continue;
+        const int nb = N.n_bodies();
+        N.id.push_back(B.id[b]);
+        N.x.push_back(B.x[b]);
+        N.v.push_back(B.v[b]);
+        N.q.push_back(B.q[b]);
+        N.l.push_back(B.l[b]);
+        N.w.push_back(B.w[b]);
+        N.force.push_back(B.force[b]);
+        N.torque.push_back(B.torque[b]);
+        N.mass.push_back(B.mass[b]);
+        N.inv_mass.push_back(B.inv_mass[b]);
+        N.inertia.push_back(B.inertia[b]);
+        N.inv_inertia_world.push_back(B.inv_inertia_world[b]);
+        N.shape.push_back(B.shape[b]);
+        N.material.push_back(B.material[b]);
+        N.fixed.push_back(B.fixed[b]);
+        for (int k = B.first_sphere[b]; k < B.first_sphere[b + 1]; ++k) {
+            new_sphere[k] = N.n_spheres();
+            N.sphere_x.push_back(B.sphere_x[k]);
+            N.sphere_r.push_back(B.sphere_r[k]);
+            N.sphere_offset.push_back(B.sphere_offset[k]);
+            N.sphere_body.push_back(nb);
+        }
+        N.first_sphere.push_back(N.n_spheres());
+        if (!B.fixed[b]) N.mobile.push_back(nb);
+        vp.push_back(v_pred_[b]);
+        wp.push_back(w_pred_[b]);
+        ef.push_back(ext_force_[b]);
+        et.push_back(ext_torque_[b]);
+    }
+    B = std::move(N);
+    v_pred_ = std::move(vp);
+    w_pred_ = std::move(wp);
+    ext_force_ = std::move(ef);
+    ext_torque_ = std::move(et);
+    neighbors_.remap(new_sphere);
+}
+
+template <int Dim>
+bool Solver<Dim>::overlaps_anything(const Vec& x, double r, double gap) const {
+    const auto& B = bodies_;
+    for (int k = 0; k < B.n_spheres(); ++k) {
+        const double reach = r + B.sphere_r[k] + gap;
+        if ((B.sphere_x[k] - x).squaredNorm() < reach * reach) return true;
+    }
+    for (const auto& w : walls_) {
+        if (!w.active(t_)) continue;
+        Vec n;
+        if (w.overlap(x, r, n) > -gap) return true;
+    }
+    return false;
+}
+
+template <int Dim>
+void Solver<Dim>::set_external_load(int b, const Vec& f, const AngVel& torque) {
+    ext_force_[b] = f;
+    ext_torque_[b] = torque;
+}
+
+template <int Dim>
+void Solver<Dim>::check_guards() {
+    const auto& B = bodies_;
+    for (int b : B.mobile) {
+        const double v2 = B.v[b].squaredNorm();
+        const bool finite = B.x[b].allFinite() && std::isfinite(v2) && std::isfinite(S::dot(B.l[b], B.l[b]));
+        if (!finite || v2 > speed_limit * speed_limit)
+            throw SimulationError(fmt::format(
+                "body {} at t = {:.9g} s (step {}): {}", B.id[b], t_, steps_,
+                finite ? fmt::format("speed {:.4g} m/s exceeds the bound {:.4g} m/s", std::sqrt(v2), speed_limit)
+                       : std::string("non-finite position, velocity or angular momentum")));
+    }
+    if (max_overlap_ratio_ > overlap_limit)
+        throw SimulationError(fmt::format("body {} at t = {:.9g} s (step {}): overlap {:.3g} of the diameter exceeds "
+                                          "the limit {:.3g} (time step too large or bodies inserted overlapping)",
+                                          max_overlap_body_ >= 0 ? B.id[max_overlap_body_] : -1, t_, steps_,
+                                          max_overlap_ratio_, overlap_limit));
 }
 
 template <int Dim>
@@ -266,6 +374,7 @@ void Solver<Dim>::step() {
         B.w[b] = S::apply(B.inv_inertia_world[b], B.l[b]);
     }
     ++steps_;
+    check_guards();
 }
 
 template <int Dim>
@@ -279,9 +388,11 @@ void Solver<Dim>::compute_forces() {
         w_pred_[b] = S::apply(B.inv_inertia_world[b], AngVel(B.l[b] + h * B.torque[b]));
         const double lever = 0.5 * B.shape[b].L();
         v_max = std::max(v_max, v_pred_[b].norm() + std::sqrt(S::dot(w_pred_[b], w_pred_[b])) * lever);
-        B.force[b] = B.mass[b] * gravity_;
-        B.torque[b] = S::zero_angvel();
+        B.force[b] = B.mass[b] * gravity_ + ext_force_[b];
+        B.torque[b] = ext_torque_[b];
     }
+    max_overlap_ratio_ = 0.0;
+    max_overlap_body_ = -1;
     // A pair further apart than this cannot touch within the step's window.
     reject_margin_ = 2.0 * v_max * dt_;
     n_active_ = 0;
@@ -309,8 +420,8 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
 
     // Shared by sphere-sphere and sphere-wall: law, damping mass, tangential spring, accumulation.
     // Body bj may be -1 (a wall). n points from the first to the second body.
-    auto resolve = [&](int bi, int bj, const Vec& c, const Vec& n, double delta, double r_star, int pair,
-                       Vec& xi) -> bool {
+    auto resolve = [&](int bi, int bj, const Vec& c, const Vec& n, double delta, double r_star, double r_guard,
+                       int pair, Vec& xi) -> bool {
         const Vec ra = c - B.x[bi];
         const Vec va = B.fixed[bi] ? Vec::Zero() : Vec(v_pred_[bi] + S::cross(w_pred_[bi], ra));
         Vec rb = Vec::Zero(), vb = Vec::Zero();
@@ -324,6 +435,10 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         if constexpr (DM == DampingMassKind::contact) {
             inv_m += S::rotational_compliance(B.inv_inertia_world[bi], ra, n);
             if (bj >= 0) inv_m += S::rotational_compliance(B.inv_inertia_world[bj], rb, n);
+        }
+        if (delta > max_overlap_ratio_ * 2.0 * r_guard) {
+            max_overlap_ratio_ = delta / (2.0 * r_guard);
+            max_overlap_body_ = bi;
         }
         const Normal& law = table[pair];
         const NormalResult nr = law.force(delta, delta_dot, dt, 1.0 / inv_m, r_star);
@@ -376,7 +491,8 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         const Vec c = B.sphere_x[p.i] + (B.sphere_r[p.i] - 0.5 * delta) * n;
         const int bi = B.sphere_body[p.i], bj = B.sphere_body[p.j];
         const double r_star = B.sphere_r[p.i] * B.sphere_r[p.j] / rs;
-        n_active_ += resolve(bi, bj, c, n, delta, r_star, B.material[bi] * nm + B.material[bj], p.xi);
+        n_active_ += resolve(bi, bj, c, n, delta, r_star, std::min(B.sphere_r[p.i], B.sphere_r[p.j]),
+                             B.material[bi] * nm + B.material[bj], p.xi);
     }
     for (auto& wc : neighbors_.wall_contacts) {
         const Wall<Dim>& w = walls_[wc.wall];
@@ -393,8 +509,44 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         const int b = B.sphere_body[wc.sphere];
         // The sphere's body is the first body and the wall (-1) the second, so the normal passed
         // points from the sphere into the wall.
-        n_active_ += resolve(b, -1, c, Vec(-n), delta, r, B.material[b] * nm + w.material, wc.xi);
+        n_active_ += resolve(b, -1, c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, wc.xi);
     }
+}
+
+template <int Dim>
+std::string Solver<Dim>::save_state() const {
+    ByteWriter w;
+    const auto& B = bodies_;
+    w.bytes = "RODEMST1";
+    w.put(Dim);
+    w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
+    w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
+    w.put(B.mass), w.put(B.inv_mass), w.put(B.inertia), w.put(B.inv_inertia_world), w.put(B.shape);
+    w.put(B.material), w.put(B.fixed), w.put(B.first_sphere), w.put(B.mobile);
+    w.put(B.sphere_x), w.put(B.sphere_r), w.put(B.sphere_offset), w.put(B.sphere_body);
+    w.put(v_pred_), w.put(w_pred_), w.put(ext_force_), w.put(ext_torque_);
+    neighbors_.save(w);
+    return w.bytes;
+}
+
+template <int Dim>
+void Solver<Dim>::load_state(std::string_view bytes) {
+    if (bytes.substr(0, 8) != "RODEMST1") throw std::runtime_error("not a rodem state (bad magic)");
+    ByteReader r{bytes, 8};
+    int dim = 0;
+    r.get(dim);
+    if (dim != Dim) throw std::runtime_error(fmt::format("state is {}D, scene is {}D", dim, Dim));
+    auto& B = bodies_;
+    r.get(t_), r.get(dt_), r.get(steps_), r.get(next_id_), r.get(gravity_);
+    r.get(B.id), r.get(B.x), r.get(B.v), r.get(B.q), r.get(B.l), r.get(B.w), r.get(B.force), r.get(B.torque);
+    r.get(B.mass), r.get(B.inv_mass), r.get(B.inertia), r.get(B.inv_inertia_world), r.get(B.shape);
+    r.get(B.material), r.get(B.fixed), r.get(B.first_sphere), r.get(B.mobile);
+    r.get(B.sphere_x), r.get(B.sphere_r), r.get(B.sphere_offset), r.get(B.sphere_body);
+    r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
+    neighbors_.load(r);
+    if (r.pos != bytes.size()) throw std::runtime_error("state has trailing bytes");
+    for (int m : B.material)
+        if (m < 0 || m >= n_materials_) throw std::runtime_error("state refers to a material the scene lacks");
 }
 
 template <int Dim>

@@ -35,6 +35,42 @@ class NeighborList {
     std::vector<WallContact<Dim>> wall_contacts;
     long n_builds = 0;
 
+    /// Forces a rebuild at the next force pass (bodies were added).
+    void invalidate() { built_x_.clear(); }
+
+    /// Spheres were renumbered (bodies removed): new_index[old] is the new index or -1. Listed
+    /// pairs keep their springs under the new numbering until the rebuild that follows.
+    void remap(const std::vector<int>& new_index) {
+        std::size_t o = 0;
+        for (const auto& p : pairs)
+            if (new_index[p.i] >= 0 && new_index[p.j] >= 0) pairs[o++] = {new_index[p.i], new_index[p.j], p.xi};
+        pairs.resize(o);
+        o = 0;
+        for (const auto& w : wall_contacts)
+            if (new_index[w.sphere] >= 0) wall_contacts[o++] = {new_index[w.sphere], w.wall, w.xi};
+        wall_contacts.resize(o);
+        built_x_.clear();
+    }
+
+    /// The lists and their reference positions, for checkpoints (restoring them makes the next
+    /// rebuilds happen at the same steps, so a restart is bit for bit).
+    template <class Out>
+    void save(Out& out) const {
+        out.put(pairs);
+        out.put(wall_contacts);
+        out.put(built_x_);
+        out.put(moving_spheres_);
+        out.put(n_builds);
+    }
+    template <class In>
+    void load(In& in) {
+        in.get(pairs);
+        in.get(wall_contacts);
+        in.get(built_x_);
+        in.get(moving_spheres_);
+        in.get(n_builds);
+    }
+
     bool needs_rebuild(const Bodies<Dim>& b) const {
         if (built_x_.size() != b.sphere_x.size()) return true;
         const double lim2 = 0.25 * skin * skin;
