@@ -36,11 +36,15 @@ struct Bodies {
     std::vector<char> fixed;
     std::vector<int> first_sphere;       ///< spheres of body b: [first_sphere[b], first_sphere[b+1])
     std::vector<int> mobile;             ///< indices of the bodies that move
+    std::vector<Vec> a;                  ///< unit axis, kept current with q
 
     // Per sphere.
     std::vector<Vec> sphere_x;           ///< centre [m]
     std::vector<double> sphere_r;        ///< radius [m]
     std::vector<double> sphere_offset;   ///< position along the body axis from the centre of mass [m]
+    /// Half the core length of a swept sphere along the body axis [m]: 0 for a sphere, L/2 for
+    /// the one primitive of a capsule.
+    std::vector<double> sphere_half_length;
     std::vector<int> sphere_body;
 
     int n_bodies() const { return static_cast<int>(x.size()); }
@@ -57,8 +61,8 @@ struct Bodies {
 
     /// Place the spheres of body b from its pose.
     void update_spheres(int b) {
-        const Vec a = axis(b);
-        for (int k = first_sphere[b]; k < first_sphere[b + 1]; ++k) sphere_x[k] = x[b] + sphere_offset[k] * a;
+        a[b] = axis(b);
+        for (int k = first_sphere[b]; k < first_sphere[b + 1]; ++k) sphere_x[k] = x[b] + sphere_offset[k] * a[b];
     }
     void update_inverse_inertia(int b) {
         if (fixed[b])

@@ -119,12 +119,13 @@ class Solver {
     int next_id_ = 0;
     std::vector<MaterialSpec> materials_;
     double thickness_ = 0.0;
+    bool has_capsules_ = false;  ///< some primitive is a swept sphere: segment geometry needed
     Vec lo_hint_, hi_hint_;
 
     void check_guards();
 
     void compute_forces();
-    template <class Normal, bool Frictional, DampingMassKind DM>
+    template <class Normal, bool Frictional, DampingMassKind DM, bool Capsules>
     void contact_pass(const std::vector<Normal>& table);
     void choose_time_step(const Scene& scene);
 };

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "rodem/geometry/segment.hpp"
 #include "rodem/io/state_bytes.hpp"
 #include "rodem/solver.hpp"
 
@@ -118,9 +119,20 @@ template <int Dim>
 int Solver<Dim>::add_body(const RodSpec& rod) {
     auto& B = bodies_;
     const auto& mat = materials_[rod.material];
-    RodShape shape{rod.spheres, rod.diameter, rod.spheres > 1 ? rod.spacing : rod.diameter};
+    const bool capsule = rod.model == RodModel::spherocylinder;
+    RodShape shape{capsule ? 1 : rod.spheres, rod.diameter, rod.spheres > 1 ? rod.spacing : rod.diameter,
+                   capsule ? rod.length : 0.0};
     const double t = thickness_ > 0.0 ? thickness_ : rod.diameter;
-    const MassProperties mp = rod_mass_properties<Dim>(shape, mat.density, t, rod.mass_properties);
+    MassProperties mp;
+    if (capsule) {
+        if constexpr (Dim == 3)
+            mp = capsule_mass_properties_3d(rod.diameter, rod.length, mat.density);
+        else
+            mp = capsule_mass_properties_2d(rod.diameter, rod.length, mat.density, t);
+    } else {
+        mp = rod_mass_properties<Dim>(shape, mat.density, t, rod.mass_properties);
+    }
+    has_capsules_ = has_capsules_ || shape.is_capsule();
     const int b = B.n_bodies();
     B.id.push_back(next_id_++);
     B.x.push_back(detail::to_vec<Dim>(rod.position));
@@ -150,9 +162,11 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     for (int k = 0; k < shape.N; ++k) {
         B.sphere_x.push_back(Vec::Zero());
         B.sphere_r.push_back(shape.r());
-        B.sphere_offset.push_back(shape.offset(k));
+        B.sphere_offset.push_back(capsule ? 0.0 : shape.offset(k));
+        B.sphere_half_length.push_back(0.5 * shape.L_core);
         B.sphere_body.push_back(b);
     }
+    B.a.push_back(Vec::Zero());
     B.first_sphere.push_back(B.n_spheres());
     B.update_spheres(b);
     if (!rod.fixed) B.mobile.push_back(b);
@@ -193,11 +207,13 @@ void Solver<Dim>::remove_bodies(const std::vector<int>& indices) {
         N.shape.push_back(B.shape[b]);
         N.material.push_back(B.material[b]);
         N.fixed.push_back(B.fixed[b]);
+        N.a.push_back(B.a[b]);
         for (int k = B.first_sphere[b]; k < B.first_sphere[b + 1]; ++k) {
             new_sphere[k] = N.n_spheres();
             N.sphere_x.push_back(B.sphere_x[k]);
             N.sphere_r.push_back(B.sphere_r[k]);
             N.sphere_offset.push_back(B.sphere_offset[k]);
+            N.sphere_half_length.push_back(B.sphere_half_length[k]);
             N.sphere_body.push_back(nb);
         }
         N.first_sphere.push_back(N.n_spheres());
@@ -400,19 +416,25 @@ void Solver<Dim>::compute_forces() {
         [&](const auto& table) {
             using Normal = typename std::decay_t<decltype(table)>::value_type;
             const bool contact = damping_mass_ == DampingMassKind::contact;
+            auto pass = [&]<bool F, DampingMassKind DM>() {
+                if (has_capsules_)
+                    contact_pass<Normal, F, DM, true>(table);
+                else
+                    contact_pass<Normal, F, DM, false>(table);
+            };
             if (frictional_) {
-                if (contact) contact_pass<Normal, true, DampingMassKind::contact>(table);
-                else contact_pass<Normal, true, DampingMassKind::body>(table);
+                if (contact) pass.template operator()<true, DampingMassKind::contact>();
+                else pass.template operator()<true, DampingMassKind::body>();
             } else {
-                if (contact) contact_pass<Normal, false, DampingMassKind::contact>(table);
-                else contact_pass<Normal, false, DampingMassKind::body>(table);
+                if (contact) pass.template operator()<false, DampingMassKind::contact>();
+                else pass.template operator()<false, DampingMassKind::body>();
             }
         },
         normal_);
 }
 
 template <int Dim>
-template <class Normal, bool Frictional, DampingMassKind DM>
+template <class Normal, bool Frictional, DampingMassKind DM, bool Capsules>
 void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
     auto& B = bodies_;
     const double dt = dt_;
@@ -477,7 +499,18 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
     };
 
     for (auto& p : neighbors_.pairs) {
-        const Vec d = B.sphere_x[p.j] - B.sphere_x[p.i];
+        const int bi = B.sphere_body[p.i], bj = B.sphere_body[p.j];
+        // Centres of the closest points: the sphere centres, or points on capsule cores.
+        Vec xa = B.sphere_x[p.i], xb = B.sphere_x[p.j];
+        if constexpr (Capsules) {
+            const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
+            if (ha > 0.0 || hb > 0.0) {
+                const Vec ua = (2.0 * ha) * B.a[bi], ub = (2.0 * hb) * B.a[bj];
+                const double tie = 0.02 * std::min(B.sphere_r[p.i], B.sphere_r[p.j]);
+                geometry::segment_contact(Vec(xa - 0.5 * ua), ua, Vec(xb - 0.5 * ub), ub, tie, xa, xb);
+            }
+        }
+        const Vec d = xb - xa;
         const double rs = B.sphere_r[p.i] + B.sphere_r[p.j];
         const double reach = rs + reject_margin_;
         const double dist2 = d.squaredNorm();
@@ -488,8 +521,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         const double dist = std::sqrt(dist2);
         const Vec n = d / dist;
         const double delta = rs - dist;
-        const Vec c = B.sphere_x[p.i] + (B.sphere_r[p.i] - 0.5 * delta) * n;
-        const int bi = B.sphere_body[p.i], bj = B.sphere_body[p.j];
+        const Vec c = xa + (B.sphere_r[p.i] - 0.5 * delta) * n;
         const double r_star = B.sphere_r[p.i] * B.sphere_r[p.j] / rs;
         n_active_ += resolve(bi, bj, c, n, delta, r_star, std::min(B.sphere_r[p.i], B.sphere_r[p.j]),
                              B.material[bi] * nm + B.material[bj], p.xi);
@@ -498,15 +530,19 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         const Wall<Dim>& w = walls_[wc.wall];
         if (!w.active(t_)) continue;
         Vec n;
-        const Vec& x = B.sphere_x[wc.sphere];
+        Vec x = B.sphere_x[wc.sphere];
+        const int b = B.sphere_body[wc.sphere];
         const double r = B.sphere_r[wc.sphere];
+        if constexpr (Capsules) {
+            const double h = B.sphere_half_length[wc.sphere];
+            if (h > 0.0) x = w.core_point(Vec(x - h * B.a[b]), Vec((2.0 * h) * B.a[b]), 0.02 * r);
+        }
         const double delta = w.overlap(x, r, n);
         if (delta <= -reject_margin_) {
             if constexpr (Frictional) wc.xi = Vec::Zero();
             continue;
         }
         const Vec c = x - (r - 0.5 * delta) * n;
-        const int b = B.sphere_body[wc.sphere];
         // The sphere's body is the first body and the wall (-1) the second, so the normal passed
         // points from the sphere into the wall.
         n_active_ += resolve(b, -1, c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, wc.xi);
@@ -522,8 +558,9 @@ std::string Solver<Dim>::save_state() const {
     w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
     w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
     w.put(B.mass), w.put(B.inv_mass), w.put(B.inertia), w.put(B.inv_inertia_world), w.put(B.shape);
-    w.put(B.material), w.put(B.fixed), w.put(B.first_sphere), w.put(B.mobile);
-    w.put(B.sphere_x), w.put(B.sphere_r), w.put(B.sphere_offset), w.put(B.sphere_body);
+    w.put(B.material), w.put(B.fixed), w.put(B.first_sphere), w.put(B.mobile), w.put(B.a);
+    w.put(B.sphere_x), w.put(B.sphere_r), w.put(B.sphere_offset), w.put(B.sphere_half_length), w.put(B.sphere_body);
+    w.put(has_capsules_);
     w.put(v_pred_), w.put(w_pred_), w.put(ext_force_), w.put(ext_torque_);
     neighbors_.save(w);
     return w.bytes;
@@ -540,8 +577,9 @@ void Solver<Dim>::load_state(std::string_view bytes) {
     r.get(t_), r.get(dt_), r.get(steps_), r.get(next_id_), r.get(gravity_);
     r.get(B.id), r.get(B.x), r.get(B.v), r.get(B.q), r.get(B.l), r.get(B.w), r.get(B.force), r.get(B.torque);
     r.get(B.mass), r.get(B.inv_mass), r.get(B.inertia), r.get(B.inv_inertia_world), r.get(B.shape);
-    r.get(B.material), r.get(B.fixed), r.get(B.first_sphere), r.get(B.mobile);
-    r.get(B.sphere_x), r.get(B.sphere_r), r.get(B.sphere_offset), r.get(B.sphere_body);
+    r.get(B.material), r.get(B.fixed), r.get(B.first_sphere), r.get(B.mobile), r.get(B.a);
+    r.get(B.sphere_x), r.get(B.sphere_r), r.get(B.sphere_offset), r.get(B.sphere_half_length), r.get(B.sphere_body);
+    r.get(has_capsules_);
     r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
     neighbors_.load(r);
     if (r.pos != bytes.size()) throw std::runtime_error("state has trailing bytes");

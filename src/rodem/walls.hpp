@@ -6,6 +6,7 @@
 #include <limits>
 #include <vector>
 
+#include "rodem/geometry/segment.hpp"
 #include "rodem/space.hpp"
 
 namespace rodem {
@@ -57,6 +58,31 @@ struct Wall {
                 if (d2 < best) best = d2, best_q = q;
             }
             return best_q;
+        }
+    }
+
+    /// The point of the core segment P0 + s u (a capsule's axis) closest to the wall; `tie` is
+    /// the distance variation under which a core lying flat touches at its middle.
+    Vec core_point(const Vec& p0, const Vec& u, double tie) const {
+        if (kind == plane) return geometry::segment_plane_point(p0, u, point, normal, tie);
+        if constexpr (Dim == 2) {
+            Vec c_core, c_wall;
+            geometry::segment_contact(p0, u, vertices[0], Vec(vertices[1] - vertices[0]), tie, c_core, c_wall);
+            return c_core;
+        } else {
+            // Candidates: the core's point nearest the polygon's plane, and its closest points to
+            // each edge; the nearest to the polygon wins.
+            Vec best = geometry::segment_plane_point(p0, u, point, normal, tie);
+            double best_d2 = (best - closest_point(best)).squaredNorm();
+            const std::size_t n = vertices.size();
+            for (std::size_t k = 0; k < n; ++k) {
+                Vec c_core, c_edge;
+                geometry::segment_contact(p0, u, vertices[k], Vec(vertices[(k + 1) % n] - vertices[k]), tie, c_core,
+                                          c_edge);
+                const double d2 = (c_core - closest_point(c_core)).squaredNorm();
+                if (d2 < best_d2) best_d2 = d2, best = c_core;
+            }
+            return best;
         }
     }
 

@@ -60,6 +60,8 @@ class NeighborList {
         out.put(wall_contacts);
         out.put(built_x_);
         out.put(moving_spheres_);
+        out.put(built_a_);
+        out.put(moving_capsules_);
         out.put(n_builds);
     }
     template <class In>
@@ -68,6 +70,8 @@ class NeighborList {
         in.get(wall_contacts);
         in.get(built_x_);
         in.get(moving_spheres_);
+        in.get(built_a_);
+        in.get(moving_capsules_);
         in.get(n_builds);
     }
 
@@ -76,6 +80,12 @@ class NeighborList {
         const double lim2 = 0.25 * skin * skin;
         for (int k : moving_spheres_)
             if ((b.sphere_x[k] - built_x_[k]).squaredNorm() > lim2) return true;
+        // A capsule's ends move further than its centre when it turns.
+        for (int k : moving_capsules_) {
+            const double h = b.sphere_half_length[k];
+            const double move = (b.sphere_x[k] - built_x_[k]).norm() + h * (b.a[b.sphere_body[k]] - built_a_[k]).norm();
+            if (move > 0.5 * skin) return true;
+        }
         return false;
     }
 
@@ -84,15 +94,21 @@ class NeighborList {
         const int n = b.n_spheres();
         built_x_ = b.sphere_x;
         moving_spheres_.clear();
-        for (int k = 0; k < n; ++k)
-            if (!b.fixed[b.sphere_body[k]]) moving_spheres_.push_back(k);
+        moving_capsules_.clear();
+        built_a_.resize(n);
+        for (int k = 0; k < n; ++k) {
+            built_a_[k] = b.a[b.sphere_body[k]];
+            if (b.fixed[b.sphere_body[k]]) continue;
+            moving_spheres_.push_back(k);
+            if (b.sphere_half_length[k] > 0.0) moving_capsules_.push_back(k);
+        }
         build_pairs(b);
         build_walls(b, walls, t);
     }
 
   private:
-    std::vector<Vec> built_x_;
-    std::vector<int> moving_spheres_;
+    std::vector<Vec> built_x_, built_a_;
+    std::vector<int> moving_spheres_, moving_capsules_;
     std::vector<int> cell_start_, cell_items_, sphere_cell_;
     std::vector<PairContact<Dim>> old_pairs_;
     std::vector<int> old_first_;  ///< CSR of old_pairs_ by i
@@ -113,7 +129,7 @@ class NeighborList {
         for (int k = 0; k < n; ++k) {
             lo = lo.cwiseMin(b.sphere_x[k]);
             hi = hi.cwiseMax(b.sphere_x[k]);
-            r_max = std::max(r_max, b.sphere_r[k]);
+            r_max = std::max(r_max, b.sphere_r[k] + b.sphere_half_length[k]);
         }
         double h = 2.0 * r_max + skin;
         std::array<long, Dim> dims{};
@@ -168,7 +184,8 @@ class NeighborList {
                         if (j <= i) continue;
                         const int bj = b.sphere_body[j];
                         if (bj == bi || (b.fixed[bi] && b.fixed[bj])) continue;
-                        const double cut = b.sphere_r[i] + b.sphere_r[j] + skin;
+                        const double cut = b.sphere_r[i] + b.sphere_half_length[i] + b.sphere_r[j] +
+                                           b.sphere_half_length[j] + skin;
                         if ((b.sphere_x[j] - b.sphere_x[i]).squaredNorm() < cut * cut)
                             pairs.push_back({i, j, carried_history(i, j)});
                     }
@@ -195,7 +212,7 @@ class NeighborList {
             if (!w.active(t)) continue;
             for (int k : moving_spheres_) {
                 Vec nrm;
-                if (w.overlap(b.sphere_x[k], b.sphere_r[k], nrm) <= -skin) continue;
+                if (w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) <= -skin) continue;
                 while (o < old_walls_.size() &&
                        (old_walls_[o].wall < w.id || (old_walls_[o].wall == w.id && old_walls_[o].sphere < k)))
                     ++o;
