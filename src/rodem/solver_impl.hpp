@@ -498,54 +498,75 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         return true;
     };
 
-    for (auto& p : neighbors_.pairs) {
-        const int bi = B.sphere_body[p.i], bj = B.sphere_body[p.j];
-        // Centres of the closest points: the sphere centres, or points on capsule cores.
-        Vec xa = B.sphere_x[p.i], xb = B.sphere_x[p.j];
-        if constexpr (Capsules) {
-            const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
-            if (ha > 0.0 || hb > 0.0) {
-                const Vec ua = (2.0 * ha) * B.a[bi], ub = (2.0 * hb) * B.a[bj];
-                const double tie = 0.02 * std::min(B.sphere_r[p.i], B.sphere_r[p.j]);
-                geometry::segment_contact(Vec(xa - 0.5 * ua), ua, Vec(xb - 0.5 * ub), ub, tie, xa, xb);
-            }
-        }
+    // One sphere-sphere (or capsule) contact between points xa (on sphere i) and xb (on j).
+    auto pair_contact = [&](int i, int j, int bi, int bj, const Vec& xa, const Vec& xb, Vec& xi) -> int {
         const Vec d = xb - xa;
-        const double rs = B.sphere_r[p.i] + B.sphere_r[p.j];
+        const double rs = B.sphere_r[i] + B.sphere_r[j];
         const double reach = rs + reject_margin_;
         const double dist2 = d.squaredNorm();
         if (dist2 >= reach * reach) {
-            if constexpr (Frictional) p.xi = Vec::Zero();
-            continue;
+            if constexpr (Frictional) xi = Vec::Zero();
+            return 0;
         }
         const double dist = std::sqrt(dist2);
         const Vec n = d / dist;
         const double delta = rs - dist;
-        const Vec c = xa + (B.sphere_r[p.i] - 0.5 * delta) * n;
-        const double r_star = B.sphere_r[p.i] * B.sphere_r[p.j] / rs;
-        n_active_ += resolve(bi, bj, c, n, delta, r_star, std::min(B.sphere_r[p.i], B.sphere_r[p.j]),
-                             B.material[bi] * nm + B.material[bj], p.xi);
+        const Vec c = xa + (B.sphere_r[i] - 0.5 * delta) * n;
+        const double r_star = B.sphere_r[i] * B.sphere_r[j] / rs;
+        return resolve(bi, bj, c, n, delta, r_star, std::min(B.sphere_r[i], B.sphere_r[j]),
+                       B.material[bi] * nm + B.material[bj], xi);
+    };
+    for (auto& p : neighbors_.pairs) {
+        const int bi = B.sphere_body[p.i], bj = B.sphere_body[p.j];
+        if constexpr (Capsules) {
+            const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
+            if (ha > 0.0 || hb > 0.0) {
+                const Vec ua = (2.0 * ha) * B.a[bi], ub = (2.0 * hb) * B.a[bj];
+                Vec ca[2], cb[2];
+                const int m = geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua,
+                                                         Vec(B.sphere_x[p.j] - 0.5 * ub), ub, ca, cb);
+                n_active_ += pair_contact(p.i, p.j, bi, bj, ca[0], cb[0], p.xi);
+                if (m == 2)
+                    n_active_ += pair_contact(p.i, p.j, bi, bj, ca[1], cb[1], p.xi2);
+                else if constexpr (Frictional)
+                    p.xi2 = Vec::Zero();
+                continue;
+            }
+        }
+        n_active_ += pair_contact(p.i, p.j, bi, bj, B.sphere_x[p.i], B.sphere_x[p.j], p.xi);
     }
+    auto wall_contact = [&](const Wall<Dim>& w, int sphere, const Vec& x, Vec& xi) -> int {
+        Vec n;
+        const double r = B.sphere_r[sphere];
+        const double delta = w.overlap(x, r, n);
+        if (delta <= -reject_margin_) {
+            if constexpr (Frictional) xi = Vec::Zero();
+            return 0;
+        }
+        const Vec c = x - (r - 0.5 * delta) * n;
+        const int b = B.sphere_body[sphere];
+        // The sphere's body is the first body and the wall (-1) the second, so the normal passed
+        // points from the sphere into the wall.
+        return resolve(b, -1, c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, xi);
+    };
     for (auto& wc : neighbors_.wall_contacts) {
         const Wall<Dim>& w = walls_[wc.wall];
         if (!w.active(t_)) continue;
-        Vec n;
-        Vec x = B.sphere_x[wc.sphere];
-        const int b = B.sphere_body[wc.sphere];
-        const double r = B.sphere_r[wc.sphere];
         if constexpr (Capsules) {
             const double h = B.sphere_half_length[wc.sphere];
-            if (h > 0.0) x = w.core_point(Vec(x - h * B.a[b]), Vec((2.0 * h) * B.a[b]), 0.02 * r);
+            if (h > 0.0) {
+                const int b = B.sphere_body[wc.sphere];
+                Vec c[2];
+                const int m = w.core_points(Vec(B.sphere_x[wc.sphere] - h * B.a[b]), Vec((2.0 * h) * B.a[b]), c);
+                n_active_ += wall_contact(w, wc.sphere, c[0], wc.xi);
+                if (m == 2)
+                    n_active_ += wall_contact(w, wc.sphere, c[1], wc.xi2);
+                else if constexpr (Frictional)
+                    wc.xi2 = Vec::Zero();
+                continue;
+            }
         }
-        const double delta = w.overlap(x, r, n);
-        if (delta <= -reject_margin_) {
-            if constexpr (Frictional) wc.xi = Vec::Zero();
-            continue;
-        }
-        const Vec c = x - (r - 0.5 * delta) * n;
-        // The sphere's body is the first body and the wall (-1) the second, so the normal passed
-        // points from the sphere into the wall.
-        n_active_ += resolve(b, -1, c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, wc.xi);
+        n_active_ += wall_contact(w, wc.sphere, B.sphere_x[wc.sphere], wc.xi);
     }
 }
 

@@ -61,28 +61,41 @@ struct Wall {
         }
     }
 
-    /// The point of the core segment P0 + s u (a capsule's axis) closest to the wall; `tie` is
-    /// the distance variation under which a core lying flat touches at its middle.
-    Vec core_point(const Vec& p0, const Vec& u, double tie) const {
-        if (kind == plane) return geometry::segment_plane_point(p0, u, point, normal, tie);
+    /// Points of the core segment P0 + s u (a capsule's axis) where the capsule touches the
+    /// wall: both ends for a plane (its lowest point is always at an end cap, or all along it),
+    /// the segment rule for 2D segments, and for polygons both ends when they lie over the face,
+    /// else the core's closest point to an edge. Returns how many (1 or 2).
+    int core_points(const Vec& p0, const Vec& u, Vec c[2]) const {
+        if (kind == plane) {
+            c[0] = p0, c[1] = p0 + u;
+            return 2;
+        }
         if constexpr (Dim == 2) {
-            Vec c_core, c_wall;
-            geometry::segment_contact(p0, u, vertices[0], Vec(vertices[1] - vertices[0]), tie, c_core, c_wall);
-            return c_core;
+            Vec c_wall[2];
+            return geometry::segment_contacts(p0, u, vertices[0], Vec(vertices[1] - vertices[0]), c, c_wall);
         } else {
-            // Candidates: the core's point nearest the polygon's plane, and its closest points to
-            // each edge; the nearest to the polygon wins.
-            Vec best = geometry::segment_plane_point(p0, u, point, normal, tie);
+            auto over_face = [&](const Vec& x) {
+                const Vec q = closest_point(x);
+                return ((x - q) - (x - q).dot(normal) * normal).squaredNorm() < 1e-24;
+            };
+            if (over_face(p0) && over_face(Vec(p0 + u))) {
+                c[0] = p0, c[1] = p0 + u;
+                return 2;
+            }
+            Vec best = over_face(p0) ? p0 : Vec(p0 + u);
             double best_d2 = (best - closest_point(best)).squaredNorm();
             const std::size_t n = vertices.size();
             for (std::size_t k = 0; k < n; ++k) {
-                Vec c_core, c_edge;
-                geometry::segment_contact(p0, u, vertices[k], Vec(vertices[(k + 1) % n] - vertices[k]), tie, c_core,
-                                          c_edge);
-                const double d2 = (c_core - closest_point(c_core)).squaredNorm();
-                if (d2 < best_d2) best_d2 = d2, best = c_core;
+                Vec c_core[2], c_edge[2];
+                const int m = geometry::segment_contacts(p0, u, vertices[k], Vec(vertices[(k + 1) % n] - vertices[k]),
+                                                         c_core, c_edge);
+                for (int j = 0; j < m; ++j) {
+                    const double d2 = (c_core[j] - closest_point(c_core[j])).squaredNorm();
+                    if (d2 < best_d2) best_d2 = d2, best = c_core[j];
+                }
             }
-            return best;
+            c[0] = best;
+            return 1;
         }
     }
 

@@ -17,12 +17,13 @@ template <int Dim>
 struct PairContact {
     int i, j;                       ///< sphere indices, i < j
     typename Space<Dim>::Vec xi;    ///< tangential spring [m]
+    typename Space<Dim>::Vec xi2;   ///< second spring: parallel capsules touch at two points
 };
 
 template <int Dim>
 struct WallContact {
     int sphere, wall;
-    typename Space<Dim>::Vec xi;
+    typename Space<Dim>::Vec xi, xi2;
 };
 
 template <int Dim>
@@ -43,11 +44,11 @@ class NeighborList {
     void remap(const std::vector<int>& new_index) {
         std::size_t o = 0;
         for (const auto& p : pairs)
-            if (new_index[p.i] >= 0 && new_index[p.j] >= 0) pairs[o++] = {new_index[p.i], new_index[p.j], p.xi};
+            if (new_index[p.i] >= 0 && new_index[p.j] >= 0) pairs[o++] = {new_index[p.i], new_index[p.j], p.xi, p.xi2};
         pairs.resize(o);
         o = 0;
         for (const auto& w : wall_contacts)
-            if (new_index[w.sphere] >= 0) wall_contacts[o++] = {new_index[w.sphere], w.wall, w.xi};
+            if (new_index[w.sphere] >= 0) wall_contacts[o++] = {new_index[w.sphere], w.wall, w.xi, w.xi2};
         wall_contacts.resize(o);
         built_x_.clear();
     }
@@ -186,8 +187,10 @@ class NeighborList {
                         if (bj == bi || (b.fixed[bi] && b.fixed[bj])) continue;
                         const double cut = b.sphere_r[i] + b.sphere_half_length[i] + b.sphere_r[j] +
                                            b.sphere_half_length[j] + skin;
-                        if ((b.sphere_x[j] - b.sphere_x[i]).squaredNorm() < cut * cut)
-                            pairs.push_back({i, j, carried_history(i, j)});
+                        if ((b.sphere_x[j] - b.sphere_x[i]).squaredNorm() < cut * cut) {
+                            const PairContact<Dim>* old = carried(i, j);
+                            pairs.push_back({i, j, old ? old->xi : Vec::Zero(), old ? old->xi2 : Vec::Zero()});
+                        }
                     }
                 }
                 int a = 0;
@@ -198,10 +201,10 @@ class NeighborList {
         }
     }
 
-    Vec carried_history(int i, int j) const {
+    const PairContact<Dim>* carried(int i, int j) const {
         for (int m = old_first_[i]; m < old_first_[i + 1]; ++m)
-            if (old_pairs_[m].j == j) return old_pairs_[m].xi;
-        return Vec::Zero();
+            if (old_pairs_[m].j == j) return &old_pairs_[m];
+        return nullptr;
     }
 
     void build_walls(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
@@ -216,10 +219,10 @@ class NeighborList {
                 while (o < old_walls_.size() &&
                        (old_walls_[o].wall < w.id || (old_walls_[o].wall == w.id && old_walls_[o].sphere < k)))
                     ++o;
-                Vec xi = Vec::Zero();
+                Vec xi = Vec::Zero(), xi2 = Vec::Zero();
                 if (o < old_walls_.size() && old_walls_[o].wall == w.id && old_walls_[o].sphere == k)
-                    xi = old_walls_[o].xi;
-                wall_contacts.push_back({k, w.id, xi});
+                    xi = old_walls_[o].xi, xi2 = old_walls_[o].xi2;
+                wall_contacts.push_back({k, w.id, xi, xi2});
             }
         }
     }
