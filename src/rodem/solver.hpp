@@ -14,6 +14,7 @@
 #include "rodem/contact/tangential.hpp"
 #include "rodem/mass_properties.hpp"
 #include "rodem/neighbor/neighbor_list.hpp"
+#include "rodem/periodic.hpp"
 #include "rodem/scene.hpp"
 #include "rodem/walls.hpp"
 
@@ -77,6 +78,11 @@ class Solver {
     /// of radius r at x (3D/2D) would overlap anything (bodies or active walls) by more than -gap.
     bool overlaps_anything(const Vec& x, double r, double gap) const;
 
+    /// Makes the axes with periodic[a] = true periodic with the box [lo, hi]; bodies are wrapped
+    /// into it and contacts use the minimum image.
+    void set_periodic(const std::array<bool, Dim>& periodic, const Vec& lo, const Vec& hi);
+    const Periodic<Dim>& periodic() const { return periodic_; }
+
     void set_gravity(const Vec& g) { gravity_ = g; }
     const Vec& gravity() const { return gravity_; }
     /// A constant extra force [N] and torque on body b, added in every force pass until changed.
@@ -119,6 +125,7 @@ class Solver {
     int next_id_ = 0;
     std::vector<MaterialSpec> materials_;
     double thickness_ = 0.0;
+    Periodic<Dim> periodic_;
     bool has_capsules_ = false;  ///< some primitive is a swept sphere: segment geometry needed
     Vec lo_hint_, hi_hint_;
 

@@ -247,6 +247,21 @@ bool Solver<Dim>::overlaps_anything(const Vec& x, double r, double gap) const {
 }
 
 template <int Dim>
+void Solver<Dim>::set_periodic(const std::array<bool, Dim>& periodic, const Vec& lo, const Vec& hi) {
+    periodic_.axis = periodic;
+    periodic_.lo = lo;
+    periodic_.hi = hi;
+    periodic_.any = false;
+    for (bool p : periodic) periodic_.any = periodic_.any || p;
+    for (int b = 0; b < bodies_.n_bodies(); ++b) {
+        periodic_.wrap(bodies_.x[b]);
+        bodies_.update_spheres(b);
+    }
+    neighbors_.set_periodic(periodic_);
+    compute_forces();
+}
+
+template <int Dim>
 void Solver<Dim>::set_external_load(int b, const Vec& f, const AngVel& torque) {
     ext_force_[b] = f;
     ext_torque_[b] = torque;
@@ -378,6 +393,7 @@ void Solver<Dim>::step() {
         B.v[b] += (h * B.inv_mass[b]) * B.force[b];
         B.l[b] += h * B.torque[b];
         B.x[b] += dt_ * B.v[b];
+        if (periodic_.any) periodic_.wrap(B.x[b]);
         S::free_rotate(B.q[b], B.l[b], B.inertia[b], dt_);
         B.update_inverse_inertia(b);
         B.update_spheres(b);
@@ -449,6 +465,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         Vec rb = Vec::Zero(), vb = Vec::Zero();
         if (bj >= 0) {
             rb = c - B.x[bj];
+            if (periodic_.any) periodic_.min_image(rb);
             if (!B.fixed[bj]) vb = v_pred_[bj] + S::cross(w_pred_[bj], rb);
         }
         const Vec v_rel = vb - va;
@@ -500,7 +517,8 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
 
     // One sphere-sphere (or capsule) contact between points xa (on sphere i) and xb (on j).
     auto pair_contact = [&](int i, int j, int bi, int bj, const Vec& xa, const Vec& xb, Vec& xi) -> int {
-        const Vec d = xb - xa;
+        Vec d = xb - xa;
+        if (periodic_.any) periodic_.min_image(d);
         const double rs = B.sphere_r[i] + B.sphere_r[j];
         const double reach = rs + reject_margin_;
         const double dist2 = d.squaredNorm();
@@ -522,9 +540,11 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
             const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
             if (ha > 0.0 || hb > 0.0) {
                 const Vec ua = (2.0 * ha) * B.a[bi], ub = (2.0 * hb) * B.a[bj];
+                Vec xj = B.sphere_x[p.j];  // the image of j nearest i
+                if (periodic_.any) xj = B.sphere_x[p.i] + periodic_.min_image_of(xj - B.sphere_x[p.i]);
                 Vec ca[2], cb[2];
-                const int m = geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua,
-                                                         Vec(B.sphere_x[p.j] - 0.5 * ub), ub, ca, cb);
+                const int m = geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua, Vec(xj - 0.5 * ub), ub,
+                                                         ca, cb);
                 n_active_ += pair_contact(p.i, p.j, bi, bj, ca[0], cb[0], p.xi);
                 if (m == 2)
                     n_active_ += pair_contact(p.i, p.j, bi, bj, ca[1], cb[1], p.xi2);

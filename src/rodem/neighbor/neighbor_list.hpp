@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "rodem/bodies.hpp"
+#include "rodem/periodic.hpp"
 #include "rodem/walls.hpp"
 
 namespace rodem {
@@ -35,6 +36,12 @@ class NeighborList {
     std::vector<PairContact<Dim>> pairs;
     std::vector<WallContact<Dim>> wall_contacts;
     long n_builds = 0;
+
+    /// Periodic axes: the grid spans the box there and wraps; pair tests use the minimum image.
+    void set_periodic(const Periodic<Dim>& p) {
+        periodic_ = p;
+        invalidate();
+    }
 
     /// Forces a rebuild at the next force pass (bodies were added).
     void invalidate() { built_x_.clear(); }
@@ -80,11 +87,12 @@ class NeighborList {
         if (built_x_.size() != b.sphere_x.size()) return true;
         const double lim2 = 0.25 * skin * skin;
         for (int k : moving_spheres_)
-            if ((b.sphere_x[k] - built_x_[k]).squaredNorm() > lim2) return true;
+            if (periodic_.min_image_of(b.sphere_x[k] - built_x_[k]).squaredNorm() > lim2) return true;
         // A capsule's ends move further than its centre when it turns.
         for (int k : moving_capsules_) {
             const double h = b.sphere_half_length[k];
-            const double move = (b.sphere_x[k] - built_x_[k]).norm() + h * (b.a[b.sphere_body[k]] - built_a_[k]).norm();
+            const double move = periodic_.min_image_of(b.sphere_x[k] - built_x_[k]).norm() +
+                                h * (b.a[b.sphere_body[k]] - built_a_[k]).norm();
             if (move > 0.5 * skin) return true;
         }
         return false;
@@ -108,9 +116,11 @@ class NeighborList {
     }
 
   private:
+    Periodic<Dim> periodic_;
     std::vector<Vec> built_x_, built_a_;
     std::vector<int> moving_spheres_, moving_capsules_;
     std::vector<int> cell_start_, cell_items_, sphere_cell_;
+    std::vector<Vec> wrapped_;
     std::vector<PairContact<Dim>> old_pairs_;
     std::vector<int> old_first_;  ///< CSR of old_pairs_ by i
     std::vector<WallContact<Dim>> old_walls_;
@@ -125,19 +135,36 @@ class NeighborList {
         for (int k = 0; k < n; ++k) old_first_[k + 1] += old_first_[k];
         if (b.n_bodies() < 2 || b.mobile.empty()) return;  // nothing can pair: no grid at all
 
-        Vec lo = b.sphere_x[0], hi = b.sphere_x[0];
+        // Positions binned: wrapped into the box along periodic axes.
+        wrapped_.resize(n);
+        for (int k = 0; k < n; ++k) {
+            wrapped_[k] = b.sphere_x[k];
+            periodic_.wrap(wrapped_[k]);
+        }
+        Vec lo = wrapped_[0], hi = wrapped_[0];
         double r_max = 0.0;
         for (int k = 0; k < n; ++k) {
-            lo = lo.cwiseMin(b.sphere_x[k]);
-            hi = hi.cwiseMax(b.sphere_x[k]);
+            lo = lo.cwiseMin(wrapped_[k]);
+            hi = hi.cwiseMax(wrapped_[k]);
             r_max = std::max(r_max, b.sphere_r[k] + b.sphere_half_length[k]);
         }
+        for (int a = 0; a < Dim; ++a)
+            if (periodic_.axis[a]) lo[a] = periodic_.lo[a], hi[a] = periodic_.hi[a];
         double h = 2.0 * r_max + skin;
         std::array<long, Dim> dims{};
+        std::array<double, Dim> size{};  // cell size per axis (periodic axes: the box divided evenly)
         for (;;) {
             long total = 1;
             for (int a = 0; a < Dim; ++a) {
-                dims[a] = static_cast<long>((hi[a] - lo[a]) / h) + 1;
+                if (periodic_.axis[a]) {
+                    dims[a] = static_cast<long>(periodic_.length(a) / h);
+                    if (dims[a] < 3)
+                        throw std::runtime_error("periodic box shorter than 3 neighbour cells along an axis");
+                    size[a] = periodic_.length(a) / dims[a];
+                } else {
+                    dims[a] = static_cast<long>((hi[a] - lo[a]) / h) + 1;
+                    size[a] = h;
+                }
                 total *= dims[a];
             }
             if (total <= 4L * n + 64) break;
@@ -146,7 +173,7 @@ class NeighborList {
         auto cell_of = [&](const Vec& x, std::array<long, Dim>& c) {
             long idx = 0;
             for (int a = Dim - 1; a >= 0; --a) {
-                c[a] = std::min(dims[a] - 1, static_cast<long>((x[a] - lo[a]) / h));
+                c[a] = std::clamp(static_cast<long>((x[a] - lo[a]) / size[a]), 0L, dims[a] - 1);
                 idx = idx * dims[a] + c[a];
             }
             return idx;
@@ -157,7 +184,7 @@ class NeighborList {
         sphere_cell_.resize(n);
         std::array<long, Dim> c{};
         for (int k = 0; k < n; ++k) {
-            sphere_cell_[k] = static_cast<int>(cell_of(b.sphere_x[k], c));
+            sphere_cell_[k] = static_cast<int>(cell_of(wrapped_[k], c));
             ++cell_start_[sphere_cell_[k] + 1];
         }
         for (long k = 0; k < n_cells; ++k) cell_start_[k + 1] += cell_start_[k];
@@ -168,15 +195,16 @@ class NeighborList {
         }
         for (int i = 0; i < n; ++i) {
             const int bi = b.sphere_body[i];
-            cell_of(b.sphere_x[i], c);
+            cell_of(wrapped_[i], c);
             std::array<long, Dim> o{};
             for (int a = 0; a < Dim; ++a) o[a] = -1;
             for (;;) {
                 long idx = 0;
                 bool ok = true;
                 for (int a = Dim - 1; a >= 0; --a) {
-                    const long ca = c[a] + o[a];
-                    if (ca < 0 || ca >= dims[a]) ok = false;
+                    long ca = c[a] + o[a];
+                    if (periodic_.axis[a]) ca = (ca + dims[a]) % dims[a];
+                    else if (ca < 0 || ca >= dims[a]) ok = false;
                     idx = idx * dims[a] + ca;
                 }
                 if (ok) {
@@ -187,7 +215,7 @@ class NeighborList {
                         if (bj == bi || (b.fixed[bi] && b.fixed[bj])) continue;
                         const double cut = b.sphere_r[i] + b.sphere_half_length[i] + b.sphere_r[j] +
                                            b.sphere_half_length[j] + skin;
-                        if ((b.sphere_x[j] - b.sphere_x[i]).squaredNorm() < cut * cut) {
+                        if (periodic_.min_image_of(b.sphere_x[j] - b.sphere_x[i]).squaredNorm() < cut * cut) {
                             const PairContact<Dim>* old = carried(i, j);
                             pairs.push_back({i, j, old ? old->xi : Vec::Zero(), old ? old->xi2 : Vec::Zero()});
                         }
