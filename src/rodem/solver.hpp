@@ -91,6 +91,8 @@ class Solver {
     /// Guards: abort with SimulationError when an overlap exceeds this fraction of the smaller
     /// diameter, or a speed exceeds speed_limit [m/s].
     double overlap_limit = 0.1;
+    /// Loops shorter than this run on one thread (thread start-up costs more than they save).
+    long parallel_threshold = 2000;
     double speed_limit = 1e300;
 
     /// The complete dynamic state (bodies, spheres, contact histories, time) as bytes; restoring
@@ -117,6 +119,13 @@ class Solver {
     // second-order velocity instead of the half-step one.
     std::vector<Vec> v_pred_;
     std::vector<AngVel> w_pred_;
+    /// Per contact (two per pair when capsules may touch at two points): force on the second body
+    /// [N] and contact point [m], written in parallel, summed per body in a fixed order.
+    struct Slot {
+        Vec f, c;
+    };
+    std::vector<Slot> pair_slots_, wall_slots_;
+    std::vector<double> speed_;  ///< per mobile body, for the reject margin
     std::vector<Vec> ext_force_;
     std::vector<AngVel> ext_torque_;
     double reject_margin_ = 0.0;

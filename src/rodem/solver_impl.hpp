@@ -14,6 +14,18 @@
 namespace rodem {
 
 namespace detail {
+/// f(i) for i in [0, n): on the thread team when `parallel`, else plainly (an OpenMP `if` clause
+/// still pays for a team on every call, which dominates small scenes).
+template <class F>
+void for_each(long n, bool parallel, F&& f) {
+    if (parallel) {
+#pragma omp parallel for schedule(static)
+        for (long i = 0; i < n; ++i) f(i);
+    } else {
+        for (long i = 0; i < n; ++i) f(i);
+    }
+}
+
 template <int Dim>
 typename Space<Dim>::Vec to_vec(const Vec3& a) {
     return Space<Dim>::from_array(a.data());
@@ -389,7 +401,10 @@ template <int Dim>
 void Solver<Dim>::step() {
     auto& B = bodies_;
     const double h = 0.5 * dt_;
-    for (int b : B.mobile) {
+    const long n_mobile = static_cast<long>(B.mobile.size());
+    const bool parallel = n_mobile > parallel_threshold;
+    detail::for_each(n_mobile, parallel, [&](long m) {
+        const int b = B.mobile[m];
         B.v[b] += (h * B.inv_mass[b]) * B.force[b];
         B.l[b] += h * B.torque[b];
         B.x[b] += dt_ * B.v[b];
@@ -397,14 +412,15 @@ void Solver<Dim>::step() {
         S::free_rotate(B.q[b], B.l[b], B.inertia[b], dt_);
         B.update_inverse_inertia(b);
         B.update_spheres(b);
-    }
+    });
     t_ += dt_;
     compute_forces();
-    for (int b : B.mobile) {
+    detail::for_each(n_mobile, parallel, [&](long m) {
+        const int b = B.mobile[m];
         B.v[b] += (h * B.inv_mass[b]) * B.force[b];
         B.l[b] += h * B.torque[b];
         B.w[b] = S::apply(B.inv_inertia_world[b], B.l[b]);
-    }
+    });
     ++steps_;
     check_guards();
 }
@@ -415,16 +431,19 @@ void Solver<Dim>::compute_forces() {
     if (neighbors_.needs_rebuild(B)) neighbors_.build(B, walls_, t_);
     const double h = 0.5 * dt_;
     double v_max = 0.0;
-    for (int b : B.mobile) {
+    const long n_mobile = static_cast<long>(B.mobile.size());
+    speed_.resize(n_mobile);
+    auto& speed = speed_;
+    detail::for_each(n_mobile, n_mobile > parallel_threshold, [&](long m) {
+        const int b = B.mobile[m];
         v_pred_[b] = B.v[b] + (h * B.inv_mass[b]) * B.force[b];
         w_pred_[b] = S::apply(B.inv_inertia_world[b], AngVel(B.l[b] + h * B.torque[b]));
         const double lever = 0.5 * B.shape[b].L();
-        v_max = std::max(v_max, v_pred_[b].norm() + std::sqrt(S::dot(w_pred_[b], w_pred_[b])) * lever);
+        speed[m] = v_pred_[b].norm() + std::sqrt(S::dot(w_pred_[b], w_pred_[b])) * lever;
         B.force[b] = B.mass[b] * gravity_ + ext_force_[b];
         B.torque[b] = ext_torque_[b];
-    }
-    max_overlap_ratio_ = 0.0;
-    max_overlap_body_ = -1;
+    });
+    for (long m = 0; m < n_mobile; ++m) v_max = std::max(v_max, speed[m]);
     // A pair further apart than this cannot touch within the step's window.
     reject_margin_ = 2.0 * v_max * dt_;
     n_active_ = 0;
@@ -455,11 +474,24 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
     auto& B = bodies_;
     const double dt = dt_;
     const int nm = n_materials_;
+    constexpr int K = Capsules ? 2 : 1;  // contact slots per listed pair
+    auto& pairs = neighbors_.pairs;
+    auto& walls = neighbors_.wall_contacts;
+    pair_slots_.resize(K * pairs.size());
+    wall_slots_.resize(K * walls.size());
 
-    // Shared by sphere-sphere and sphere-wall: law, damping mass, tangential spring, accumulation.
-    // Body bj may be -1 (a wall). n points from the first to the second body.
+    // The largest overlap seen (guard): per thread, merged by (ratio, then lower body index).
+    struct Guard {
+        double ratio = 0.0;
+        int body = -1;
+        int active = 0;
+    };
+
+    // Shared by sphere-sphere and sphere-wall: law, damping mass, tangential spring. Body bj may
+    // be -1 (a wall). n points from the first to the second body; out.f is the force on the
+    // second body.
     auto resolve = [&](int bi, int bj, const Vec& c, const Vec& n, double delta, double r_star, double r_guard,
-                       int pair, Vec& xi) -> bool {
+                       int pair, Vec& xi, Slot& out, Guard& g) {
         const Vec ra = c - B.x[bi];
         const Vec va = B.fixed[bi] ? Vec::Zero() : Vec(v_pred_[bi] + S::cross(w_pred_[bi], ra));
         Vec rb = Vec::Zero(), vb = Vec::Zero();
@@ -475,16 +507,15 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
             inv_m += S::rotational_compliance(B.inv_inertia_world[bi], ra, n);
             if (bj >= 0) inv_m += S::rotational_compliance(B.inv_inertia_world[bj], rb, n);
         }
-        if (delta > max_overlap_ratio_ * 2.0 * r_guard) {
-            max_overlap_ratio_ = delta / (2.0 * r_guard);
-            max_overlap_body_ = bi;
-        }
+        if (delta > g.ratio * 2.0 * r_guard) g.ratio = delta / (2.0 * r_guard), g.body = bi;
         const Normal& law = table[pair];
         const NormalResult nr = law.force(delta, delta_dot, dt, 1.0 / inv_m, r_star);
         if (nr.active == 0.0) {
             if constexpr (Frictional) xi = Vec::Zero();
-            return false;
+            out.f = Vec::Zero();
+            return;
         }
+        ++g.active;
         Vec f = nr.force * n;
         if constexpr (Frictional) {
             const PairFriction& fr = friction_[pair];
@@ -503,20 +534,13 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
                 f += CundallStrack::force(xi, n, v_t, k_t, gamma_t, fr.mu, nr.force, dt, nr.active);
             }
         }
-        // Force on the second body is f; the first gets -f.
-        if (!B.fixed[bi]) {
-            B.force[bi] -= f;
-            B.torque[bi] -= S::cross(ra, f);
-        }
-        if (bj >= 0 && !B.fixed[bj]) {
-            B.force[bj] += f;
-            B.torque[bj] += S::cross(rb, f);
-        }
-        return true;
+        out.f = f;
+        out.c = c;
     };
 
     // One sphere-sphere (or capsule) contact between points xa (on sphere i) and xb (on j).
-    auto pair_contact = [&](int i, int j, int bi, int bj, const Vec& xa, const Vec& xb, Vec& xi) -> int {
+    auto pair_contact = [&](int i, int j, int bi, int bj, const Vec& xa, const Vec& xb, Vec& xi, Slot& out,
+                            Guard& g) {
         Vec d = xb - xa;
         if (periodic_.any) periodic_.min_image(d);
         const double rs = B.sphere_r[i] + B.sphere_r[j];
@@ -524,69 +548,148 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         const double dist2 = d.squaredNorm();
         if (dist2 >= reach * reach) {
             if constexpr (Frictional) xi = Vec::Zero();
-            return 0;
+            out.f = Vec::Zero();
+            return;
         }
         const double dist = std::sqrt(dist2);
         const Vec n = d / dist;
         const double delta = rs - dist;
         const Vec c = xa + (B.sphere_r[i] - 0.5 * delta) * n;
         const double r_star = B.sphere_r[i] * B.sphere_r[j] / rs;
-        return resolve(bi, bj, c, n, delta, r_star, std::min(B.sphere_r[i], B.sphere_r[j]),
-                       B.material[bi] * nm + B.material[bj], xi);
+        resolve(bi, bj, c, n, delta, r_star, std::min(B.sphere_r[i], B.sphere_r[j]), B.material[bi] * nm + B.material[bj],
+                xi, out, g);
     };
-    for (auto& p : neighbors_.pairs) {
-        const int bi = B.sphere_body[p.i], bj = B.sphere_body[p.j];
-        if constexpr (Capsules) {
-            const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
-            if (ha > 0.0 || hb > 0.0) {
-                const Vec ua = (2.0 * ha) * B.a[bi], ub = (2.0 * hb) * B.a[bj];
-                Vec xj = B.sphere_x[p.j];  // the image of j nearest i
-                if (periodic_.any) xj = B.sphere_x[p.i] + periodic_.min_image_of(xj - B.sphere_x[p.i]);
-                Vec ca[2], cb[2];
-                const int m = geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua, Vec(xj - 0.5 * ub), ub,
-                                                         ca, cb);
-                n_active_ += pair_contact(p.i, p.j, bi, bj, ca[0], cb[0], p.xi);
-                if (m == 2)
-                    n_active_ += pair_contact(p.i, p.j, bi, bj, ca[1], cb[1], p.xi2);
-                else if constexpr (Frictional)
-                    p.xi2 = Vec::Zero();
-                continue;
-            }
-        }
-        n_active_ += pair_contact(p.i, p.j, bi, bj, B.sphere_x[p.i], B.sphere_x[p.j], p.xi);
-    }
-    auto wall_contact = [&](const Wall<Dim>& w, int sphere, const Vec& x, Vec& xi) -> int {
+    auto wall_contact = [&](const Wall<Dim>& w, int sphere, const Vec& x, Vec& xi, Slot& out, Guard& g) {
         Vec n;
         const double r = B.sphere_r[sphere];
         const double delta = w.overlap(x, r, n);
         if (delta <= -reject_margin_) {
             if constexpr (Frictional) xi = Vec::Zero();
-            return 0;
+            out.f = Vec::Zero();
+            return;
         }
         const Vec c = x - (r - 0.5 * delta) * n;
         const int b = B.sphere_body[sphere];
         // The sphere's body is the first body and the wall (-1) the second, so the normal passed
         // points from the sphere into the wall.
-        return resolve(b, -1, c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, xi);
+        resolve(b, -1, c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, xi, out, g);
     };
-    for (auto& wc : neighbors_.wall_contacts) {
-        const Wall<Dim>& w = walls_[wc.wall];
-        if (!w.active(t_)) continue;
-        if constexpr (Capsules) {
-            const double h = B.sphere_half_length[wc.sphere];
-            if (h > 0.0) {
-                const int b = B.sphere_body[wc.sphere];
-                Vec c[2];
-                const int m = w.core_points(Vec(B.sphere_x[wc.sphere] - h * B.a[b]), Vec((2.0 * h) * B.a[b]), c);
-                n_active_ += wall_contact(w, wc.sphere, c[0], wc.xi);
-                if (m == 2)
-                    n_active_ += wall_contact(w, wc.sphere, c[1], wc.xi2);
-                else if constexpr (Frictional)
-                    wc.xi2 = Vec::Zero();
-                continue;
+
+    auto one_pair = [&](long m, Guard& g) {
+            auto& p = pairs[m];
+            const int bi = B.sphere_body[p.i], bj = B.sphere_body[p.j];
+            Slot* out = &pair_slots_[K * m];
+            if constexpr (Capsules) {
+                out[1].f = Vec::Zero();
+                const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
+                if (ha > 0.0 || hb > 0.0) {
+                    const Vec ua = (2.0 * ha) * B.a[bi], ub = (2.0 * hb) * B.a[bj];
+                    Vec xj = B.sphere_x[p.j];  // the image of j nearest i
+                    if (periodic_.any) xj = B.sphere_x[p.i] + periodic_.min_image_of(xj - B.sphere_x[p.i]);
+                    Vec ca[2], cb[2];
+                    const int mc = geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua, Vec(xj - 0.5 * ub),
+                                                              ub, ca, cb);
+                    pair_contact(p.i, p.j, bi, bj, ca[0], cb[0], p.xi, out[0], g);
+                    if (mc == 2)
+                        pair_contact(p.i, p.j, bi, bj, ca[1], cb[1], p.xi2, out[1], g);
+                    else if constexpr (Frictional)
+                        p.xi2 = Vec::Zero();
+                    return;
+                }
+            }
+            pair_contact(p.i, p.j, bi, bj, B.sphere_x[p.i], B.sphere_x[p.j], p.xi, out[0], g);
+        };
+    auto one_wall = [&](long m, Guard& g) {
+            auto& wc = walls[m];
+            Slot* out = &wall_slots_[K * m];
+            out[0].f = Vec::Zero();
+            if constexpr (Capsules) out[1].f = Vec::Zero();
+            const Wall<Dim>& w = walls_[wc.wall];
+            if (!w.active(t_)) return;
+            if constexpr (Capsules) {
+                const double h = B.sphere_half_length[wc.sphere];
+                if (h > 0.0) {
+                    const int b = B.sphere_body[wc.sphere];
+                    Vec c[2];
+                    const int mc = w.core_points(Vec(B.sphere_x[wc.sphere] - h * B.a[b]), Vec((2.0 * h) * B.a[b]), c);
+                    wall_contact(w, wc.sphere, c[0], wc.xi, out[0], g);
+                    if (mc == 2)
+                        wall_contact(w, wc.sphere, c[1], wc.xi2, out[1], g);
+                    else if constexpr (Frictional)
+                        wc.xi2 = Vec::Zero();
+                    return;
+                }
+            }
+            wall_contact(w, wc.sphere, B.sphere_x[wc.sphere], wc.xi, out[0], g);
+        };
+    auto merge = [](Guard& total, const Guard& g) {
+        total.active += g.active;
+        if (g.ratio > total.ratio || (g.ratio == total.ratio && g.body >= 0 && (total.body < 0 || g.body < total.body)))
+            total.ratio = g.ratio, total.body = g.body;
+    };
+
+    Guard total;
+    const long n_pairs = static_cast<long>(pairs.size()), n_walls = static_cast<long>(walls.size());
+    const bool parallel = n_pairs + n_walls > parallel_threshold;
+    if (parallel) {
+#pragma omp parallel
+        {
+            Guard g;
+#pragma omp for schedule(static) nowait
+            for (long m = 0; m < n_pairs; ++m) one_pair(m, g);
+#pragma omp for schedule(static) nowait
+            for (long m = 0; m < n_walls; ++m) one_wall(m, g);
+#pragma omp critical
+            merge(total, g);
+        }
+    } else {  // small scenes: no thread team at all
+        for (long m = 0; m < n_pairs; ++m) one_pair(m, total);
+        for (long m = 0; m < n_walls; ++m) one_wall(m, total);
+    }
+    n_active_ = total.active;
+    max_overlap_ratio_ = total.ratio;
+    max_overlap_body_ = total.body;
+
+    // Sum per body along each sphere's contact list: a fixed order, so the bits do not depend on
+    // the number of threads.
+    const auto& first = neighbors_.sphere_pairs_first;
+    const auto& list = neighbors_.sphere_pairs;
+    const auto& wfirst = neighbors_.sphere_walls_first;
+    const auto& wlist = neighbors_.sphere_walls;
+    const long n_mobile = static_cast<long>(B.mobile.size());
+    auto sum_body = [&](long mb) {
+        const int b = B.mobile[mb];
+        Vec f = B.force[b];
+        AngVel tq = B.torque[b];
+        auto add = [&](const Slot& sl, double sign) {
+            if (sl.f.isZero(0.0)) return;
+            Vec r = sl.c - B.x[b];
+            if (periodic_.any) periodic_.min_image(r);
+            f += sign * sl.f;
+            tq += sign * S::cross(r, sl.f);
+        };
+        for (int k = B.first_sphere[b]; k < B.first_sphere[b + 1]; ++k) {
+            for (int e = first[k]; e < first[k + 1]; ++e) {
+                const int code = list[e];
+                const double sign = (code & 1) ? 1.0 : -1.0;  // the second sphere gets +f
+                const Slot* sl = &pair_slots_[K * (code >> 1)];
+                add(sl[0], sign);
+                if constexpr (Capsules) add(sl[1], sign);
+            }
+            for (int e = wfirst[k]; e < wfirst[k + 1]; ++e) {
+                const Slot* sl = &wall_slots_[K * wlist[e]];
+                add(sl[0], -1.0);  // the sphere is the first body of a wall contact
+                if constexpr (Capsules) add(sl[1], -1.0);
             }
         }
-        n_active_ += wall_contact(w, wc.sphere, B.sphere_x[wc.sphere], wc.xi);
+        B.force[b] = f;
+        B.torque[b] = tq;
+    };
+    if (parallel) {
+#pragma omp parallel for schedule(static)
+        for (long mb = 0; mb < n_mobile; ++mb) sum_body(mb);
+    } else {
+        for (long mb = 0; mb < n_mobile; ++mb) sum_body(mb);
     }
 }
 

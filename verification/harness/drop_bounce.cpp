@@ -85,9 +85,8 @@ Scene make_scene(const DropCase& c) {
     const DropGeometry g = geometry(c);
     RodSpec& rod = s.rods.at(0);
     MaterialSpec& mat = s.materials.at(rod.material);
-    // The approach is free flight (exact in any integrator); the gap shrinks with the overlap
-    // scale, 1/sqrt(k_n), so the approach costs the same number of steps at every stiffness.
-    const double gap = base_gap(s) * std::sqrt(mat.stiffness / c.k_n);
+    // The file's gap (10 um): the approach is free flight, exact in any integrator.
+    const double gap = base_gap(s);
     rod.model = c.alpha == 0.0 ? RodModel::bumpy : RodModel::superposed;
     rod.spheres = g.shape.N;
     rod.spacing = g.shape.s;
@@ -241,8 +240,6 @@ SimResult simulate_dim(const DropCase& c) {
         }
         if (k == max_steps - 1) throw std::runtime_error("simulate: first contact did not end");
     }
-    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    r.steps = solver.steps();
     const auto& B = solver.bodies();
     r.rebound.V = B.v[0][Dim - 1];
     // The rod turns in the x-z plane (3D) about +y, or in the x-y plane (2D) about +z; a lifted
@@ -251,6 +248,10 @@ SimResult simulate_dim(const DropCase& c) {
         r.rebound.w = B.w[0].y();
     else
         r.rebound.w = -B.w[0];
+    if (c.full_duration)
+        while (solver.time() < scene.simulation.duration) solver.step();
+    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.steps = solver.steps();
     return r;
 }
 }  // namespace

@@ -20,6 +20,9 @@ struct DropCase {
     double beta_deg = 45.0;          ///< rod axis from the vertical [deg]
     double k_n = 2.0e5;              ///< normal stiffness [N/m]
     double steps_per_contact = 50;   ///< automatic dt = t_c(m_min) / steps_per_contact
+    /// Keep stepping to the scene's duration after the rebound is recorded, as `rodem run` would
+    /// (the run-time study: the cost of a fixed physical time, which grows with sqrt(k_n)).
+    bool full_duration = false;
 };
 
 /// Rod and material of a case, resolved from the base scene at fixed tip-to-tip length L + d.

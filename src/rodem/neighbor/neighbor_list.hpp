@@ -36,6 +36,11 @@ class NeighborList {
     std::vector<PairContact<Dim>> pairs;
     std::vector<WallContact<Dim>> wall_contacts;
     long n_builds = 0;
+    /// For each sphere k, the pairs it is in, [sphere_pairs_first[k], sphere_pairs_first[k+1]) in
+    /// sphere_pairs, each as 2 * pair index + (1 if k is the pair's j), in increasing pair order;
+    /// and likewise its wall contacts. Summing forces along these lists fixes the order of the
+    /// floating-point additions whatever the number of threads.
+    std::vector<int> sphere_pairs_first, sphere_pairs, sphere_walls_first, sphere_walls;
 
     /// Periodic axes: the grid spans the box there and wraps; pair tests use the minimum image.
     void set_periodic(const Periodic<Dim>& p) {
@@ -81,6 +86,7 @@ class NeighborList {
         in.get(built_a_);
         in.get(moving_capsules_);
         in.get(n_builds);
+        build_index(static_cast<int>(built_x_.size()));
     }
 
     bool needs_rebuild(const Bodies<Dim>& b) const {
@@ -113,9 +119,29 @@ class NeighborList {
         }
         build_pairs(b);
         build_walls(b, walls, t);
+        build_index(n);
     }
 
   private:
+    void build_index(int n) {
+        sphere_pairs_first.assign(n + 1, 0);
+        for (const auto& p : pairs) ++sphere_pairs_first[p.i + 1], ++sphere_pairs_first[p.j + 1];
+        for (int k = 0; k < n; ++k) sphere_pairs_first[k + 1] += sphere_pairs_first[k];
+        sphere_pairs.resize(2 * pairs.size());
+        std::vector<int> fill(sphere_pairs_first.begin(), sphere_pairs_first.end() - 1);
+        for (std::size_t m = 0; m < pairs.size(); ++m) {
+            sphere_pairs[fill[pairs[m].i]++] = static_cast<int>(2 * m);
+            sphere_pairs[fill[pairs[m].j]++] = static_cast<int>(2 * m + 1);
+        }
+        sphere_walls_first.assign(n + 1, 0);
+        for (const auto& w : wall_contacts) ++sphere_walls_first[w.sphere + 1];
+        for (int k = 0; k < n; ++k) sphere_walls_first[k + 1] += sphere_walls_first[k];
+        sphere_walls.resize(wall_contacts.size());
+        fill.assign(sphere_walls_first.begin(), sphere_walls_first.end() - 1);
+        for (std::size_t m = 0; m < wall_contacts.size(); ++m)
+            sphere_walls[fill[wall_contacts[m].sphere]++] = static_cast<int>(m);
+    }
+
     Periodic<Dim> periodic_;
     std::vector<Vec> built_x_, built_a_;
     std::vector<int> moving_spheres_, moving_capsules_;
