@@ -83,6 +83,9 @@ class Solver {
     void set_periodic(const std::array<bool, Dim>& periodic, const Vec& lo, const Vec& hi);
     const Periodic<Dim>& periodic() const { return periodic_; }
 
+    /// Changes dt [s] from now on (stability studies); no limit is checked here.
+    void set_time_step(double dt) { dt_ = dt; }
+
     void set_gravity(const Vec& g) { gravity_ = g; }
     const Vec& gravity() const { return gravity_; }
     /// A constant extra force [N] and torque on body b, added in every force pass until changed.

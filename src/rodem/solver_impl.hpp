@@ -318,9 +318,8 @@ void Solver<Dim>::choose_time_step(const Scene& scene) {
         v_est = std::max({v_est, std::sqrt(2.0 * gravity_.norm() * extent), 1e-3});
     }
     // The lightest contact: the effective mass at a rod's end hit sideways, 1/(1/M + (L/2)^2/I),
-    // halved when it can meet another mobile body. Stability: the mass one sphere carries when
-    // every sphere of a rod touches at once (a rod lying flat), M/N.
-    double m_contact = 1e300, m_stable = 1e300, r_min = 1e300;
+    // halved when it can meet another mobile body.
+    double m_contact = 1e300, r_min = 1e300;
     int n_mobile = 0;
     // used: materials of mobile bodies; partner: what they can touch (walls, fixed bodies, and
     // each other when there are two or more).
@@ -339,38 +338,34 @@ void Solver<Dim>::choose_time_step(const Scene& scene) {
             i_perp = B.inertia[b];
         const double lever = 0.5 * B.shape[b].L();
         m_contact = std::min(m_contact, 1.0 / (1.0 / B.mass[b] + lever * lever / i_perp));
-        m_stable = std::min(m_stable, B.mass[b] / B.shape[b].N);
     }
     if (n_mobile >= 2) {
-        m_contact *= 0.5, m_stable *= 0.5;
+        m_contact *= 0.5;
         for (int b : B.mobile) partner[B.material[b]] = 1;
     }
-    m_stable = std::min(m_stable, m_contact);
     t_c_min_ = 1e300;
-    double t_c_stable = 1e300;
+    double stable_fraction = 1.0;
     std::visit(
         [&](const auto& table) {
+            using Law = typename std::decay_t<decltype(table)>::value_type;
+            stable_fraction = Law::stable_fraction;
             for (int a = 0; a < n_materials_; ++a)
                 for (int c = 0; c < n_materials_; ++c) {
                     if (!used[a] || !partner[c]) continue;
                     const auto& law = table[a * n_materials_ + c];
                     t_c_min_ = std::min(t_c_min_, law.contact_time(m_contact, v_est, 0.5 * r_min));
-                    t_c_stable = std::min(t_c_stable, law.contact_time(m_stable, v_est, 0.5 * r_min));
                 }
         },
         normal_);
-    if (n_mobile == 0 || t_c_min_ == 1e300) {
-        t_c_min_ = t_c_stable = 1e300;
-    }
-    // Velocity Verlet on an undamped oscillator is stable for omega dt < 2, i.e. dt < (2/pi) t_c.
-    dt_limit_ = 2.0 / std::numbers::pi * t_c_stable;
+    // The limit measured by the stability map (verification/stability), per law.
+    dt_limit_ = stable_fraction * t_c_min_;
     if (sim.time_step > 0.0) {
         dt_ = sim.time_step;
         if (dt_ > dt_limit_ && !scene.allow_unstable)
             scene.fail(sim.line_time_step, "simulation.time_step",
-                       fmt::format("{:.4g} s exceeds the stability limit {:.4g} s (shortest contact time "
+                       fmt::format("{:.4g} s exceeds the stability limit {:.4g} s ({} x the shortest contact time "
                                    "{:.4g} s); use --allow-unstable to run anyway",
-                                   dt_, dt_limit_, t_c_min_));
+                                   dt_, dt_limit_, stable_fraction, t_c_min_));
     } else {
         if (t_c_min_ == 1e300)
             scene.fail(sim.line_time_step, "simulation.time_step",

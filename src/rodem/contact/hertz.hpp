@@ -17,6 +17,9 @@ namespace rodem {
 
 struct Hertz {
     static constexpr std::string_view keyword = "hertz";
+    /// Largest dt / t_c accepted (verification/stability: repeated elastic impacts stay bounded
+    /// up to dt = 0.1 t_c; the stiffness grows as sqrt(delta), so Hertz tolerates less).
+    static constexpr double stable_fraction = 0.08;
     double E_star = 0.0;  ///< effective Young's modulus [Pa]
     double c = 0.0;       ///< dimensionless damping, derived from e
 

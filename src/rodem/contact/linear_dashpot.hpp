@@ -20,6 +20,9 @@ namespace rodem {
 
 struct LinearDashpot {
     static constexpr std::string_view keyword = "linear";
+    /// Largest dt / t_c accepted: below the smallest blow-up point of the stability map
+    /// (verification/stability: repeated elastic impacts stay bounded up to dt = 0.3 t_c).
+    static constexpr double stable_fraction = 0.25;
     double k_n = 0.0;   ///< normal stiffness [N/m]
     double zeta = 0.0;  ///< damping ratio, derived from the restitution e in (0, 1]
 
