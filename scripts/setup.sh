@@ -3,7 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PKGS="libeigen3-dev libboost-test-dev libgsl-dev libfmt-dev libtomlplusplus-dev libcli11-dev \
-python3-matplotlib python3-numpy pkg-config make"
+python3-matplotlib python3-numpy pkg-config make clang libclang-rt-14-dev"
 if [ "$(id -u)" = 0 ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get install -y -q $PKGS >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q $PKGS >/dev/null; }

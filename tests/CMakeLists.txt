@@ -14,3 +14,8 @@ foreach(src ${test_sources})
   add_test(NAME unit.${suite} COMMAND rodem_tests --run_test=${suite} --report_level=short)
   set_tests_properties(unit.${suite} PROPERTIES LABELS unit)
 endforeach()
+
+# The scene loader under libFuzzer (clang, ASan, UBSan) for 20 s; skipped without clang.
+add_test(NAME fuzz.scene_loader
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_CURRENT_BINARY_DIR}/fuzz 20)
+set_tests_properties(fuzz.scene_loader PROPERTIES LABELS fuzz SKIP_RETURN_CODE 77 TIMEOUT 600)
