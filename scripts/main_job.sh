@@ -16,4 +16,5 @@ for step in scripts/main_job.d/*.sh; do
   bash "$step"
   echo "   ($(( $(date +%s) - t0 )) s)"
 done
+/usr/bin/python3 scripts/update_readme.py
 echo "main job done in $(( $(date +%s) - start )) s; results in $(pwd)/results"

@@ -5,6 +5,7 @@ add_library(rodem_core
   scene_toml.cpp
   run.cpp
   io/output.cpp
+  io/vtk.cpp
   instantiate_2d.cpp
   instantiate_3d.cpp)
 add_library(rodem::core ALIAS rodem_core)

@@ -1,8 +1,12 @@
 // SPDX-License-Identifier: MIT
-// rodem command line: `rodem run SCENE.toml [--out DIR] [--set key=value]... [--quiet]`.
+// rodem command line: `rodem run SCENE.toml [--out DIR] [--set key=value]... [--quiet] [--scale S]
+// [--restart CHECKPOINT]`, `rodem check SCENE.toml`.
 #include <fmt/format.h>
 
+#include <omp.h>
+
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <exception>
 
 #include "rodem/run.hpp"
@@ -12,31 +16,51 @@ int main(int argc, char** argv) {
     CLI::App app{"rodem: DEM of superposed rigid rods"};
     app.require_subcommand(1);
     auto* run = app.add_subcommand("run", "run a scene to its duration and write its outputs");
-    std::string scene_path, out_dir;
+    std::string scene_path, out_dir, restart;
+    double scale = 0.0;
     std::vector<std::string> overrides;
     bool quiet = false, allow_unstable = false;
+    int threads = 0;
     run->add_option("scene", scene_path, "scene file (TOML)")->required();
     run->add_option("--out", out_dir, "output directory (default: [output] directory)");
     run->add_option("--set", overrides, "override a scene key, e.g. --set simulation.duration=0.1");
     run->add_flag("--quiet", quiet, "no progress or summary line");
+    run->add_option("--restart", restart, "continue from a checkpoint file (OUTDIR/checkpoints/*.ckpt)");
+    run->add_option("--scale", scale, "make the scene larger: sources pour scale times more rods into a container "
+                                      "scale^(1/dim) times wider (sets simulation.scale)")
+        ->check(CLI::PositiveNumber);
     run->add_flag("--allow-unstable", allow_unstable, "accept a time step above the stability limit");
+    run->add_option("--threads", threads,
+                    "OpenMP threads for the force pass (default: OMP_NUM_THREADS if set, else 1; results are "
+                    "bit-identical for any count)")
+        ->check(CLI::PositiveNumber);
     auto* check = app.add_subcommand("check", "validate a scene and print its time step");
     check->add_option("scene", scene_path, "scene file (TOML)")->required();
     check->add_option("--set", overrides, "override a scene key");
+    check->add_option("--scale", scale, "as for run")->check(CLI::PositiveNumber);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e) == 0 ? 0 : 2;
     }
+    // One thread unless asked: on a shared machine a thread team that waits at barriers for a core
+    // another process holds is much slower than one thread.
+    if (threads > 0)
+        omp_set_num_threads(threads);
+    else if (!std::getenv("OMP_NUM_THREADS"))
+        omp_set_num_threads(1);
     try {
+        if (scale > 0.0) overrides.push_back(fmt::format("simulation.scale={:.17g}", scale));
         rodem::Scene scene = rodem::load_scene(scene_path, overrides);
         scene.allow_unstable = allow_unstable;
         if (check->parsed()) {
-            fmt::print("{}: valid {}D scene, {} rods, {} walls\n", scene_path, scene.simulation.dimension,
-                       scene.rods.size(), scene.walls.size());
+            long poured = 0;
+            for (const auto& src : scene.sources) poured += src.total();
+            fmt::print("{}: valid {}D scene, {} rods, {} walls, {} sources pouring {} rods\n", scene_path,
+                       scene.simulation.dimension, scene.rods.size(), scene.walls.size(), scene.sources.size(), poured);
             return 0;
         }
-        rodem::run(scene, {out_dir, quiet});
+        rodem::run(scene, {out_dir, quiet, restart});
     } catch (const rodem::SceneError& e) {
         fmt::print(stderr, "{}\n", e.what());
         return 2;

@@ -180,7 +180,7 @@ Scene parse(const toml::table& root, const std::string& path) {
     Scene s;
     s.path = path;
     for (auto&& [k, v] : root) {
-        static const std::set<std::string> known{"simulation", "output", "material", "rod", "wall"};
+        static const std::set<std::string> known{"simulation", "output", "material", "rod", "wall", "source"};
         if (!known.count(std::string(k.str()))) s.fail(line_of(v), std::string(k.str()), "unknown table or key");
     }
     auto table = [&](const char* name) -> const toml::table* {
@@ -216,6 +216,8 @@ Scene parse(const toml::table& root, const std::string& path) {
         if (r.has("thickness")) sim.thickness = r.positive("thickness");  // absent: each rod's diameter
         if (r.has("skin")) sim.skin = r.non_negative("skin");
         if (r.has("impact_velocity")) sim.impact_velocity = r.positive("impact_velocity");
+        if (r.has("sink")) sim.sink = r.number("sink");
+        sim.scale = r.positive("scale", 1.0);
         r.finish();
     }
     const int dim = s.simulation.dimension;
@@ -227,6 +229,20 @@ Scene parse(const toml::table& root, const std::string& path) {
         const long every = r.integer("every", 0);
         if (every < 0) r.fail("every", "must be >= 0");
         s.output.every = static_cast<int>(every);
+        s.output.vtk_every = r.non_negative("vtk_every", 0.0);
+        s.output.checkpoint_every = r.non_negative("checkpoint_every", 0.0);
+        s.output.stats_every = r.non_negative("stats_every", 0.0);
+        if (r.has("outlet_height")) s.output.outlet_height = r.number("outlet_height");
+        if (const toml::node* n = r.node("snapshots")) {
+            const toml::array* a = n->as_array();
+            if (!a) r.fail("snapshots", "expected an array of times [s]");
+            for (const auto& e : *a) {
+                if (!e.is_number()) r.fail("snapshots", "times must be numbers");
+                const double t = e.value<double>().value();
+                if (!(t >= 0.0) || !std::isfinite(t)) r.fail("snapshots", fmt::format("times must be >= 0 (got {})", t));
+                s.output.snapshots.push_back(t);
+            }
+        }
         r.finish();
     }
 
@@ -278,11 +294,8 @@ Scene parse(const toml::table& root, const std::string& path) {
         r.fail("material", fmt::format("no [[material]] named \"{}\"", name));
     };
 
-    const auto rods = array_of_tables("rod");
-    for (std::size_t i = 0; i < rods.size(); ++i) {
-        Reader r(s, *rods[i], fmt::format("rod[{}]", i));
-        RodSpec rod;
-        rod.line = r.line();
+    // Geometry and material of a rod: shared by [[rod]] and [[source]].
+    auto read_rod_shape = [&](Reader& r, RodSpec& rod) {
         rod.material = material_index(r);
         const std::string model = r.choice("model", {"bumpy", "superposed", "sphere", "spherocylinder"}, "superposed");
         rod.diameter = r.positive("diameter");
@@ -322,6 +335,14 @@ Scene parse(const toml::table& root, const std::string& path) {
         rod.mass_properties = r.choice("mass_properties", {"union", "sum"}, "union") == "union" ? MassModel::union_
                                                                                                : MassModel::sum;
         }
+    };
+
+    const auto rods = array_of_tables("rod");
+    for (std::size_t i = 0; i < rods.size(); ++i) {
+        Reader r(s, *rods[i], fmt::format("rod[{}]", i));
+        RodSpec rod;
+        rod.line = r.line();
+        read_rod_shape(r, rod);
         rod.position = r.vector("position", dim);
         rod.axis = r.vector("axis", dim, dim == 3 ? Vec3{0, 0, 1} : Vec3{1, 0, 0});
         if (norm(rod.axis) == 0.0) r.fail("axis", "must not be the zero vector");
@@ -334,6 +355,42 @@ Scene parse(const toml::table& root, const std::string& path) {
         rod.fixed = r.boolean("fixed", false);
         r.finish();
         s.rods.push_back(rod);
+    }
+
+    const auto sources = array_of_tables("source");
+    for (std::size_t i = 0; i < sources.size(); ++i) {
+        Reader r(s, *sources[i], fmt::format("source[{}]", i));
+        SourceSpec src;
+        src.line = r.line();
+        src.rod.line = src.line;
+        read_rod_shape(r, src.rod);
+        src.rate = r.positive("rate");
+        src.start = r.non_negative("start", 0.0);
+        src.stop = r.positive("stop");
+        if (!(src.stop > src.start))
+            r.fail("stop", fmt::format("must be after start = {} (got {})", src.start, src.stop));
+        if (src.total() < 1) r.fail("rate", "pours no rod in [start, stop): (stop - start) * rate < 0.5");
+        src.region_min = r.vector("region_min", dim);
+        src.region_max = r.vector("region_max", dim);
+        for (int a = 0; a < dim; ++a)
+            if (!(src.region_max[a] >= src.region_min[a]))
+                r.fail("region_max", fmt::format("component {} is below region_min's ({} < {})", a, src.region_max[a],
+                                                 src.region_min[a]));
+        const long seed = r.integer("seed", 1);
+        if (seed < 0) r.fail("seed", fmt::format("must be >= 0 (got {})", seed));
+        src.seed = static_cast<std::uint64_t>(seed);
+        src.rod.velocity = r.vector("velocity", dim, Vec3{0, 0, 0});
+        src.axis = r.vector("axis", dim, dim == 3 ? Vec3{0, 0, 1} : Vec3{0, 1, 0});
+        if (norm(src.axis) == 0.0) r.fail("axis", "must not be the zero vector");
+        src.max_angle = r.number("max_angle", 90.0);
+        if (!(src.max_angle >= 0.0 && src.max_angle <= 90.0))
+            r.fail("max_angle", fmt::format("must be in [0, 90] degrees (got {})", src.max_angle));
+        src.gap = r.non_negative("gap", 0.05 * src.rod.diameter);
+        const long tries = r.integer("max_tries", 20);
+        if (tries < 1 || tries > 100000) r.fail("max_tries", fmt::format("must be in [1, 100000] (got {})", tries));
+        src.max_tries = static_cast<int>(tries);
+        r.finish();
+        s.sources.push_back(src);
     }
 
     const auto walls = array_of_tables("wall");
@@ -387,7 +444,31 @@ Scene parse(const toml::table& root, const std::string& path) {
         r.finish();
         s.walls.push_back(w);
     }
-    if (s.rods.empty()) s.fail(1, "rod", "the scene has no [[rod]]");
+    if (s.rods.empty() && s.sources.empty()) s.fail(1, "rod", "the scene has no [[rod]] and no [[source]]");
+    if (std::isinf(s.output.outlet_height)) s.output.outlet_height = s.simulation.sink;
+
+    // --scale: more rods, same shapes. Lengths of the container grow by scale^(1/dim) about the
+    // origin (put the outlet there), so the fill height stays alike.
+    if (s.simulation.scale != 1.0) {
+        const double f = std::pow(s.simulation.scale, 1.0 / dim);
+        auto stretch = [&](Vec3& v) { for (auto& c : v) c *= f; };
+        for (auto& w : s.walls) {
+            stretch(w.point);
+            for (auto& v : w.vertices) stretch(v);
+        }
+        for (auto& src : s.sources) {
+            stretch(src.region_min), stretch(src.region_max);
+            src.rate *= s.simulation.scale;
+        }
+        s.simulation.sink *= f;
+        s.output.outlet_height *= f;
+    }
+    for (const auto& src : s.sources) {
+        RodSpec rod = src.rod;
+        for (int a = 0; a < 3; ++a) rod.position[a] = 0.5 * (src.region_min[a] + src.region_max[a]);
+        rod.axis = src.axis;
+        s.expected_rods.push_back(rod);
+    }
     return s;
 }
 

@@ -7,3 +7,15 @@ build/rodem_stability results
 # Conservation: e = 1 rods in a closed box, 1e6 steps; free tumbling rod's angular momentum.
 cmake --build build --target rodem_conservation -j2 > /dev/null
 build/rodem_conservation results 1000000 | tee results/conservation.txt
+# Headline for the README's "Limits and guarantees".
+/usr/bin/python3 - <<'PY'
+import csv
+rows = list(csv.DictReader(open("results/stability_limits.csv")))
+cons = open("results/conservation.txt").read().strip().splitlines()[0]
+out = ["| law | case | largest stable dt / t_c found | refused above dt / t_c | automatic dt / t_c |", "|---|---|---|---|---|"]
+for r in rows:
+    out.append(f"| {r['law']} | {r['case'].replace('_', ' ')} | {float(r['largest_stable_dt_over_tc']):g} | "
+               f"{float(r['solver_stability_limit_over_tc']):g} | {float(r['auto_dt_over_tc']):g} |")
+out += ["", f"`{cons}`"]
+open("results/limits_headline.md", "w").write("\n".join(out) + "\n")
+PY

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 // run(): load-free entry that runs a validated scene to its duration and writes the outputs
-// (final_state.csv, bodies.csv, summary.json). Used by the command line and the tests.
+// (final_state.csv, bodies.csv, summary.json; with sources, a sink or [output] series keys also
+// discharge.csv, orientation.csv, vtk/ + rods.pvd, snapshots/, walls.csv, checkpoints/). Used by
+// the command line and the tests.
 #pragma once
 #include <string>
 
@@ -11,6 +13,9 @@ namespace rodem {
 struct RunOptions {
     std::string out_dir;  ///< overrides [output] directory when not empty
     bool quiet = false;
+    /// A checkpoint file to continue from (rodem run --restart): the run resumes at its time and
+    /// the time series (discharge.csv, orientation.csv, rods.pvd, bodies.csv) continue it.
+    std::string restart;
 };
 
 struct RunReport {
@@ -18,6 +23,11 @@ struct RunReport {
     double time_step = 0.0;
     double wall_seconds = 0.0;
     std::string out_dir;
+    long inserted = 0;          ///< rods poured by sources
+    long dropped = 0;           ///< rods sources could not place
+    long discharged_count = 0;  ///< rods removed by the sink
+    double discharged_mass = 0.0;  ///< [kg]
+    int n_bodies = 0;           ///< bodies in the system at the end
 };
 
 RunReport run(const Scene& scene, const RunOptions& options);

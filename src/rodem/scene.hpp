@@ -3,6 +3,8 @@
 // Vectors are stored with three components; in 2D the third is 0 (and must be absent in the file).
 #pragma once
 #include <array>
+#include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -75,11 +77,41 @@ struct SimulationSpec {
     double skin = -1.0;             ///< neighbour-list skin [m]; negative = 0.2 d_min
     double impact_velocity = 0.0;   ///< speed for Hertz contact times [m/s]; 0 = estimated from the scene
     int line_time_step = 0;
+    /// Rods whose centre falls below this vertical coordinate (y in 2D, z in 3D) are removed and
+    /// counted as discharged [m]; -inf = no sink.
+    double sink = -std::numeric_limits<double>::infinity();
+    /// Size factor (CLI --scale): multiplies every source's rate and stretches walls, source
+    /// regions, the sink and the outlet height about the origin by scale^(1/dimension).
+    double scale = 1.0;
+};
+
+/// A `[[source]]`: pours rods of one shape ("layering") into a box at a given rate during
+/// [start, stop), at uniformly random centres and orientations, never overlapping anything.
+struct SourceSpec {
+    RodSpec rod;                ///< geometry, material, velocity; position unused
+    double rate = 0.0;          ///< [rods/s]
+    double start = 0.0, stop = 0.0;  ///< [s]
+    Vec3 region_min{}, region_max{};  ///< box of the rod centres [m]
+    std::uint64_t seed = 1;
+    Vec3 axis{0, 0, 1};         ///< preferred axis (with max_angle)
+    double max_angle = 90.0;    ///< [deg] largest angle of the rod's axis line to `axis`; 90 = isotropic
+    double gap = 0.0;           ///< clearance required at insertion [m]; default 0.05 d
+    int max_tries = 20;         ///< random candidates per rod per attempt before it is deferred
+    int line = 0;
+
+    /// Rods this source pours in total.
+    long total() const { return static_cast<long>(std::llround((stop - start) * rate)); }
 };
 
 struct OutputSpec {
     std::string directory = "out";
     int every = 0;  ///< steps between rows of bodies.csv; 0 = none
+    double vtk_every = 0.0;         ///< [s] between ParaView frames (vtk/*.vtp + rods.pvd); 0 = none
+    double checkpoint_every = 0.0;  ///< [s] between checkpoints in checkpoints/; 0 = none
+    double stats_every = 0.0;       ///< [s] between rows of discharge.csv and orientation.csv; 0 = none
+    std::vector<double> snapshots;  ///< [s] times of the rod snapshots (snapshots/*.csv, drawn as PNG)
+    /// Rods above this vertical coordinate count as in the hopper [m]; -inf = the sink height.
+    double outlet_height = -std::numeric_limits<double>::infinity();
 };
 
 struct Scene {
@@ -89,6 +121,7 @@ struct Scene {
     std::vector<MaterialSpec> materials;
     std::vector<RodSpec> rods;
     std::vector<WallSpec> walls;
+    std::vector<SourceSpec> sources;
     bool allow_unstable = false;  ///< accept a user time step above the stability limit
     /// Rods that will be added during the run (by sources): they count for the automatic time
     /// step, the stability limit and the neighbour skin as if present from the start.

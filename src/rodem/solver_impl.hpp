@@ -404,6 +404,12 @@ void Solver<Dim>::step() {
         B.l[b] += h * B.torque[b];
         B.x[b] += dt_ * B.v[b];
         if (periodic_.any) periodic_.wrap(B.x[b]);
+        if (B.shape[b].N == 1 && !B.shape[b].is_capsule()) {
+            // A sphere: isotropic inertia, so its world inverse inertia never changes and its
+            // orientation has no effect on any force (not tracked; its axis stays as given).
+            B.sphere_x[B.first_sphere[b]] = B.x[b];
+            return;
+        }
         S::free_rotate(B.q[b], B.l[b], B.inertia[b], dt_);
         B.update_inverse_inertia(b);
         B.update_spheres(b);

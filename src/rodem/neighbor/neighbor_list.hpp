@@ -49,7 +49,11 @@ class NeighborList {
     }
 
     /// Forces a rebuild at the next force pass (bodies were added).
-    void invalidate() { built_x_.clear(); }
+    void invalidate() {
+        built_x_.clear();
+        moving_spheres_.clear();  // indices may now be past the end of the sphere arrays
+        moving_capsules_.clear();
+    }
 
     /// Spheres were renumbered (bodies removed): new_index[old] is the new index or -1. Listed
     /// pairs keep their springs under the new numbering until the rebuild that follows.
@@ -62,7 +66,7 @@ class NeighborList {
         for (const auto& w : wall_contacts)
             if (new_index[w.sphere] >= 0) wall_contacts[o++] = {new_index[w.sphere], w.wall, w.xi, w.xi2};
         wall_contacts.resize(o);
-        built_x_.clear();
+        invalidate();
     }
 
     /// The lists and their reference positions, for checkpoints (restoring them makes the next

@@ -1,0 +1,182 @@
+// SPDX-License-Identifier: MIT
+// chute: the LAMMPS granular chute benchmark (bench/in.chute, data.chute) reproduced in rodem.
+// Reads data.chute (32 000 spheres, type 2 = frozen base), sets up the same physics (see
+// bench/README.md for the mapping) and reports sphere-steps/s over `steps` steps, plus the
+// kinetic energy every 100 steps (translational and rotational, as LAMMPS's thermo `ke` and
+// `c_1` with `norm no`) for the physics check against LAMMPS's log.
+//
+//   bench_chute data=/path/data.chute steps=1000 csv=results/bench/chute_rodem.csv
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <numbers>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "common.hpp"
+#include "rodem/contact/linear_dashpot.hpp"
+#include "rodem/solver.hpp"
+
+using namespace rodem;
+
+namespace {
+
+struct Atom {
+    int type = 1;
+    double d = 1, rho = 1;
+    Vec3 x{}, v{}, w{};
+};
+
+struct Data {
+    std::vector<Atom> atoms;
+    Vec3 lo{}, hi{};
+};
+
+Data read_data(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot open " + path);
+    Data d;
+    std::string line, section;
+    std::map<long, int> index;
+    while (std::getline(in, line)) {
+        const auto hash = line.find('#');
+        const std::string body = hash == std::string::npos ? line : line.substr(0, hash);
+        std::istringstream ls(body);
+        std::vector<std::string> tok;
+        for (std::string t; ls >> t;) tok.push_back(t);
+        if (tok.empty()) continue;
+        if (tok.size() == 4 && tok[2] == "xlo") d.lo[0] = std::stod(tok[0]), d.hi[0] = std::stod(tok[1]);
+        else if (tok.size() == 4 && tok[2] == "ylo") d.lo[1] = std::stod(tok[0]), d.hi[1] = std::stod(tok[1]);
+        else if (tok.size() == 4 && tok[2] == "zlo") d.lo[2] = std::stod(tok[0]), d.hi[2] = std::stod(tok[1]);
+        else if (tok.size() == 1 && std::isalpha(static_cast<unsigned char>(tok[0][0]))) section = tok[0];
+        else if (section == "Atoms" && tok.size() >= 7) {
+            // atom_style sphere: id type diameter density x y z [ix iy iz]
+            Atom a;
+            a.type = std::stoi(tok[1]);
+            a.d = std::stod(tok[2]);
+            a.rho = std::stod(tok[3]);
+            a.x = {std::stod(tok[4]), std::stod(tok[5]), std::stod(tok[6])};
+            index[std::stol(tok[0])] = static_cast<int>(d.atoms.size());
+            d.atoms.push_back(a);
+        } else if (section == "Velocities" && tok.size() >= 7) {
+            Atom& a = d.atoms.at(index.at(std::stol(tok[0])));
+            a.v = {std::stod(tok[1]), std::stod(tok[2]), std::stod(tok[3])};
+            a.w = {std::stod(tok[4]), std::stod(tok[5]), std::stod(tok[6])};
+        }
+    }
+    return d;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+    const bench::Args args(argc, argv);
+    const std::string path = args.str("data", "/work/shared/bench/lammps_chute/data.chute");
+    const long steps = args.integer("steps", 1000);
+    const long ke_every = args.integer("ke_every", 100);
+    const Data data = read_data(path);
+
+    // LAMMPS: k_n = 2e5, damping force m_eff gamma_n v_n with gamma_n = 50, m_eff = m_i m_j /
+    // (m_i + m_j) (m_i against a frozen sphere). rodem: gamma = 2 zeta sqrt(k_n m_eff), zeta from
+    // the pair's restitution; so zeta = gamma_n sqrt(m_eff) / (2 sqrt(k_n)) per pair type, and the
+    // two materials' e are chosen so that the geometric means give these pairs.
+    const double k_n = 2.0e5, gamma_n = 50.0, mu = 0.5;
+    const double m = std::numbers::pi / 6.0;  // d = 1, rho = 1
+    const double zeta_mm = gamma_n * std::sqrt(0.5 * m) / (2.0 * std::sqrt(k_n));
+    const double zeta_mb = gamma_n * std::sqrt(m) / (2.0 * std::sqrt(k_n));
+    const double e_mm = LinearDashpot::restitution_for_zeta(zeta_mm);
+    const double e_mb = LinearDashpot::restitution_for_zeta(zeta_mb);
+    const double e_base = e_mb * e_mb / e_mm;
+
+    Scene scene;
+    scene.path = path;
+    scene.simulation.dimension = 3;
+    scene.simulation.time_step = 1e-4;
+    scene.simulation.skin = 0.1;
+    const double deg = 26.0 * std::numbers::pi / 180.0;
+    scene.simulation.gravity = {std::sin(deg), 0.0, -std::cos(deg)};
+    for (int k = 0; k < 2; ++k) {
+        MaterialSpec mat;
+        mat.name = k == 0 ? "mobile" : "base";
+        mat.density = 1.0;
+        mat.contact = NormalLawKind::linear;
+        mat.stiffness = k_n;
+        mat.restitution = k == 0 ? e_mm : e_base;
+        mat.friction = mu;
+        mat.damping_mass = DampingMassKind::body;
+        mat.tangential_stiffness_ratio = 2.0 / 7.0;
+        scene.materials.push_back(mat);
+    }
+    long n_base = 0;
+    for (const auto& a : data.atoms) {
+        RodSpec r;
+        r.fixed = a.type == 2;
+        r.material = r.fixed ? 1 : 0;
+        n_base += r.fixed;
+        r.model = RodModel::sphere;
+        r.diameter = a.d;
+        r.spheres = 1;
+        r.spacing = a.d;
+        r.position = a.x;
+        r.axis = {0, 0, 1};
+        r.velocity = r.fixed ? Vec3{} : a.v;
+        r.angular_velocity = r.fixed ? Vec3{} : a.w;
+        scene.rods.push_back(r);
+    }
+    const double t_setup = bench::now_s();
+    Solver<3> solver(scene);
+    using V = Solver<3>::Vec;
+    solver.set_periodic({true, true, false}, V(data.lo[0], data.lo[1], data.lo[2]), V(data.hi[0], data.hi[1], data.hi[2]));
+    const double setup_s = bench::now_s() - t_setup;
+    const long n = static_cast<long>(data.atoms.size());
+
+    auto energies = [&] {
+        const auto& B = solver.bodies();
+        double ke = 0.0, er = 0.0;
+        for (int b : B.mobile) {
+            ke += 0.5 * B.mass[b] * B.v[b].squaredNorm();
+            er += 0.5 * B.w[b].dot(B.l[b]);
+        }
+        return std::pair{ke, er};
+    };
+    fmt::print("rodem chute: {} spheres ({} frozen), dt = {:g}, steps = {}, threads = {}\n", n, n_base, solver.dt(),
+               steps, bench::threads());
+    fmt::print("  restitution mobile-mobile {:.6f} (zeta {:.5f}), mobile-base {:.6f} (zeta {:.5f})\n", e_mm, zeta_mm,
+               e_mb, zeta_mb);
+    fmt::print("  {:>6} {:>14} {:>14}\n", "step", "ke", "erot");
+    {
+        const auto [ke, er] = energies();
+        fmt::print("  {:>6} {:>14.6g} {:>14.6g}\n", 0, ke, er);
+    }
+    std::string ke_rows;
+    const long builds0 = solver.neighbors().n_builds;
+    double loop_s = 0.0;
+    for (long s = 1; s <= steps; ++s) {
+        const double t0 = bench::now_s();
+        solver.step();
+        loop_s += bench::now_s() - t0;
+        if (ke_every > 0 && s % ke_every == 0) {
+            const auto [ke, er] = energies();
+            fmt::print("  {:>6} {:>14.6g} {:>14.6g}\n", s, ke, er);
+            ke_rows += fmt::format("{},{:.9g},{:.9g}\n", s, ke, er);
+        }
+    }
+    const double rate = static_cast<double>(n) * static_cast<double>(steps) / loop_s;
+    const long builds = solver.neighbors().n_builds - builds0;
+    fmt::print("  setup {:.3f} s, loop {:.3f} s, {} neighbour builds, {} listed pairs, {} active contacts at the end\n",
+               setup_s, loop_s, builds, solver.neighbors().pairs.size(), solver.n_active_contacts());
+    fmt::print("RESULT code=rodem threads={} steps={} loop_s={:.6f} sphere_steps_per_s={:.6g}\n", bench::threads(),
+               steps, loop_s, rate);
+    bench::csv_append(args.str("csv", ""), "code,threads,spheres,steps,loop_s,sphere_steps_per_s,neighbor_builds",
+                      fmt::format("rodem,{},{},{},{:.6f},{:.6g},{}", bench::threads(), n, steps, loop_s, rate, builds));
+    const std::string ke_csv = args.str("ke_csv", "");
+    if (!ke_csv.empty()) {
+        std::ofstream out(ke_csv);
+        out << "step,ke,erot\n" << ke_rows;
+    }
+    return 0;
+} catch (const std::exception& e) {
+    std::cerr << "bench_chute: " << e.what() << '\n';
+    return 1;
+}

@@ -1,0 +1,68 @@
+// SPDX-License-Identifier: MIT
+// Shared helpers of the benchmark programs: wall clock, key=value arguments, CSV rows.
+#pragma once
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace rodem::bench {
+
+inline double now_s() {
+    using C = std::chrono::steady_clock;
+    return std::chrono::duration<double>(C::now().time_since_epoch()).count();
+}
+
+inline int threads() {
+#ifdef _OPENMP
+    return omp_get_max_threads();
+#else
+    return 1;
+#endif
+}
+
+/// `key=value` command-line arguments with defaults.
+struct Args {
+    std::map<std::string, std::string> kv;
+    Args(int argc, char** argv) {
+        for (int i = 1; i < argc; ++i) {
+            std::string a = argv[i];
+            const auto eq = a.find('=');
+            if (eq == std::string::npos) throw std::runtime_error("argument '" + a + "' is not key=value");
+            kv[a.substr(0, eq)] = a.substr(eq + 1);
+        }
+    }
+    std::string str(const std::string& k, const std::string& def) const {
+        auto it = kv.find(k);
+        return it == kv.end() ? def : it->second;
+    }
+    double num(const std::string& k, double def) const {
+        auto it = kv.find(k);
+        return it == kv.end() ? def : std::stod(it->second);
+    }
+    long integer(const std::string& k, long def) const {
+        auto it = kv.find(k);
+        return it == kv.end() ? def : std::stol(it->second);
+    }
+};
+
+/// Appends one row to a CSV file, writing the header first when the file is new or empty.
+inline void csv_append(const std::string& path, const std::string& header, const std::string& row) {
+    if (path.empty()) return;
+    const std::filesystem::path p(path);
+    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+    const bool fresh = !std::filesystem::exists(p) || std::filesystem::file_size(p) == 0;
+    std::ofstream out(p, std::ios::app);
+    if (fresh) out << header << '\n';
+    out << row << '\n';
+}
+
+}  // namespace rodem::bench

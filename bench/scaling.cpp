@@ -1,0 +1,161 @@
+// SPDX-License-Identifier: MIT
+// scaling: a bed of superposed rods (d = 1 mm, N = 11, s = 0.5 mm; the rod silo's material:
+// Hertz E = 1e7 Pa, nu = 0.3, e = 0.5, mu = 0.5, density 2500, dt = 5e-6 s) in a square box,
+// settling under gravity, at a given number of spheres. The rods start as a jittered dense
+// "log pile" (layers alternately along x and y, 0.02 mm gaps), run `warmup` steps so the bed
+// is loaded and in contact everywhere, then `repeats` timed blocks of `steps` steps, alternating
+// 1 and 2 threads inside the one process (results are bit-identical for any thread count, so
+// both see the same state). Reports sphere-steps/s, rod-steps/s and ns per sphere-step (medians).
+//
+//   bench_scaling spheres=10000 steps=1000 warmup=400 repeats=3 csv=results/bench/scaling.csv
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "common.hpp"
+#include "rodem/insert.hpp"
+#include "rodem/solver.hpp"
+
+using namespace rodem;
+
+namespace {
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+    const bench::Args args(argc, argv);
+    const long target = args.integer("spheres", 10000);
+    const long steps = args.integer("steps", 1000);
+    const long warmup = args.integer("warmup", 400);
+    const int repeats = static_cast<int>(args.integer("repeats", 3));
+    const std::string model_name = args.str("model", "superposed");
+    const int max_threads = static_cast<int>(args.integer("threads", 2));
+
+    const double d = 1e-3, s = 0.5e-3;
+    const int N = 11;
+    const double len = (N - 1) * s + d;      // end to end
+    const double pitch = d + 0.02e-3;        // rows and layers
+    const double seg = len + 0.1e-3;         // rods along a row
+    const long n_rods = std::max(1L, std::lround(static_cast<double>(target) / N));
+    // Square box of k rod lengths; about as many layers as the box is wide in rods.
+    int k = 1;
+    while (static_cast<double>(k * k) * (seg / pitch) * (k * seg / pitch) < static_cast<double>(n_rods)) ++k;
+    const double W = k * seg;
+    const int rows = static_cast<int>(std::floor(W / pitch));
+
+    Scene scene;
+    scene.path = "bench_scaling";
+    auto& sim = scene.simulation;
+    sim.dimension = 3;
+    sim.time_step = 5e-6;
+    sim.gravity = {0, 0, -9.81};
+    MaterialSpec mat;
+    mat.name = "rod";
+    mat.density = 2500;
+    mat.contact = NormalLawKind::hertz;
+    mat.youngs_modulus = 1e7;
+    mat.poisson_ratio = 0.3;
+    mat.restitution = 0.5;
+    mat.friction = 0.5;
+    mat.damping_mass = DampingMassKind::body;
+    scene.materials.push_back(mat);
+    auto plane = [&](Vec3 p, Vec3 n) {
+        WallSpec w;
+        w.type = WallKind::plane;
+        w.point = p, w.normal = n;
+        scene.walls.push_back(w);
+    };
+    plane({0, 0, 0}, {0, 0, 1});
+    plane({0, 0, 0}, {1, 0, 0});
+    plane({W, 0, 0}, {-1, 0, 0});
+    plane({0, 0, 0}, {0, 1, 0});
+    plane({0, W, 0}, {0, -1, 0});
+
+    Rng rng(7);
+    long placed = 0;
+    for (int layer = 0; placed < n_rods; ++layer) {
+        const bool along_x = layer % 2 == 0;
+        for (int row = 0; row < rows && placed < n_rods; ++row)
+            for (int c = 0; c < k && placed < n_rods; ++c, ++placed) {
+                RodSpec r;
+                r.material = 0;
+                r.diameter = d;
+                r.spheres = N;
+                r.spacing = s;
+                if (model_name == "bumpy") {
+                    r.model = RodModel::bumpy;  // same length: N' spheres at s = d
+                    r.spheres = static_cast<int>(std::lround((N - 1) * s / d)) + 1;
+                    r.spacing = d;
+                } else if (model_name == "spherocylinder") {
+                    r.model = RodModel::spherocylinder;
+                    r.spheres = 1;
+                    r.length = (N - 1) * s;
+                } else {
+                    r.model = RodModel::superposed;
+                }
+                const double along = (c + 0.5) * seg, across = (row + 0.5) * pitch + 0.5 * (W - rows * pitch);
+                const double ang = (rng.uniform() - 0.5) * 0.01;  // +-0.3 deg in the plane
+                const double jit = (rng.uniform() - 0.5) * 0.01e-3;
+                const double z = 0.5 * d + 0.01e-3 + layer * pitch;
+                if (along_x) {
+                    r.position = {along + jit, across, z};
+                    r.axis = {std::cos(ang), std::sin(ang), 0};
+                } else {
+                    r.position = {across, along + jit, z};
+                    r.axis = {std::sin(ang), std::cos(ang), 0};
+                }
+                scene.rods.push_back(r);
+            }
+    }
+    Solver<3> solver(scene);
+    const long n_spheres = solver.bodies().n_spheres();
+#ifdef _OPENMP
+    omp_set_num_threads(max_threads);
+#endif
+    fmt::print("rodem rod bed ({}): {} rods, {} spheres, box {:.1f} mm, dt = {:g} s, warm-up {} steps\n", model_name,
+               n_rods, n_spheres, W * 1e3, solver.dt(), warmup);
+    for (long i = 0; i < warmup; ++i) solver.step();
+
+    std::vector<std::vector<double>> wall(max_threads + 1);
+    for (int rep = 0; rep < repeats; ++rep)
+        for (int th = 1; th <= max_threads; ++th) {
+#ifdef _OPENMP
+            omp_set_num_threads(th);
+#endif
+            const double t0 = bench::now_s();
+            for (long i = 0; i < steps; ++i) solver.step();
+            wall[th].push_back(bench::now_s() - t0);
+        }
+    fmt::print("  after {} steps: {} listed pairs, {} active contacts, {} neighbour builds, KE {:.4g} J\n",
+               solver.steps(), solver.neighbors().pairs.size(), solver.n_active_contacts(),
+               solver.neighbors().n_builds, solver.kinetic_energy());
+    fmt::print("  {:>7} {:>9} {:>16} {:>14} {:>16} {:>12}\n", "threads", "median_s", "sphere-steps/s", "rod-steps/s",
+               "ns/sphere-step", "speedup");
+    const double t1 = median(wall[1]);
+    for (int th = 1; th <= max_threads; ++th) {
+        const double t = median(wall[th]);
+        const double ss = static_cast<double>(n_spheres) * steps / t, rs = static_cast<double>(n_rods) * steps / t;
+        fmt::print("  {:>7} {:>9.4f} {:>16.4g} {:>14.4g} {:>16.2f} {:>12.3f}\n", th, t, ss, rs, 1e9 / ss, t1 / t);
+        fmt::print("RESULT model={} spheres={} rods={} threads={} steps={} median_s={:.6f} sphere_steps_per_s={:.6g} "
+                   "rod_steps_per_s={:.6g} ns_per_sphere_step={:.4f} speedup={:.4f}\n",
+                   model_name, n_spheres, n_rods, th, steps, t, ss, rs, 1e9 / ss, t1 / t);
+        bench::csv_append(args.str("csv", ""),
+                          "model,spheres,rods,threads,steps,repeats,median_s,sphere_steps_per_s,rod_steps_per_s,"
+                          "ns_per_sphere_step,ns_per_rod_step,speedup_vs_1",
+                          fmt::format("{},{},{},{},{},{},{:.6f},{:.6g},{:.6g},{:.4f},{:.4f},{:.4f}", model_name,
+                                      n_spheres, n_rods, th, steps, repeats, t, ss, rs, 1e9 / ss, 1e9 / rs, t1 / t));
+    }
+    return 0;
+} catch (const std::exception& e) {
+    std::cerr << "bench_scaling: " << e.what() << '\n';
+    return 1;
+}

@@ -1,0 +1,240 @@
+// SPDX-License-Identifier: MIT
+// Hopper machinery (issue 6): sources never insert overlapping rods and are deterministic; the
+// sink removes and counts mass exactly; a run restarted from a checkpoint equals the uninterrupted
+// one bit for bit (final state and time series); the ParaView files parse; bad [[source]] keys
+// are `file:line: key: problem` errors (exit code 2 from the command line, nothing written).
+#include <sys/wait.h>
+
+#include <boost/test/unit_test.hpp>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "helpers.hpp"
+#include "rodem/insert.hpp"
+#include "rodem/run.hpp"
+
+using namespace rodem;
+using namespace rodem::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+/// Rods poured into a small funnel whose outlet opens at `open`; a sink 1 cm below it.
+template <int D>
+std::string funnel(double duration, double open, const std::string& output = "") {
+    std::string t = simulation(D, duration, "gravity = " + vec(D, 0, -9.81) + "\nsink = -0.01\nsteps_per_contact = 15") +
+                    "[output]\nstats_every = 0.005\noutlet_height = -0.002\n" + output + "\n" +
+                    material("friction = 0.5", 0.3);
+    const std::string lo = D == 3 ? "[-0.006, -0.006, 0.012]" : "[-0.006, 0.012]";
+    const std::string hi = D == 3 ? "[0.006, 0.006, 0.02]" : "[0.006, 0.02]";
+    t += "[[source]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 4\nspacing = 0.6e-3\nrate = 1500.0\nstop = 0.04\n"
+         "seed = 7\nregion_min = " + lo + "\nregion_max = " + hi + "\nvelocity = " + vec(D, 0, -0.3) + "\n";
+    auto seg = [&](double x0, double y0, double x1, double y1) {
+        if (D == 2)
+            return "[[wall]]\ntype = \"segment\"\nmaterial = \"m\"\nvertices = [[" + std::to_string(x0) + ", " +
+                   std::to_string(y0) + "], [" + std::to_string(x1) + ", " + std::to_string(y1) + "]]\n";
+        // 3D: the 2D profile extruded along y between two side plates (a wedge hopper)
+        return "[[wall]]\ntype = \"polygon\"\nmaterial = \"m\"\nvertices = [[" + std::to_string(x0) + ", -0.008, " +
+               std::to_string(y0) + "], [" + std::to_string(x1) + ", -0.008, " + std::to_string(y1) + "], [" +
+               std::to_string(x1) + ", 0.008, " + std::to_string(y1) + "], [" + std::to_string(x0) + ", 0.008, " +
+               std::to_string(y0) + "]]\n";
+    };
+    t += seg(-0.004, 0.0, -0.009, 0.01) + seg(0.004, 0.0, 0.009, 0.01) + seg(-0.009, 0.01, -0.009, 0.025) +
+         seg(0.009, 0.01, 0.009, 0.025);
+    t += seg(-0.006, -0.0005, 0.006, -0.0005) + "remove_at = " + std::to_string(open) + "\n";
+    if (D == 3)
+        for (double y : {-0.008, 0.008})
+            t += "[[wall]]\ntype = \"polygon\"\nmaterial = \"m\"\nvertices = [[-0.009, " + std::to_string(y) +
+                 ", -0.001], [0.009, " + std::to_string(y) + ", -0.001], [0.009, " + std::to_string(y) +
+                 ", 0.025], [-0.009, " + std::to_string(y) + ", 0.025]]\n";
+    return t;
+}
+
+int cli(const std::string& args, std::string& err) {
+    const fs::path log = fs::temp_directory_path() / "rodem_hopper_test.err";
+    const int status = std::system((std::string(RODEM_EXE) + " " + args + " 2> " + log.string() + " > /dev/null").c_str());
+    err = slurp(log);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(hopper)
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(insertion_never_overlaps, T, Dims) {
+    constexpr int D = T::value;
+    const Scene scene = load_scene_from_string(funnel<D>(0.05, 1.0), "f.toml");
+    Solver<D> s(scene);
+    SourceState st{Rng(scene.sources[0].seed)};
+    long checked = 0;
+    while (s.time() < 0.05) {
+        s.step();
+        const int before = s.bodies().n_bodies();
+        pour(s, scene.sources[0], st);
+        const auto& b = s.bodies();
+        for (int i = before; i < b.n_bodies(); ++i)
+            for (int k = b.first_sphere[i]; k < b.first_sphere[i + 1]; ++k) {
+                for (int m = 0; m < b.first_sphere[i]; ++m)
+                    BOOST_TEST((b.sphere_x[k] - b.sphere_x[m]).norm() >= b.sphere_r[k] + b.sphere_r[m]);
+                for (const auto& w : s.walls()) {
+                    typename Space<D>::Vec n;
+                    if (w.active(s.time())) BOOST_TEST(w.overlap(b.sphere_x[k], b.sphere_r[k], n) <= 0.0);
+                }
+                ++checked;
+            }
+    }
+    BOOST_TEST(st.inserted + st.dropped == scene.sources[0].total());
+    BOOST_TEST(st.inserted > 30);
+    BOOST_TEST(checked == 4 * st.inserted);
+    // The same seed pours the same rods.
+    Solver<D> s2(scene);
+    SourceState st2{Rng(scene.sources[0].seed)};
+    while (s2.time() < 0.05) s2.step(), pour(s2, scene.sources[0], st2);
+    BOOST_REQUIRE(s2.bodies().n_bodies() == s.bodies().n_bodies());
+    for (int i = 0; i < s.bodies().n_bodies(); ++i) BOOST_TEST((s2.bodies().x[i] - s.bodies().x[i]).norm() == 0.0);
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(sink_counts_mass, T, Dims) {
+    constexpr int D = T::value;
+    const Scene scene = load_scene_from_string(funnel<D>(0.12, 0.045), "f.toml");
+    const fs::path out = fs::temp_directory_path() / ("rodem_hopper_sink_" + std::to_string(D));
+    fs::remove_all(out);
+    const RunReport rep = run(scene, {out.string(), true, ""});
+    const auto& r = scene.sources[0].rod;
+    const double m_rod = rod_mass_properties<D>(RodShape{r.spheres, r.diameter, r.spacing}, 2500.0, r.diameter,
+                                                MassModel::union_)
+                             .mass;
+    BOOST_TEST(rep.discharged_count >= 5);
+    // When every rod left, the last one is parked below the sink (counted; see SOLVER_REQUESTS.md).
+    BOOST_TEST(rep.discharged_count + rep.n_bodies == rep.inserted + (rep.discharged_count == rep.inserted ? 1 : 0));
+    BOOST_TEST(rep.discharged_mass == rep.discharged_count * m_rod, boost::test_tools::tolerance(1e-12));
+    // discharge.csv: its columns, and its last row agrees with the report.
+    std::ifstream in(out / "discharge.csv");
+    std::string line, last;
+    std::getline(in, line);
+    BOOST_TEST(line == "t,discharged_mass,discharged_count,in_hopper_count,flow_rate");
+    while (std::getline(in, line)) last = line;
+    BOOST_TEST(last.find("," + std::to_string(rep.discharged_count) + ",") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(restart_equals_uninterrupted, T, Dims) {
+    constexpr int D = T::value;
+    const Scene scene = load_scene_from_string(
+        funnel<D>(0.08, 0.045, "checkpoint_every = 0.03\nvtk_every = 0.02\nsnapshots = [0.02, 0.07]"), "f.toml");
+    const fs::path a = fs::temp_directory_path() / ("rodem_hopper_a_" + std::to_string(D));
+    const fs::path b = fs::temp_directory_path() / ("rodem_hopper_b_" + std::to_string(D));
+    fs::remove_all(a), fs::remove_all(b);
+    run(scene, {a.string(), true, ""});
+    std::vector<fs::path> cks;
+    for (const auto& e : fs::directory_iterator(a / "checkpoints")) cks.push_back(e.path());
+    std::sort(cks.begin(), cks.end());
+    BOOST_REQUIRE(cks.size() == 2u);  // t = 0.03 and 0.06: names sort by time
+    BOOST_TEST(cks[0].filename().string() < cks[1].filename().string());
+    const RunReport rep = run(scene, {b.string(), true, cks[0].string()});  // resume at 0.03, before the outlet opens
+    BOOST_TEST(rep.discharged_count > 0);
+    for (const char* f : {"final_state.csv", "discharge.csv", "orientation.csv", "rods.pvd"})
+        BOOST_TEST(slurp(a / f) == slurp(b / f), f);
+    BOOST_TEST(slurp(a / "vtk/frame_000003.vtp") == slurp(b / "vtk/frame_000003.vtp"));
+    BOOST_TEST(slurp(a / "snapshots/rods_t0.070.csv") == slurp(b / "snapshots/rods_t0.070.csv"));
+    // No duplicated or lost rows: times strictly increase in steps of stats_every.
+    std::ifstream in(b / "discharge.csv");
+    std::string line;
+    std::getline(in, line);
+    int rows = 0, rows_a = 0;
+    {
+        std::ifstream ina(a / "discharge.csv");
+        for (std::string l; std::getline(ina, l);) ++rows_a;
+    }
+    double prev = -1.0;
+    while (std::getline(in, line)) {
+        const double t = std::stod(line);
+        BOOST_TEST(t > prev);
+        prev = t, ++rows;
+    }
+    BOOST_TEST(rows == rows_a - 1);  // the header
+    BOOST_TEST(rows >= 16);          // t = 0, 0.005, ..., about 0.08
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(vtk_files_parse, T, Dims) {
+    constexpr int D = T::value;
+    const Scene scene = load_scene_from_string(funnel<D>(0.03, 1.0, "vtk_every = 0.01"), "f.toml");
+    const fs::path out = fs::temp_directory_path() / ("rodem_hopper_vtk_" + std::to_string(D));
+    fs::remove_all(out);
+    const RunReport rep = run(scene, {out.string(), true, ""});
+    // The .pvd names every frame, and each exists.
+    const std::string pvd = slurp(out / "rods.pvd");
+    const std::regex ds("<DataSet timestep=\"([^\"]+)\"[^>]*file=\"([^\"]+)\"");
+    int frames = 0;
+    for (auto it = std::sregex_iterator(pvd.begin(), pvd.end(), ds); it != std::sregex_iterator(); ++it, ++frames)
+        BOOST_TEST(fs::exists(out / (*it)[2].str()));
+    BOOST_TEST(frames == 4);
+    // A small reader of the last frame: the declared counts match the arrays.
+    const std::string vtp = slurp(out / "vtk/frame_000003.vtp");
+    std::smatch m;
+    BOOST_REQUIRE(std::regex_search(vtp, m, std::regex("NumberOfPoints=\"(\\d+)\" NumberOfVerts=\"(\\d+)\" NumberOfLines=\"(\\d+)\"")));
+    const int n_points = std::stoi(m[1]), n_lines = std::stoi(m[3]);
+    BOOST_TEST(n_points == 4 * n_lines);  // rods of 4 spheres
+    BOOST_TEST(n_lines <= rep.n_bodies);   // the frame is at most a few steps before the end
+    BOOST_TEST(n_lines >= rep.n_bodies - 3);
+    auto array = [&](const std::string& name) {
+        std::smatch a;
+        const std::regex re("<DataArray[^>]*Name=\"" + name + "\"[^>]*>([^<]*)</DataArray>");
+        BOOST_REQUIRE(std::regex_search(vtp, a, re));
+        std::istringstream ss(a[1].str());
+        std::vector<double> v;
+        for (double x; ss >> x;) v.push_back(x);
+        return v;
+    };
+    const auto radius = array("radius");
+    BOOST_TEST(radius.size() == static_cast<std::size_t>(n_points));
+    for (double r : radius) BOOST_TEST(r == 0.5e-3);
+    BOOST_TEST(array("body_id").size() == static_cast<std::size_t>(n_points));
+    BOOST_TEST(array("axis").size() == static_cast<std::size_t>(3 * n_points));
+    BOOST_TEST(vtp.find("</VTKFile>") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(bad_source_keys) {
+    const std::string good = funnel<2>(0.05, 1.0);
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"rate = 1500.0", "rate = -3.0"}, {"stop = 0.04", "stop = 0.0"}, {"seed = 7", "seed = 7\ncolour = 3"},
+        {"region_max = [0.006, 0.02]", "region_max = [0.006, 0.002]"}, {"region_max = [0.006, 0.02]", "region_max = [0.006]"},
+        {"spacing = 0.6e-3", "spacing = 2e-3"}};
+    const std::vector<std::string> expect = {
+        "source[0].rate: must be > 0", "source[0].stop: must be > 0", "source[0].colour: unknown key",
+        "source[0].region_max: component 1 is below", "source[0].region_max: expected 2 components",
+        "source[0].spacing: s = 0.002 > d = 0.001"};
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+        std::string text = good;
+        text.replace(text.find(cases[k].first), cases[k].first.size(), cases[k].second);
+        try {
+            load_scene_from_string(text, "bad.toml");
+            BOOST_ERROR("accepted: " + cases[k].second);
+        } catch (const SceneError& e) {
+            const std::string msg = e.what();
+            BOOST_TEST(std::regex_search(msg, std::regex("^bad\\.toml:\\d+: ")), msg);
+            BOOST_TEST(msg.find(expect[k]) != std::string::npos, msg);
+        }
+    }
+    // The command line: exit code 2, one line, nothing written.
+    const fs::path out = fs::temp_directory_path() / "rodem_hopper_bad";
+    fs::remove_all(out);
+    std::string err;
+    BOOST_TEST(cli("run " RODEM_SOURCE_DIR "/data/hopper_2d.toml --out " + out.string() + " --set source.0.max_angle=120", err) == 2);
+    BOOST_TEST(err.find(RODEM_SOURCE_DIR "/data/hopper_2d.toml:") == 0u);
+    BOOST_TEST(err.find("source[0].max_angle: must be in [0, 90]") != std::string::npos, err);
+    BOOST_TEST(std::count(err.begin(), err.end(), '\n') == 1);
+    BOOST_TEST(!fs::exists(out));
+    BOOST_TEST(cli("run " RODEM_SOURCE_DIR "/data/hopper_2d.toml --out " + out.string() + " --restart /nonexistent.ckpt", err) == 2);
+    BOOST_TEST(!fs::exists(out));
+}
+
+BOOST_AUTO_TEST_SUITE_END()
