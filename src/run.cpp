@@ -282,21 +282,8 @@ RunReport run_dim(const Scene& scene, const RunOptions& opt) {
                     ++st.discharged_count;
                 }
             }
-            st.pending_id = -1;
-            if (!gone.empty() && static_cast<int>(gone.size()) == b.n_bodies()) {
-                const int keep = gone.back();  // would empty the system: park it, at rest
-                gone.pop_back();
-                st.pending_id = b.id[keep];
-            }
-            solver.remove_bodies(gone);
-            if (st.pending_id >= 0) {
-                for (int i = 0; i < b.n_bodies(); ++i)
-                    if (b.id[i] == st.pending_id) {
-                        b.v[i].setZero();
-                        b.l[i] = Space<Dim>::zero_angvel();
-                        b.w[i] = Space<Dim>::zero_angvel();
-                    }
-            }
+            st.pending_id = -1;  // kept in checkpoints for compatibility; no body is parked any more
+            solver.remove_bodies(gone);  // may empty the system: the solver handles zero bodies
         }
         for (std::size_t k = 0; k < scene.sources.size(); ++k) pour(solver, scene.sources[k], st.sources[k]);
         const long s = solver.steps();

@@ -114,8 +114,8 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(sink_counts_mass, T, Dims) {
                                                 MassModel::union_)
                              .mass;
     BOOST_TEST(rep.discharged_count >= 5);
-    // When every rod left, the last one is parked below the sink (counted; see SOLVER_REQUESTS.md).
-    BOOST_TEST(rep.discharged_count + rep.n_bodies == rep.inserted + (rep.discharged_count == rep.inserted ? 1 : 0));
+    // Every inserted rod is either still in the system or counted as discharged.
+    BOOST_TEST(rep.discharged_count + rep.n_bodies == rep.inserted);
     BOOST_TEST(rep.discharged_mass == rep.discharged_count * m_rod, boost::test_tools::tolerance(1e-12));
     // discharge.csv: its columns, and its last row agrees with the report.
     std::ifstream in(out / "discharge.csv");

@@ -15,3 +15,19 @@ for dim in 2 3; do
   "$PY" verification/hopper/plot_hopper.py "$out"
   sed 's/^/   /' "$out/flow_rate.txt"
 done
+# Headline for the README.
+"$PY" - <<'PY'
+import json, os
+rows = ["| hopper | rods poured | discharged in the 1 s window | steady flow rate | wall time |", "|---|---|---|---|---|"]
+for dim in (2, 3):
+    d = f"results/hopper_{dim}d"
+    if not os.path.exists(f"{d}/summary.json"):
+        continue
+    s = json.load(open(f"{d}/summary.json"))
+    fr = dict(l.split(None, 1) for l in open(f"{d}/flow_rate.txt") if l.strip())
+    rate = float(fr["steady_flow_rate_kg_per_s"].split()[0])
+    rows.append(f"| {dim}D (`data/hopper_{dim}d.toml`) | {s.get('inserted', '?')} | "
+                f"{float(fr['discharged_fraction']) * 100:.1f} % | {rate * 1e3:.3g} g/s | {s['wall_seconds']:.0f} s |")
+open("results/hopper_headline.md", "w").write("\n".join(rows) + "\n\nPictures: `results/hopper_2d/snapshots.png`, "
+                                              "`results/hopper_3d/snapshots.png`; flow: `flow_rate.png`.\n")
+PY

@@ -17,9 +17,17 @@ struct Periodic {
     bool any = false;
 
     double length(int a) const { return hi[a] - lo[a]; }
+    /// d is a difference of two positions inside (or within a rod length of) the box, so one
+    /// conditional shift suffices (no division in the pair loop).
     void min_image(Vec& d) const {
         for (int a = 0; a < Dim; ++a)
-            if (axis[a]) d[a] -= length(a) * std::nearbyint(d[a] / length(a));
+            if (axis[a]) {
+                const double l = length(a);
+                if (d[a] > 0.5 * l)
+                    d[a] -= l;
+                else if (d[a] < -0.5 * l)
+                    d[a] += l;
+            }
     }
     Vec min_image_of(Vec d) const {
         min_image(d);

@@ -702,7 +702,9 @@ std::string Solver<Dim>::save_state() const {
     w.put(Dim);
     w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
     w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
-    w.put(B.mass), w.put(B.inv_mass), w.put(B.inertia), w.put(B.inv_inertia_world), w.put(B.shape);
+    w.put(B.mass), w.put(B.inv_mass), w.put(B.inertia), w.put(B.inv_inertia_world);
+    w.put(static_cast<std::uint64_t>(B.shape.size()));  // field by field: RodShape has padding
+    for (const auto& s : B.shape) w.put(s.N), w.put(s.d), w.put(s.s), w.put(s.L_core);
     w.put(B.material), w.put(B.fixed), w.put(B.first_sphere), w.put(B.mobile), w.put(B.a);
     w.put(B.sphere_x), w.put(B.sphere_r), w.put(B.sphere_offset), w.put(B.sphere_half_length), w.put(B.sphere_body);
     w.put(has_capsules_);
@@ -721,7 +723,12 @@ void Solver<Dim>::load_state(std::string_view bytes) {
     auto& B = bodies_;
     r.get(t_), r.get(dt_), r.get(steps_), r.get(next_id_), r.get(gravity_);
     r.get(B.id), r.get(B.x), r.get(B.v), r.get(B.q), r.get(B.l), r.get(B.w), r.get(B.force), r.get(B.torque);
-    r.get(B.mass), r.get(B.inv_mass), r.get(B.inertia), r.get(B.inv_inertia_world), r.get(B.shape);
+    r.get(B.mass), r.get(B.inv_mass), r.get(B.inertia), r.get(B.inv_inertia_world);
+    std::uint64_t n_shapes = 0;
+    r.get(n_shapes);
+    r.need(n_shapes * (sizeof(int) + 3 * sizeof(double)));
+    B.shape.resize(n_shapes);
+    for (auto& s : B.shape) r.get(s.N), r.get(s.d), r.get(s.s), r.get(s.L_core);
     r.get(B.material), r.get(B.fixed), r.get(B.first_sphere), r.get(B.mobile), r.get(B.a);
     r.get(B.sphere_x), r.get(B.sphere_r), r.get(B.sphere_offset), r.get(B.sphere_half_length), r.get(B.sphere_body);
     r.get(has_capsules_);

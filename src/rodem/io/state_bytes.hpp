@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Raw byte (de)serialisation of plain arrays, for checkpoints: doubles are copied bit for bit.
 #pragma once
+#include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>

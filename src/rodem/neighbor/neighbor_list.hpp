@@ -71,10 +71,14 @@ class NeighborList {
 
     /// The lists and their reference positions, for checkpoints (restoring them makes the next
     /// rebuilds happen at the same steps, so a restart is bit for bit).
+    // Records are written field by field: their padding bytes are not state (2D: the two ints
+    // before a 16-byte aligned vector) and must not make equal states differ.
     template <class Out>
     void save(Out& out) const {
-        out.put(pairs);
-        out.put(wall_contacts);
+        out.put(static_cast<std::uint64_t>(pairs.size()));
+        for (const auto& p : pairs) out.put(p.i), out.put(p.j), out.put(p.xi), out.put(p.xi2);
+        out.put(static_cast<std::uint64_t>(wall_contacts.size()));
+        for (const auto& w : wall_contacts) out.put(w.sphere), out.put(w.wall), out.put(w.xi), out.put(w.xi2);
         out.put(built_x_);
         out.put(moving_spheres_);
         out.put(built_a_);
@@ -83,8 +87,15 @@ class NeighborList {
     }
     template <class In>
     void load(In& in) {
-        in.get(pairs);
-        in.get(wall_contacts);
+        std::uint64_t n = 0;
+        in.get(n);
+        in.need(n * (2 * sizeof(int) + 2 * sizeof(Vec)));
+        pairs.resize(n);
+        for (auto& p : pairs) in.get(p.i), in.get(p.j), in.get(p.xi), in.get(p.xi2);
+        in.get(n);
+        in.need(n * (2 * sizeof(int) + 2 * sizeof(Vec)));
+        wall_contacts.resize(n);
+        for (auto& w : wall_contacts) in.get(w.sphere), in.get(w.wall), in.get(w.xi), in.get(w.xi2);
         in.get(built_x_);
         in.get(moving_spheres_);
         in.get(built_a_);
