@@ -306,34 +306,32 @@ Scene parse(const toml::table& root, const std::string& path) {
             rod.spacing = rod.diameter;
             for (const char* k : {"spheres", "spacing", "mass_properties"})
                 if (r.has(k)) r.fail(k, "not used by model = \"spherocylinder\" (give diameter and length)");
-        } else if (r.has("length")) {
-            r.fail("length", "only for model = \"spherocylinder\" (give spheres and spacing)");
-        }
-        if (model != "spherocylinder") {
-        const long n = r.integer("spheres", model == "sphere" ? 1 : std::optional<long>{});
-        if (n < 1) r.fail("spheres", fmt::format("must be >= 1 (got {})", n));
-        if (n > 100000) r.fail("spheres", "more than 100000 spheres in one rod");
-        rod.spheres = static_cast<int>(n);
-        if (model == "sphere") {
-            rod.model = RodModel::sphere;
-            if (n != 1) r.fail("spheres", "model = \"sphere\" has exactly 1 sphere");
-            if (r.has("spacing")) r.fail("spacing", "not used by model = \"sphere\"");
-            rod.spacing = rod.diameter;
-        } else if (model == "bumpy") {
-            rod.model = RodModel::bumpy;
-            rod.spacing = r.positive("spacing", rod.diameter);
-            if (std::abs(rod.spacing - rod.diameter) > 1e-12 * rod.diameter)
-                r.fail("spacing", fmt::format("a bumpy rod has spacing = diameter ({}); got {} (use model = \"superposed\")",
-                                              rod.diameter, rod.spacing));
         } else {
-            rod.model = RodModel::superposed;
-            rod.spacing = r.positive("spacing", n == 1 ? std::optional<double>(rod.diameter) : std::nullopt);
-            if (rod.spacing > rod.diameter)
-                r.fail("spacing", fmt::format("s = {} > d = {}: spheres of a rod must touch or overlap",
-                                              rod.spacing, rod.diameter));
-        }
-        rod.mass_properties = r.choice("mass_properties", {"union", "sum"}, "union") == "union" ? MassModel::union_
-                                                                                               : MassModel::sum;
+            if (r.has("length")) r.fail("length", "only for model = \"spherocylinder\" (give spheres and spacing)");
+            const long n = r.integer("spheres", model == "sphere" ? 1 : std::optional<long>{});
+            if (n < 1) r.fail("spheres", fmt::format("must be >= 1 (got {})", n));
+            if (n > 100000) r.fail("spheres", "more than 100000 spheres in one rod");
+            rod.spheres = static_cast<int>(n);
+            if (model == "sphere") {
+                rod.model = RodModel::sphere;
+                if (n != 1) r.fail("spheres", "model = \"sphere\" has exactly 1 sphere");
+                if (r.has("spacing")) r.fail("spacing", "not used by model = \"sphere\"");
+                rod.spacing = rod.diameter;
+            } else if (model == "bumpy") {
+                rod.model = RodModel::bumpy;
+                rod.spacing = r.positive("spacing", rod.diameter);
+                if (std::abs(rod.spacing - rod.diameter) > 1e-12 * rod.diameter)
+                    r.fail("spacing", fmt::format("a bumpy rod has spacing = diameter ({}); got {} (use model = \"superposed\")",
+                                                  rod.diameter, rod.spacing));
+            } else {
+                rod.model = RodModel::superposed;
+                rod.spacing = r.positive("spacing", n == 1 ? std::optional<double>(rod.diameter) : std::nullopt);
+                if (rod.spacing > rod.diameter)
+                    r.fail("spacing", fmt::format("s = {} > d = {}: spheres of a rod must touch or overlap",
+                                                  rod.spacing, rod.diameter));
+            }
+            rod.mass_properties = r.choice("mass_properties", {"union", "sum"}, "union") == "union" ? MassModel::union_
+                                                                                                   : MassModel::sum;
         }
     };
 
