@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: MIT
 """Regenerates the README's result blocks: everything between `<!-- BEGIN path -->` and
 `<!-- END path -->` is replaced by the file at `path` (relative to the repository root), written
-by the main job. A block whose file is missing is left as it is."""
+by the main job, less its first line if that is a heading. A block whose file is missing is left
+as it is."""
 import pathlib
 import re
 import sys
@@ -18,7 +19,10 @@ def fill(m):
     if not src.exists():
         print(f"update_readme: {m.group(2)} missing, block kept", file=sys.stderr)
         return m.group(0)
-    return m.group(1) + src.read_text().rstrip() + "\n" + m.group(4)
+    body = src.read_text().rstrip().splitlines()
+    if body and body[0].startswith("#"):  # the README has its own heading for the block
+        body = body[1:]
+    return m.group(1) + "\n".join(body).strip("\n") + "\n" + m.group(4)
 
 
 new = pattern.sub(fill, text)

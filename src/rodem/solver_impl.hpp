@@ -686,12 +686,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         B.force[b] = f;
         B.torque[b] = tq;
     };
-    if (parallel) {
-#pragma omp parallel for schedule(static)
-        for (long mb = 0; mb < n_mobile; ++mb) sum_body(mb);
-    } else {
-        for (long mb = 0; mb < n_mobile; ++mb) sum_body(mb);
-    }
+    detail::for_each(n_mobile, parallel, sum_body);
 }
 
 template <int Dim>
