@@ -19,3 +19,7 @@ endforeach()
 add_test(NAME fuzz.scene_loader
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_CURRENT_BINARY_DIR}/fuzz 20)
 set_tests_properties(fuzz.scene_loader PROPERTIES LABELS fuzz SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# SIGKILL at a random moment, then --restart: outputs whole, final state bit for bit.
+add_test(NAME unit.kill_restart COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_restart.sh $<TARGET_FILE:rodem> ${PROJECT_SOURCE_DIR})
+set_tests_properties(unit.kill_restart PROPERTIES LABELS unit TIMEOUT 300)
