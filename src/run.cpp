@@ -316,7 +316,16 @@ RunReport run_dim(const Scene& scene, const RunOptions& opt) {
     Progress progress(scene.simulation.duration, opt.quiet);
     progress.reset(solver.time(), solver.steps());
     while (solver.steps() < n_steps) {
-        solver.step();
+        try {
+            solver.step();
+        } catch (const SimulationError& e) {
+            // Keep the state that went wrong for inspection (restartable with --restart), then
+            // report: body, time, step and cause are in the message.
+            const auto path = dir / fmt::format("checkpoints/abort_t_{:011.6f}.ckpt", solver.time());
+            std::filesystem::create_directories(path.parent_path());
+            write_file_atomic(path, checkpoint_bytes(solver, st));
+            throw SimulationError(std::string(e.what()) + "; state written to " + path.string());
+        }
         after_step(false);
         if (series && solver.steps() % every == 0)
             series->write(body_rows(solver.bodies(), fmt::format("{:.17g},", solver.time())));

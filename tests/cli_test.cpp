@@ -56,4 +56,23 @@ BOOST_AUTO_TEST_CASE(bad_scene_exits_2_and_writes_nothing) {
     BOOST_TEST(run("run /nonexistent.toml", err) == 2);
 }
 
+BOOST_AUTO_TEST_CASE(guard_abort_reports_and_keeps_the_state) {
+    // A time step far above the limit, forced: a guard (speed or overlap) stops the run, names the body,
+    // time and step, and leaves the offending state as a checkpoint.
+    const fs::path out = fs::temp_directory_path() / "rodem_cli_guard";
+    fs::remove_all(out);
+    std::string err;
+    const int rc = run("run " RODEM_SOURCE_DIR "/data/drop_bounce_3d.toml --out " + out.string() +
+                           " --allow-unstable --set simulation.time_step=1e-4",
+                       err);
+    BOOST_TEST(rc == 1);
+    BOOST_TEST(err.find("body 0 at t = ") != std::string::npos);
+    BOOST_TEST(err.find("exceeds") != std::string::npos);  // speed or overlap bound
+    bool found = false;
+    if (fs::exists(out / "checkpoints"))
+        for (const auto& e : fs::directory_iterator(out / "checkpoints"))
+            found = found || e.path().filename().string().rfind("abort_t_", 0) == 0;
+    BOOST_TEST(found);
+}
+
 BOOST_AUTO_TEST_SUITE_END()
