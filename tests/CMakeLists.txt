@@ -1,10 +1,12 @@
 # SPDX-License-Identifier: MIT
 # Every tests/**/NAME_test.cpp holds the Boost.Test suite NAME; each suite is one CTest entry, so
 # the runner's summary names what failed. New tests need no edit here.
-find_package(Boost 1.74 REQUIRED COMPONENTS unit_test_framework)
+# Header-only Boost.Test (test_main.cpp includes boost/test/included/unit_test.hpp): linking the
+# shared library as well would define its globals twice (a double free at exit under ASan).
+find_package(Boost 1.74 REQUIRED)
 file(GLOB_RECURSE test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(rodem_tests test_main.cpp ${test_sources})
-target_link_libraries(rodem_tests PRIVATE rodem::core Boost::unit_test_framework rodem_warnings)
+target_link_libraries(rodem_tests PRIVATE rodem::core Boost::headers rodem_warnings)
 target_compile_definitions(rodem_tests PRIVATE RODEM_EXE="$<TARGET_FILE:rodem>"
                            RODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(rodem_tests rodem)
