@@ -30,7 +30,9 @@ std::string summary_json(const Solver<Dim>& solver, double wall_seconds, const s
         "  \"n_bodies\": {},\n  \"n_spheres\": {},\n  \"neighbor_builds\": {},\n{}  \"bodies\": [\n",
         Dim, solver.steps(), solver.time(), solver.dt(), solver.contact_time_min(), solver.stability_limit(),
         wall_seconds, b.n_bodies(), b.n_spheres(), solver.neighbors().n_builds, extra);
-    for (int i = 0; i < b.n_bodies(); ++i) {
+    const std::vector<int> order = b.by_id();
+    for (std::size_t k = 0; k < order.size(); ++k) {
+        const int i = order[k];
         double perp, axial;
         if constexpr (Dim == 3)
             perp = b.inertia[i][0], axial = b.inertia[i][2];
@@ -39,7 +41,7 @@ std::string summary_json(const Solver<Dim>& solver, double wall_seconds, const s
         s += fmt::format("    {{\"id\": {}, \"mass\": {:.17g}, \"inertia_perp\": {:.17g}, \"inertia_axial\": {:.17g}, "
                          "\"spheres\": {}, \"fixed\": {}}}{}\n",
                          b.id[i], b.mass[i], perp, axial, b.n_spheres_of(i), b.fixed[i] ? "true" : "false",
-                         i + 1 < b.n_bodies() ? "," : "");
+                         k + 1 < order.size() ? "," : "");
     }
     s += "  ]\n}\n";
     return s;
@@ -179,7 +181,7 @@ std::string walls_csv(const Solver<Dim>& solver) {
 template <int Dim>
 std::string snapshot_csv(const Bodies<Dim>& b) {
     std::string o = "id,x0,y0,z0,x1,y1,z1,diameter\n";
-    for (int i = 0; i < b.n_bodies(); ++i) {
+    for (int i : b.by_id()) {
         const auto& p = b.sphere_x[b.first_sphere[i]];
         const auto& q = b.sphere_x[b.first_sphere[i + 1] - 1];
         const double pz = Dim == 3 ? p[Dim - 1] : 0.0, qz = Dim == 3 ? q[Dim - 1] : 0.0;

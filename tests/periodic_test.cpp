@@ -32,9 +32,11 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(collision_across_the_face_equals_collision_inside,
     BOOST_TEST(inside.bodies().v[0][0] == -1.0, boost::test_tools::tolerance(1e-5));
     BOOST_TEST(across.bodies().v[0][0] == inside.bodies().v[0][0], boost::test_tools::tolerance(1e-9));
     BOOST_TEST(across.bodies().v[1][0] == inside.bodies().v[1][0], boost::test_tools::tolerance(1e-9));
+    // Bodies are wrapped at neighbour rebuilds: in between, at most half a skin outside the box.
+    const double slack = 0.5 * across.neighbors().skin;
     for (int b = 0; b < 2; ++b) {
-        BOOST_TEST(across.bodies().x[b][0] >= 0.0);
-        BOOST_TEST(across.bodies().x[b][0] < 10e-3);
+        BOOST_TEST(across.bodies().x[b][0] >= -slack);
+        BOOST_TEST(across.bodies().x[b][0] < 10e-3 + slack);
     }
 }
 

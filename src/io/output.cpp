@@ -46,7 +46,7 @@ void write_file_atomic(const std::filesystem::path& target, std::string_view tex
 template <int Dim>
 std::string body_rows(const Bodies<Dim>& b, const std::string& prefix) {
     std::string out;
-    for (int i = 0; i < b.n_bodies(); ++i) {
+    for (int i : b.by_id()) {
         const auto a = b.axis(i);
         if constexpr (Dim == 3) {
             fmt::format_to(std::back_inserter(out),

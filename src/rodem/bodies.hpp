@@ -3,6 +3,8 @@
 // A body is a centre of mass with an orientation; its spheres are body-frame offsets along the
 // axis, referred to by an index range (SPEC §1, STYLE §7.2).
 #pragma once
+#include <algorithm>
+#include <numeric>
 #include <vector>
 
 #include "rodem/rod_shape.hpp"
@@ -58,6 +60,13 @@ struct Bodies {
             return 0.0;
     }
     Vec axis(int b) const { return S::axis(q[b]); }
+    /// Body indices in increasing id (large scenes renumber bodies; outputs list them by id).
+    std::vector<int> by_id() const {
+        std::vector<int> o(id.size());
+        std::iota(o.begin(), o.end(), 0);
+        std::sort(o.begin(), o.end(), [&](int a_, int b_) { return id[a_] < id[b_]; });
+        return o;
+    }
 
     /// Place the spheres of body b from its pose.
     void update_spheres(int b) {

@@ -79,7 +79,8 @@ class Solver {
     bool overlaps_anything(const Vec& x, double r, double gap) const;
 
     /// Makes the axes with periodic[a] = true periodic with the box [lo, hi]; bodies are wrapped
-    /// into it and contacts use the minimum image.
+    /// into it and contacts use the minimum image. Bodies are wrapped again at each neighbour
+    /// rebuild, so between rebuilds one may be up to half a skin outside the box.
     void set_periodic(const std::array<bool, Dim>& periodic, const Vec& lo, const Vec& hi);
     const Periodic<Dim>& periodic() const { return periodic_; }
 
@@ -97,6 +98,14 @@ class Solver {
     /// Loops shorter than this run on one thread (thread start-up costs more than they save).
     long parallel_threshold = 2000;
     double speed_limit = 1e300;
+    /// Scenes of at least sort_threshold spheres renumber their bodies in cell order at every
+    /// sort_every-th neighbour rebuild, so that spheres close in space are close in memory.
+    /// Body ids stay; body indices change then (outputs are written in id order).
+    long sort_threshold = 4096;
+    long sort_every = 10;
+    /// Contacts per block of the parallel force pass; the blocks, not the threads, fix the
+    /// order of the force sums (see neighbor_list.hpp).
+    long block_contacts = 4096;
 
     /// The complete dynamic state (bodies, spheres, contact histories, time) as bytes; restoring
     /// it into a Solver built from the same scene continues bit for bit.
@@ -122,13 +131,21 @@ class Solver {
     // second-order velocity instead of the half-step one.
     std::vector<Vec> v_pred_;
     std::vector<AngVel> w_pred_;
-    /// Per contact (two per pair when capsules may touch at two points): force on the second body
-    /// [N] and contact point [m], written in parallel, summed per body in a fixed order.
+    /// Share of a pair's force [N] and torque [N m] for a second body in a later block (see
+    /// neighbor_list.hpp), added by that block after its own contacts.
     struct Slot {
-        Vec f, c;
+        Vec f;
+        AngVel tq;
     };
-    std::vector<Slot> pair_slots_, wall_slots_;
-    std::vector<double> speed_;  ///< per mobile body, for the reject margin
+    std::vector<Slot> slots_;
+    /// Largest overlap (guard) and pushing contacts, per block, merged in block order.
+    struct Guard {
+        double ratio = 0.0;
+        int body = -1;
+        int active = 0;
+    };
+    std::vector<Guard> block_guard_;
+    std::vector<int> candidates_;  ///< per pair: pairs near enough to touch this step, per block
     std::vector<Vec> ext_force_;
     std::vector<AngVel> ext_torque_;
     double reject_margin_ = 0.0;
@@ -142,8 +159,16 @@ class Solver {
     Vec lo_hint_, hi_hint_;
 
     void check_guards();
+    /// Keeps the bodies order[0], order[1], ... (old indices) as the new 0, 1, ...
+    void reorder_bodies(const std::vector<int>& order);
+    void sort_bodies();
 
     void compute_forces();
+    /// The contact part of a force pass (after prepare_force on every mobile body, the fastest
+    /// moving at v_max [m/s]); rebuilds the neighbour lists first when asked.
+    void contact_forces(double v_max, bool rebuild);
+    /// Wraps the bodies into the periodic box and rebuilds the neighbour lists, when needed.
+    void update_neighbors();
     template <class Normal, bool Frictional, DampingMassKind DM, bool Capsules>
     void contact_pass(const std::vector<Normal>& table);
     void choose_time_step(const Scene& scene);

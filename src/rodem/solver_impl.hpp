@@ -2,6 +2,9 @@
 // Implementation of Solver<Dim>; included only by instantiate_2d.cpp and instantiate_3d.cpp.
 #pragma once
 #include <fmt/format.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -24,6 +27,20 @@ void for_each(long n, bool parallel, F&& f) {
     } else {
         for (long i = 0; i < n; ++i) f(i);
     }
+}
+
+/// Like for_each, and returns the largest f(i) (0 if none): a max is exact, so the result does
+/// not depend on the threads.
+template <class F>
+double max_over(long n, bool parallel, F&& f) {
+    double m = 0.0;
+    if (parallel) {
+#pragma omp parallel for schedule(static) reduction(max : m)
+        for (long i = 0; i < n; ++i) m = std::max(m, f(i));
+    } else {
+        for (long i = 0; i < n; ++i) m = std::max(m, f(i));
+    }
+    return m;
 }
 
 template <int Dim>
@@ -193,16 +210,23 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
 template <int Dim>
 void Solver<Dim>::remove_bodies(const std::vector<int>& indices) {
     if (indices.empty()) return;
-    auto& B = bodies_;
-    std::vector<char> gone(B.n_bodies(), 0);
+    std::vector<char> gone(bodies_.n_bodies(), 0);
     for (int b : indices) gone[b] = 1;
+    std::vector<int> order;
+    for (int b = 0; b < bodies_.n_bodies(); ++b)
+        if (!gone[b]) order.push_back(b);
+    reorder_bodies(order);
+}
+
+template <int Dim>
+void Solver<Dim>::reorder_bodies(const std::vector<int>& order) {
+    auto& B = bodies_;
     std::vector<int> new_sphere(B.n_spheres(), -1);
     Bodies<Dim> N;
     N.first_sphere.push_back(0);
     std::vector<Vec> vp, ef;
     std::vector<AngVel> wp, et;
-    for (int b = 0; b < B.n_bodies(); ++b) {
-        if (gone[b]) continue;
+    for (int b : order) {
         const int nb = N.n_bodies();
         N.id.push_back(B.id[b]);
         N.x.push_back(B.x[b]);
@@ -241,6 +265,31 @@ void Solver<Dim>::remove_bodies(const std::vector<int>& indices) {
     ext_force_ = std::move(ef);
     ext_torque_ = std::move(et);
     neighbors_.remap(new_sphere);
+}
+
+template <int Dim>
+void Solver<Dim>::sort_bodies() {
+    const auto& B = bodies_;
+    const int nb = B.n_bodies();
+    if (nb < 2) return;
+    double r_max = 0.0;
+    for (int k = 0; k < B.n_spheres(); ++k) r_max = std::max(r_max, B.sphere_r[k]);
+    const double h = 2.0 * r_max + neighbors_.skin;
+    Vec lo = B.x[0], hi = B.x[0];
+    for (int b = 0; b < nb; ++b) lo = lo.cwiseMin(B.x[b]), hi = hi.cwiseMax(B.x[b]);
+    std::array<long, Dim> dims{};
+    for (int a = 0; a < Dim; ++a) dims[a] = static_cast<long>((hi[a] - lo[a]) / h) + 1;
+    std::vector<std::pair<long, int>> key(nb);
+    for (int b = 0; b < nb; ++b) {
+        long idx = 0;
+        for (int a = Dim - 1; a >= 0; --a)
+            idx = idx * dims[a] + std::clamp(static_cast<long>((B.x[b][a] - lo[a]) / h), 0L, dims[a] - 1);
+        key[b] = {idx, b};
+    }
+    std::sort(key.begin(), key.end());
+    std::vector<int> order(nb);
+    for (int b = 0; b < nb; ++b) order[b] = key[b].second;
+    reorder_bodies(order);
 }
 
 template <int Dim>
@@ -392,59 +441,109 @@ void Solver<Dim>::set_inertia(int b, const typename S::Inertia& inertia) {
     }
 }
 
+// Per-body pieces of the step, shared by step() and compute_forces() so both give the same bits.
+namespace detail {
+/// Velocities predicted at the force time, the speed bound of the body for the reject margin, and
+/// the force reset to the body's own loads.
+template <int Dim, class B_, class V_, class W_, class E_, class T_>
+[[gnu::always_inline]] inline double prepare_force(B_& B, int b, double h, const typename Space<Dim>::Vec& gravity,
+                                                   V_& v_pred, W_& w_pred, const E_& ext_force, const T_& ext_torque) {
+    using S = Space<Dim>;
+    v_pred[b] = B.v[b] + (h * B.inv_mass[b]) * B.force[b];
+    w_pred[b] = S::apply(B.inv_inertia_world[b], typename S::AngVel(B.l[b] + h * B.torque[b]));
+    const double lever = 0.5 * B.shape[b].L();
+    const double speed = v_pred[b].norm() + std::sqrt(S::dot(w_pred[b], w_pred[b])) * lever;
+    B.force[b] = B.mass[b] * gravity + ext_force[b];
+    B.torque[b] = ext_torque[b];
+    return speed;
+}
+}  // namespace detail
+
 template <int Dim>
 void Solver<Dim>::step() {
     auto& B = bodies_;
     const double h = 0.5 * dt_;
     const long n_mobile = static_cast<long>(B.mobile.size());
     const bool parallel = n_mobile > parallel_threshold;
-    detail::for_each(n_mobile, parallel, [&](long m) {
+    const bool stale = neighbors_.stale(B);
+    // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
+    // finds the fastest body (reject margin) and the furthest moved (neighbour rebuild).
+    double moved2 = 0.0;
+    double v_max = 0.0;
+    auto sweep = [&](long m, double& vm, double& mv) {
         const int b = B.mobile[m];
         B.v[b] += (h * B.inv_mass[b]) * B.force[b];
         B.l[b] += h * B.torque[b];
         B.x[b] += dt_ * B.v[b];
-        if (periodic_.any) periodic_.wrap(B.x[b]);
         if (B.shape[b].N == 1 && !B.shape[b].is_capsule()) {
             // A sphere: isotropic inertia, so its world inverse inertia never changes and its
             // orientation has no effect on any force (not tracked; its axis stays as given).
             B.sphere_x[B.first_sphere[b]] = B.x[b];
-            return;
+        } else {
+            S::free_rotate(B.q[b], B.l[b], B.inertia[b], dt_);
+            B.update_inverse_inertia(b);
+            B.update_spheres(b);
         }
-        S::free_rotate(B.q[b], B.l[b], B.inertia[b], dt_);
-        B.update_inverse_inertia(b);
-        B.update_spheres(b);
-    });
+        vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, ext_force_, ext_torque_));
+        if (!stale) mv = std::max(mv, neighbors_.moved(B, b));
+    };
+    if (parallel) {
+#pragma omp parallel for schedule(static) reduction(max : v_max, moved2)
+        for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+    } else {
+        for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+    }
     t_ += dt_;
-    compute_forces();
-    detail::for_each(n_mobile, parallel, [&](long m) {
+    contact_forces(v_max, stale || moved2 > 0.25 * neighbors_.skin * neighbors_.skin);
+    // The closing kick; a non-finite or too fast body shows up in the max (NaN compares false,
+    // so it is mapped to infinity).
+    const double bad = detail::max_over(n_mobile, parallel, [&](long m) {
         const int b = B.mobile[m];
         B.v[b] += (h * B.inv_mass[b]) * B.force[b];
         B.l[b] += h * B.torque[b];
         B.w[b] = S::apply(B.inv_inertia_world[b], B.l[b]);
+        const double v2 = B.v[b].squaredNorm();
+        if (!std::isfinite(v2 + S::dot(B.l[b], B.l[b]) + B.x[b].squaredNorm())) return 2.0;
+        return v2 > speed_limit * speed_limit ? 1.0 : 0.0;
     });
     ++steps_;
-    check_guards();
+    if (bad > 0.0 || max_overlap_ratio_ > overlap_limit) check_guards();
 }
 
 template <int Dim>
 void Solver<Dim>::compute_forces() {
     auto& B = bodies_;
-    if (neighbors_.needs_rebuild(B)) neighbors_.build(B, walls_, t_);
     const double h = 0.5 * dt_;
-    double v_max = 0.0;
     const long n_mobile = static_cast<long>(B.mobile.size());
-    speed_.resize(n_mobile);
-    auto& speed = speed_;
-    detail::for_each(n_mobile, n_mobile > parallel_threshold, [&](long m) {
+    const double v_max = detail::max_over(n_mobile, n_mobile > parallel_threshold, [&](long m) {
         const int b = B.mobile[m];
-        v_pred_[b] = B.v[b] + (h * B.inv_mass[b]) * B.force[b];
-        w_pred_[b] = S::apply(B.inv_inertia_world[b], AngVel(B.l[b] + h * B.torque[b]));
-        const double lever = 0.5 * B.shape[b].L();
-        speed[m] = v_pred_[b].norm() + std::sqrt(S::dot(w_pred_[b], w_pred_[b])) * lever;
-        B.force[b] = B.mass[b] * gravity_ + ext_force_[b];
-        B.torque[b] = ext_torque_[b];
+        return detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, ext_force_, ext_torque_);
     });
-    for (long m = 0; m < n_mobile; ++m) v_max = std::max(v_max, speed[m]);
+    contact_forces(v_max, neighbors_.needs_rebuild(B));
+}
+
+template <int Dim>
+void Solver<Dim>::update_neighbors() {
+    auto& B = bodies_;
+    // Neighbours close in memory: renumber the bodies in cell order now and then (large scenes).
+    if (B.n_spheres() >= sort_threshold && neighbors_.n_builds % sort_every == 0) sort_bodies();
+    if (periodic_.any)
+        for (int b : B.mobile) {
+            const Vec x0 = B.x[b];
+            periodic_.wrap(B.x[b]);
+            if (B.x[b] == x0) continue;
+            if (B.shape[b].N == 1 && !B.shape[b].is_capsule())
+                B.sphere_x[B.first_sphere[b]] = B.x[b];
+            else
+                B.update_spheres(b);
+        }
+    neighbors_.block_contacts = block_contacts;
+    neighbors_.build(B, walls_, t_);
+}
+
+template <int Dim>
+void Solver<Dim>::contact_forces(double v_max, bool rebuild) {
+    if (rebuild) update_neighbors();
     // A pair further apart than this cannot touch within the step's window.
     reject_margin_ = 2.0 * v_max * dt_;
     n_active_ = 0;
@@ -475,31 +574,44 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
     auto& B = bodies_;
     const double dt = dt_;
     const int nm = n_materials_;
-    constexpr int K = Capsules ? 2 : 1;  // contact slots per listed pair
     auto& pairs = neighbors_.pairs;
     auto& walls = neighbors_.wall_contacts;
-    pair_slots_.resize(K * pairs.size());
-    wall_slots_.resize(K * walls.size());
+    const auto& shift = neighbors_.shift;
+    const int n_blocks = neighbors_.n_blocks();
+    slots_.resize(neighbors_.slot_body.size());
+    candidates_.resize(pairs.size());
+    block_guard_.assign(n_blocks, Guard{});
 
-    // The largest overlap seen (guard): per thread, merged by (ratio, then lower body index).
-    struct Guard {
-        double ratio = 0.0;
-        int body = -1;
-        int active = 0;
+    // The contact's force on the second body f (first -> second along n) is added to both
+    // bodies: the first always (it is in the running block), the second directly when it is in
+    // the same block, else into the pair's slot. bj = -1: a wall.
+    auto apply = [&](int bi, int bj, const Vec& ra, const Vec& rb, const Vec& f, Slot* slot)
+                     __attribute__((always_inline)) {
+        if (!B.fixed[bi]) {
+            B.force[bi] -= f;
+            B.torque[bi] -= S::cross(ra, f);
+        }
+        if (bj < 0) return;
+        if (slot) {
+            slot->f += f;
+            slot->tq += S::cross(rb, f);
+        } else if (!B.fixed[bj]) {
+            B.force[bj] += f;
+            B.torque[bj] += S::cross(rb, f);
+        }
     };
 
-    // Shared by sphere-sphere and sphere-wall: law, damping mass, tangential spring. Body bj may
-    // be -1 (a wall). n points from the first to the second body; out.f is the force on the
-    // second body.
-    auto resolve = [&](int bi, int bj, const Vec& c, const Vec& n, double delta, double r_star, double r_guard,
-                       int pair, Vec& xi, Slot& out, Guard& g) {
+    // Shared by sphere-sphere and sphere-wall: law, damping mass, tangential spring. xj_body is
+    // the second body's centre in the image of the contact (unused for a wall).
+    auto resolve = [&](int bi, int bj, const Vec& xj_body, const Vec& c, const Vec& n, double delta, double r_star,
+                       double r_guard, int pair, Vec& xi, Slot* slot, Guard& g) __attribute__((always_inline)) {
         const Vec ra = c - B.x[bi];
-        const Vec va = B.fixed[bi] ? Vec::Zero() : Vec(v_pred_[bi] + S::cross(w_pred_[bi], ra));
+        // Fixed bodies keep zero predicted velocities and inverse inertia: no branch needed.
+        const Vec va = v_pred_[bi] + S::cross(w_pred_[bi], ra);
         Vec rb = Vec::Zero(), vb = Vec::Zero();
         if (bj >= 0) {
-            rb = c - B.x[bj];
-            if (periodic_.any) periodic_.min_image(rb);
-            if (!B.fixed[bj]) vb = v_pred_[bj] + S::cross(w_pred_[bj], rb);
+            rb = c - xj_body;
+            vb = v_pred_[bj] + S::cross(w_pred_[bj], rb);
         }
         const Vec v_rel = vb - va;
         const double delta_dot = -v_rel.dot(n);
@@ -513,7 +625,6 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         const NormalResult nr = law.force(delta, delta_dot, dt, 1.0 / inv_m, r_star);
         if (nr.active == 0.0) {
             if constexpr (Frictional) xi = Vec::Zero();
-            out.f = Vec::Zero();
             return;
         }
         ++g.active;
@@ -535,165 +646,168 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
                 f += CundallStrack::force(xi, n, v_t, k_t, gamma_t, fr.mu, nr.force, dt, nr.active);
             }
         }
-        out.f = f;
-        out.c = c;
+        apply(bi, bj, ra, rb, f, slot);
     };
 
-    // One sphere-sphere (or capsule) contact between points xa (on sphere i) and xb (on j).
-    auto pair_contact = [&](int i, int j, int bi, int bj, const Vec& xa, const Vec& xb, Vec& xi, Slot& out,
-                            Guard& g) {
-        Vec d = xb - xa;
-        if (periodic_.any) periodic_.min_image(d);
-        const double rs = B.sphere_r[i] + B.sphere_r[j];
+    // One sphere-sphere (or capsule) contact between points xa (on sphere i) and xb (on j's
+    // image nearest i).
+    auto pair_contact = [&](const PairContact<Dim>& p, const Vec& xa, const Vec& xb, const Vec& sh, Vec& xi,
+                            Slot* slot, Guard& g) __attribute__((always_inline)) {
+        const Vec d = xb - xa;
+        const double ri = B.sphere_r[p.i], rj = B.sphere_r[p.j];
+        const double rs = ri + rj;
         const double reach = rs + reject_margin_;
         const double dist2 = d.squaredNorm();
         if (dist2 >= reach * reach) {
-            if constexpr (Frictional) xi = Vec::Zero();
-            out.f = Vec::Zero();
+            // Not touching: the spring is forgotten (written only when it holds something, so
+            // idle pairs do not dirty their cache lines).
+            if constexpr (Frictional)
+                if (xi.squaredNorm() != 0.0) xi = Vec::Zero();
             return;
         }
         const double dist = std::sqrt(dist2);
-        const Vec n = d / dist;
+        const Vec n = d * (1.0 / dist);
         const double delta = rs - dist;
-        const Vec c = xa + (B.sphere_r[i] - 0.5 * delta) * n;
-        const double r_star = B.sphere_r[i] * B.sphere_r[j] / rs;
-        resolve(bi, bj, c, n, delta, r_star, std::min(B.sphere_r[i], B.sphere_r[j]), B.material[bi] * nm + B.material[bj],
-                xi, out, g);
+        const Vec c = xa + (ri - 0.5 * delta) * n;
+        const double r_star = ri * rj / rs;
+        resolve(p.bi, p.bj, Vec(B.x[p.bj] + sh), c, n, delta, r_star, std::min(ri, rj),
+                B.material[p.bi] * nm + B.material[p.bj], xi, slot, g);
     };
-    auto wall_contact = [&](const Wall<Dim>& w, int sphere, const Vec& x, Vec& xi, Slot& out, Guard& g) {
+    auto wall_contact = [&](const Wall<Dim>& w, int sphere, const Vec& x, Vec& xi, Guard& g)
+                            __attribute__((always_inline)) {
         Vec n;
         const double r = B.sphere_r[sphere];
         const double delta = w.overlap(x, r, n);
         if (delta <= -reject_margin_) {
             if constexpr (Frictional) xi = Vec::Zero();
-            out.f = Vec::Zero();
             return;
         }
         const Vec c = x - (r - 0.5 * delta) * n;
         const int b = B.sphere_body[sphere];
         // The sphere's body is the first body and the wall (-1) the second, so the normal passed
         // points from the sphere into the wall.
-        resolve(b, -1, c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, xi, out, g);
+        resolve(b, -1, Vec::Zero(), c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, xi, nullptr, g);
     };
 
-    auto one_pair = [&](long m, Guard& g) {
+    auto one_pair = [&](long m, Guard& g) __attribute__((always_inline)) {
+        auto& p = pairs[m];
+        Slot* slot = nullptr;
+        if (p.slot >= 0) {
+            slot = &slots_[p.slot];
+            slot->f = Vec::Zero();
+            slot->tq = S::zero_angvel();
+        }
+        const Vec& sh = shift[p.image];
+        if constexpr (Capsules) {
+            const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
+            if (ha > 0.0 || hb > 0.0) {
+                const Vec ua = (2.0 * ha) * B.a[p.bi], ub = (2.0 * hb) * B.a[p.bj];
+                const Vec xj = B.sphere_x[p.j] + sh;
+                Vec ca[2], cb[2];
+                const int mc =
+                    geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua, Vec(xj - 0.5 * ub), ub, ca, cb);
+                pair_contact(p, ca[0], cb[0], sh, p.xi, slot, g);
+                if (mc == 2)
+                    pair_contact(p, ca[1], cb[1], sh, p.xi2, slot, g);
+                else if constexpr (Frictional)
+                    p.xi2 = Vec::Zero();
+                return;
+            }
+        }
+        pair_contact(p, B.sphere_x[p.i], Vec(B.sphere_x[p.j] + sh), sh, p.xi, slot, g);
+    };
+    auto one_wall = [&](long m, Guard& g) __attribute__((always_inline)) {
+        auto& wc = walls[m];
+        const Wall<Dim>& w = walls_[wc.wall];
+        if (!w.active(t_)) return;
+        if constexpr (Capsules) {
+            const double h = B.sphere_half_length[wc.sphere];
+            if (h > 0.0) {
+                const int b = B.sphere_body[wc.sphere];
+                Vec c[2];
+                const int mc = w.core_points(Vec(B.sphere_x[wc.sphere] - h * B.a[b]), Vec((2.0 * h) * B.a[b]), c);
+                wall_contact(w, wc.sphere, c[0], wc.xi, g);
+                if (mc == 2)
+                    wall_contact(w, wc.sphere, c[1], wc.xi2, g);
+                else if constexpr (Frictional)
+                    wc.xi2 = Vec::Zero();
+                return;
+            }
+        }
+        wall_contact(w, wc.sphere, B.sphere_x[wc.sphere], wc.xi, g);
+    };
+
+    const auto& bp = neighbors_.block_pair_first;
+    const auto& bw = neighbors_.block_wall_first;
+    const auto& bs = neighbors_.block_slot_first;
+    const auto& slot_body = neighbors_.slot_body;
+    // Most listed pairs do not touch: a tight first sweep (no unpredictable branch) keeps the
+    // candidates, in pair order, and the contact sweep visits only those. Boundary slots of
+    // pairs left out are zeroed here.
+    auto own = [&](int k) {
+        Guard& g = block_guard_[k];
+        int* cand = candidates_.data() + bp[k];
+        long nc = 0;
+        for (long m = bp[k]; m < bp[k + 1]; ++m) {
             auto& p = pairs[m];
-            const int bi = B.sphere_body[p.i], bj = B.sphere_body[p.j];
-            Slot* out = &pair_slots_[K * m];
-            if constexpr (Capsules) {
-                out[1].f = Vec::Zero();
-                const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
-                if (ha > 0.0 || hb > 0.0) {
-                    const Vec ua = (2.0 * ha) * B.a[bi], ub = (2.0 * hb) * B.a[bj];
-                    Vec xj = B.sphere_x[p.j];  // the image of j nearest i
-                    if (periodic_.any) xj = B.sphere_x[p.i] + periodic_.min_image_of(xj - B.sphere_x[p.i]);
-                    Vec ca[2], cb[2];
-                    const int mc = geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua, Vec(xj - 0.5 * ub),
-                                                              ub, ca, cb);
-                    pair_contact(p.i, p.j, bi, bj, ca[0], cb[0], p.xi, out[0], g);
-                    if (mc == 2)
-                        pair_contact(p.i, p.j, bi, bj, ca[1], cb[1], p.xi2, out[1], g);
-                    else if constexpr (Frictional)
-                        p.xi2 = Vec::Zero();
-                    return;
+            const Vec d = B.sphere_x[p.j] + shift[p.image] - B.sphere_x[p.i];
+            double reach = B.sphere_r[p.i] + B.sphere_r[p.j] + reject_margin_;
+            if constexpr (Capsules) reach += B.sphere_half_length[p.i] + B.sphere_half_length[p.j];
+            const bool near = d.squaredNorm() < reach * reach;
+            cand[nc] = static_cast<int>(m);
+            nc += near;
+            if (!near) {
+                if constexpr (Frictional) {
+                    if (p.xi.squaredNorm() != 0.0) p.xi = Vec::Zero();
+                    if constexpr (Capsules)
+                        if (p.xi2.squaredNorm() != 0.0) p.xi2 = Vec::Zero();
                 }
+                if (p.slot >= 0) slots_[p.slot] = {Vec::Zero(), S::zero_angvel()};
             }
-            pair_contact(p.i, p.j, bi, bj, B.sphere_x[p.i], B.sphere_x[p.j], p.xi, out[0], g);
-        };
-    auto one_wall = [&](long m, Guard& g) {
-            auto& wc = walls[m];
-            Slot* out = &wall_slots_[K * m];
-            out[0].f = Vec::Zero();
-            if constexpr (Capsules) out[1].f = Vec::Zero();
-            const Wall<Dim>& w = walls_[wc.wall];
-            if (!w.active(t_)) return;
-            if constexpr (Capsules) {
-                const double h = B.sphere_half_length[wc.sphere];
-                if (h > 0.0) {
-                    const int b = B.sphere_body[wc.sphere];
-                    Vec c[2];
-                    const int mc = w.core_points(Vec(B.sphere_x[wc.sphere] - h * B.a[b]), Vec((2.0 * h) * B.a[b]), c);
-                    wall_contact(w, wc.sphere, c[0], wc.xi, out[0], g);
-                    if (mc == 2)
-                        wall_contact(w, wc.sphere, c[1], wc.xi2, out[1], g);
-                    else if constexpr (Frictional)
-                        wc.xi2 = Vec::Zero();
-                    return;
-                }
-            }
-            wall_contact(w, wc.sphere, B.sphere_x[wc.sphere], wc.xi, out[0], g);
-        };
-    auto merge = [](Guard& total, const Guard& g) {
-        total.active += g.active;
-        if (g.ratio > total.ratio || (g.ratio == total.ratio && g.body >= 0 && (total.body < 0 || g.body < total.body)))
-            total.ratio = g.ratio, total.body = g.body;
+        }
+        for (long c = 0; c < nc; ++c) one_pair(cand[c], g);
+        for (long m = bw[k]; m < bw[k + 1]; ++m) one_wall(m, g);
     };
-
-    Guard total;
-    const long n_pairs = static_cast<long>(pairs.size()), n_walls = static_cast<long>(walls.size());
-    const bool parallel = n_pairs + n_walls > parallel_threshold;
+    auto received = [&](int k) {
+        for (int e = bs[k]; e < bs[k + 1]; ++e) {
+            const int b = slot_body[e];
+            if (B.fixed[b]) continue;
+            B.force[b] += slots_[e].f;
+            B.torque[b] += slots_[e].tq;
+        }
+    };
+#ifdef _OPENMP
+    const bool parallel = n_blocks > 1 && omp_get_max_threads() > 1;
+#else
+    const bool parallel = false;
+#endif
     if (parallel) {
 #pragma omp parallel
         {
-            Guard g;
-#pragma omp for schedule(static) nowait
-            for (long m = 0; m < n_pairs; ++m) one_pair(m, g);
-#pragma omp for schedule(static) nowait
-            for (long m = 0; m < n_walls; ++m) one_wall(m, g);
-#pragma omp critical
-            merge(total, g);
+#pragma omp for schedule(dynamic, 1)
+            for (int k = 0; k < n_blocks; ++k) own(k);
+#pragma omp for schedule(static)
+            for (int k = 0; k < n_blocks; ++k) received(k);
         }
-    } else {  // small scenes: no thread team at all
-        for (long m = 0; m < n_pairs; ++m) one_pair(m, total);
-        for (long m = 0; m < n_walls; ++m) one_wall(m, total);
+    } else {  // the same blocks in the same order, without a thread team
+        for (int k = 0; k < n_blocks; ++k) own(k);
+        for (int k = 0; k < n_blocks; ++k) received(k);
+    }
+    Guard total;
+    for (const Guard& g : block_guard_) {  // block order: independent of the threads
+        total.active += g.active;
+        if (g.ratio > total.ratio) total.ratio = g.ratio, total.body = g.body;
     }
     n_active_ = total.active;
     max_overlap_ratio_ = total.ratio;
     max_overlap_body_ = total.body;
-
-    // Sum per body along each sphere's contact list: a fixed order, so the bits do not depend on
-    // the number of threads.
-    const auto& first = neighbors_.sphere_pairs_first;
-    const auto& list = neighbors_.sphere_pairs;
-    const auto& wfirst = neighbors_.sphere_walls_first;
-    const auto& wlist = neighbors_.sphere_walls;
-    const long n_mobile = static_cast<long>(B.mobile.size());
-    auto sum_body = [&](long mb) {
-        const int b = B.mobile[mb];
-        Vec f = B.force[b];
-        AngVel tq = B.torque[b];
-        auto add = [&](const Slot& sl, double sign) {
-            if (sl.f.isZero(0.0)) return;
-            Vec r = sl.c - B.x[b];
-            if (periodic_.any) periodic_.min_image(r);
-            f += sign * sl.f;
-            tq += sign * S::cross(r, sl.f);
-        };
-        for (int k = B.first_sphere[b]; k < B.first_sphere[b + 1]; ++k) {
-            for (int e = first[k]; e < first[k + 1]; ++e) {
-                const int code = list[e];
-                const double sign = (code & 1) ? 1.0 : -1.0;  // the second sphere gets +f
-                const Slot* sl = &pair_slots_[K * (code >> 1)];
-                add(sl[0], sign);
-                if constexpr (Capsules) add(sl[1], sign);
-            }
-            for (int e = wfirst[k]; e < wfirst[k + 1]; ++e) {
-                const Slot* sl = &wall_slots_[K * wlist[e]];
-                add(sl[0], -1.0);  // the sphere is the first body of a wall contact
-                if constexpr (Capsules) add(sl[1], -1.0);
-            }
-        }
-        B.force[b] = f;
-        B.torque[b] = tq;
-    };
-    detail::for_each(n_mobile, parallel, sum_body);
 }
 
 template <int Dim>
 std::string Solver<Dim>::save_state() const {
     ByteWriter w;
     const auto& B = bodies_;
-    w.bytes = "RODEMST1";
+    w.bytes = "RODEMST2";
     w.put(Dim);
     w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
     w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
@@ -710,7 +824,7 @@ std::string Solver<Dim>::save_state() const {
 
 template <int Dim>
 void Solver<Dim>::load_state(std::string_view bytes) {
-    if (bytes.substr(0, 8) != "RODEMST1") throw std::runtime_error("not a rodem state (bad magic)");
+    if (bytes.substr(0, 8) != "RODEMST2") throw std::runtime_error("not a rodem state (bad magic)");
     ByteReader r{bytes, 8};
     int dim = 0;
     r.get(dim);

@@ -38,7 +38,7 @@ struct Hertz {
         return 1.5 * k_h(r_star) * std::sqrt(std::max(delta, 0.0));
     }
 
-    NormalResult force(double delta, double delta_dot, double dt, double m_eff, double r_star) const {
+    [[gnu::always_inline]] NormalResult force(double delta, double delta_dot, double dt, double m_eff, double r_star) const {
         const double k = k_h(r_star);
         const double g = c * std::sqrt(m_eff * k);
         const double threshold = delta_dot < 0.0 ? std::pow(-g * delta_dot / k, 0.8) : 0.0;

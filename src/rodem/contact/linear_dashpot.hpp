@@ -38,7 +38,7 @@ struct LinearDashpot {
 
     /// Window-averaged force over [t - dt/2, t + dt/2] (see window.hpp). delta [m] > 0 overlap,
     /// delta_dot [m/s] > 0 approaching.
-    NormalResult force(double delta, double delta_dot, double dt, double m_eff,
+    [[gnu::always_inline]] NormalResult force(double delta, double delta_dot, double dt, double m_eff,
                                               double /*r_star*/) const {
         const double gamma = damping_for_restitution(m_eff);
         const double threshold = delta_dot < 0.0 ? -gamma * delta_dot / k_n : 0.0;

@@ -21,7 +21,7 @@ struct CundallStrack {
     /// at the contact [m/s]; k_t [N/m], gamma_t [N s/m]; f_n: window-averaged normal force [N];
     /// active: fraction of the step the contact existed (the spring only stretches while touching).
     template <class Vec>
-    static Vec force(Vec& xi, const Vec& n, const Vec& v_t, double k_t, double gamma_t, double mu,
+    [[gnu::always_inline]] static Vec force(Vec& xi, const Vec& n, const Vec& v_t, double k_t, double gamma_t, double mu,
                      double f_n, double dt, double active) {
         // Keep the spring in the current tangent plane, with its length (the frame rotates).
         const double len = xi.norm();

@@ -27,7 +27,7 @@ struct Window {
     double a;       ///< lower end of the pushing part [m]; pushing part is [a, hi] when partial
     enum Kind { none, full, partial } kind;
 
-    static Window make(double delta, double delta_dot, double dt, double threshold) {
+    [[gnu::always_inline]] static Window make(double delta, double delta_dot, double dt, double threshold) {
         const double half = 0.5 * dt * delta_dot;
         Window w{std::min(delta - half, delta + half), std::max(delta - half, delta + half), 0.0, none};
         if (w.hi <= threshold)

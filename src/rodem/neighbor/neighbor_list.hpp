@@ -3,10 +3,29 @@
 // cell grid (cost linear in the number of spheres) and rebuilt when a sphere has moved more than
 // half the skin. Each entry carries its contact's tangential spring, carried over on rebuild, so
 // history lookup is O(1) in the force pass. Spheres of one body never pair; nor do two fixed ones.
+//
+// Periodic axes: each pair stores the image shift of its second sphere found at the build, and
+// bodies are wrapped into the box only at builds (as LAMMPS remaps atoms at reneighbouring), so
+// the force pass needs no minimum-image search; between builds a body is at most half a skin
+// outside the box.
+//
+// Blocks: the bodies are cut into contiguous ranges holding about equal numbers of contacts. The
+// force pass runs block by block (in parallel); a block adds its contacts' forces straight into
+// its own bodies, and a pair whose second body lies in a later block leaves that body's share in
+// a slot that the later block adds after its own contacts. The blocks depend on the lists only,
+// never on the number of threads, so every body sums its forces in the same order whatever the
+// number of threads: bit-identical results.
 #pragma once
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <stdexcept>
 #include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "rodem/bodies.hpp"
 #include "rodem/periodic.hpp"
@@ -19,6 +38,9 @@ struct PairContact {
     int i, j;                       ///< sphere indices, i < j
     typename Space<Dim>::Vec xi;    ///< tangential spring [m]
     typename Space<Dim>::Vec xi2;   ///< second spring: parallel capsules touch at two points
+    int bi = 0, bj = 0;             ///< their bodies
+    int image = 0;                  ///< index into NeighborList::shift of the image of j nearest i
+    int slot = -1;                  ///< boundary slot of j's share (j in a later block), else -1
 };
 
 template <int Dim>
@@ -31,18 +53,26 @@ template <int Dim>
 class NeighborList {
   public:
     using Vec = typename Space<Dim>::Vec;
+    static constexpr int n_images = Dim == 3 ? 27 : 9;
 
     double skin = 0.0;  ///< [m]
+    /// Contacts per block aimed at (the blocks are the units of parallel work).
+    long block_contacts = 4096;
+    /// Ordered by first sphere (so by first body and block); wall contacts by (sphere, wall).
     std::vector<PairContact<Dim>> pairs;
     std::vector<WallContact<Dim>> wall_contacts;
     long n_builds = 0;
-    /// For each sphere k, the pairs it is in, [sphere_pairs_first[k], sphere_pairs_first[k+1]) in
-    /// sphere_pairs, each as 2 * pair index + (1 if k is the pair's j), in increasing pair order;
-    /// and likewise its wall contacts. Summing forces along these lists fixes the order of the
-    /// floating-point additions whatever the number of threads.
-    std::vector<int> sphere_pairs_first, sphere_pairs, sphere_walls_first, sphere_walls;
+    /// Image shifts [m]: shift[0] is zero; a pair adds shift[image] to its second sphere.
+    std::array<Vec, n_images> shift{};
 
-    /// Periodic axes: the grid spans the box there and wraps; pair tests use the minimum image.
+    /// Blocks (see the header): bodies [block_body_first[k], block_body_first[k+1]), their pairs
+    /// [block_pair_first[k], ...) and wall contacts [block_wall_first[k], ...), and the boundary
+    /// slots they receive [block_slot_first[k], ...), in increasing pair order, slot_body[s]
+    /// being the receiving body.
+    std::vector<int> block_body_first, block_pair_first, block_wall_first, block_slot_first, slot_body;
+    int n_blocks() const { return static_cast<int>(block_body_first.size()) - 1; }
+
+    /// Periodic axes: the grid spans the box there and wraps.
     void set_periodic(const Periodic<Dim>& p) {
         periodic_ = p;
         invalidate();
@@ -51,21 +81,34 @@ class NeighborList {
     /// Forces a rebuild at the next force pass (bodies were added).
     void invalidate() {
         built_x_.clear();
-        moving_spheres_.clear();  // indices may now be past the end of the sphere arrays
-        moving_capsules_.clear();
+        stale_ = 1;
     }
 
     /// Spheres were renumbered (bodies removed): new_index[old] is the new index or -1. Listed
     /// pairs keep their springs under the new numbering until the rebuild that follows.
+    /// A pair whose spheres change order swaps them and negates its springs (a spring is the
+    /// second sphere's tangential displacement relative to the first).
     void remap(const std::vector<int>& new_index) {
         std::size_t o = 0;
-        for (const auto& p : pairs)
-            if (new_index[p.i] >= 0 && new_index[p.j] >= 0) pairs[o++] = {new_index[p.i], new_index[p.j], p.xi, p.xi2};
+        for (const auto& p : pairs) {
+            const int i = new_index[p.i], j = new_index[p.j];
+            if (i < 0 || j < 0) continue;
+            pairs[o] = p;
+            if (i < j)
+                pairs[o].i = i, pairs[o].j = j;
+            else
+                pairs[o].i = j, pairs[o].j = i, pairs[o].xi = -p.xi, pairs[o].xi2 = -p.xi2;
+            ++o;
+        }
         pairs.resize(o);
+        std::sort(pairs.begin(), pairs.end(), [](const auto& p, const auto& q) { return p.i < q.i || (p.i == q.i && p.j < q.j); });
         o = 0;
         for (const auto& w : wall_contacts)
             if (new_index[w.sphere] >= 0) wall_contacts[o++] = {new_index[w.sphere], w.wall, w.xi, w.xi2};
         wall_contacts.resize(o);
+        std::sort(wall_contacts.begin(), wall_contacts.end(), [](const auto& p, const auto& q) {
+            return p.sphere < q.sphere || (p.sphere == q.sphere && p.wall < q.wall);
+        });
         invalidate();
     }
 
@@ -76,95 +119,162 @@ class NeighborList {
     template <class Out>
     void save(Out& out) const {
         out.put(static_cast<std::uint64_t>(pairs.size()));
-        for (const auto& p : pairs) out.put(p.i), out.put(p.j), out.put(p.xi), out.put(p.xi2);
+        for (const auto& p : pairs)
+            out.put(p.i), out.put(p.j), out.put(p.xi), out.put(p.xi2), out.put(p.bi), out.put(p.bj), out.put(p.image),
+                out.put(p.slot);
         out.put(static_cast<std::uint64_t>(wall_contacts.size()));
         for (const auto& w : wall_contacts) out.put(w.sphere), out.put(w.wall), out.put(w.xi), out.put(w.xi2);
         out.put(built_x_);
-        out.put(moving_spheres_);
         out.put(built_a_);
-        out.put(moving_capsules_);
+        out.put(reach_);
+        out.put(block_body_first), out.put(block_pair_first), out.put(block_wall_first);
+        out.put(block_slot_first), out.put(slot_body);
         out.put(n_builds);
+        out.put(stale_);
     }
     template <class In>
     void load(In& in) {
         std::uint64_t n = 0;
         in.get(n);
-        in.need(n * (2 * sizeof(int) + 2 * sizeof(Vec)));
+        in.need(n * (6 * sizeof(int) + 2 * sizeof(Vec)));
         pairs.resize(n);
-        for (auto& p : pairs) in.get(p.i), in.get(p.j), in.get(p.xi), in.get(p.xi2);
+        for (auto& p : pairs)
+            in.get(p.i), in.get(p.j), in.get(p.xi), in.get(p.xi2), in.get(p.bi), in.get(p.bj), in.get(p.image),
+                in.get(p.slot);
         in.get(n);
         in.need(n * (2 * sizeof(int) + 2 * sizeof(Vec)));
         wall_contacts.resize(n);
         for (auto& w : wall_contacts) in.get(w.sphere), in.get(w.wall), in.get(w.xi), in.get(w.xi2);
         in.get(built_x_);
-        in.get(moving_spheres_);
         in.get(built_a_);
-        in.get(moving_capsules_);
+        in.get(reach_);
+        in.get(block_body_first), in.get(block_pair_first), in.get(block_wall_first);
+        in.get(block_slot_first), in.get(slot_body);
         in.get(n_builds);
-        build_index(static_cast<int>(built_x_.size()));
+        in.get(stale_);
+        for (const auto& p : pairs)
+            if (p.image < 0 || p.image >= n_images) throw std::runtime_error("state has a bad pair image");
+        set_shifts();
     }
 
+    /// Whether the lists are out of date whatever the motion (bodies added or removed).
+    bool stale(const Bodies<Dim>& b) const { return stale_ || built_x_.size() != b.x.size(); }
+    /// How far the spheres of mobile body k can have moved since the last build [m] (a bound:
+    /// a rod's ends move further than its centre when it turns). Valid when !stale(b).
+    double moved(const Bodies<Dim>& b, int k) const {
+        const double d2 = (b.x[k] - built_x_[k]).squaredNorm();
+        if (reach_[k] == 0.0) return d2;  // squared, compared against the squared limit
+        const double d = std::sqrt(d2) + reach_[k] * (b.a[k] - built_a_[k]).norm();
+        return d * d;
+    }
+    /// Whether some body has moved by more than half the skin since the last build.
     bool needs_rebuild(const Bodies<Dim>& b) const {
-        if (built_x_.size() != b.sphere_x.size()) return true;
-        const double lim2 = 0.25 * skin * skin;
-        for (int k : moving_spheres_)
-            if (periodic_.min_image_of(b.sphere_x[k] - built_x_[k]).squaredNorm() > lim2) return true;
-        // A capsule's ends move further than its centre when it turns.
-        for (int k : moving_capsules_) {
-            const double h = b.sphere_half_length[k];
-            const double move = periodic_.min_image_of(b.sphere_x[k] - built_x_[k]).norm() +
-                                h * (b.a[b.sphere_body[k]] - built_a_[k]).norm();
-            if (move > 0.5 * skin) return true;
-        }
+        if (stale(b)) return true;
+        for (int k : b.mobile)
+            if (moved(b, k) > 0.25 * skin * skin) return true;
         return false;
     }
+    /// Spheres at least this many: the pair search runs on the thread team (same result).
+    int parallel_spheres = 8192;
 
+    /// Builds the lists from the bodies as they are (wrapped into the periodic box).
     void build(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
         ++n_builds;
-        const int n = b.n_spheres();
-        built_x_ = b.sphere_x;
-        moving_spheres_.clear();
-        moving_capsules_.clear();
-        built_a_.resize(n);
-        for (int k = 0; k < n; ++k) {
-            built_a_[k] = b.a[b.sphere_body[k]];
-            if (b.fixed[b.sphere_body[k]]) continue;
-            moving_spheres_.push_back(k);
-            if (b.sphere_half_length[k] > 0.0) moving_capsules_.push_back(k);
-        }
+        stale_ = 0;
+        set_shifts();
+        built_x_ = b.x;
+        built_a_ = b.a;
+        reach_.assign(b.n_bodies(), 0.0);
+        for (int k = 0; k < b.n_bodies(); ++k)
+            for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s)
+                reach_[k] = std::max(reach_[k], std::abs(b.sphere_offset[s]) + b.sphere_half_length[s]);
         build_pairs(b);
         build_walls(b, walls, t);
-        build_index(n);
+        build_blocks(b);
     }
 
   private:
-    void build_index(int n) {
-        sphere_pairs_first.assign(n + 1, 0);
-        for (const auto& p : pairs) ++sphere_pairs_first[p.i + 1], ++sphere_pairs_first[p.j + 1];
-        for (int k = 0; k < n; ++k) sphere_pairs_first[k + 1] += sphere_pairs_first[k];
-        sphere_pairs.resize(2 * pairs.size());
-        std::vector<int> fill(sphere_pairs_first.begin(), sphere_pairs_first.end() - 1);
-        for (std::size_t m = 0; m < pairs.size(); ++m) {
-            sphere_pairs[fill[pairs[m].i]++] = static_cast<int>(2 * m);
-            sphere_pairs[fill[pairs[m].j]++] = static_cast<int>(2 * m + 1);
-        }
-        sphere_walls_first.assign(n + 1, 0);
-        for (const auto& w : wall_contacts) ++sphere_walls_first[w.sphere + 1];
-        for (int k = 0; k < n; ++k) sphere_walls_first[k + 1] += sphere_walls_first[k];
-        sphere_walls.resize(wall_contacts.size());
-        fill.assign(sphere_walls_first.begin(), sphere_walls_first.end() - 1);
-        for (std::size_t m = 0; m < wall_contacts.size(); ++m)
-            sphere_walls[fill[wall_contacts[m].sphere]++] = static_cast<int>(m);
-    }
-
     Periodic<Dim> periodic_;
-    std::vector<Vec> built_x_, built_a_;
-    std::vector<int> moving_spheres_, moving_capsules_;
-    std::vector<int> cell_start_, cell_items_, sphere_cell_;
+    char stale_ = 1;
+    std::vector<Vec> built_x_, built_a_;  ///< per body at the last build
+    std::vector<double> reach_;          ///< per body: furthest sphere point from the axis centre [m]
+    std::vector<int> cell_start_, cell_items_, sphere_cell_, body_block_;
     std::vector<Vec> wrapped_;
     std::vector<PairContact<Dim>> old_pairs_;
+    std::vector<std::vector<PairContact<Dim>>> thread_pairs_;
     std::vector<int> old_first_;  ///< CSR of old_pairs_ by i
     std::vector<WallContact<Dim>> old_walls_;
+
+    void set_shifts() {
+        for (int c = 0; c < n_images; ++c) {
+            int code = c;
+            Vec s = Vec::Zero();
+            for (int a = 0; a < Dim; ++a, code /= 3) {
+                const int o = code % 3;  // 0: none, 1: +L, 2: -L
+                if (o && periodic_.axis[a]) s[a] = o == 1 ? periodic_.length(a) : -periodic_.length(a);
+            }
+            shift[c] = s;
+        }
+    }
+    /// The image of x_j nearest x_i: its code in shift[].
+    int image_of(const Vec& xi, const Vec& xj) const {
+        if (!periodic_.any) return 0;
+        int code = 0, place = 1;
+        for (int a = 0; a < Dim; ++a, place *= 3) {
+            if (!periodic_.axis[a]) continue;
+            const double d = xj[a] - xi[a], l = periodic_.length(a);
+            if (d > 0.5 * l) code += 2 * place;        // j is one box up: shift it down
+            else if (d < -0.5 * l) code += 1 * place;  // one box down: shift it up
+        }
+        return code;
+    }
+
+    void build_blocks(const Bodies<Dim>& b) {
+        const int nb = b.n_bodies();
+        // Contacts per body, then cut into blocks of about block_contacts contacts (small
+        // scenes stay in one block and run without a thread team).
+        std::vector<long> load(nb + 1, 0);
+        for (const auto& p : pairs) ++load[p.bi];
+        for (const auto& w : wall_contacts) ++load[b.sphere_body[w.sphere]];
+        const long total = static_cast<long>(pairs.size() + wall_contacts.size());
+        const long blocks = std::clamp(total / std::max(block_contacts, 1L), 1L, 64L);
+        const long target = (total + blocks - 1) / blocks;
+        block_body_first.assign(1, 0);
+        long acc = 0;
+        for (int k = 0; k < nb; ++k) {
+            acc += load[k];
+            if (acc >= target && k + 1 < nb && static_cast<long>(block_body_first.size()) < blocks) {
+                block_body_first.push_back(k + 1);
+                acc = 0;
+            }
+        }
+        block_body_first.push_back(nb);
+        const int nbl = n_blocks();
+        body_block_.resize(nb);
+        for (int k = 0; k < nbl; ++k)
+            for (int q = block_body_first[k]; q < block_body_first[k + 1]; ++q) body_block_[q] = k;
+        block_pair_first.assign(nbl + 1, 0);
+        block_wall_first.assign(nbl + 1, 0);
+        block_slot_first.assign(nbl + 1, 0);
+        for (const auto& p : pairs) {
+            ++block_pair_first[body_block_[p.bi] + 1];
+            if (body_block_[p.bj] != body_block_[p.bi]) ++block_slot_first[body_block_[p.bj] + 1];
+        }
+        for (const auto& w : wall_contacts) ++block_wall_first[body_block_[b.sphere_body[w.sphere]] + 1];
+        for (int k = 0; k < nbl; ++k) {
+            block_pair_first[k + 1] += block_pair_first[k];
+            block_wall_first[k + 1] += block_wall_first[k];
+            block_slot_first[k + 1] += block_slot_first[k];
+        }
+        slot_body.resize(block_slot_first[nbl]);
+        std::vector<int> fill(block_slot_first.begin(), block_slot_first.end() - 1);
+        for (auto& p : pairs) {
+            p.slot = -1;
+            if (body_block_[p.bj] == body_block_[p.bi]) continue;
+            p.slot = fill[body_block_[p.bj]]++;
+            slot_body[p.slot] = p.bj;
+        }
+    }
 
     void build_pairs(const Bodies<Dim>& b) {
         const int n = b.n_spheres();
@@ -176,7 +286,8 @@ class NeighborList {
         for (int k = 0; k < n; ++k) old_first_[k + 1] += old_first_[k];
         if (b.n_bodies() < 2 || b.mobile.empty()) return;  // nothing can pair: no grid at all
 
-        // Positions binned: wrapped into the box along periodic axes.
+        // Positions binned: wrapped into the box along periodic axes (a rod's spheres may stick
+        // out of it).
         wrapped_.resize(n);
         for (int k = 0; k < n; ++k) {
             wrapped_[k] = b.sphere_x[k];
@@ -223,9 +334,11 @@ class NeighborList {
         for (int a = 0; a < Dim; ++a) n_cells *= dims[a];
         cell_start_.assign(n_cells + 1, 0);
         sphere_cell_.resize(n);
-        std::array<long, Dim> c{};
+        {
+            std::array<long, Dim> c{};
+            for (int k = 0; k < n; ++k) sphere_cell_[k] = static_cast<int>(cell_of(wrapped_[k], c));
+        }
         for (int k = 0; k < n; ++k) {
-            sphere_cell_[k] = static_cast<int>(cell_of(wrapped_[k], c));
             ++cell_start_[sphere_cell_[k] + 1];
         }
         for (long k = 0; k < n_cells; ++k) cell_start_[k + 1] += cell_start_[k];
@@ -234,11 +347,31 @@ class NeighborList {
             std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
             for (int k = 0; k < n; ++k) cell_items_[fill[sphere_cell_[k]]++] = k;
         }
-        for (int i = 0; i < n; ++i) {
+        // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
+        // joined in order, so the list does not depend on the number of threads.
+        int n_threads = 1;
+#ifdef _OPENMP
+        if (n >= parallel_spheres) n_threads = omp_get_max_threads();
+#endif
+        thread_pairs_.resize(n_threads);
+#pragma omp parallel num_threads(n_threads) if (n_threads > 1)
+        {
+#ifdef _OPENMP
+        const int t = omp_get_thread_num();
+#else
+        const int t = 0;
+#endif
+        auto& out = thread_pairs_[t];
+        out.clear();
+        std::array<long, Dim> c{};
+        const int i_begin = static_cast<int>(static_cast<long>(n) * t / n_threads);
+        const int i_end = static_cast<int>(static_cast<long>(n) * (t + 1) / n_threads);
+        for (int i = i_begin; i < i_end; ++i) {
             const int bi = b.sphere_body[i];
             cell_of(wrapped_[i], c);
             std::array<long, Dim> o{};
             for (int a = 0; a < Dim; ++a) o[a] = -1;
+            const std::size_t first = out.size();
             for (;;) {
                 long idx = 0;
                 bool ok = true;
@@ -256,9 +389,11 @@ class NeighborList {
                         if (bj == bi || (b.fixed[bi] && b.fixed[bj])) continue;
                         const double cut = b.sphere_r[i] + b.sphere_half_length[i] + b.sphere_r[j] +
                                            b.sphere_half_length[j] + skin;
-                        if (periodic_.min_image_of(b.sphere_x[j] - b.sphere_x[i]).squaredNorm() < cut * cut) {
+                        const int image = image_of(b.sphere_x[i], b.sphere_x[j]);
+                        if ((b.sphere_x[j] + shift[image] - b.sphere_x[i]).squaredNorm() < cut * cut) {
                             const PairContact<Dim>* old = carried(i, j);
-                            pairs.push_back({i, j, old ? old->xi : Vec::Zero(), old ? old->xi2 : Vec::Zero()});
+                            out.push_back({i, j, old ? old->xi : Vec::Zero(), old ? old->xi2 : Vec::Zero(), bi, bj,
+                                           image, -1});
                         }
                     }
                 }
@@ -267,7 +402,12 @@ class NeighborList {
                 if (a == Dim) break;
                 ++o[a];
             }
+            // Increasing j within i: memory order of the second spheres, and an order that does
+            // not depend on how the cells happened to be visited.
+            std::sort(out.begin() + first, out.end(), [](const auto& p, const auto& q) { return p.j < q.j; });
         }
+        }
+        for (const auto& part : thread_pairs_) pairs.insert(pairs.end(), part.begin(), part.end());
     }
 
     const PairContact<Dim>* carried(int i, int j) const {
@@ -279,21 +419,21 @@ class NeighborList {
     void build_walls(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
         old_walls_.swap(wall_contacts);
         wall_contacts.clear();
-        std::size_t o = 0;  // old entries are ordered by (wall, sphere): merge
-        for (const auto& w : walls) {
-            if (!w.active(t)) continue;
-            for (int k : moving_spheres_) {
-                Vec nrm;
-                if (w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) <= -skin) continue;
-                while (o < old_walls_.size() &&
-                       (old_walls_[o].wall < w.id || (old_walls_[o].wall == w.id && old_walls_[o].sphere < k)))
-                    ++o;
-                Vec xi = Vec::Zero(), xi2 = Vec::Zero();
-                if (o < old_walls_.size() && old_walls_[o].wall == w.id && old_walls_[o].sphere == k)
-                    xi = old_walls_[o].xi, xi2 = old_walls_[o].xi2;
-                wall_contacts.push_back({k, w.id, xi, xi2});
-            }
-        }
+        std::size_t o = 0;  // old entries are ordered by (sphere, wall): merge
+        for (int body : b.mobile)
+            for (int k = b.first_sphere[body]; k < b.first_sphere[body + 1]; ++k)
+                for (const auto& w : walls) {
+                    if (!w.active(t)) continue;
+                    Vec nrm;
+                    if (w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) <= -skin) continue;
+                    while (o < old_walls_.size() &&
+                           (old_walls_[o].sphere < k || (old_walls_[o].sphere == k && old_walls_[o].wall < w.id)))
+                        ++o;
+                    Vec xi = Vec::Zero(), xi2 = Vec::Zero();
+                    if (o < old_walls_.size() && old_walls_[o].wall == w.id && old_walls_[o].sphere == k)
+                        xi = old_walls_[o].xi, xi2 = old_walls_[o].xi2;
+                    wall_contacts.push_back({k, w.id, xi, xi2});
+                }
     }
 };
 
