@@ -9,7 +9,9 @@ bench/silo/silo.toml (kept in step by hand; both are short):
                 line in the sphere file crashes Debian's LIGGGHTS 3.8 with -screen none).
   bottom.stl    the flat bottom at z = 0 with the 18 mm square outlet: 8 rectangles (a conforming
                 mesh), 16 triangles.
-  plate.stl     the plate closing the outlet: 20 mm square at z = -0.5 mm (removed by `unfix`).
+The plate closing the outlet is a wall/gran primitive zplane in in.silo (Debian's 3.8 takes one
+mesh wall fix only); `-screen none` also crashes 3.8 while it reads an STL file (it prints to the
+missing screen), so run it with -screen /dev/null.
 
   python3 bench/silo/make_silo.py [OUTDIR]      # default: the folder of this script
 """
@@ -19,8 +21,6 @@ import sys
 # Geometry [m]: keep in step with silo.toml.
 HALF_WIDTH = 0.018        # silo: 36 mm square, side walls at x, y = +-18 mm
 HALF_OUTLET = 0.009       # outlet: 18 mm square, centred
-PLATE_HALF = 0.010        # closing plate: 20 mm square
-PLATE_Z = -0.0005         # just under the bottom, so no sphere touches plate and bottom edge at once
 N_SPHERES, RADIUS, SPACING = 11, 0.0005, 0.0005
 
 
@@ -64,8 +64,6 @@ def main():
     os.makedirs(out, exist_ok=True)
     write(os.path.join(out, "rod11.ms"), template())
     write(os.path.join(out, "bottom.stl"), stl("bottom", bottom_rects(), 0.0))
-    p = PLATE_HALF
-    write(os.path.join(out, "plate.stl"), stl("plate", [(-p, p, -p, p)], PLATE_Z))
 
 
 if __name__ == "__main__":
