@@ -12,7 +12,10 @@
 # Environment: REPEATS (3), STEPS (2000), RODS (3000), FILL_STEPS (24000 at 3000 rods, more for
 # more rods), BUILD (build-bench), FRESH_FILL (0: reuse a fill made with the same inputs;
 # 1: always refill), NICE (5: niceness of every run; the machine is shared), LIGGGHTS_E (0.5:
-# the restitution given to LIGGGHTS; 0.4363 gives it rodem's Hertz damping constant, see README).
+# the restitution given to LIGGGHTS; 0.4363 gives it rodem's Hertz damping constant, see README),
+# YIELD (0: each code's default waiting; 1: waiting threads and ranks sleep instead of spinning,
+# OMP_WAIT_POLICY=PASSIVE for rodem and --mca mpi_yield_when_idle 1 for LIGGGHTS's ranks: on a
+# machine shared with other jobs, spinning 2-way runs are several times slower than 1-way ones).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -23,6 +26,7 @@ BUILD=${BUILD:-build-bench}
 FRESH_FILL=${FRESH_FILL:-0}
 NICE=${NICE:-5}
 LIGGGHTS_E=${LIGGGHTS_E:-0.5}
+YIELD=${YIELD:-0}
 DT=5e-6
 # Pour rate 60 000 rods/s (the fill in both codes): pouring takes RODS/60000 s; then 0.07 s to
 # fall and settle. The insertion region (70 mm tall) starts above the bed: 25 mm for 3000 rods.
@@ -57,7 +61,10 @@ if command -v mpirun >/dev/null; then
   [ "$(id -u)" -eq 0 ] && mpi+=(--allow-run-as-root)
   "${mpi[@]}" true >/dev/null 2>&1 || mpi+=(--oversubscribe)
   "${mpi[@]}" true >/dev/null 2>&1 || { echo "bench_silo: mpirun -np 2 does not work; LIGGGHTS 2 ranks skipped"; mpi=(); }
+  [ "$YIELD" = 1 ] && ((${#mpi[@]})) && mpi+=(--mca mpi_yield_when_idle 1)
 fi
+rodem_env=()
+[ "$YIELD" = 1 ] && rodem_env=(OMP_WAIT_POLICY=PASSIVE)
 
 # 2. Build rodem (Release, at most 2 jobs).
 cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null
@@ -117,7 +124,7 @@ note_cpu() {  # code n
 run_rodem() {  # threads -> appends a row
   local th=$1 d="$tmp/rodem$1"
   rm -rf "$d"
-  if ! run_nice "${timed[@]}" "$rodem" run "$scene" --out "$d" --quiet --threads "$th" --restart "$ckpt" "${sets[@]}" \
+  if ! env "${rodem_env[@]}" nice -n "$NICE" "${timed[@]}" "$rodem" run "$scene" --out "$d" --quiet --threads "$th" --restart "$ckpt" "${sets[@]}" \
       --set "simulation.duration=$end_t" --set "output.checkpoint_every=0" 2> "$tmp/rodem.err"; then
     cat "$tmp/rodem.err"; return 1
   fi
@@ -162,4 +169,5 @@ mv "$phys" "$out/silo_physics.csv.tmp" && mv "$out/silo_physics.csv.tmp" "$out/s
 cp "$tmp/lg1.log" "$fill/discharge_liggghts1.log"
 
 # 7. Summary.
-python3 bench/silo/silo_report.py summary "$out/silo.csv" "$out/silo_physics.csv" "$out/silo.md" "$out/silo_cpu.csv"
+waits=spinning; [ "$YIELD" = 1 ] && waits=passive
+SILO_WAITS="$waits (YIELD=$YIELD)" python3 bench/silo/silo_report.py summary "$out/silo.csv" "$out/silo_physics.csv" "$out/silo.md" "$out/silo_cpu.csv"

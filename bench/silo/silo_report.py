@@ -95,7 +95,8 @@ def cmd_summary(silo_csv, physics_csv, out_md, cpu_csv=""):
     first = rows[0]
     out = [f"Rod silo, {first['rods']} rods ({first['spheres']} spheres), {first['steps']} timed steps of "
            f"discharge from the settled fill, {len({r['repeat'] for r in rows})} repeats "
-           f"(alternating LIGGGHTS 1 rank, rodem 1 thread, rodem 2 threads, LIGGGHTS 2 ranks).", "",
+           f"(alternating LIGGGHTS 1 rank, rodem 1 thread, rodem 2 threads, LIGGGHTS 2 ranks); "
+           f"waiting threads/ranks: {os.environ.get('SILO_WAITS', 'default')}.", "",
            "| code | threads / ranks | median loop [s] | median sphere-steps/s | runs |", "|---|---|---|---|---|"]
     for key in sorted(rate, key=lambda k: (k[0] != "liggghts", k[1])):
         loops = [float(r["loop_s"]) for r in rows if (r["code"], int(r["threads_or_ranks"])) == key]
