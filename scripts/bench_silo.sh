@@ -6,7 +6,7 @@
 # rodem 1 thread, rodem 2 threads, LIGGGHTS 2 ranks (if mpirun exists). Writes
 # results/bench/silo.csv, silo_cpu.csv, silo_physics.csv and silo.md, and prints the table.
 #
-#   scripts/bench_silo.sh                          # ~10 min on 2 cores (fills ~6 min, reused later)
+#   scripts/bench_silo.sh                          # ~10 min on 2 idle cores + the build (fills ~6 min, reused later)
 #   STEPS=5000 REPEATS=5 scripts/bench_silo.sh
 #   RODS=6000 scripts/bench_silo.sh                # taller bed; the fill gets longer
 # Environment: REPEATS (3), STEPS (2000), RODS (3000), FILL_STEPS (24000 at 3000 rods, more for
@@ -15,7 +15,8 @@
 # the restitution given to LIGGGHTS; 0.4363 gives it rodem's Hertz damping constant, see README),
 # YIELD (0: each code's default waiting; 1: waiting threads and ranks sleep instead of spinning,
 # OMP_WAIT_POLICY=PASSIVE for rodem and --mca mpi_yield_when_idle 1 for LIGGGHTS's ranks: on a
-# machine shared with other jobs, spinning 2-way runs are several times slower than 1-way ones).
+# machine shared with other jobs, spinning 2-way runs are several times slower than 1-way ones),
+# FILL_THREADS (1: rodem's threads for the untimed fill; 2 is faster on an idle machine only).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -27,6 +28,7 @@ FRESH_FILL=${FRESH_FILL:-0}
 NICE=${NICE:-5}
 LIGGGHTS_E=${LIGGGHTS_E:-0.5}
 YIELD=${YIELD:-0}
+FILL_THREADS=${FILL_THREADS:-1}
 DT=5e-6
 # Pour rate 60 000 rods/s (the fill in both codes): pouring takes RODS/60000 s; then 0.07 s to
 # fall and settle. The insertion region (70 mm tall) starts above the bed: 25 mm for 3000 rods.
@@ -95,7 +97,7 @@ ckpt="$fill/rodem/checkpoints/$(python3 -c "print(f't_{$fill_t:011.6f}.ckpt')")"
 rodem_fill() {
   echo "bench_silo: rodem fill, $FILL_STEPS steps ($RODS rods)"
   rm -rf "$fill/rodem"
-  run_nice "$rodem" run "$scene" --out "$fill/rodem" --quiet --threads 2 "${sets[@]}" \
+  env "${rodem_env[@]}" nice -n "$NICE" "$rodem" run "$scene" --out "$fill/rodem" --quiet --threads "$FILL_THREADS" "${sets[@]}" \
     --set "simulation.duration=$fill_t" --set "output.checkpoint_every=$fill_t"
 }
 if [ "$FRESH_FILL" = 1 ] || [ ! -f "$ckpt" ]; then rodem_fill; fi
