@@ -1,9 +1,27 @@
 # SPDX-License-Identifier: MIT
-# Benchmark programs (issue 7): not part of the test run; scripts/bench.sh builds and runs them.
+# Benchmark programs (issue 7): not part of the test run; scripts/bench*.sh build and run them.
 add_executable(bench_chute chute.cpp)
 target_link_libraries(bench_chute PRIVATE rodem::core rodem_warnings)
 
 add_executable(bench_scaling scaling.cpp)
 target_link_libraries(bench_scaling PRIVATE rodem::core rodem_warnings)
 
-set_target_properties(bench_chute bench_scaling PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+# The packed 3D hopper (hopper_scene.hpp) reads data/hopper_3d.toml from the source tree by default.
+add_executable(bench_hopper hopper.cpp)
+target_link_libraries(bench_hopper PRIVATE rodem::core rodem_warnings)
+target_compile_definitions(bench_hopper PRIVATE RODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+set(rodem_bench_targets bench_chute bench_scaling bench_hopper)
+
+# Google Benchmark micro-benchmarks (Debian: libbenchmark-dev); skipped when it is missing.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(bench_micro micro.cpp)
+  target_link_libraries(bench_micro PRIVATE rodem::core benchmark::benchmark rodem_warnings)
+  target_compile_definitions(bench_micro PRIVATE RODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  list(APPEND rodem_bench_targets bench_micro)
+else()
+  message(STATUS "Google Benchmark not found: bench_micro is not built (apt-get install libbenchmark-dev)")
+endif()
+
+set_target_properties(${rodem_bench_targets} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

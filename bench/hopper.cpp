@@ -1,0 +1,289 @@
+// SPDX-License-Identifier: MIT
+// hopper: the 3D hopper of data/hopper_3d.toml (scaled like `rodem run --scale`) packed with
+// rods at several sizes and rod models, 1 vs 2 threads (issue 7, item 4: "hopper" and "models").
+//
+// For each model and size: the hopper is packed with a jittered log pile (bench/hopper_scene.hpp)
+// and settles under gravity for `settle` simulated seconds (not timed; cached in state_dir when
+// given), then `repeats` timed blocks of `steps` steps alternate 1 and 2 threads in this process
+// (the solver is bit-identical for any thread count, so both time the same kind of state).
+// Reports sphere-steps/s, rod-steps/s, ns per sphere-step and per rod-step (medians of the
+// blocks), the 2T/1T speed-up (median of the per-repeat ratios) and the wall time per rod per
+// simulated second (ns per rod-step / dt: what a model's time step costs as well).
+//
+//   bench_hopper sizes=1000,10000,100000 repeats=3 csv=results/bench/hopper.csv
+//   bench_hopper rods=1500 length_d=3 models=bumpy,superposed:0.5,superposed:0.75,spherocylinder csv=...
+// Keys: sizes (spheres; comma list), rods (> 0: this many rods whatever the model, overrides
+// sizes), models (comma list: superposed, superposed:ALPHA, bumpy, spherocylinder), length_d
+// (L/d; default the scene's), settle [s] (0.02), steps (0 = auto: a block of about block_s
+// seconds), block_s (1.0), repeats (3), threads (2), open (1: the outlet opens when the timing
+// starts and rods below the sink are removed; default 0, closed hopper), seed (7), toml,
+// set (overrides as for rodem run --set, separated by ';'), state_dir (cache of settled states),
+// csv (written whole at the end: temporary file + rename).
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "common.hpp"
+#include "hopper_scene.hpp"
+
+using namespace rodem;
+
+namespace {
+
+double median(std::vector<double> v) {
+    if (v.empty()) return std::nan("");
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    for (std::string p; std::getline(ss, p, sep);)
+        if (!p.empty()) out.push_back(p);
+    return out;
+}
+
+void set_threads(int n) {
+#ifdef _OPENMP
+    omp_set_num_threads(n);
+#else
+    (void)n;
+#endif
+}
+
+std::string read_text(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+void write_atomic(const std::string& path, const std::string& text) {
+    const std::filesystem::path p(path);
+    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+    const std::filesystem::path tmp = p.string() + ".tmp";
+    {
+        std::ofstream out(tmp, std::ios::binary);
+        out << text;
+        if (!out) throw std::runtime_error("cannot write " + tmp.string());
+    }
+    std::filesystem::rename(tmp, p);
+}
+
+struct Block {
+    double wall = 0.0;
+    double sphere_steps = 0.0, rod_steps = 0.0;
+    long steps = 0, builds = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+    const bench::Args args(argc, argv);
+    std::vector<long> sizes;
+    for (const auto& s : split(args.str("sizes", args.str("spheres", "1000,10000,100000")), ',')) sizes.push_back(std::stol(s));
+    const long rods_fixed = args.integer("rods", 0);
+    if (rods_fixed > 0) sizes = {0};
+    const auto models = split(args.str("models", "superposed"), ',');
+    const double settle = args.num("settle", 0.02);
+    const long steps_arg = args.integer("steps", 0);
+    const double block_s = args.num("block_s", 1.0);
+    const int repeats = static_cast<int>(args.integer("repeats", 3));
+    const int max_threads = static_cast<int>(args.integer("threads", 2));
+    const bool open = args.integer("open", 0) != 0;
+    const std::string state_dir = args.str("state_dir", "");
+    const std::string csv = args.str("csv", "");
+
+    bench::HopperOptions base;
+    base.toml = args.str("toml", base.toml);
+    base.length_d = args.num("length_d", 0.0);
+    base.seed = static_cast<std::uint64_t>(args.integer("seed", 7));
+    base.open = open;
+    base.overrides = split(args.str("set", ""), ';');
+
+    std::string rows;
+    const std::string header =
+        "model,alpha,spheres_per_rod,length_d,rods,spheres,scale,open,threads,steps,repeats,dt_s,median_s,"
+        "sphere_steps_per_s,rod_steps_per_s,ns_per_sphere_step,ns_per_rod_step,wall_s_per_rod_per_sim_s,"
+        "speedup_vs_1,active_contacts,listed_pairs_per_sphere,neighbor_builds_per_1000_steps,settle_wall_s";
+    struct Summary {
+        std::string model;
+        long spheres;
+        double ns1, speedup;
+    };
+    std::vector<Summary> summary;
+
+    for (const auto& model : models)
+        for (long size : sizes) {
+            bench::HopperOptions opt = base;
+            opt.model = model;
+            opt.spheres = size;
+            opt.rods = rods_fixed;
+            bench::HopperBed bed = bench::make_hopper_bed(opt);
+            if (open && bed.plate >= 0) bed.scene.walls[bed.plate].remove_at = settle;
+            Solver<3> solver(bed.scene);
+            const long n_rods = solver.bodies().n_bodies();
+            const long n_sph = solver.bodies().n_spheres();
+            const double dt = solver.dt();
+            const long settle_steps = std::lround(settle / dt);
+            fmt::print("hopper ({}, alpha {:.3f}, N = {}, L/d = {:.3g}): {} rods, {} spheres, --scale {:.4g}, dt = {:.4g} s, "
+                       "settle {} steps{}\n",
+                       model, bed.model.alpha, bed.model.spheres,
+                       (bed.model.model == RodModel::spherocylinder ? bed.model.length
+                                                                    : (bed.model.spheres - 1) * bed.model.spacing) /
+                           bed.scene.rods.front().diameter,
+                       n_rods, n_sph, bed.scale, dt, settle_steps, open ? ", outlet opens after it" : "");
+            std::fflush(stdout);
+
+            // Settle (cached: the scene is a pure function of the options, the state of the scene).
+            std::string cache;
+            if (!state_dir.empty()) {
+                std::string key = read_text(opt.toml);
+                for (const auto& o : opt.overrides) key += "\n" + o;
+                key += fmt::format("\n{}|{}|{}|{:.17g}|{}|{}|{:.17g}|{}", model, size, rods_fixed, opt.length_d, opt.seed,
+                                   open, settle, n_sph);
+                std::string safe = model;
+                std::replace(safe.begin(), safe.end(), ':', '_');
+                cache = fmt::format("{}/hopper_{}_{}_{:016x}.state", state_dir, safe, n_sph, std::hash<std::string>{}(key));
+            }
+            double settle_wall = 0.0;
+            bool loaded = false;
+            if (!cache.empty() && std::filesystem::exists(cache)) {
+                try {
+                    solver.load_state(read_text(cache));
+                    loaded = true;
+                    fmt::print("  settled state loaded from {}\n", cache);
+                } catch (const std::exception& e) {
+                    fmt::print("  cached state {} not usable ({}); settling again\n", cache, e.what());
+                    solver = Solver<3>(bed.scene);
+                }
+            }
+            if (!loaded) {
+                set_threads(max_threads);
+                const double t0 = bench::now_s();
+                for (long i = 0; i < settle_steps; ++i) solver.step();
+                settle_wall = bench::now_s() - t0;
+                fmt::print("  settled in {:.1f} s wall: KE {:.3g} J, {} active contacts\n", settle_wall,
+                           solver.kinetic_energy(), solver.n_active_contacts());
+                if (!cache.empty()) {
+                    std::filesystem::create_directories(state_dir);
+                    write_atomic(cache, solver.save_state());
+                }
+            }
+
+            auto discharge = [&] {
+                if (!open) return;
+                auto& b = solver.bodies();
+                std::vector<int> gone;
+                for (int i : b.mobile)
+                    if (b.x[i][2] < bed.sink) gone.push_back(i);
+                if (!gone.empty()) solver.remove_bodies(gone);
+            };
+            auto run_block = [&](long n) {
+                Block blk;
+                const long b0 = solver.neighbors().n_builds;
+                if (open) {
+                    for (long i = 0; i < n; ++i) {
+                        blk.sphere_steps += solver.bodies().n_spheres();
+                        blk.rod_steps += solver.bodies().n_bodies();
+                        const double t0 = bench::now_s();
+                        solver.step();
+                        blk.wall += bench::now_s() - t0;
+                        discharge();
+                    }
+                } else {
+                    const double t0 = bench::now_s();
+                    for (long i = 0; i < n; ++i) solver.step();
+                    blk.wall = bench::now_s() - t0;
+                    blk.sphere_steps = static_cast<double>(n) * solver.bodies().n_spheres();
+                    blk.rod_steps = static_cast<double>(n) * solver.bodies().n_bodies();
+                }
+                blk.steps = n;
+                blk.builds = solver.neighbors().n_builds - b0;
+                return blk;
+            };
+            // Block length: explicit, or about block_s seconds at one thread (a probe block of
+            // 20 steps estimates the step time).
+            long steps = steps_arg;
+            if (steps <= 0) {
+                set_threads(1);
+                const Block probe = run_block(20);
+                steps = std::max(20L, static_cast<long>(block_s / (probe.wall / 20.0)));
+            }
+            std::vector<std::vector<Block>> blocks(max_threads + 1);
+            for (int rep = 0; rep < repeats; ++rep)
+                for (int th = 1; th <= max_threads; ++th) {
+                    set_threads(th);
+                    blocks[th].push_back(run_block(steps));
+                }
+            const long listed = static_cast<long>(solver.neighbors().pairs.size());
+            const int active = solver.n_active_contacts();
+            fmt::print("  after {} steps: {} rods, {} listed pairs ({:.2f} per sphere), {} active contacts, KE {:.3g} J\n",
+                       solver.steps(), solver.bodies().n_bodies(), listed,
+                       static_cast<double>(listed) / std::max(1, solver.bodies().n_spheres()), active,
+                       solver.kinetic_energy());
+            fmt::print("  {:>7} {:>6} {:>9} {:>14} {:>13} {:>9} {:>9} {:>13} {:>8}\n", "threads", "steps", "median_s",
+                       "sphere-steps/s", "rod-steps/s", "ns/sph-st", "ns/rod-st", "s/rod/sim-s", "2T/1T");
+            for (int th = 1; th <= max_threads; ++th) {
+                std::vector<double> t, ss, rs, ratio;
+                long builds = 0, st = 0;
+                for (int rep = 0; rep < repeats; ++rep) {
+                    const Block& b = blocks[th][rep];
+                    t.push_back(b.wall);
+                    ss.push_back(b.sphere_steps / b.wall);
+                    rs.push_back(b.rod_steps / b.wall);
+                    ratio.push_back(blocks[1][rep].wall / b.wall *
+                                    (b.sphere_steps / blocks[1][rep].sphere_steps));  // rate ratio
+                    builds += b.builds, st += b.steps;
+                }
+                const double sps = median(ss), rps = median(rs), sp = median(ratio);
+                const double ns_s = 1e9 / sps, ns_r = 1e9 / rps;
+                const double per_sim = ns_r * 1e-9 / dt;
+                fmt::print("  {:>7} {:>6} {:>9.4f} {:>14.4g} {:>13.4g} {:>9.1f} {:>9.1f} {:>13.4g} {:>8.3f}\n", th, steps,
+                           median(t), sps, rps, ns_s, ns_r, per_sim, sp);
+                rows += fmt::format(
+                    "{},{:.4f},{},{:.4g},{},{},{:.6g},{},{},{},{},{:.6g},{:.6f},{:.6g},{:.6g},{:.4f},{:.4f},{:.6g},{:.4f},{},{:.4f},"
+                    "{:.4f},{:.3f}\n",
+                    model, bed.model.alpha, bed.model.spheres,
+                    (bed.model.model == RodModel::spherocylinder ? bed.model.length
+                                                                 : (bed.model.spheres - 1) * bed.model.spacing) /
+                        bed.scene.rods.front().diameter,
+                    n_rods, n_sph, bed.scale, open ? 1 : 0, th, steps, repeats, dt, median(t), sps, rps, ns_s, ns_r, per_sim, sp,
+                    active, static_cast<double>(listed) / std::max(1, solver.bodies().n_spheres()),
+                    1000.0 * static_cast<double>(builds) / static_cast<double>(st), settle_wall);
+                if (th == 1) summary.push_back({model, n_sph, ns_s, 1.0});
+                if (th == max_threads && th > 1) summary.back().speedup = sp;
+            }
+            std::fflush(stdout);
+            if (!csv.empty()) write_atomic(csv, header + "\n" + rows);  // rewritten after each size
+        }
+
+    // Flatness over sizes and the 2-thread speed-up, per model.
+    for (const auto& model : models) {
+        double lo = 1e300, hi = 0.0;
+        std::string sp;
+        int n = 0;
+        for (const auto& s : summary)
+            if (s.model == model) {
+                lo = std::min(lo, s.ns1), hi = std::max(hi, s.ns1), ++n;
+                sp += fmt::format("{}{:.2f}x ({} spheres)", sp.empty() ? "" : ", ", s.speedup, s.spheres);
+            }
+        if (n >= 2)
+            fmt::print("{}: ns per sphere-step (1 thread) from {:.1f} to {:.1f}: spread {:.0f} % (target <= 25 %: {})\n", model,
+                       lo, hi, 100.0 * (hi / lo - 1.0), hi / lo - 1.0 <= 0.25 ? "met" : "missed");
+        if (max_threads > 1)
+            fmt::print("{}: {} threads / 1 thread: {} (target >= 1.7x)\n", model, max_threads, sp);
+    }
+    return 0;
+} catch (const std::exception& e) {
+    std::cerr << "bench_hopper: " << e.what() << '\n';
+    return 1;
+}

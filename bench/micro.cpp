@@ -1,0 +1,178 @@
+// SPDX-License-Identifier: MIT
+// micro: Google Benchmark micro-benchmarks of the pieces of a step (issue 7, item 4).
+//   - one normal contact force: LinearDashpot::force, Hertz::force (inputs cycle through 4096
+//     precomputed overlaps/rates, 90 % inside the window, 10 % at onset/end, so the branches are
+//     mixed as in a bed);
+//   - one tangential force: CundallStrack::force (springs cycle through 4096 contacts, a mix of
+//     sticking and sliding);
+//   - one neighbour rebuild: NeighborList<3>::build of the packed hopper bed (bench/hopper_scene.hpp)
+//     of about RODEM_MICRO_SPHERES spheres (default 10000), into a list kept between iterations
+//     (buffers warm, histories carried, as in a run); counters: pairs, ns per sphere;
+//   - one integration step: Solver<3>::step on the same bed after a short settle, at 1 and 2
+//     threads; counters: time per body-step and per sphere-step.
+//
+//   bench_micro --benchmark_out=results/bench/micro.csv --benchmark_out_format=csv
+// Environment: RODEM_MICRO_SPHERES (10000), RODEM_MICRO_SETTLE_STEPS (400), RODEM_HOPPER_TOML.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <memory>
+#include <random>
+
+#include "hopper_scene.hpp"
+#include "rodem/contact/hertz.hpp"
+#include "rodem/contact/linear_dashpot.hpp"
+#include "rodem/contact/tangential.hpp"
+#include "rodem/neighbor/neighbor_list.hpp"
+#include "rodem/solver.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+using namespace rodem;
+
+namespace {
+
+constexpr int kInputs = 4096;  // power of two
+
+long env_long(const char* name, long def) {
+    const char* v = std::getenv(name);
+    return v && *v ? std::atol(v) : def;
+}
+
+struct NormalInputs {
+    std::vector<double> delta, delta_dot;
+    double dt, m_eff, r_star;
+};
+
+/// Overlaps around delta0 with rates of typical impact size; every tenth entry sits at the
+/// window's edge (contact opening or closing inside the step).
+NormalInputs normal_inputs(double delta0, double v0, double dt, double m_eff, double r_star) {
+    std::mt19937_64 rng(42);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    NormalInputs in{{}, {}, dt, m_eff, r_star};
+    for (int i = 0; i < kInputs; ++i) {
+        const double vd = v0 * u(rng);
+        const double d = (i % 10 == 0) ? 0.25 * std::abs(vd) * dt * u(rng) : delta0 * (1.0 + 0.9 * u(rng));
+        in.delta.push_back(d);
+        in.delta_dot.push_back(vd);
+    }
+    return in;
+}
+
+void BM_LinearDashpot_force(benchmark::State& state) {
+    // The hopper's contact: k_n = 2e3 N/m, e = 0.3, rod mass ~2e-5 kg, dt ~5e-6 s.
+    const LinearDashpot law = LinearDashpot::from_restitution(2.0e3, 0.3);
+    const NormalInputs in = normal_inputs(1e-6, 0.05, 5e-6, 1e-5, 0.375e-3);
+    int i = 0;
+    for (auto _ : state) {
+        const NormalResult r = law.force(in.delta[i], in.delta_dot[i], in.dt, in.m_eff, in.r_star);
+        benchmark::DoNotOptimize(r);
+        i = (i + 1) & (kInputs - 1);
+    }
+    state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_LinearDashpot_force);
+
+void BM_Hertz_force(benchmark::State& state) {
+    // The rod silo's material: E = 1e7 Pa, nu = 0.3 (E* = E / (2 (1 - nu^2))), e = 0.5.
+    const double e_star = 1.0e7 / (2.0 * (1.0 - 0.09));
+    const Hertz law = Hertz::from_restitution(e_star, 0.5);
+    const NormalInputs in = normal_inputs(2e-6, 0.05, 5e-6, 1e-6, 0.25e-3);
+    int i = 0;
+    for (auto _ : state) {
+        const NormalResult r = law.force(in.delta[i], in.delta_dot[i], in.dt, in.m_eff, in.r_star);
+        benchmark::DoNotOptimize(r);
+        i = (i + 1) & (kInputs - 1);
+    }
+    state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Hertz_force);
+
+void BM_CundallStrack_force(benchmark::State& state) {
+    using V = Eigen::Vector3d;
+    std::mt19937_64 rng(43);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<V> xi(kInputs), n(kInputs), vt(kInputs);
+    std::vector<double> fn(kInputs);
+    for (int k = 0; k < kInputs; ++k) {
+        n[k] = V(u(rng), u(rng), u(rng)).normalized();
+        const V t = V(u(rng), u(rng), u(rng));
+        vt[k] = 0.05 * (t - t.dot(n[k]) * n[k]);
+        xi[k] = 1e-7 * V(u(rng), u(rng), u(rng));
+        fn[k] = 2e-3 * (1.0 + 0.5 * u(rng));  // mu f_n ~ 1e-3 N vs k_t |xi| ~ 6e-4..6e-3 N: both regimes
+    }
+    const double k_t = 2.0 / 7.0 * 2.0e3, gamma_t = 0.0, mu = 0.5, dt = 5e-6;
+    int i = 0;
+    for (auto _ : state) {
+        V f = CundallStrack::force(xi[i], n[i], vt[i], k_t, gamma_t, mu, fn[i], dt, 1.0);
+        benchmark::DoNotOptimize(f);
+        if ((i & 511) == 0) xi[i] = 1e-7 * n[(i + 1) & (kInputs - 1)].cross(n[i]);  // keep some sticking
+        i = (i + 1) & (kInputs - 1);
+    }
+    state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CundallStrack_force);
+
+/// The packed hopper bed, built and settled once for the neighbour and step benchmarks.
+Solver<3>& bed() {
+    static std::unique_ptr<Solver<3>> solver = [] {
+        bench::HopperOptions opt;
+        if (const char* t = std::getenv("RODEM_HOPPER_TOML")) opt.toml = t;
+        opt.spheres = env_long("RODEM_MICRO_SPHERES", 10000);
+        const bench::HopperBed hb = bench::make_hopper_bed(opt);
+        auto s = std::make_unique<Solver<3>>(hb.scene);
+#ifdef _OPENMP
+        omp_set_num_threads(2);
+#endif
+        const long settle = env_long("RODEM_MICRO_SETTLE_STEPS", 400);
+        for (long k = 0; k < settle; ++k) s->step();
+        return s;
+    }();
+    return *solver;
+}
+
+void BM_NeighborList_build(benchmark::State& state) {
+    Solver<3>& s = bed();
+    const auto& B = s.bodies();
+    NeighborList<3> list;
+    list.skin = s.neighbors().skin;
+    list.build(B, s.walls(), s.time());  // buffers allocated, histories in place
+    for (auto _ : state) {
+        list.build(B, s.walls(), s.time());
+        benchmark::DoNotOptimize(list.pairs.data());
+        benchmark::ClobberMemory();
+    }
+    state.counters["spheres"] = B.n_spheres();
+    state.counters["pairs"] = static_cast<double>(list.pairs.size());
+    state.counters["wall_pairs"] = static_cast<double>(list.wall_contacts.size());
+    state.counters["per_sphere"] = benchmark::Counter(B.n_spheres(), benchmark::Counter::kIsIterationInvariantRate |
+                                                                         benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_NeighborList_build)->Unit(benchmark::kMillisecond);
+
+void BM_Solver_step(benchmark::State& state) {
+    Solver<3>& s = bed();
+#ifdef _OPENMP
+    omp_set_num_threads(static_cast<int>(state.range(0)));
+#endif
+    const long builds0 = s.neighbors().n_builds;
+    for (auto _ : state) s.step();
+    const auto& B = s.bodies();
+    state.counters["threads"] = static_cast<double>(state.range(0));
+    state.counters["bodies"] = B.n_bodies();
+    state.counters["spheres"] = B.n_spheres();
+    state.counters["active_contacts"] = s.n_active_contacts();
+    state.counters["builds_per_step"] =
+        static_cast<double>(s.neighbors().n_builds - builds0) / static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
+    state.counters["per_body"] = benchmark::Counter(B.n_bodies(), benchmark::Counter::kIsIterationInvariantRate |
+                                                                      benchmark::Counter::kInvert);
+    state.counters["per_sphere"] = benchmark::Counter(B.n_spheres(), benchmark::Counter::kIsIterationInvariantRate |
+                                                                         benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_Solver_step)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
