@@ -15,7 +15,7 @@
 // Keys: sizes (spheres; comma list), rods (> 0: this many rods whatever the model, overrides
 // sizes), models (comma list: superposed, superposed:ALPHA, bumpy, spherocylinder), length_d
 // (L/d; default the scene's), settle [s] (0.02), steps (0 = auto: a block of about block_s
-// seconds), block_s (1.0), repeats (3), threads (2), open (1: the outlet opens when the timing
+// seconds), block_s (1.0), repeats (3), threads (2), settle_threads (1), open (1: the outlet opens when the timing
 // starts and rods below the sink are removed; default 0, closed hopper), seed (7), toml,
 // set (overrides as for rodem run --set, separated by ';'), state_dir (cache of settled states),
 // csv (written whole at the end: temporary file + rename).
@@ -98,6 +98,7 @@ int main(int argc, char** argv) try {
     const double block_s = args.num("block_s", 1.0);
     const int repeats = static_cast<int>(args.integer("repeats", 3));
     const int max_threads = static_cast<int>(args.integer("threads", 2));
+    const int settle_threads = static_cast<int>(args.integer("settle_threads", 1));
     const bool open = args.integer("open", 0) != 0;
     const std::string state_dir = args.str("state_dir", "");
     const std::string csv = args.str("csv", "");
@@ -167,7 +168,7 @@ int main(int argc, char** argv) try {
                 }
             }
             if (!loaded) {
-                set_threads(max_threads);
+                set_threads(settle_threads);
                 const double t0 = bench::now_s();
                 for (long i = 0; i < settle_steps; ++i) solver.step();
                 settle_wall = bench::now_s() - t0;
@@ -210,13 +211,18 @@ int main(int argc, char** argv) try {
                 blk.builds = solver.neighbors().n_builds - b0;
                 return blk;
             };
-            // Block length: explicit, or about block_s seconds at one thread (a probe block of
-            // 20 steps estimates the step time).
+            // Block length: explicit, or about block_s seconds at one thread (probe blocks of
+            // 10 steps for at least 0.1 s estimate the step time).
             long steps = steps_arg;
             if (steps <= 0) {
                 set_threads(1);
-                const Block probe = run_block(20);
-                steps = std::max(20L, static_cast<long>(block_s / (probe.wall / 20.0)));
+                double wall = 0.0;
+                long n = 0;
+                while (wall < 0.1 * block_s || n < 20) {
+                    wall += run_block(10).wall;
+                    n += 10;
+                }
+                steps = std::max(20L, static_cast<long>(block_s / (wall / static_cast<double>(n))));
             }
             std::vector<std::vector<Block>> blocks(max_threads + 1);
             for (int rep = 0; rep < repeats; ++rep)

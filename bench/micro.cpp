@@ -12,7 +12,7 @@
 //     threads; counters: time per body-step and per sphere-step.
 //
 //   bench_micro --benchmark_out=results/bench/micro.csv --benchmark_out_format=csv
-// Environment: RODEM_MICRO_SPHERES (10000), RODEM_MICRO_SETTLE_STEPS (400), RODEM_HOPPER_TOML.
+// Environment: RODEM_MICRO_SPHERES (10000), RODEM_MICRO_SETTLE_STEPS (2000), RODEM_HOPPER_TOML.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -126,7 +126,7 @@ Solver<3>& bed() {
 #ifdef _OPENMP
         omp_set_num_threads(2);
 #endif
-        const long settle = env_long("RODEM_MICRO_SETTLE_STEPS", 400);
+        const long settle = env_long("RODEM_MICRO_SETTLE_STEPS", 2000);
         for (long k = 0; k < settle; ++k) s->step();
         return s;
     }();

@@ -1,0 +1,244 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
+"""accuracy_vs_time (issue 7, item 4): discharge rate of the small 3D hopper (data/hopper_3d.toml)
+against the time step (simulation.steps_per_contact) and the contact stiffness (material.0.stiffness),
+with the wall time of each run, against a fine-time-step reference.
+
+Each setting runs `rodem run data/hopper_3d.toml --set ...` (pour, settle, open, discharge) for each
+seed of the source (the pour differs, the hopper and the rods do not) and reads discharge.csv. The
+discharge is chaotic: two runs that differ in the last bit give different rods' paths, so a single
+run's rate is one sample. The rate is the least-squares slope of the discharged mass while the
+discharged count goes from 15 % to 70 % of the rods the hopper held (as verification/hopper/
+beverloo.py), averaged over the seeds; the noise floor is the spread of the seeds at the reference.
+
+Errors: `err_dt` against the reference of the same stiffness (time-step error only) and `err` against
+the global reference (the stiffest stiffness at the reference steps per contact: time step plus
+contact softness). The cheapest setting whose `err` is within 1 % and 5 % is reported, with a warning
+when that is below the noise floor (the difference is then not resolved by these seeds).
+
+    bench/accuracy_vs_time.py                         # default grid (~10-15 min on 2 shared cores)
+    bench/accuracy_vs_time.py --spc 5 10 20 40 --stiffness 2e3 2e4 --ref-spc 80 --seeds 2024 2025 2026
+Runs are kept in --work (one folder per run, with the parameters): a rerun reuses the finished ones
+(--force reruns). Writes OUT/accuracy_vs_time.csv and OUT/accuracy_vs_time.md (temporary + rename).
+"""
+import argparse
+import csv
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def write_atomic(path, text):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def slope(pts):
+    n = len(pts)
+    mt = sum(p[0] for p in pts) / n
+    mm = sum(p[1] for p in pts) / n
+    sxx = sum((p[0] - mt) ** 2 for p in pts)
+    return sum((p[0] - mt) * (p[1] - mm) for p in pts) / sxx if sxx > 0 else 0.0
+
+
+def steady_rate(path, lo, hi):
+    """(rate kg/s, rods in the hopper when it opened, rods discharged, window t0, t1)."""
+    with open(path, newline="") as f:
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+    if not rows:
+        return 0.0, 0, 0, 0.0, 0.0
+    n0 = max(r["in_hopper_count"] for r in rows)
+    pts = [(r["t"], r["discharged_mass"]) for r in rows if lo * n0 <= r["discharged_count"] <= hi * n0]
+    if len(pts) < 4:
+        return 0.0, int(n0), int(rows[-1]["discharged_count"]), 0.0, 0.0
+    return slope(pts), int(n0), int(rows[-1]["discharged_count"]), pts[0][0], pts[-1][0]
+
+
+def fmt_k(k):
+    return f"{k:g}"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rodem", default="build-bench/rodem")
+    ap.add_argument("--scene", default="data/hopper_3d.toml")
+    ap.add_argument("--out", default="results/bench")
+    ap.add_argument("--work", default="out/bench_accuracy", help="one folder per run (kept, reused)")
+    ap.add_argument("--spc", type=float, nargs="+", default=[5, 10, 20, 40], help="steps per contact of the grid")
+    ap.add_argument("--stiffness", type=float, nargs="+", default=[2e3, 2e4], help="k_n [N/m] (linear law)")
+    ap.add_argument("--ref-spc", type=float, default=80, help="steps per contact of the references")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[2024, 2025], help="source seeds (every setting)")
+    ap.add_argument("--duration", type=float, default=1.3, help="simulated time [s] (outlet opens at 1.0 s)")
+    ap.add_argument("--scale", type=float, default=1.0, help="as rodem run --scale")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--jobs", type=int, default=1, help="runs at once (wall times then include the contention)")
+    ap.add_argument("--window", type=float, nargs=2, default=[0.15, 0.70], help="fraction of rods discharged")
+    ap.add_argument("--set", action="append", default=[], help="extra rodem --set key=value")
+    ap.add_argument("--force", action="store_true", help="rerun finished runs")
+    ap.add_argument("--dry-run", action="store_true", help="list the runs and exit")
+    a = ap.parse_args()
+
+    ks = sorted(a.stiffness)
+    settings = [(k, s) for k in ks for s in sorted(set(a.spc) | {a.ref_spc})]
+    runs = [(k, s, seed) for (k, s) in settings for seed in a.seeds]
+    work = Path(a.work)
+
+    def run_dir(k, s, seed):
+        return work / f"k{fmt_k(k)}_spc{s:g}_seed{seed}_scale{a.scale:g}"
+
+    def params(k, s, seed):
+        return {"scene": str(a.scene), "stiffness": k, "steps_per_contact": s, "seed": seed, "duration": a.duration,
+                "scale": a.scale, "threads": a.threads, "set": a.set}
+
+    def command(k, s, seed, d):
+        cmd = [a.rodem, "run", a.scene, "--out", str(d), "--quiet", "--threads", str(a.threads)]
+        sets = [f"simulation.steps_per_contact={s:g}", f"material.0.stiffness={k:g}", f"source.0.seed={seed}",
+                f"simulation.duration={a.duration:g}", "output.vtk_every=0", "output.checkpoint_every=0",
+                "output.snapshots=[]", "output.stats_every=0.002"] + a.set
+        for x in sets:
+            cmd += ["--set", x]
+        if a.scale != 1.0:
+            cmd += ["--scale", f"{a.scale:g}"]
+        return cmd
+
+    def done(k, s, seed):
+        d = run_dir(k, s, seed)
+        try:
+            return json.loads((d / "params.json").read_text()) == params(k, s, seed) and (d / "summary.json").exists()
+        except (OSError, ValueError):
+            return False
+
+    todo = [r for r in runs if a.force or not done(*r)]
+    print(f"accuracy_vs_time: {len(settings)} settings x {len(a.seeds)} seeds = {len(runs)} runs, {len(todo)} to run "
+          f"(stiffness {', '.join(fmt_k(k) for k in ks)} N/m; steps per contact {', '.join(f'{s:g}' for s in sorted(set(a.spc)))}; "
+          f"reference {a.ref_spc:g}; scale {a.scale:g}; {a.duration:g} s simulated)", flush=True)
+    if a.dry_run:
+        for r in todo:
+            print(" ", " ".join(command(*r, run_dir(*r))))
+        return 0
+    # Cheapest first, so an interrupted sweep still leaves the coarse settings.
+    todo.sort(key=lambda r: (r[0] ** 0.5) * r[1])
+    pending = list(todo)
+    active = []
+    t_start = time.time()
+    while pending or active:
+        while pending and len(active) < a.jobs:
+            k, s, seed = pending.pop(0)
+            d = run_dir(k, s, seed)
+            d.mkdir(parents=True, exist_ok=True)
+            (d / "params.json").unlink(missing_ok=True)
+            (d / "summary.json").unlink(missing_ok=True)
+            log = open(d / "run.log", "w")
+            p = subprocess.Popen(command(k, s, seed, d), stdout=log, stderr=subprocess.STDOUT)
+            active.append((p, (k, s, seed), d, time.time(), log))
+        time.sleep(0.2)
+        for item in list(active):
+            p, key, d, t0, log = item
+            if p.poll() is None:
+                continue
+            log.close()
+            active.remove(item)
+            if p.returncode != 0:
+                print(f"  run k={fmt_k(key[0])} spc={key[1]:g} seed={key[2]} FAILED (rc {p.returncode}); see {d}/run.log",
+                      flush=True)
+                continue
+            (d / "params.json").write_text(json.dumps(params(*key)))
+            wall = json.loads((d / "summary.json").read_text())["wall_seconds"]
+            print(f"  run k={fmt_k(key[0])} spc={key[1]:g} seed={key[2]}: {wall:.1f} s wall "
+                  f"({time.time() - t_start:.0f} s into the sweep)", flush=True)
+
+    # Collect.
+    res = {}
+    for (k, s, seed) in runs:
+        d = run_dir(k, s, seed)
+        if not done(k, s, seed):
+            continue
+        summ = json.loads((d / "summary.json").read_text())
+        rate, n0, nd, t0, t1 = steady_rate(d / "discharge.csv", *a.window)
+        res[(k, s, seed)] = {"rate": rate, "n0": n0, "discharged": nd, "wall": summ["wall_seconds"],
+                             "dt": summ["time_step"], "steps": summ["steps"], "t0": t0, "t1": t1}
+    rows = []
+    for (k, s) in settings:
+        rs = [res[(k, s, seed)] for seed in a.seeds if (k, s, seed) in res]
+        if not rs:
+            continue
+        rates = [r["rate"] for r in rs]
+        rows.append({"k": k, "spc": s, "n": len(rs), "rates": rates, "rate": statistics.mean(rates),
+                     "wall": statistics.mean(r["wall"] for r in rs), "dt": rs[0]["dt"], "steps": rs[0]["steps"],
+                     "n0": min(r["n0"] for r in rs), "discharged": min(r["discharged"] for r in rs),
+                     "ref": s == a.ref_spc})
+    ref_of = {r["k"]: r for r in rows if r["ref"]}
+    if not ref_of:
+        print("no reference run finished", file=sys.stderr)
+        return 1
+    k_ref = max(ref_of)
+    glob = ref_of[k_ref]
+    for r in rows:
+        own = ref_of.get(r["k"])
+        r["err_dt"] = (r["rate"] / own["rate"] - 1.0) if own and own["rate"] > 0 else float("nan")
+        r["err"] = r["rate"] / glob["rate"] - 1.0 if glob["rate"] > 0 else float("nan")
+
+    # Noise floor: the spread of single runs (seeds) at each reference, relative to their mean,
+    # and the standard error of a mean over the seeds.
+    noise = {}
+    for k, r in ref_of.items():
+        if len(r["rates"]) >= 2 and r["rate"] > 0:
+            sd = statistics.stdev(r["rates"]) / r["rate"]
+            noise[k] = {"spread": (max(r["rates"]) - min(r["rates"])) / r["rate"], "sd": sd,
+                        "sem": sd / len(r["rates"]) ** 0.5}
+    floor = noise.get(k_ref)
+
+    hdr = ("stiffness_N_per_m,steps_per_contact,dt_s,steps,seeds,flow_rate_g_per_s,flow_rate_per_seed_g_per_s,"
+           "err_vs_own_stiffness_ref,err_vs_ref,wall_s_per_run,rods_in_hopper,rods_discharged,is_reference")
+    lines = [hdr]
+    for r in rows:
+        lines.append(",".join([fmt_k(r["k"]), f"{r['spc']:g}", f"{r['dt']:.6g}", str(r["steps"]), str(r["n"]),
+                               f"{1e3 * r['rate']:.6g}", " ".join(f"{1e3 * x:.5g}" for x in r["rates"]),
+                               f"{r['err_dt']:.5f}", f"{r['err']:.5f}", f"{r['wall']:.2f}", str(r["n0"]),
+                               str(r["discharged"]), "1" if r["ref"] else "0"]))
+    write_atomic(Path(a.out) / "accuracy_vs_time.csv", "\n".join(lines) + "\n")
+
+    md = ["### accuracy_vs_time: 3D hopper discharge rate vs time step and stiffness", "",
+          f"`{a.scene}` (scale {a.scale:g}, {a.duration:g} s simulated, {a.threads} thread(s)); rate = slope of the "
+          f"discharged mass while {100 * a.window[0]:.0f}-{100 * a.window[1]:.0f} % of the rods leave, mean of "
+          f"{len(a.seeds)} pour seeds ({', '.join(map(str, a.seeds))}). Reference: k_n = {fmt_k(k_ref)} N/m at "
+          f"{a.ref_spc:g} steps per contact, W = {1e3 * glob['rate']:.4g} g/s.", "",
+          "| k_n [N/m] | steps/contact | dt [s] | W [g/s] (per seed) | err vs same-k ref | err vs ref | wall s/run |",
+          "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        md.append(f"| {fmt_k(r['k'])} | {r['spc']:g}{' (ref)' if r['ref'] else ''} | {r['dt']:.3g} | {1e3 * r['rate']:.4g} "
+                  f"({', '.join(f'{1e3 * x:.4g}' for x in r['rates'])}) | {100 * r['err_dt']:+.1f} % | "
+                  f"{100 * r['err']:+.1f} % | {r['wall']:.1f} |")
+    md.append("")
+    for k, nz in sorted(noise.items()):
+        md.append(f"- noise floor at k_n = {fmt_k(k)}, {a.ref_spc:g} steps/contact: seeds differ by "
+                  f"{100 * nz['spread']:.1f} % (single-run sd {100 * nz['sd']:.1f} %, standard error of the "
+                  f"{len(a.seeds)}-seed mean {100 * nz['sem']:.1f} %)")
+    if floor is None:
+        md.append("- noise floor unknown (one seed): errors below a few % are not resolved")
+    for tol in (0.01, 0.05):
+        ok = [r for r in rows if not r["ref"] and abs(r["err"]) <= tol] + [r for r in rows if r["ref"] and abs(r["err"]) <= tol]
+        if not ok:
+            md.append(f"- within {100 * tol:g} % of the reference: no setting of the grid")
+            continue
+        best = min(ok, key=lambda r: r["wall"])
+        warn = ""
+        if floor and tol < 2 * floor["sem"]:
+            warn = (f" (below twice the noise floor's standard error, {200 * floor['sem']:.1f} %: not resolved by "
+                    f"{len(a.seeds)} seeds)")
+        md.append(f"- cheapest within {100 * tol:g} %: k_n = {fmt_k(best['k'])} N/m, {best['spc']:g} steps per contact "
+                  f"({best['wall']:.1f} s per run, err {100 * best['err']:+.1f} %){warn}")
+    write_atomic(Path(a.out) / "accuracy_vs_time.md", "\n".join(md) + "\n")
+    print("\n".join(md))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
