@@ -6,6 +6,9 @@ with the wall time of each run, against a fine-time-step reference.
 
 Each setting runs `rodem run data/hopper_3d.toml --set ...` (pour, settle, open, discharge) for each
 seed of the source (the pour differs, the hopper and the rods do not) and reads discharge.csv. The
+default "small" variant halves the scene (--scale 0.5: 250 rods, outlet 12.7 mm) and pours twice as
+fast, opening the outlet 0.4 s earlier (0.6 s), and ends 0.35 s after it opens: about a third of
+the full scene's cost; `--variant full` runs the scene as it is (to 1.35 s). The
 discharge is chaotic: two runs that differ in the last bit give different rods' paths, so a single
 run's rate is one sample. The rate is the least-squares slope of the discharged mass while the
 discharged count goes from 15 % to 70 % of the rods the hopper held (as verification/hopper/
@@ -13,10 +16,11 @@ beverloo.py), averaged over the seeds; the noise floor is the spread of the seed
 
 Errors: `err_dt` against the reference of the same stiffness (time-step error only) and `err` against
 the global reference (the stiffest stiffness at the reference steps per contact: time step plus
-contact softness). The cheapest setting whose `err` is within 1 % and 5 % is reported, with a warning
+contact softness). Costs are the CPU seconds of each run (rodem on one thread), which the machine's
+other load does not inflate as it does wall time (both are in the CSV). The cheapest setting whose `err` is within 1 % and 5 % is reported, with a warning
 when that is below the noise floor (the difference is then not resolved by these seeds).
 
-    bench/accuracy_vs_time.py                         # default grid (~10-15 min on 2 shared cores)
+    bench/accuracy_vs_time.py                         # default grid: 40 runs, ~25 CPU min (2 jobs at once)
     bench/accuracy_vs_time.py --spc 5 10 20 40 --stiffness 2e3 2e4 --ref-spc 80 --seeds 2024 2025 2026
 Runs are kept in --work (one folder per run, with the parameters): a rerun reuses the finished ones
 (--force reruns). Writes OUT/accuracy_vs_time.csv and OUT/accuracy_vs_time.md (temporary + rename).
@@ -29,6 +33,7 @@ import statistics
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 
@@ -75,27 +80,53 @@ def main():
     ap.add_argument("--stiffness", type=float, nargs="+", default=[2e3, 2e4], help="k_n [N/m] (linear law)")
     ap.add_argument("--ref-spc", type=float, default=80, help="steps per contact of the references")
     ap.add_argument("--seeds", type=int, nargs="+", default=[2024, 2025], help="source seeds (every setting)")
-    ap.add_argument("--duration", type=float, default=1.3, help="simulated time [s] (outlet opens at 1.0 s)")
-    ap.add_argument("--scale", type=float, default=1.0, help="as rodem run --scale")
+    ap.add_argument("--variant", choices=["small", "full"], default="small",
+                    help="small (default): --scale 0.5 and the pour twice as fast (half the time), the outlet "
+                         "opening and the end moved earlier by the time saved; full: the scene as it is")
+    ap.add_argument("--duration", type=float, default=None,
+                    help="simulated time [s] (default: 0.35 s after the outlet opens)")
+    ap.add_argument("--scale", type=float, default=None, help="as rodem run --scale (default: 0.5 small, 1 full)")
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--jobs", type=int, default=1, help="runs at once (wall times then include the contention)")
+    ap.add_argument("--jobs", type=int, default=2,
+                    help="runs at once (costs are CPU seconds of each run, so they do not count the sharing)")
     ap.add_argument("--window", type=float, nargs=2, default=[0.15, 0.70], help="fraction of rods discharged")
     ap.add_argument("--set", action="append", default=[], help="extra rodem --set key=value")
     ap.add_argument("--force", action="store_true", help="rerun finished runs")
     ap.add_argument("--dry-run", action="store_true", help="list the runs and exit")
     a = ap.parse_args()
 
+    # The variant's overrides, from the scene's own numbers (the source and the wall that opens).
+    with open(a.scene, "rb") as f:
+        scene = tomllib.load(f)
+    src = scene["source"][0]
+    plate = next((i for i, w in enumerate(scene.get("wall", [])) if "remove_at" in w), None)
+    opens = scene["wall"][plate]["remove_at"] if plate is not None else 0.0
+    variant_sets = []
+    if a.variant == "small":
+        if a.scale is None:
+            a.scale = 0.5
+        start, stop = src.get("start", 0.0), src["stop"]
+        saved = 0.5 * (stop - start)
+        variant_sets = [f"source.0.rate={2 * src['rate']!r}", f"source.0.stop={stop - saved!r}"]
+        if plate is not None:
+            opens -= saved
+            variant_sets.append(f"wall.{plate}.remove_at={opens!r}")
+    elif a.scale is None:
+        a.scale = 1.0
+    if a.duration is None:
+        a.duration = opens + 0.35
+    a.set = variant_sets + a.set
     ks = sorted(a.stiffness)
     settings = [(k, s) for k in ks for s in sorted(set(a.spc) | {a.ref_spc})]
     runs = [(k, s, seed) for (k, s) in settings for seed in a.seeds]
     work = Path(a.work)
 
     def run_dir(k, s, seed):
-        return work / f"k{fmt_k(k)}_spc{s:g}_seed{seed}_scale{a.scale:g}"
+        return work / f"{a.variant}_k{fmt_k(k)}_spc{s:g}_seed{seed}_scale{a.scale:g}"
 
     def params(k, s, seed):
         return {"scene": str(a.scene), "stiffness": k, "steps_per_contact": s, "seed": seed, "duration": a.duration,
-                "scale": a.scale, "threads": a.threads, "set": a.set}
+                "scale": a.scale, "threads": a.threads, "set": a.set, "variant": a.variant}
 
     def command(k, s, seed, d):
         cmd = [a.rodem, "run", a.scene, "--out", str(d), "--quiet", "--threads", str(a.threads)]
@@ -141,17 +172,21 @@ def main():
         time.sleep(0.2)
         for item in list(active):
             p, key, d, t0, log = item
-            if p.poll() is None:
+            pid, status, ru = os.wait4(p.pid, os.WNOHANG)  # the child's own CPU time
+            if pid == 0:
                 continue
+            p.returncode = os.waitstatus_to_exitcode(status)
             log.close()
             active.remove(item)
             if p.returncode != 0:
                 print(f"  run k={fmt_k(key[0])} spc={key[1]:g} seed={key[2]} FAILED (rc {p.returncode}); see {d}/run.log",
                       flush=True)
                 continue
+            cpu = ru.ru_utime + ru.ru_stime
+            (d / "cpu_seconds.txt").write_text(f"{cpu:.3f}\n")
             (d / "params.json").write_text(json.dumps(params(*key)))
             wall = json.loads((d / "summary.json").read_text())["wall_seconds"]
-            print(f"  run k={fmt_k(key[0])} spc={key[1]:g} seed={key[2]}: {wall:.1f} s wall "
+            print(f"  run k={fmt_k(key[0])} spc={key[1]:g} seed={key[2]}: {cpu:.1f} s CPU, {wall:.1f} s wall "
                   f"({time.time() - t_start:.0f} s into the sweep)", flush=True)
 
     # Collect.
@@ -162,7 +197,11 @@ def main():
             continue
         summ = json.loads((d / "summary.json").read_text())
         rate, n0, nd, t0, t1 = steady_rate(d / "discharge.csv", *a.window)
-        res[(k, s, seed)] = {"rate": rate, "n0": n0, "discharged": nd, "wall": summ["wall_seconds"],
+        try:
+            cpu = float((d / "cpu_seconds.txt").read_text())
+        except (OSError, ValueError):
+            cpu = summ["wall_seconds"]
+        res[(k, s, seed)] = {"rate": rate, "n0": n0, "discharged": nd, "wall": summ["wall_seconds"], "cpu": cpu,
                              "dt": summ["time_step"], "steps": summ["steps"], "t0": t0, "t1": t1}
     rows = []
     for (k, s) in settings:
@@ -171,7 +210,8 @@ def main():
             continue
         rates = [r["rate"] for r in rs]
         rows.append({"k": k, "spc": s, "n": len(rs), "rates": rates, "rate": statistics.mean(rates),
-                     "wall": statistics.mean(r["wall"] for r in rs), "dt": rs[0]["dt"], "steps": rs[0]["steps"],
+                     "wall": statistics.mean(r["wall"] for r in rs), "cpu": statistics.mean(r["cpu"] for r in rs),
+                     "dt": rs[0]["dt"], "steps": rs[0]["steps"],
                      "n0": min(r["n0"] for r in rs), "discharged": min(r["discharged"] for r in rs),
                      "ref": s == a.ref_spc})
     ref_of = {r["k"]: r for r in rows if r["ref"]}
@@ -196,26 +236,27 @@ def main():
     floor = noise.get(k_ref)
 
     hdr = ("stiffness_N_per_m,steps_per_contact,dt_s,steps,seeds,flow_rate_g_per_s,flow_rate_per_seed_g_per_s,"
-           "err_vs_own_stiffness_ref,err_vs_ref,wall_s_per_run,rods_in_hopper,rods_discharged,is_reference")
+           "err_vs_own_stiffness_ref,err_vs_ref,cpu_s_per_run,wall_s_per_run,rods_in_hopper,rods_discharged,is_reference")
     lines = [hdr]
     for r in rows:
         lines.append(",".join([fmt_k(r["k"]), f"{r['spc']:g}", f"{r['dt']:.6g}", str(r["steps"]), str(r["n"]),
                                f"{1e3 * r['rate']:.6g}", " ".join(f"{1e3 * x:.5g}" for x in r["rates"]),
-                               f"{r['err_dt']:.5f}", f"{r['err']:.5f}", f"{r['wall']:.2f}", str(r["n0"]),
+                               f"{r['err_dt']:.5f}", f"{r['err']:.5f}", f"{r['cpu']:.2f}", f"{r['wall']:.2f}", str(r["n0"]),
                                str(r["discharged"]), "1" if r["ref"] else "0"]))
     write_atomic(Path(a.out) / "accuracy_vs_time.csv", "\n".join(lines) + "\n")
 
     md = ["### accuracy_vs_time: 3D hopper discharge rate vs time step and stiffness", "",
-          f"`{a.scene}` (scale {a.scale:g}, {a.duration:g} s simulated, {a.threads} thread(s)); rate = slope of the "
+          f"`{a.scene}` ({a.variant} variant: scale {a.scale:g}{', pour twice as fast' if a.variant == 'small' else ''}, "
+          f"{a.duration:g} s simulated, outlet opens at {opens:g} s; {a.threads} thread(s) per run); rate = slope of the "
           f"discharged mass while {100 * a.window[0]:.0f}-{100 * a.window[1]:.0f} % of the rods leave, mean of "
           f"{len(a.seeds)} pour seeds ({', '.join(map(str, a.seeds))}). Reference: k_n = {fmt_k(k_ref)} N/m at "
           f"{a.ref_spc:g} steps per contact, W = {1e3 * glob['rate']:.4g} g/s.", "",
-          "| k_n [N/m] | steps/contact | dt [s] | W [g/s] (per seed) | err vs same-k ref | err vs ref | wall s/run |",
+          "| k_n [N/m] | steps/contact | dt [s] | W [g/s] (per seed) | err vs same-k ref | err vs ref | CPU s/run |",
           "|---|---|---|---|---|---|---|"]
     for r in rows:
         md.append(f"| {fmt_k(r['k'])} | {r['spc']:g}{' (ref)' if r['ref'] else ''} | {r['dt']:.3g} | {1e3 * r['rate']:.4g} "
                   f"({', '.join(f'{1e3 * x:.4g}' for x in r['rates'])}) | {100 * r['err_dt']:+.1f} % | "
-                  f"{100 * r['err']:+.1f} % | {r['wall']:.1f} |")
+                  f"{100 * r['err']:+.1f} % | {r['cpu']:.1f} |")
     md.append("")
     for k, nz in sorted(noise.items()):
         md.append(f"- noise floor at k_n = {fmt_k(k)}, {a.ref_spc:g} steps/contact: seeds differ by "
@@ -228,13 +269,13 @@ def main():
         if not ok:
             md.append(f"- within {100 * tol:g} % of the reference: no setting of the grid")
             continue
-        best = min(ok, key=lambda r: r["wall"])
+        best = min(ok, key=lambda r: r["cpu"])
         warn = ""
         if floor and tol < 2 * floor["sem"]:
             warn = (f" (below twice the noise floor's standard error, {200 * floor['sem']:.1f} %: not resolved by "
                     f"{len(a.seeds)} seeds)")
         md.append(f"- cheapest within {100 * tol:g} %: k_n = {fmt_k(best['k'])} N/m, {best['spc']:g} steps per contact "
-                  f"({best['wall']:.1f} s per run, err {100 * best['err']:+.1f} %){warn}")
+                  f"({best['cpu']:.1f} CPU s per run, err {100 * best['err']:+.1f} %){warn}")
     write_atomic(Path(a.out) / "accuracy_vs_time.md", "\n".join(md) + "\n")
     print("\n".join(md))
     return 0
