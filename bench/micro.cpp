@@ -36,6 +36,24 @@ namespace {
 
 constexpr int kInputs = 4096;  // power of two
 
+/// Google Benchmark 1.7's CSV reporter needs every run to carry the same counters (the first
+/// run's set is the header): each benchmark sets all of them, 0 where they do not apply.
+void counters(benchmark::State& state, double spheres = 0, double bodies = 0, double pairs = 0, double wall_pairs = 0,
+              double threads = 1, double active = 0, double builds_per_step = 0) {
+    using C = benchmark::Counter;
+    const auto inv = C::kIsIterationInvariantRate | C::kInvert;
+    state.counters["threads"] = threads;
+    state.counters["bodies"] = bodies;
+    state.counters["spheres"] = spheres;
+    state.counters["pairs"] = pairs;
+    state.counters["wall_pairs"] = wall_pairs;
+    state.counters["active_contacts"] = active;
+    state.counters["builds_per_step"] = builds_per_step;
+    // Time per body and per sphere (seconds; the benchmark's own time, CPU or real).
+    state.counters["per_body"] = bodies > 0 ? C(bodies, inv) : C(0.0);
+    state.counters["per_sphere"] = spheres > 0 ? C(spheres, inv) : C(0.0);
+}
+
 long env_long(const char* name, long def) {
     const char* v = std::getenv(name);
     return v && *v ? std::atol(v) : def;
@@ -72,6 +90,7 @@ void BM_LinearDashpot_force(benchmark::State& state) {
         i = (i + 1) & (kInputs - 1);
     }
     state.SetItemsProcessed(state.iterations());
+    counters(state);
 }
 BENCHMARK(BM_LinearDashpot_force);
 
@@ -87,6 +106,7 @@ void BM_Hertz_force(benchmark::State& state) {
         i = (i + 1) & (kInputs - 1);
     }
     state.SetItemsProcessed(state.iterations());
+    counters(state);
 }
 BENCHMARK(BM_Hertz_force);
 
@@ -112,6 +132,7 @@ void BM_CundallStrack_force(benchmark::State& state) {
         i = (i + 1) & (kInputs - 1);
     }
     state.SetItemsProcessed(state.iterations());
+    counters(state);
 }
 BENCHMARK(BM_CundallStrack_force);
 
@@ -144,11 +165,9 @@ void BM_NeighborList_build(benchmark::State& state) {
         benchmark::DoNotOptimize(list.pairs.data());
         benchmark::ClobberMemory();
     }
-    state.counters["spheres"] = B.n_spheres();
-    state.counters["pairs"] = static_cast<double>(list.pairs.size());
-    state.counters["wall_pairs"] = static_cast<double>(list.wall_contacts.size());
-    state.counters["per_sphere"] = benchmark::Counter(B.n_spheres(), benchmark::Counter::kIsIterationInvariantRate |
-                                                                         benchmark::Counter::kInvert);
+    state.SetItemsProcessed(state.iterations());
+    counters(state, B.n_spheres(), B.n_bodies(), static_cast<double>(list.pairs.size()),
+             static_cast<double>(list.wall_contacts.size()));
 }
 BENCHMARK(BM_NeighborList_build)->Unit(benchmark::kMillisecond);
 
@@ -160,16 +179,12 @@ void BM_Solver_step(benchmark::State& state) {
     const long builds0 = s.neighbors().n_builds;
     for (auto _ : state) s.step();
     const auto& B = s.bodies();
-    state.counters["threads"] = static_cast<double>(state.range(0));
-    state.counters["bodies"] = B.n_bodies();
-    state.counters["spheres"] = B.n_spheres();
-    state.counters["active_contacts"] = s.n_active_contacts();
-    state.counters["builds_per_step"] =
-        static_cast<double>(s.neighbors().n_builds - builds0) / static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
-    state.counters["per_body"] = benchmark::Counter(B.n_bodies(), benchmark::Counter::kIsIterationInvariantRate |
-                                                                      benchmark::Counter::kInvert);
-    state.counters["per_sphere"] = benchmark::Counter(B.n_spheres(), benchmark::Counter::kIsIterationInvariantRate |
-                                                                         benchmark::Counter::kInvert);
+    state.SetItemsProcessed(state.iterations());
+    counters(state, B.n_spheres(), B.n_bodies(), static_cast<double>(s.neighbors().pairs.size()),
+             static_cast<double>(s.neighbors().wall_contacts.size()), static_cast<double>(state.range(0)),
+             s.n_active_contacts(),
+             static_cast<double>(s.neighbors().n_builds - builds0) /
+                 static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations())));
 }
 BENCHMARK(BM_Solver_step)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
