@@ -14,10 +14,10 @@
 //   bench_hopper rods=1500 length_d=3 models=bumpy,superposed:0.5,superposed:0.75,spherocylinder csv=...
 // Keys: sizes (spheres; comma list), rods (> 0: this many rods whatever the model, overrides
 // sizes), models (comma list: superposed, superposed:ALPHA, bumpy, spherocylinder), length_d
-// (L/d; default the scene's), settle [s] (0.1: longest settle), settle_min [s] (0.01), settle_ke
+// (L/d; default the scene's), settle [s] (0.08: longest settle), settle_min [s] (0.01), settle_ke
 // (0.1: the settle ends once the mean KE per rod < settle_ke m g d), steps (0 = auto: a block
 // of about block_s seconds, at least min_steps = 50), block_s (1.0), repeats (3), threads (2),
-// settle_threads (1), open (1: the outlet opens when the timing
+// settle_threads (1), settle_spc (10: steps per contact while settling), open (1: the outlet opens when the timing
 // starts and rods below the sink are removed; default 0, closed hopper), seed (7), toml,
 // set (overrides as for rodem run --set, separated by ';'), state_dir (cache of settled states),
 // csv (written whole at the end: temporary file + rename).
@@ -98,10 +98,11 @@ int main(int argc, char** argv) try {
     // Settle: at least settle_min and at most settle simulated seconds, stopping once the mean
     // kinetic energy per rod is below settle_ke m g d (m, d of the first rod); bigger beds are
     // taller and take longer to come to rest.
-    const double settle = args.num("settle", 0.1);
+    const double settle = args.num("settle", 0.08);
     const double settle_min = std::min(settle, args.num("settle_min", 0.01));
     const double settle_ke = args.num("settle_ke", 0.1);
     const long min_steps = args.integer("min_steps", 50);
+    const double settle_spc = args.num("settle_spc", 10.0);
     const long steps_arg = args.integer("steps", 0);
     const double block_s = args.num("block_s", 1.0);
     const int repeats = static_cast<int>(args.integer("repeats", 3));
@@ -141,14 +142,13 @@ int main(int argc, char** argv) try {
             const long n_rods = solver.bodies().n_bodies();
             const long n_sph = solver.bodies().n_spheres();
             const double dt = solver.dt();
-            const long settle_steps = std::lround(settle / dt), settle_min_steps = std::lround(settle_min / dt);
             fmt::print("hopper ({}, alpha {:.3f}, N = {}, L/d = {:.3g}): {} rods, {} spheres, --scale {:.4g}, dt = {:.4g} s, "
-                       "settle {}-{} steps{}\n",
+                       "settle {:.3g}-{:.3g} s{}\n",
                        model, bed.model.alpha, bed.model.spheres,
                        (bed.model.model == RodModel::spherocylinder ? bed.model.length
                                                                     : (bed.model.spheres - 1) * bed.model.spacing) /
                            bed.scene.rods.front().diameter,
-                       n_rods, n_sph, bed.scale, dt, settle_min_steps, settle_steps, open ? ", outlet opens after it" : "");
+                       n_rods, n_sph, bed.scale, dt, settle_min, settle, open ? ", outlet opens after it" : "");
             std::fflush(stdout);
 
             // Settle (cached: the scene is a pure function of the options, the state of the scene).
@@ -157,7 +157,7 @@ int main(int argc, char** argv) try {
                 std::string key = read_text(opt.toml);
                 for (const auto& o : opt.overrides) key += "\n" + o;
                 key += fmt::format("\n{}|{}|{}|{:.17g}|{}|{}|{:.17g}|{:.17g}|{:.17g}|{}", model, size, rods_fixed,
-                                   opt.length_d, opt.seed, 0, settle, settle_min, settle_ke, n_sph);
+                                   opt.length_d, opt.seed, settle_spc, settle, settle_min, settle_ke, n_sph);
                 std::string safe = model;
                 std::replace(safe.begin(), safe.end(), ':', '_');
                 cache = fmt::format("{}/hopper_{}_{}_{:016x}.state", state_dir, safe, n_sph, std::hash<std::string>{}(key));
@@ -175,25 +175,36 @@ int main(int argc, char** argv) try {
                 }
             }
             if (!loaded) {
+                // The settle runs on a coarser time step (settle_spc steps per contact; the
+                // state then carries on at the scene's dt): only where the rods come to rest
+                // matters, not how.
+                Scene coarse = bed.scene;
+                coarse.simulation.time_step = 0.0;
+                coarse.simulation.steps_per_contact = settle_spc;
+                Solver<3> settler(coarse);
+                const double dt_s = settler.dt();
+                const long max_steps = std::lround(settle / dt_s), min_steps_settle = std::lround(settle_min / dt_s);
                 set_threads(settle_threads);
-                const auto& B = solver.bodies();
+                const auto& B = settler.bodies();
                 const double mgd = B.mass[0] * 9.81 * bed.scene.rods.front().diameter;
-                auto ke_ratio = [&] { return solver.kinetic_energy() / (std::max(1, B.n_bodies()) * mgd); };
+                auto ke_ratio = [&] { return settler.kinetic_energy() / (std::max(1, B.n_bodies()) * mgd); };
                 const double t0 = bench::now_s();
                 long i = 0;
-                for (; i < settle_steps; ++i) {
-                    if (i >= settle_min_steps && i % 100 == 0 && ke_ratio() < settle_ke) break;
-                    solver.step();
+                for (; i < max_steps; ++i) {
+                    if (i >= min_steps_settle && i % 50 == 0 && ke_ratio() < settle_ke) break;
+                    settler.step();
                 }
                 settle_wall = bench::now_s() - t0;
-                fmt::print("  settled {} steps ({:.3g} s) in {:.1f} s wall: KE per rod {:.3g} m g d, {} active contacts\n", i,
-                           i * dt, settle_wall, ke_ratio(), solver.n_active_contacts());
+                fmt::print("  settled {} steps of {:.3g} s ({:.3g} s) in {:.1f} s wall: KE per rod {:.3g} m g d, {} active "
+                           "contacts\n",
+                           i, dt_s, settler.time(), settle_wall, ke_ratio(), settler.n_active_contacts());
+                solver.load_state(settler.save_state());
+                solver.set_time_step(dt);
                 if (!cache.empty()) {
                     std::filesystem::create_directories(state_dir);
                     write_atomic(cache, solver.save_state());
                 }
             }
-
             // Open: the same state in a solver whose outlet plate goes now.
             if (open && bed.plate >= 0) {
                 const std::string state = solver.save_state();
