@@ -142,7 +142,8 @@ def main():
     def done(k, s, seed):
         d = run_dir(k, s, seed)
         try:
-            return json.loads((d / "params.json").read_text()) == params(k, s, seed) and (d / "summary.json").exists()
+            return json.loads((d / "params.json").read_text()) == params(k, s, seed) and (
+                (d / "summary.json").exists() or (d / "failed.txt").exists())
         except (OSError, ValueError):
             return False
 
@@ -164,8 +165,8 @@ def main():
             k, s, seed = pending.pop(0)
             d = run_dir(k, s, seed)
             d.mkdir(parents=True, exist_ok=True)
-            (d / "params.json").unlink(missing_ok=True)
-            (d / "summary.json").unlink(missing_ok=True)
+            for f in ("params.json", "summary.json", "failed.txt"):
+                (d / f).unlink(missing_ok=True)
             log = open(d / "run.log", "w")
             p = subprocess.Popen(command(k, s, seed, d), stdout=log, stderr=subprocess.STDOUT)
             active.append((p, (k, s, seed), d, time.time(), log))
@@ -179,8 +180,12 @@ def main():
             log.close()
             active.remove(item)
             if p.returncode != 0:
-                print(f"  run k={fmt_k(key[0])} spc={key[1]:g} seed={key[2]} FAILED (rc {p.returncode}); see {d}/run.log",
-                      flush=True)
+                # An unstable setting (the solver's overlap guard) is a result too: kept, not rerun.
+                why = (d / "run.log").read_text().strip().splitlines()
+                (d / "failed.txt").write_text((why[-1] if why else f"rc {p.returncode}") + "\n")
+                (d / "params.json").write_text(json.dumps(params(*key)))
+                print(f"  run k={fmt_k(key[0])} spc={key[1]:g} seed={key[2]} FAILED (rc {p.returncode}): "
+                      f"{why[-1][:200] if why else ''}", flush=True)
                 continue
             cpu = ru.ru_utime + ru.ru_stime
             (d / "cpu_seconds.txt").write_text(f"{cpu:.3f}\n")
@@ -190,10 +195,13 @@ def main():
                   f"({time.time() - t_start:.0f} s into the sweep)", flush=True)
 
     # Collect.
-    res = {}
+    res, failed = {}, {}
     for (k, s, seed) in runs:
         d = run_dir(k, s, seed)
         if not done(k, s, seed):
+            continue
+        if (d / "failed.txt").exists():
+            failed[(k, s, seed)] = (d / "failed.txt").read_text().strip()
             continue
         summ = json.loads((d / "summary.json").read_text())
         rate, n0, nd, t0, t1 = steady_rate(d / "discharge.csv", *a.window)
@@ -206,21 +214,26 @@ def main():
     rows = []
     for (k, s) in settings:
         rs = [res[(k, s, seed)] for seed in a.seeds if (k, s, seed) in res]
+        nf = sum((k, s, seed) in failed for seed in a.seeds)
         if not rs:
+            if nf:
+                rows.append({"k": k, "spc": s, "n": 0, "failed": nf, "ref": s == a.ref_spc,
+                             "why": next(failed[(k, s, seed)] for seed in a.seeds if (k, s, seed) in failed)})
             continue
         rates = [r["rate"] for r in rs]
         rows.append({"k": k, "spc": s, "n": len(rs), "rates": rates, "rate": statistics.mean(rates),
                      "wall": statistics.mean(r["wall"] for r in rs), "cpu": statistics.mean(r["cpu"] for r in rs),
                      "dt": rs[0]["dt"], "steps": rs[0]["steps"],
                      "n0": min(r["n0"] for r in rs), "discharged": min(r["discharged"] for r in rs),
-                     "ref": s == a.ref_spc})
-    ref_of = {r["k"]: r for r in rows if r["ref"]}
+                     "ref": s == a.ref_spc, "failed": nf})
+    ok_rows = [r for r in rows if r["n"] > 0]
+    ref_of = {r["k"]: r for r in ok_rows if r["ref"]}
     if not ref_of:
         print("no reference run finished", file=sys.stderr)
         return 1
     k_ref = max(ref_of)
     glob = ref_of[k_ref]
-    for r in rows:
+    for r in ok_rows:
         own = ref_of.get(r["k"])
         r["err_dt"] = (r["rate"] / own["rate"] - 1.0) if own and own["rate"] > 0 else float("nan")
         r["err"] = r["rate"] / glob["rate"] - 1.0 if glob["rate"] > 0 else float("nan")
@@ -236,13 +249,17 @@ def main():
     floor = noise.get(k_ref)
 
     hdr = ("stiffness_N_per_m,steps_per_contact,dt_s,steps,seeds,flow_rate_g_per_s,flow_rate_per_seed_g_per_s,"
-           "err_vs_own_stiffness_ref,err_vs_ref,cpu_s_per_run,wall_s_per_run,rods_in_hopper,rods_discharged,is_reference")
+           "err_vs_own_stiffness_ref,err_vs_ref,cpu_s_per_run,wall_s_per_run,rods_in_hopper,rods_discharged,is_reference,"
+           "failed_runs")
     lines = [hdr]
     for r in rows:
+        if r["n"] == 0:
+            lines.append(f"{fmt_k(r['k'])},{r['spc']:g},,,0,,,,,,,,,{1 if r['ref'] else 0},{r['failed']}")
+            continue
         lines.append(",".join([fmt_k(r["k"]), f"{r['spc']:g}", f"{r['dt']:.6g}", str(r["steps"]), str(r["n"]),
                                f"{1e3 * r['rate']:.6g}", " ".join(f"{1e3 * x:.5g}" for x in r["rates"]),
                                f"{r['err_dt']:.5f}", f"{r['err']:.5f}", f"{r['cpu']:.2f}", f"{r['wall']:.2f}", str(r["n0"]),
-                               str(r["discharged"]), "1" if r["ref"] else "0"]))
+                               str(r["discharged"]), "1" if r["ref"] else "0", str(r["failed"])]))
     write_atomic(Path(a.out) / "accuracy_vs_time.csv", "\n".join(lines) + "\n")
 
     md = ["### accuracy_vs_time: 3D hopper discharge rate vs time step and stiffness", "",
@@ -254,6 +271,9 @@ def main():
           "| k_n [N/m] | steps/contact | dt [s] | W [g/s] (per seed) | err vs same-k ref | err vs ref | CPU s/run |",
           "|---|---|---|---|---|---|---|"]
     for r in rows:
+        if r["n"] == 0:
+            md.append(f"| {fmt_k(r['k'])} | {r['spc']:g} | | failed ({r['failed']} runs): {r['why'][:120]} | | | |")
+            continue
         md.append(f"| {fmt_k(r['k'])} | {r['spc']:g}{' (ref)' if r['ref'] else ''} | {r['dt']:.3g} | {1e3 * r['rate']:.4g} "
                   f"({', '.join(f'{1e3 * x:.4g}' for x in r['rates'])}) | {100 * r['err_dt']:+.1f} % | "
                   f"{100 * r['err']:+.1f} % | {r['cpu']:.1f} |")
@@ -265,11 +285,14 @@ def main():
     if floor is None:
         md.append("- noise floor unknown (one seed): errors below a few % are not resolved")
     for tol in (0.01, 0.05):
-        ok = [r for r in rows if not r["ref"] and abs(r["err"]) <= tol] + [r for r in rows if r["ref"] and abs(r["err"]) <= tol]
+        ok = [r for r in ok_rows if abs(r["err"]) <= tol and not r["failed"]]
         if not ok:
             md.append(f"- within {100 * tol:g} % of the reference: no setting of the grid")
             continue
         best = min(ok, key=lambda r: r["cpu"])
+        if best is glob:
+            md.append(f"- within {100 * tol:g} % of the reference: no setting cheaper than the reference itself")
+            continue
         warn = ""
         if floor and tol < 2 * floor["sem"]:
             warn = (f" (below twice the noise floor's standard error, {200 * floor['sem']:.1f} %: not resolved by "

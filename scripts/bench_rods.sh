@@ -11,7 +11,7 @@
 # Environment (defaults):
 #   BUILD (build-bench), OUT (results/bench), REPEATS (3), THREADS (2: timed blocks alternate 1..THREADS)
 #   micro:    MICRO_SPHERES (10000), MICRO_MIN_TIME (0.5 s per benchmark), MICRO_FILTER (all)
-#   hopper:   HOPPER_SIZES ("1000 10000 100000" spheres), HOPPER_SETTLE (0.02 s simulated),
+#   hopper:   HOPPER_SIZES ("1000 10000 100000" spheres), HOPPER_SETTLE (longest settle, 0.08 s simulated),
 #             HOPPER_BLOCK_S (1.0 s per timed block), HOPPER_OPEN (0: closed outlet; 1: discharging),
 #             STATE_DIR (out/bench_states: settled beds are cached there; empty = no cache)
 #   models:   MODELS ("bumpy superposed:0.5 superposed:0.75 spherocylinder"), MODELS_RODS (1500),
@@ -67,7 +67,7 @@ for s in "${sections[@]}"; do
       build bench_hopper
       sizes=$(tr ' ' ',' <<<"${HOPPER_SIZES:-1000 10000 100000}")
       "${nice_[@]}" "$BUILD/bench/bench_hopper" sizes="$sizes" repeats="$REPEATS" threads="$THREADS" \
-        settle="${HOPPER_SETTLE:-0.02}" block_s="${HOPPER_BLOCK_S:-1.0}" open="${HOPPER_OPEN:-0}" \
+        ${HOPPER_SETTLE:+settle=$HOPPER_SETTLE} block_s="${HOPPER_BLOCK_S:-1.0}" open="${HOPPER_OPEN:-0}" \
         state_dir="$STATE_DIR" csv="$OUT/hopper.csv"
       echo "wrote $OUT/hopper.csv"
       ;;
@@ -75,7 +75,7 @@ for s in "${sections[@]}"; do
       build bench_hopper
       models=$(tr ' ' ',' <<<"${MODELS:-bumpy superposed:0.5 superposed:0.75 spherocylinder}")
       "${nice_[@]}" "$BUILD/bench/bench_hopper" models="$models" rods="${MODELS_RODS:-1500}" \
-        length_d="${MODELS_LENGTH_D:-3}" repeats="$REPEATS" threads="$THREADS" settle="${HOPPER_SETTLE:-0.02}" \
+        length_d="${MODELS_LENGTH_D:-3}" repeats="$REPEATS" threads="$THREADS" ${HOPPER_SETTLE:+settle=$HOPPER_SETTLE} \
         block_s="${HOPPER_BLOCK_S:-1.0}" state_dir="$STATE_DIR" csv="$OUT/models_cost.csv"
       python3 bench/models.py "$OUT/models_cost.csv" "${FRICTION_CSV:-results/friction_bumpiness.csv}" "$OUT" \
         --mu "${MODELS_MU:-0.5}" --baseline superposed:0.5
