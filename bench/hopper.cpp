@@ -130,9 +130,10 @@ int main(int argc, char** argv) try {
         double ns1, speedup;
     };
     std::vector<Summary> summary;
+    std::vector<std::string> failures;
 
     for (const auto& model : models)
-        for (long size : sizes) {
+        for (long size : sizes) try {
             bench::HopperOptions opt = base;
             opt.model = model;
             opt.spheres = size;
@@ -178,27 +179,38 @@ int main(int argc, char** argv) try {
                 // The settle runs on a coarser time step (settle_spc steps per contact; the
                 // state then carries on at the scene's dt): only where the rods come to rest
                 // matters, not how.
-                Scene coarse = bed.scene;
-                coarse.simulation.time_step = 0.0;
-                coarse.simulation.steps_per_contact = settle_spc;
-                Solver<3> settler(coarse);
-                const double dt_s = settler.dt();
-                const long max_steps = std::lround(settle / dt_s), min_steps_settle = std::lround(settle_min / dt_s);
-                set_threads(settle_threads);
-                const auto& B = settler.bodies();
-                const double mgd = B.mass[0] * 9.81 * bed.scene.rods.front().diameter;
-                auto ke_ratio = [&] { return settler.kinetic_energy() / (std::max(1, B.n_bodies()) * mgd); };
-                const double t0 = bench::now_s();
-                long i = 0;
-                for (; i < max_steps; ++i) {
-                    if (i >= min_steps_settle && i % 50 == 0 && ke_ratio() < settle_ke) break;
-                    settler.step();
+                // A packed bed of strongly overlapping spheres (alpha = 0.75) is too stiff for it:
+                // on an overlap abort the settle starts again at twice the steps per contact.
+                for (double spc = std::min(settle_spc, bed.scene.simulation.steps_per_contact);; spc *= 2.0) {
+                    Scene coarse = bed.scene;
+                    coarse.simulation.time_step = 0.0;
+                    coarse.simulation.steps_per_contact = spc;
+                    Solver<3> settler(coarse);
+                    const double dt_s = settler.dt();
+                    const long max_steps = std::lround(settle / dt_s), min_steps_settle = std::lround(settle_min / dt_s);
+                    set_threads(settle_threads);
+                    const auto& B = settler.bodies();
+                    const double mgd = B.mass[0] * 9.81 * bed.scene.rods.front().diameter;
+                    auto ke_ratio = [&] { return settler.kinetic_energy() / (std::max(1, B.n_bodies()) * mgd); };
+                    const double t0 = bench::now_s();
+                    long i = 0;
+                    try {
+                        for (; i < max_steps; ++i) {
+                            if (i >= min_steps_settle && i % 50 == 0 && ke_ratio() < settle_ke) break;
+                            settler.step();
+                        }
+                    } catch (const SimulationError& e) {
+                        if (spc >= bed.scene.simulation.steps_per_contact) throw;
+                        fmt::print("  settle at {:g} steps per contact failed ({}); again at {:g}\n", spc, e.what(), 2 * spc);
+                        continue;
+                    }
+                    settle_wall = bench::now_s() - t0;
+                    fmt::print("  settled {} steps of {:.3g} s ({:.3g} s) in {:.1f} s wall: KE per rod {:.3g} m g d, {} "
+                               "active contacts\n",
+                               i, dt_s, settler.time(), settle_wall, ke_ratio(), settler.n_active_contacts());
+                    solver.load_state(settler.save_state());
+                    break;
                 }
-                settle_wall = bench::now_s() - t0;
-                fmt::print("  settled {} steps of {:.3g} s ({:.3g} s) in {:.1f} s wall: KE per rod {:.3g} m g d, {} active "
-                           "contacts\n",
-                           i, dt_s, settler.time(), settle_wall, ke_ratio(), settler.n_active_contacts());
-                solver.load_state(settler.save_state());
                 solver.set_time_step(dt);
                 if (!cache.empty()) {
                     std::filesystem::create_directories(state_dir);
@@ -302,6 +314,10 @@ int main(int argc, char** argv) try {
             }
             std::fflush(stdout);
             if (!csv.empty()) write_atomic(csv, header + "\n" + rows);  // rewritten after each size
+        } catch (const SimulationError& e) {
+            // A model the scene's time step cannot carry: reported, no row, the others go on.
+            fmt::print("  {} ({} spheres): UNSTABLE at the scene's time step: {}\n", model, size, e.what());
+            failures.push_back(model);
         }
 
     // Flatness over sizes and the 2-thread speed-up, per model.
@@ -320,7 +336,8 @@ int main(int argc, char** argv) try {
         if (max_threads > 1)
             fmt::print("{}: {} threads / 1 thread: {} (target >= 1.7x)\n", model, max_threads, sp);
     }
-    return 0;
+    for (const auto& f : failures) fmt::print("{}: failed (unstable), see above\n", f);
+    return failures.empty() ? 0 : 3;
 } catch (const std::exception& e) {
     std::cerr << "bench_hopper: " << e.what() << '\n';
     return 1;

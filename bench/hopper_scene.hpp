@@ -51,6 +51,7 @@ inline ModelChoice choose_model(const std::string& model, double d, double L, do
         m.spheres = static_cast<int>(intervals) + 1;
         m.spacing = L / static_cast<double>(intervals);
         m.alpha = 1.0 - m.spacing / d;
+        if (std::abs(m.alpha) < 1e-12) m.alpha = 0.0;  // bumpy: s = d up to rounding
         if (kind == RodModel::bumpy && std::abs(m.spacing - d) > 1e-9 * d)
             throw std::runtime_error(fmt::format("bumpy rods need L/d integer; L/d = {:.4g} (set length_d=)", L / d));
         if (std::abs(m.spacing - s_wanted) > 0.02 * s_wanted)
