@@ -76,7 +76,8 @@ for s in "${sections[@]}"; do
       models=$(tr ' ' ',' <<<"${MODELS:-bumpy superposed:0.5 superposed:0.75 spherocylinder}")
       "${nice_[@]}" "$BUILD/bench/bench_hopper" models="$models" rods="${MODELS_RODS:-1500}" \
         length_d="${MODELS_LENGTH_D:-3}" repeats="$REPEATS" threads="$THREADS" ${HOPPER_SETTLE:+settle=$HOPPER_SETTLE} \
-        block_s="${HOPPER_BLOCK_S:-1.0}" state_dir="$STATE_DIR" csv="$OUT/models_cost.csv"
+        block_s="${HOPPER_BLOCK_S:-1.0}" state_dir="$STATE_DIR" csv="$OUT/models_cost.csv" ||
+        echo "bench_hopper: some model failed (exit $?): the table below lacks it"
       python3 bench/models.py "$OUT/models_cost.csv" "${FRICTION_CSV:-results/friction_bumpiness.csv}" "$OUT" \
         --mu "${MODELS_MU:-0.5}" --baseline superposed:0.5
       echo "wrote $OUT/models.csv, $OUT/models.md (raw costs: $OUT/models_cost.csv)"
