@@ -61,7 +61,8 @@ for s in "${sections[@]}"; do
         --benchmark_report_aggregates_only=true "${filter[@]}" \
         --benchmark_out="$OUT/micro.csv.tmp" --benchmark_out_format=csv
       mv "$OUT/micro.csv.tmp" "$OUT/micro.csv"
-      echo "wrote $OUT/micro.csv"
+      python3 bench/micro_table.py "$OUT/micro.csv" "$OUT/micro.md"
+      echo "wrote $OUT/micro.csv, $OUT/micro.md (medians)"
       ;;
     hopper)
       build bench_hopper
