@@ -28,6 +28,7 @@ Runs are kept in --work (one folder per run, with the parameters): a rerun reuse
 import argparse
 import csv
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -247,18 +248,26 @@ def main():
             noise[k] = {"spread": (max(r["rates"]) - min(r["rates"])) / r["rate"], "sd": sd,
                         "sem": sd / len(r["rates"]) ** 0.5}
     floor = noise.get(k_ref)
+    # Pooled single-run scatter (relative sd) over every setting run with several seeds: the
+    # discharge of a few hundred rods through an outlet 2-3 rod lengths wide is intermittent, and
+    # this scatter, not the time step, limits what the errors resolve. sigma of an error is that
+    # of the difference of two means.
+    var = [statistics.variance(r["rates"]) / r["rate"] ** 2 for r in ok_rows if len(r["rates"]) >= 2 and r["rate"] > 0]
+    sd1 = (sum(var) / len(var)) ** 0.5 if var else float("nan")
+    for r in ok_rows:
+        r["sigma"] = sd1 * (1.0 / r["n"] + 1.0 / glob["n"]) ** 0.5 if r is not glob else 0.0
 
     hdr = ("stiffness_N_per_m,steps_per_contact,dt_s,steps,seeds,flow_rate_g_per_s,flow_rate_per_seed_g_per_s,"
-           "err_vs_own_stiffness_ref,err_vs_ref,cpu_s_per_run,wall_s_per_run,rods_in_hopper,rods_discharged,is_reference,"
-           "failed_runs")
+           "err_vs_own_stiffness_ref,err_vs_ref,err_sigma,cpu_s_per_run,wall_s_per_run,rods_in_hopper,rods_discharged,"
+           "is_reference,failed_runs")
     lines = [hdr]
     for r in rows:
         if r["n"] == 0:
-            lines.append(f"{fmt_k(r['k'])},{r['spc']:g},,,0,,,,,,,,,{1 if r['ref'] else 0},{r['failed']}")
+            lines.append(f"{fmt_k(r['k'])},{r['spc']:g},,,0,,,,,,,,,,{1 if r['ref'] else 0},{r['failed']}")
             continue
         lines.append(",".join([fmt_k(r["k"]), f"{r['spc']:g}", f"{r['dt']:.6g}", str(r["steps"]), str(r["n"]),
                                f"{1e3 * r['rate']:.6g}", " ".join(f"{1e3 * x:.5g}" for x in r["rates"]),
-                               f"{r['err_dt']:.5f}", f"{r['err']:.5f}", f"{r['cpu']:.2f}", f"{r['wall']:.2f}", str(r["n0"]),
+                               f"{r['err_dt']:.5f}", f"{r['err']:.5f}", f"{r['sigma']:.5f}", f"{r['cpu']:.2f}", f"{r['wall']:.2f}", str(r["n0"]),
                                str(r["discharged"]), "1" if r["ref"] else "0", str(r["failed"])]))
     write_atomic(Path(a.out) / "accuracy_vs_time.csv", "\n".join(lines) + "\n")
 
@@ -268,7 +277,7 @@ def main():
           f"discharged mass while {100 * a.window[0]:.0f}-{100 * a.window[1]:.0f} % of the rods leave, mean of "
           f"{len(a.seeds)} pour seeds ({', '.join(map(str, a.seeds))}). Reference: k_n = {fmt_k(k_ref)} N/m at "
           f"{a.ref_spc:g} steps per contact, W = {1e3 * glob['rate']:.4g} g/s.", "",
-          "| k_n [N/m] | steps/contact | dt [s] | W [g/s] (per seed) | err vs same-k ref | err vs ref | CPU s/run |",
+          "| k_n [N/m] | steps/contact | dt [s] | W [g/s] (per seed) | err vs same-k ref | err vs ref (+- 1 sigma) | CPU s/run |",
           "|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["n"] == 0:
@@ -276,7 +285,7 @@ def main():
             continue
         md.append(f"| {fmt_k(r['k'])} | {r['spc']:g}{' (ref)' if r['ref'] else ''} | {r['dt']:.3g} | {1e3 * r['rate']:.4g} "
                   f"({', '.join(f'{1e3 * x:.4g}' for x in r['rates'])}) | {100 * r['err_dt']:+.1f} % | "
-                  f"{100 * r['err']:+.1f} % | {r['cpu']:.1f} |")
+                  (f"{100 * r['err']:+.1f} +- {100 * r['sigma']:.1f} %" if r is not glob else "reference") + f" | {r['cpu']:.1f} |")
     md.append("")
     for k, nz in sorted(noise.items()):
         md.append(f"- noise floor at k_n = {fmt_k(k)}, {a.ref_spc:g} steps/contact: seeds differ by "
@@ -284,6 +293,11 @@ def main():
                   f"{len(a.seeds)}-seed mean {100 * nz['sem']:.1f} %)")
     if floor is None:
         md.append("- noise floor unknown (one seed): errors below a few % are not resolved")
+    if var:
+        md.append(f"- single-run scatter pooled over the {len(var)} settings with several seeds: sd {100 * sd1:.1f} % of "
+                  f"the rate; an error is resolved to +- {100 * sd1 * (2.0 / len(a.seeds)) ** 0.5:.1f} % (1 sigma) "
+                  f"with {len(a.seeds)} seeds per setting. Seeds per setting for 2 sigma < 5 %: "
+                  f"{math.ceil(8 * sd1 ** 2 / 0.05 ** 2)}, < 1 %: {math.ceil(8 * sd1 ** 2 / 0.01 ** 2)}")
     for tol in (0.01, 0.05):
         ok = [r for r in ok_rows if abs(r["err"]) <= tol and not r["failed"]]
         if not ok:
@@ -294,9 +308,9 @@ def main():
             md.append(f"- within {100 * tol:g} % of the reference: no setting cheaper than the reference itself")
             continue
         warn = ""
-        if floor and tol < 2 * floor["sem"]:
-            warn = (f" (below twice the noise floor's standard error, {200 * floor['sem']:.1f} %: not resolved by "
-                    f"{len(a.seeds)} seeds)")
+        if best["sigma"] > 0 and 2 * best["sigma"] > tol:
+            warn = (f" (NOT resolved: 2 sigma = {200 * best['sigma']:.1f} % > {100 * tol:g} % with {len(a.seeds)} seeds; "
+                    "the point estimate only)")
         md.append(f"- cheapest within {100 * tol:g} %: k_n = {fmt_k(best['k'])} N/m, {best['spc']:g} steps per contact "
                   f"({best['cpu']:.1f} CPU s per run, err {100 * best['err']:+.1f} %){warn}")
     write_atomic(Path(a.out) / "accuracy_vs_time.md", "\n".join(md) + "\n")
