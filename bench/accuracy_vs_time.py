@@ -283,9 +283,10 @@ def main():
         if r["n"] == 0:
             md.append(f"| {fmt_k(r['k'])} | {r['spc']:g} | | failed ({r['failed']} runs): {r['why'][:120]} | | | |")
             continue
+        err = f"{100 * r['err']:+.1f} +- {100 * r['sigma']:.1f} %" if r is not glob else "reference"
         md.append(f"| {fmt_k(r['k'])} | {r['spc']:g}{' (ref)' if r['ref'] else ''} | {r['dt']:.3g} | {1e3 * r['rate']:.4g} "
                   f"({', '.join(f'{1e3 * x:.4g}' for x in r['rates'])}) | {100 * r['err_dt']:+.1f} % | "
-                  (f"{100 * r['err']:+.1f} +- {100 * r['sigma']:.1f} %" if r is not glob else "reference") + f" | {r['cpu']:.1f} |")
+                  f"{err} | {r['cpu']:.1f} |")
     md.append("")
     for k, nz in sorted(noise.items()):
         md.append(f"- noise floor at k_n = {fmt_k(k)}, {a.ref_spc:g} steps/contact: seeds differ by "
