@@ -3,7 +3,7 @@
 # Rod benchmarks of issue 7, item 4 (bench/README.md): micro-benchmarks, hopper sizes, rod models,
 # accuracy vs time. Builds what each section needs in BUILD and writes results/bench/*.csv.
 #
-#   scripts/bench_rods.sh                    # all four sections (~40 min on 2 shared cores)
+#   scripts/bench_rods.sh                    # all four sections (~20 min on 2 free cores, ~50 at load 7)
 #   scripts/bench_rods.sh micro hopper       # some of them (micro, hopper, models, accuracy)
 #   HOPPER_SIZES="1000 10000" REPEATS=2 scripts/bench_rods.sh hopper
 # scripts/bench_micro.sh, bench_hopper.sh, bench_models.sh, bench_accuracy.sh run one section each.
