@@ -41,7 +41,17 @@ struct Hertz {
     [[gnu::always_inline]] NormalResult force(double delta, double delta_dot, double dt, double m_eff, double r_star) const {
         const double k = k_h(r_star);
         const double g = c * std::sqrt(m_eff * k);
-        const double threshold = delta_dot < 0.0 ? std::pow(-g * delta_dot / k, 0.8) : 0.0;
+        // The clipping threshold t (k t^1.5 + g t^0.25 delta_dot = 0 when separating) is
+        // t = (-g delta_dot / k)^0.8; the window is decided on t^1.25 = -g delta_dot / k, so the
+        // power is taken only for a partial window.
+        const double half = 0.5 * dt * delta_dot;
+        const double lo = std::min(delta - half, delta + half), hi = std::max(delta - half, delta + half);
+        const double t125 = delta_dot < 0.0 ? -g * delta_dot / k : 0.0;
+        auto p125 = [](double x) { return x * std::sqrt(std::sqrt(x)); };
+        if (hi <= 0.0 || p125(hi) <= t125) return {};
+        if (lo >= 0.0 && p125(lo) >= t125)
+            return {k * delta * std::sqrt(delta) + g * std::sqrt(std::sqrt(delta)) * delta_dot, 1.0};
+        const double threshold = delta_dot < 0.0 ? std::pow(t125, 0.8) : 0.0;
         const Window w = Window::make(delta, delta_dot, dt, threshold);
         switch (w.kind) {
             case Window::full:

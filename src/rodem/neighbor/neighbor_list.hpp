@@ -28,6 +28,7 @@
 #endif
 
 #include "rodem/bodies.hpp"
+#include "rodem/geometry/segment.hpp"
 #include "rodem/periodic.hpp"
 #include "rodem/walls.hpp"
 
@@ -390,7 +391,19 @@ class NeighborList {
                         const double cut = b.sphere_r[i] + b.sphere_half_length[i] + b.sphere_r[j] +
                                            b.sphere_half_length[j] + skin;
                         const int image = image_of(b.sphere_x[i], b.sphere_x[j]);
-                        if ((b.sphere_x[j] + shift[image] - b.sphere_x[i]).squaredNorm() < cut * cut) {
+                        const Vec xj = b.sphere_x[j] + shift[image];
+                        bool near = (xj - b.sphere_x[i]).squaredNorm() < cut * cut;
+                        const double hi_ = b.sphere_half_length[i], hj = b.sphere_half_length[j];
+                        if (near && (hi_ > 0.0 || hj > 0.0)) {
+                            // Capsules: their bounding spheres lie, test the core segments.
+                            const Vec u = (2.0 * hi_) * b.a[bi], v = (2.0 * hj) * b.a[bj];
+                            const Vec p0 = b.sphere_x[i] - 0.5 * u, q0 = xj - 0.5 * v;
+                            double sa = 0.0, tb = 0.0;
+                            geometry::closest_parameters(p0, u, q0, v, sa, tb);
+                            const double reach = b.sphere_r[i] + b.sphere_r[j] + skin;
+                            near = (q0 + tb * v - p0 - sa * u).squaredNorm() < reach * reach;
+                        }
+                        if (near) {
                             const PairContact<Dim>* old = carried(i, j);
                             out.push_back({i, j, old ? old->xi : Vec::Zero(), old ? old->xi2 : Vec::Zero(), bi, bj,
                                            image, -1});
