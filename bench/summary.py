@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: MIT
 """Summarise results/bench/*.csv (written by scripts/bench.sh) into README_performance.md."""
 import csv
+import os
 import statistics
 import sys
 from pathlib import Path
@@ -41,7 +42,8 @@ sc = list(csv.DictReader(open(out / "scaling.csv")))
 L = []
 L.append("## Performance\n")
 L.append(f"Measured by `scripts/bench.sh` on this machine (2 cores, shared and noisy); medians of {repeats} repeats, "
-         "the codes run alternately in one invocation. CSVs in `results/bench/`.\n")
+         "the codes run alternately in one invocation; OpenMP wait policy "
+         f"`{os.environ.get('OMP_WAIT_POLICY', 'default (spinning)')}`. CSVs in `results/bench/`.\n")
 L.append(f"### LAMMPS granular chute benchmark (32 000 spheres, {chute_steps} steps)\n")
 L.append("| code | threads/ranks | median sphere-steps/s |")
 L.append("|---|---|---|")
@@ -78,6 +80,6 @@ if len(one) >= 2:
         L.append(f"- 2 threads / 1 thread: {', '.join(f'{x:.2f}x' for x in two)} "
                  f"(target >= 1.7x: {'met' if min(two) >= 1.7 else '**missed**'})")
 L.append("")
-L.append("Not yet measured: the LIGGGHTS rod-silo side-by-side (target >= 3x), `models`, `accuracy_vs_time`, "
-         "micro-benchmarks (see bench/README.md).")
+L.append("The rod silo against LIGGGHTS, the hopper sizes, the models and the micro-benchmarks are in the "
+         "blocks below (`scripts/bench_silo.sh`, `scripts/bench_rods.sh`; all of them: `scripts/bench_all.sh`).")
 (out / "README_performance.md").write_text("\n".join(L) + "\n")

@@ -6,7 +6,8 @@
 #
 #   scripts/bench.sh                 # everything (about 5-10 min on 2 cores)
 #   REPEATS=5 CHUTE_STEPS=2000 scripts/bench.sh
-# Environment: REPEATS (3), CHUTE_STEPS (1000), BUILD (build-bench), SCALING_SIZES ("1000 10000 100000").
+# Environment: REPEATS (3), CHUTE_STEPS (1000), BUILD (build-bench), SCALING_SIZES ("1000 10000 100000"),
+# OMP_WAIT_POLICY (PASSIVE).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -17,6 +18,9 @@ SCALING_SIZES=${SCALING_SIZES:-"1000 10000 100000"}
 CHUTE_SRC=${CHUTE_SRC:-$root/../shared/bench/lammps_chute}
 out=results/bench
 mkdir -p "$out"
+# Threads that spin while they wait lose their core to the other processes of a shared machine
+# (2 threads ran at 0.2-0.4x one thread so); OMP_WAIT_POLICY=ACTIVE to measure spinning anyway.
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 
 # 1. Tools (idempotent).
 need=()
