@@ -495,8 +495,8 @@ void Solver<Dim>::step() {
     }
     t_ += dt_;
     contact_forces(v_max, stale || moved2 > 0.25 * neighbors_.skin * neighbors_.skin);
-    // The closing kick; a non-finite or too fast body shows up in the max (NaN compares false,
-    // so it is mapped to infinity).
+    // The closing kick; a non-finite or too fast body raises the flag (the max), and then
+    // check_guards finds and names it.
     const double bad = detail::max_over(n_mobile, parallel, [&](long m) {
         const int b = B.mobile[m];
         B.v[b] += (h * B.inv_mass[b]) * B.force[b];
