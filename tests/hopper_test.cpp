@@ -179,17 +179,23 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(vtk_files_parse, T, Dims) {
     BOOST_TEST(frames == 4);
     // A small reader of the last frame: the declared counts match the arrays.
     const std::string vtp = slurp(out / "vtk/frame_000003.vtp");
+    // Plain searches, not std::regex over the whole frame: libstdc++'s regex recurses per
+    // character and overflows the stack on long arrays (found under AddressSanitizer).
+    const auto piece = vtp.find("NumberOfPoints=");
+    BOOST_REQUIRE(piece != std::string::npos);
+    const std::string head = vtp.substr(piece, 200);
     std::smatch m;
-    BOOST_REQUIRE(std::regex_search(vtp, m, std::regex("NumberOfPoints=\"(\\d+)\" NumberOfVerts=\"(\\d+)\" NumberOfLines=\"(\\d+)\"")));
+    BOOST_REQUIRE(std::regex_search(head, m, std::regex("NumberOfPoints=\"(\\d+)\" NumberOfVerts=\"(\\d+)\" NumberOfLines=\"(\\d+)\"")));
     const int n_points = std::stoi(m[1]), n_lines = std::stoi(m[3]);
     BOOST_TEST(n_points == 4 * n_lines);  // rods of 4 spheres
     BOOST_TEST(n_lines <= rep.n_bodies);   // the frame is at most a few steps before the end
     BOOST_TEST(n_lines >= rep.n_bodies - 3);
     auto array = [&](const std::string& name) {
-        std::smatch a;
-        const std::regex re("<DataArray[^>]*Name=\"" + name + "\"[^>]*>([^<]*)</DataArray>");
-        BOOST_REQUIRE(std::regex_search(vtp, a, re));
-        std::istringstream ss(a[1].str());
+        const auto at = vtp.find("Name=\"" + name + "\"");
+        BOOST_REQUIRE(at != std::string::npos);
+        const auto open = vtp.find('>', at), close = vtp.find("</DataArray>", at);
+        BOOST_REQUIRE((open != std::string::npos && close != std::string::npos && open < close));
+        std::istringstream ss(vtp.substr(open + 1, close - open - 1));
         std::vector<double> v;
         for (double x; ss >> x;) v.push_back(x);
         return v;
