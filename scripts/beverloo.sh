@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
-cmake --build "$BUILD" --target rodem rodem_beverloo_fit -j "$(nproc)" >/dev/null
+nice -n 5 cmake --build "$BUILD" --target rodem rodem_beverloo_fit -j 2 >/dev/null
 PY=/usr/bin/python3
 [ -x "$PY" ] || PY=python3
 "$PY" verification/hopper/beverloo.py --rodem "$BUILD/rodem" --fit "$BUILD/rodem_beverloo_fit" --out results/beverloo "$@"
