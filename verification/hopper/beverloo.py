@@ -47,11 +47,14 @@ ROD = {  # the rods of data/hopper_{2,3}d.toml
 }
 BUMPY = {2: dict(spheres=6, spacing=1.0e-3)}  # same d and tip-to-tip length (6 mm) as ROD[2]
 # 3D has no bumpy rod of ROD[3]'s length: (N - 1) d + d = 5.25 mm needs N = 3.5.
-MATERIAL = {2: 1.0e3, 3: 2.0e3}  # linear stiffness [N/m], as in data/hopper_{2,3}d.toml
-HALF_WIDTH = {2: 0.050, 3: 0.016}  # bin half-width [m] (3D: square bin)
+# Linear stiffness [N/m]: data/hopper_3d.toml's in 3D; in 2D 3x data/hopper_2d.toml's 1e3, with
+# which the 150 mm column's force chains overlapped > 10 % of d during the discharge (guard abort,
+# verification/hopper/SOLVER_REQUESTS.md item 2).
+MATERIAL = {2: 3.0e3, 3: 2.0e3}
+HALF_WIDTH = {2: 0.060, 3: 0.016}  # bin half-width [m] (3D: square bin)
 WALL_TOP = {2: 0.26, 3: 0.10}
 LAYERS = {2: 14, 3: 6}
-PER_LAYER = {2: 140, 3: 520}
+PER_LAYER = {2: 168, 3: 520}
 LAYER_PITCH = {2: 0.011, 3: 0.007}  # [m] the settled thickness of one layer (roughly)
 LAYER_BOX = {2: 0.024, 3: 0.025}  # [m] height of a layer's insertion box
 LAYER_MARGIN = {2: 0.004, 3: 0.0045}  # [m] box edge to the side walls
@@ -59,10 +62,10 @@ LAYER_DT = {2: 0.09, 3: 0.10}  # [s] between layers
 LAYER_POUR = {2: 0.02, 3: 0.03}  # [s] each layer pours during this
 T_FILL = {2: 1.6, 3: 0.9}  # [s] the fill ends (settled) and the outlet opens
 T_MAX = {2: 7.0, 3: 4.0}  # [s] longest discharge (a run normally stops at STOP_FRAC)
-WIDTHS = {2: [0.023, 0.028, 0.033, 0.039, 0.045], 3: [0.0125, 0.015, 0.0175, 0.020]}
-BUMPY_WIDTHS = {2: [0.028, 0.039]}
+WIDTHS = {2: [0.026, 0.031, 0.037, 0.044, 0.052], 3: [0.0125, 0.015, 0.0175, 0.020]}
+BUMPY_WIDTHS = {2: [0.031, 0.044]}
 D_FILL_3D = 0.024  # [m] the fill's front/back floor plates span this (>= every 3D width)
-DEMO_WIDTH = {2: 0.033, 3: 0.015}
+DEMO_WIDTH = {2: 0.037, 3: 0.015}
 # dt = t_c / 10 (data/hopper_*d.toml use 20): results/runtime_cheapest.md finds 10 steps per
 # contact the cheapest setting for 1 % error, stability needs dt < 0.25 t_c, and the study is
 # dominated by run time (a 2D rod is ~1e-6 s of CPU per step).
