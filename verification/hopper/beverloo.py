@@ -34,6 +34,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -240,6 +241,24 @@ def rodem_cmd(rodem, dim, out, sets, restart=None):
     return cmd
 
 
+CHILDREN = set()
+
+
+def start_rodem(cmd):
+    p = subprocess.Popen(cmd)
+    with LOCK:
+        CHILDREN.add(p)
+    return p
+
+
+def stop_children(*_):
+    with LOCK:
+        for p in CHILDREN:
+            if p.poll() is None:
+                p.terminate()
+    sys.exit(1)
+
+
 def finished(rundir):
     p = os.path.join(rundir, "run.json")
     if os.path.exists(p):
@@ -259,7 +278,9 @@ def do_fill(a, dim, model, seed):
         f"simulation.duration={T_FILL[dim]}", f"output.checkpoint_every={T_FILL[dim]}", "output.vtk_every=0"]
     log(f"{dim}D {model} seed {seed}: fill ({LAYERS[dim] * PER_LAYER[dim]} rods, {T_FILL[dim]} s)")
     t0 = time.time()
-    subprocess.run(rodem_cmd(a.rodem, dim, rundir, sets), check=True)
+    p = start_rodem(rodem_cmd(a.rodem, dim, rundir, sets))
+    if p.wait() != 0:
+        raise RuntimeError(f"rodem failed ({p.returncode}) in {rundir}")
     ck = sorted(glob.glob(os.path.join(rundir, "checkpoints", "t_*.ckpt")))
     with open(os.path.join(rundir, "summary.json")) as f:
         summ = json.load(f)
@@ -280,8 +301,7 @@ def do_fill(a, dim, model, seed):
     return info
 
 
-def do_discharge(a, dim, model, seed, D, fill_future):
-    fill = fill_future.result()
+def do_discharge(a, dim, model, seed, D, fill):
     rundir = os.path.join(a.out, f"{dim}d", f"{model}_s{seed}", f"D{D * 1e3:g}mm")
     done = finished(rundir)
     if done:
@@ -293,7 +313,7 @@ def do_discharge(a, dim, model, seed, D, fill_future):
         f"simulation.duration={T0 + T_MAX[dim]}", f"output.checkpoint_every={POLL_CKPT}", "output.vtk_every=0"]
     log(f"{dim}D {model} seed {seed}: D = {D * 1e3:g} mm")
     t0 = time.time()
-    p = subprocess.Popen(rodem_cmd(a.rodem, dim, rundir, sets, restart=fill["checkpoint"]))
+    p = start_rodem(rodem_cmd(a.rodem, dim, rundir, sets, restart=fill["checkpoint"]))
     status, n0 = "ended", fill["n_rods"]
     path = os.path.join(rundir, "discharge.csv")
     while p.poll() is None:
@@ -582,31 +602,53 @@ def main():
         shutil.rmtree(a.out)
     os.makedirs(a.out, exist_ok=True)
     start = time.time()
-    fills, results = {}, {}
-    ex = cf.ThreadPoolExecutor(max_workers=a.jobs)
-    fill_f, dis_f = {}, {}
-    # Order: the 2D and 3D fills, the 2D discharges, the bumpy fill, the 3D and bumpy discharges,
-    # each set narrowest outlet first (the longest runs). A discharge waits for its fill, which is
-    # always earlier in the queue, so it is running or done.
+    # Order of preference: the superposed fills, the 2D then 3D discharges, the bumpy fill and
+    # discharges, each set narrowest outlet first (the longest runs); a discharge starts once its
+    # fill is done, so a free slot takes the first job that can run.
     seeds = range(1, a.seeds + 1)
     plan = [("fill", d, "superposed", s) for d in a.dims for s in seeds]
     plan += [("dis", 2, "superposed", s, D) for s in seeds for D in sorted(WIDTHS[2]) if 2 in a.dims]
+    plan += [("dis", d, "superposed", s, D) for d in a.dims if d != 2 for s in seeds for D in sorted(WIDTHS[d])]
     bumpy = [d for d in a.dims if d in BUMPY and not a.no_bumpy]
     plan += [("fill", d, "bumpy", 1) for d in bumpy]
-    plan += [("dis", d, "superposed", s, D) for d in a.dims if d != 2 for s in seeds for D in sorted(WIDTHS[d])]
     plan += [("dis", d, "bumpy", 1, D) for d in bumpy for D in BUMPY_WIDTHS[d]]
+    signal.signal(signal.SIGTERM, stop_children)
+    signal.signal(signal.SIGINT, stop_children)
+    done_fill, failed = {}, set()
     if not a.analyse_only:
-        for p in plan:
-            if p[0] == "fill":
-                fill_f[p[1:]] = ex.submit(do_fill, a, *p[1:])
-            else:
-                dis_f[p[1:]] = ex.submit(do_discharge, a, *p[1:], fill_f[p[1:4]])
-        for k, fut in list(fill_f.items()) + list(dis_f.items()):
-            try:
-                fut.result()
-            except Exception as e:  # noqa: BLE001
-                log(f"run {k} failed: {e}")
+        pending, running = list(plan), {}
+        ex = cf.ThreadPoolExecutor(max_workers=a.jobs)
+        while pending or running:
+            for p in list(pending):
+                if len(running) >= a.jobs:
+                    break
+                if p[0] == "fill":
+                    running[ex.submit(do_fill, a, *p[1:])] = p
+                    pending.remove(p)
+                elif p[1:4] in done_fill:
+                    running[ex.submit(do_discharge, a, *p[1:], done_fill[p[1:4]])] = p
+                    pending.remove(p)
+                elif p[1:4] in failed:
+                    pending.remove(p)
+            if not running:
+                break
+            fin, _ = cf.wait(list(running), return_when=cf.FIRST_COMPLETED)
+            for fut in fin:
+                p = running.pop(fut)
+                try:
+                    info = fut.result()
+                    if p[0] == "fill":
+                        done_fill[p[1:]] = info
+                except Exception as e:  # noqa: BLE001
+                    log(f"run {p} failed: {e}")
+                    failed.add(p[1:])
+            write_report(a, plan, start)
         ex.shutdown()
+    write_report(a, plan, start, echo=True)
+
+
+def write_report(a, plan, start, echo=False):
+    fills, results = {}, {}
     for p in plan:
         rd = os.path.join(a.out, f"{p[1]}d", f"{p[2]}_s{p[3]}", "fill" if p[0] == "fill" else f"D{p[4] * 1e3:g}mm")
         info = finished(rd)
@@ -615,7 +657,7 @@ def main():
     report = ["# Beverloo study (`scripts/beverloo.sh`)", "",
               "Steady discharge rate W of a flat-bottomed silo vs outlet width D (SPEC §5, issue 6 item 6), fitted by "
               "W = C (D - k d_eq)^n. Generated by `verification/hopper/beverloo.py` (the design is in its docstring); "
-              f"scenes `data/beverloo_2d.toml`, `data/beverloo_3d.toml`. Study wall time this call: "
+              f"scenes `data/beverloo_2d.toml`, `data/beverloo_3d.toml`. Study wall time of this call: "
               f"{time.time() - start:.0f} s (runs reused from earlier calls not counted; per-run wall times below).", ""]
     for dim in a.dims:
         fd = {(k[1], k[2]): v for k, v in fills.items() if k[0] == dim}
@@ -627,7 +669,8 @@ def main():
                "(single-threaded, nice 10, on a shared machine).", ""]
     with open(os.path.join(a.out, "report.md"), "w") as f:
         f.write("\n".join(report) + "\n")
-    print("\n".join(report))
+    if echo:
+        print("\n".join(report))
 
 
 if __name__ == "__main__":
