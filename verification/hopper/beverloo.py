@@ -63,7 +63,7 @@ LAYER_DT = {2: 0.09, 3: 0.10}  # [s] between layers
 LAYER_POUR = {2: 0.02, 3: 0.03}  # [s] each layer pours during this
 T_FILL = {2: 1.6, 3: 0.9}  # [s] the fill ends (settled) and the outlet opens
 T_MAX = {2: 7.0, 3: 4.0}  # [s] longest discharge (a run normally stops at STOP_FRAC)
-WIDTHS = {2: [0.026, 0.031, 0.037, 0.044, 0.052], 3: [0.0125, 0.015, 0.0175, 0.020]}
+WIDTHS = {2: [0.026, 0.031, 0.037, 0.044, 0.052], 3: [0.015, 0.0175, 0.020, 0.0225]}  # 3D 12.5 mm: ~400 rods/s, too slow
 BUMPY_WIDTHS = {2: [0.031, 0.044]}
 D_FILL_3D = 0.024  # [m] the fill's front/back floor plates span this (>= every 3D width)
 DEMO_WIDTH = {2: 0.037, 3: 0.015}
@@ -71,7 +71,11 @@ DEMO_WIDTH = {2: 0.037, 3: 0.015}
 # contact the cheapest setting for 1 % error, stability needs dt < 0.25 t_c, and the study is
 # dominated by run time (a 2D rod is ~1e-6 s of CPU per step).
 STEPS_PER_CONTACT = 10  # the outlet of the scene file run on its own
-LO, HI, STOP_FRAC = 0.20, 0.70, 0.72
+# Fit window (fractions of the rods in the bin at opening) and where a run stops. 3D is shorter:
+# its runs cost ~0.6 us of CPU per rod and step, and 1000 rods already give a rate to a few %.
+LO = {2: 0.20, 3: 0.15}
+HI = {2: 0.70, 3: 0.50}
+STOP_FRAC = {2: 0.72, 3: 0.52}
 JAM_S = 0.5  # [s] no rod out for this long: jammed
 POLL_CKPT = 0.05  # [s] checkpoints (and so discharge.csv) of a discharge run, for polling
 N_EXPECTED = {2: 1.5, 3: 2.5}
@@ -324,7 +328,7 @@ def do_discharge(a, dim, model, seed, D, fill):
         if not rows:
             continue
         last = rows[-1]
-        if last["discharged_count"] >= STOP_FRAC * n0:
+        if last["discharged_count"] >= STOP_FRAC[dim] * n0:
             status = "stopped"
         else:
             moved = [r["t"] for r in rows if r["discharged_count"] < last["discharged_count"]]
@@ -356,7 +360,7 @@ def linfit(t, m):
     return sum((x - mt) * (y - mm) for x, y in zip(t, m)) / sxx if sxx > 0 else float("nan")
 
 
-def steady_rate(rows, t_open, n0):
+def steady_rate(rows, t_open, n0, LO, HI):
     """W [kg/s] while the discharged count goes from LO*n0 to HI*n0, the rates of the window's
     halves, a standard error from 5 blocks, the number rate [rods/s] and the window's times."""
     pts = [r for r in rows if r["t"] > t_open and LO * n0 <= r["discharged_count"] <= HI * n0]
@@ -416,7 +420,7 @@ def analyse(a, dim, results, fills):
     for (model, seed, D), info in sorted(results.items()):
         rows = read_discharge(os.path.join(base, f"{model}_s{seed}", f"D{D * 1e3:g}mm", "discharge.csv"))
         n0 = info["n0"]
-        st = steady_rate(rows, T0, n0) if info["status"] != "jammed" else None
+        st = steady_rate(rows, T0, n0, LO[dim], HI[dim]) if info["status"] != "jammed" else None
         out = rows[-1]["discharged_count"] if rows else 0
         rows_out.append(dict(model=model, seed=seed, D=D, status=info["status"], n0=n0, out=out, wall_s=info["wall_s"],
                              st=st, local=local_rates(rows, T0, n0)))
@@ -499,7 +503,7 @@ def analyse(a, dim, results, fills):
     ax1.set_xlabel("time since opening [s]")
     ax1.set_ylabel("discharged mass [g]")
     ax1.legend(fontsize=6)
-    ax2.axvspan(LO, HI, color="grey", alpha=0.1, label="fit window")
+    ax2.axvspan(LO[dim], HI[dim], color="grey", alpha=0.1, label="fit window")
     ax2.axhline(1, color="k", lw=0.5)
     ax2.set_xlabel("discharged fraction of the rods in the bin at opening")
     ax2.set_ylabel("rate in 10 % bins / steady W")
@@ -525,9 +529,9 @@ def analyse(a, dim, results, fills):
         L.append(f"Fill ({model}, seed {seed}): {fi['n_rods']} rods ({fi['dropped']} dropped by the sources), pile "
                  f"{fi['fill_height'] * 1e3:.0f} mm high (99th percentile of the centres), max speed at the opening "
                  f"{fi['max_speed'] * 1e3:.2g} mm/s; dt = {fi['time_step']:.3g} s; {fi['wall_s']:.0f} s wall.")
-    L += ["", f"W: slope of discharged mass vs time while {LO:.0%} to {HI:.0%} of the rods in the bin at opening are out "
+    L += ["", f"W: slope of discharged mass vs time while {LO[dim]:.0%} to {HI[dim]:.0%} of the rods in the bin at opening are out "
           "(the fill height then goes from about "
-          + (f"{(1 - LO) * f0['fill_height'] * 1e3:.0f} to {(1 - HI) * f0['fill_height'] * 1e3:.0f} mm" if f0 else "?")
+          + (f"{(1 - LO[dim]) * f0['fill_height'] * 1e3:.0f} to {(1 - HI[dim]) * f0['fill_height'] * 1e3:.0f} mm" if f0 else "?")
           + "); s.e. from 5 blocks of the window; halves: the slopes of the window's two halves.", "",
           "| model | seed | D [mm] | D/l | status | W [g/s] | s.e. | 1st half | 2nd half | halves differ | rods/s | wall [s] |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
