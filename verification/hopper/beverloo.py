@@ -48,10 +48,7 @@ ROD = {  # the rods of data/hopper_{2,3}d.toml
 }
 BUMPY = {2: dict(spheres=6, spacing=1.0e-3)}  # same d and tip-to-tip length (6 mm) as ROD[2]
 # 3D has no bumpy rod of ROD[3]'s length: (N - 1) d + d = 5.25 mm needs N = 3.5.
-# Linear stiffness [N/m]: data/hopper_3d.toml's in 3D; in 2D 3x data/hopper_2d.toml's 1e3, with
-# which the 150 mm column's force chains overlapped > 10 % of d during the discharge (guard abort,
-# verification/hopper/SOLVER_REQUESTS.md item 2).
-MATERIAL = {2: 3.0e3, 3: 2.0e3}
+MATERIAL = {2: 1.0e3, 3: 2.0e3}  # linear stiffness [N/m], as in data/hopper_{2,3}d.toml
 HALF_WIDTH = {2: 0.060, 3: 0.016}  # bin half-width [m] (3D: square bin)
 WALL_TOP = {2: 0.26, 3: 0.10}
 LAYERS = {2: 14, 3: 6}
@@ -63,20 +60,24 @@ LAYER_DT = {2: 0.09, 3: 0.10}  # [s] between layers
 LAYER_POUR = {2: 0.02, 3: 0.03}  # [s] each layer pours during this
 T_FILL = {2: 1.6, 3: 0.9}  # [s] the fill ends (settled) and the outlet opens
 T_MAX = {2: 7.0, 3: 4.0}  # [s] longest discharge (a run normally stops at STOP_FRAC)
-WIDTHS = {2: [0.026, 0.031, 0.037, 0.044, 0.052], 3: [0.015, 0.0175, 0.020, 0.0225]}  # 3D 12.5 mm: ~400 rods/s, too slow
-BUMPY_WIDTHS = {2: [0.031, 0.044]}
+WIDTHS = {2: [0.030, 0.035, 0.041, 0.048, 0.056], 3: [0.015, 0.0175, 0.020, 0.0225]}  # 3D 12.5 mm: ~400 rods/s, too slow
+BUMPY_WIDTHS = {2: [0.035, 0.048]}
 D_FILL_3D = 0.024  # [m] the fill's front/back floor plates span this (>= every 3D width)
-DEMO_WIDTH = {2: 0.037, 3: 0.015}
-# dt = t_c / 10 (data/hopper_*d.toml use 20): results/runtime_cheapest.md finds 10 steps per
-# contact the cheapest setting for 1 % error, stability needs dt < 0.25 t_c, and the study is
-# dominated by run time (a 2D rod is ~1e-6 s of CPU per step).
-STEPS_PER_CONTACT = 10  # the outlet of the scene file run on its own
+DEMO_WIDTH = {2: 0.041, 3: 0.015}
+# dt = t_c / steps. 2D: 20, as data/hopper_2d.toml; with 10 the dense 2D packings of 11-sphere
+# rods went numerically unstable (rods spun up to ~1000 rad/s and tripped the speed or overlap
+# guard; verification/hopper/SOLVER_REQUESTS.md item 2). 3D: 10 (half of data/hopper_3d.toml's
+# 20, for run time: results/runtime_cheapest.md finds 10 the cheapest setting for 1 % error);
+# the 3D fill settled to 1e-4 m/s and no 3D run tripped a guard.
+STEPS_PER_CONTACT = {2: 20, 3: 10}  # the outlet of the scene file run on its own
 # Fit window (fractions of the rods in the bin at opening) and where a run stops. 3D is shorter:
 # its runs cost ~0.6 us of CPU per rod and step, and 1000 rods already give a rate to a few %.
 LO = {2: 0.20, 3: 0.15}
 HI = {2: 0.70, 3: 0.50}
 STOP_FRAC = {2: 0.72, 3: 0.52}
 JAM_S = 0.5  # [s] no rod out for this long: jammed
+JAM_MARGIN = 10  # rods: a jammed run's window ends this many rods before the jam
+MIN_SPAN = 0.20  # a jammed run enters the fit if its window still spans this fraction of the rods
 POLL_CKPT = 0.05  # [s] checkpoints (and so discharge.csv) of a discharge run, for polling
 N_EXPECTED = {2: 1.5, 3: 2.5}
 DENSITY = 2500.0
@@ -161,7 +162,7 @@ def write_scene(dim):
          "# checkpoint once per outlet width with the floor walls moved (--set wall.K.vertices=...).",
          "[simulation]", f"dimension = {dim}", f"duration = {T_FILL[dim] + (2.0 if dim == 2 else 1.0)}",
          "time_step = 0               # automatic: shortest contact time / steps_per_contact",
-         f"steps_per_contact = {STEPS_PER_CONTACT}",
+         f"steps_per_contact = {STEPS_PER_CONTACT[dim]}",
          "gravity = [0.0, -9.81]" if dim == 2 else "gravity = [0.0, 0.0, -9.81]"]
     if dim == 2:
         L.append(f"thickness = {THICKNESS_2D}")
@@ -360,11 +361,22 @@ def linfit(t, m):
     return sum((x - mt) * (y - mm) for x, y in zip(t, m)) / sxx if sxx > 0 else float("nan")
 
 
-def steady_rate(rows, t_open, n0, LO, HI):
+def steady_rate(rows, t_open, n0, LO, HI, jammed=False):
     """W [kg/s] while the discharged count goes from LO*n0 to HI*n0, the rates of the window's
-    halves, a standard error from 5 blocks, the number rate [rods/s] and the window's times."""
-    pts = [r for r in rows if r["t"] > t_open and LO * n0 <= r["discharged_count"] <= HI * n0]
-    if len(pts) < 10 or rows[-1]["discharged_count"] < HI * n0:
+    halves, a standard error from 5 blocks, the number rate [rods/s] and the window's times. A
+    run that jammed inside the window is measured up to JAM_MARGIN rods before the jam (the rate
+    of the flowing avalanche) if that still spans MIN_SPAN of the rods; else None."""
+    if not rows:
+        return None
+    hi = HI
+    if jammed:
+        hi = min(HI, (rows[-1]["discharged_count"] - JAM_MARGIN) / n0)
+        if hi - LO < MIN_SPAN:
+            return None
+    elif rows[-1]["discharged_count"] < HI * n0:
+        return None
+    pts = [r for r in rows if r["t"] > t_open and LO * n0 <= r["discharged_count"] <= hi * n0]
+    if len(pts) < 10:
         return None
     t = [r["t"] for r in pts]
     m = [r["discharged_mass"] for r in pts]
@@ -376,7 +388,7 @@ def steady_rate(rows, t_open, n0, LO, HI):
     mb = sum(blocks) / nb
     se = math.sqrt(sum((x - mb) ** 2 for x in blocks) / (nb - 1) / nb)
     return dict(W=linfit(t, m), W1=linfit(t[:h + 1], m[:h + 1]), W2=linfit(t[h:], m[h:]), se=se,
-                rods_per_s=linfit(t, c), t_lo=t[0], t_hi=t[-1], blocks=blocks)
+                rods_per_s=linfit(t, c), t_lo=t[0], t_hi=t[-1], blocks=blocks, hi=hi)
 
 
 def local_rates(rows, t_open, n0, nbin=10):
@@ -420,7 +432,7 @@ def analyse(a, dim, results, fills):
     for (model, seed, D), info in sorted(results.items()):
         rows = read_discharge(os.path.join(base, f"{model}_s{seed}", f"D{D * 1e3:g}mm", "discharge.csv"))
         n0 = info["n0"]
-        st = steady_rate(rows, T0, n0, LO[dim], HI[dim]) if info["status"] != "jammed" else None
+        st = steady_rate(rows, T0, n0, LO[dim], HI[dim], info["status"] == "jammed")
         out = rows[-1]["discharged_count"] if rows else 0
         rows_out.append(dict(model=model, seed=seed, D=D, status=info["status"], n0=n0, out=out, wall_s=info["wall_s"],
                              st=st, local=local_rates(rows, T0, n0)))
@@ -449,7 +461,8 @@ def analyse(a, dim, results, fills):
         se_s = math.sqrt(sum((w - W) ** 2 for w in ws) / (len(ws) - 1) / len(ws)) if len(ws) > 1 else 0.0
         table.append((D, W, max(se_b, se_s, 0.01 * W)))  # at least 1 %: the window choice alone moves W that much
     L = []
-    jammed = [r for r in rows_out if r["status"] == "jammed"]
+    jammed = [r for r in rows_out if r["status"] == "jammed" and not r["st"]]
+    partial = [r for r in rows_out if r["status"] == "jammed" and r["st"]]
     fits = {}
     if len(table) >= 4:
         fits["free"] = run_fit(a, base, table, deq, N_EXPECTED[dim], False, "free")
@@ -538,7 +551,8 @@ def analyse(a, dim, results, fills):
     for r in rows_out:
         st = r["st"]
         if st:
-            L.append(f"| {r['model']} | {r['seed']} | {r['D'] * 1e3:g} | {r['D'] / ell:.2f} | {r['status']} | "
+            stat = r["status"] if r["status"] != "jammed" else f"jammed at {100 * r['out'] / r['n0']:.0f} %"
+            L.append(f"| {r['model']} | {r['seed']} | {r['D'] * 1e3:g} | {r['D'] / ell:.2f} | {stat} | "
                      f"{st['W'] * 1e3:.4g} | {st['se'] * 1e3:.2g} | {st['W1'] * 1e3:.4g} | {st['W2'] * 1e3:.4g} | "
                      f"{100 * (st['W2'] - st['W1']) / st['W']:+.1f} % | {st['rods_per_s']:.0f} | {r['wall_s']:.0f} |")
         else:
@@ -546,8 +560,13 @@ def analyse(a, dim, results, fills):
                      f"({r['out']:.0f}/{r['n0']} out) | - | - | - | - | - | - | {r['wall_s']:.0f} |")
     L.append("")
     if jammed:
-        L += ["Excluded from the fit (jammed: no rod out for %.1f s): %s." % (
-            JAM_S, ", ".join(f"{r['model']} D = {r['D'] * 1e3:g} mm seed {r['seed']}" for r in jammed)), ""]
+        L += ["Excluded from the fit (jammed, no rod out for %.1f s, before the window spanned %.0f %% of the rods): %s." % (
+            JAM_S, 100 * MIN_SPAN, ", ".join(f"{r['model']} D = {r['D'] * 1e3:g} mm seed {r['seed']} "
+                                             f"({r['out']:.0f}/{r['n0']} rods out)" for r in jammed)), ""]
+    if partial:
+        L += ["Jammed inside the window, measured up to %d rods before the jam (the flowing avalanche's rate): %s." % (
+            JAM_MARGIN, ", ".join(f"{r['model']} D = {r['D'] * 1e3:g} mm seed {r['seed']} (window {100 * LO[dim]:.0f}-"
+                                  f"{100 * r['st']['hi']:.0f} %)" for r in partial)), ""]
     unsteady = [r for r in rows_out if r["st"] and abs(r["st"]["W2"] - r["st"]["W1"]) > 0.1 * r["st"]["W"]]
     steady = [r for r in rows_out if r["st"]]
     if steady:
