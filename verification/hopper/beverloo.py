@@ -21,7 +21,7 @@ Design (the first try, with the 400-rod funnel of data/hopper_2d.toml, had no st
   volume (3D), with the exact union area/volume of SPEC §1.
 
     python3 verification/hopper/beverloo.py --rodem build/rodem --fit build/rodem_beverloo_fit \\
-        --out results/beverloo [--dims 2 3] [--jobs 2] [--seeds 1] [--fresh]
+        --out results/beverloo [--dims 2 3] [--jobs 2] [--seeds 2] [--seeds3 1] [--fresh]
     python3 verification/hopper/beverloo.py --write-scenes     # regenerate data/beverloo_*.toml
 
 Finished runs (RUNDIR/run.json) are reused unless --fresh, so an interrupted study continues.
@@ -62,6 +62,7 @@ T_FILL = {2: 1.6, 3: 0.9}  # [s] the fill ends (settled) and the outlet opens
 T_MAX = {2: 7.0, 3: 4.0}  # [s] longest discharge (a run normally stops at STOP_FRAC)
 WIDTHS = {2: [0.030, 0.035, 0.038, 0.041, 0.048, 0.056], 3: [0.015, 0.0175, 0.020, 0.0225]}  # 3D 12.5 mm: ~400 rods/s, too slow
 BUMPY_WIDTHS = {2: [0.035, 0.048]}
+SEED1_ONLY = {2: [0.030]}  # jammed after 228 rods with seed 1: not repeated for more seeds
 D_FILL_3D = 0.024  # [m] the fill's front/back floor plates span this (>= every 3D width)
 DEMO_WIDTH = {2: 0.041, 3: 0.015}
 # dt = t_c / steps. 2D: 20, as data/hopper_2d.toml; with 10 the dense 2D packings of 11-sphere
@@ -609,7 +610,9 @@ def main():
     ap.add_argument("--fit", default="build/rodem_beverloo_fit")
     ap.add_argument("--out", default="results/beverloo")
     ap.add_argument("--dims", type=int, nargs="+", default=[2, 3])
-    ap.add_argument("--seeds", type=int, default=1, help="fills (packings) per dimension for the superposed rods")
+    ap.add_argument("--seeds", type=int, default=2, help="2D fills (packings) of superposed rods; seeds after the "
+                    "first skip the widths in SEED1_ONLY")
+    ap.add_argument("--seeds3", type=int, default=1, help="3D fills of superposed rods")
     ap.add_argument("--jobs", type=int, default=2, help="rodem processes at once (each single-threaded)")
     ap.add_argument("--no-bumpy", action="store_true")
     ap.add_argument("--fresh", action="store_true", help="rerun everything (default: reuse finished runs)")
@@ -628,10 +631,13 @@ def main():
     # Order of preference: the superposed fills, the 2D then 3D discharges, the bumpy fill and
     # discharges, each set narrowest outlet first (the longest runs); a discharge starts once its
     # fill is done, so a free slot takes the first job that can run.
-    seeds = range(1, a.seeds + 1)
-    plan = [("fill", d, "superposed", s) for d in a.dims for s in seeds]
-    plan += [("dis", 2, "superposed", s, D) for s in seeds for D in sorted(WIDTHS[2]) if 2 in a.dims]
-    plan += [("dis", d, "superposed", s, D) for d in a.dims if d != 2 for s in seeds for D in sorted(WIDTHS[d])]
+    seeds = {2: range(1, a.seeds + 1), 3: range(1, a.seeds3 + 1)}
+
+    def widths(d, s):
+        return [D for D in sorted(WIDTHS[d]) if s == 1 or D not in SEED1_ONLY.get(d, [])]
+    plan = [("fill", d, "superposed", s) for d in a.dims for s in seeds[d]]
+    plan += [("dis", 2, "superposed", s, D) for s in seeds[2] for D in widths(2, s) if 2 in a.dims]
+    plan += [("dis", d, "superposed", s, D) for d in a.dims if d != 2 for s in seeds[d] for D in widths(d, s)]
     bumpy = [d for d in a.dims if d in BUMPY and not a.no_bumpy]
     plan += [("fill", d, "bumpy", 1) for d in bumpy]
     plan += [("dis", d, "bumpy", 1, D) for d in bumpy for D in BUMPY_WIDTHS[d]]
