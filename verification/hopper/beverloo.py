@@ -81,6 +81,7 @@ JAM_MARGIN = 10  # rods: a jammed run's window ends this many rods before the ja
 MIN_SPAN = 0.20  # a jammed run enters the fit if its window still spans this fraction of the rods
 POLL_CKPT = 0.05  # [s] checkpoints (and so discharge.csv) of a discharge run, for polling
 N_EXPECTED = {2: 1.5, 3: 2.5}
+K_SENSITIVITY = [0, 1, 2, 3, 4]
 DENSITY = 2500.0
 THICKNESS_2D = 1.0e-3
 
@@ -403,12 +404,12 @@ def local_rates(rows, t_open, n0, nbin=10):
     return out
 
 
-def run_fit(a, base, table, deq, n_exp, fixed, tag):
+def run_fit(a, base, table, deq, n_exp, mode, tag):
     path = os.path.join(base, f"fit_input_{tag}.txt")
     with open(path, "w") as f:
         for D, W, se in table:
             f.write("%.9g %.9g %.9g\n" % (D, W, se))
-    cmd = [a.fit, path, repr(deq), str(n_exp)] + (["fixed"] if fixed else [])
+    cmd = [a.fit, path, repr(deq), str(n_exp)] + ([mode] if mode else [])
     r = subprocess.run(cmd, capture_output=True, text=True)
     vals = {}
     for ln in r.stdout.splitlines():
@@ -466,9 +467,14 @@ def analyse(a, dim, results, fills):
     partial = [r for r in rows_out if r["status"] == "jammed" and r["st"]]
     fits = {}
     if len(table) >= 4:
-        fits["free"] = run_fit(a, base, table, deq, N_EXPECTED[dim], False, "free")
+        fits["free"] = run_fit(a, base, table, deq, N_EXPECTED[dim], None, "free")
+    ksens = []
     if len(table) >= 3:
-        fits["fixed"] = run_fit(a, base, table, deq, N_EXPECTED[dim], True, "fixed_n")
+        fits["fixed"] = run_fit(a, base, table, deq, N_EXPECTED[dim], "fixed", "fixed_n")
+        for kf in K_SENSITIVITY:
+            txt, v = run_fit(a, base, table, deq, N_EXPECTED[dim], f"fixk={kf}", f"fixk{kf}")
+            if "n" in v and "chi2" in v:
+                ksens.append((kf, float(v["n"][0]), float(v["n"][1]), float(v["chi2"][0]), int(v["dof"][0])))
     with open(os.path.join(base, "fit.txt"), "w") as f:
         for k, (txt, _) in fits.items():
             f.write(f"# {k}\n{txt}\n")
@@ -579,10 +585,22 @@ def analyse(a, dim, results, fills):
           f"parameter errors scaled by sqrt(chi^2/dof)) on {len(table)} widths:", ""]
     for k, (txt, v) in fits.items():
         L += [("free n, C, k:" if k == "free" else f"n fixed at {N_EXPECTED[dim]}:"), "", "```", txt.strip(), "```", ""]
+    if ksens:
+        L += ["n with k held fixed (how strongly n and k trade off on these widths):", "",
+              "| k (units of d_eq) | n | s.e. | chi^2 / dof |", "|---|---|---|---|"]
+        L += [f"| {kf:g} | {n:.2f} | {en:.2f} | {c2:.2f} / {dof} |" for kf, n, en, c2, dof in ksens]
+        L.append("")
     if "free" in fits and "n" in fits["free"][1]:
-        n, en = float(fits["free"][1]["n"][0]), float(fits["free"][1]["n"][1])
-        ok = abs(n - N_EXPECTED[dim]) <= 0.3
-        L += [f"**n = {n:.2f} +- {en:.2f}** (expected {N_EXPECTED[dim]}); within +-0.3: **{'yes' if ok else 'no'}**.", ""]
+        v = fits["free"][1]
+        n, en = float(v["n"][0]), float(v["n"][1])
+        conv = v.get("status", [""])[0] == "success" and en < 1.0 and 0.3 < n < 6
+        if conv:
+            ok = abs(n - N_EXPECTED[dim]) <= 0.3
+            L += [f"**Free fit: n = {n:.2f} +- {en:.2f}** (expected {N_EXPECTED[dim]}); within +-0.3: "
+                  f"**{'yes' if ok else 'no'}**.", ""]
+        else:
+            L += [f"**Free fit: not determined** (GSL: {' '.join(v.get('status', ['?']))}; n = {n:.3g} +- {en:.3g}): on "
+                  "these widths and errors n and k are degenerate; see the fixed-k table.", ""]
     elif len(table) < 4:
         L += [f"Free fit not done: {len(table)} usable widths (need 4).", ""]
     # Bumpy vs superposed.

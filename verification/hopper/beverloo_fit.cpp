@@ -7,7 +7,8 @@
 // lowest chi^2 kept. Prints n, C, k with their standard errors (scaled by sqrt(chi^2/dof) when
 // that exceeds 1 with sigmas, always when relative), one
 // per line, then chi2, dof, the rms relative residual and the GSL status.
-//   rodem_beverloo_fit TABLE d [n0 [fixed]]
+// With `fixk=K`, k is held at K and C, n are fitted (n0 is the starting n).
+//   rodem_beverloo_fit TABLE d [n0 [fixed | fixk=K]]
 #include <gsl/gsl_blas.h>
 #include <gsl/gsl_multifit_nlinear.h>
 
@@ -24,16 +25,16 @@ namespace {
 struct Data {
     std::vector<double> D, W, sigma;
     double d = 0.0;
-    bool fixed_n = false;
+    bool fixed_n = false, fixed_k = false;
     bool weighted = true;
-    double n0 = 1.5;
+    double n0 = 1.5, k0 = 0.0;
 };
 
-// Parameters p = (log C, k[, n]): log C keeps C > 0.
+// Parameters p = (log C, k, n) less the fixed one: log C keeps C > 0.
 void params(const gsl_vector* p, const Data& s, double& c, double& k, double& n) {
     c = std::exp(gsl_vector_get(p, 0));
-    k = gsl_vector_get(p, 1);
-    n = s.fixed_n ? s.n0 : gsl_vector_get(p, 2);
+    k = s.fixed_k ? s.k0 : gsl_vector_get(p, 1);
+    n = s.fixed_n ? s.n0 : gsl_vector_get(p, s.fixed_k ? 1 : 2);
 }
 
 int residuals(const gsl_vector* p, void* data, gsl_vector* f) {
@@ -54,12 +55,14 @@ struct Result {
 };
 
 Result fit_from(Data& s, double k0) {
-    const std::size_t n = s.D.size(), np = s.fixed_n ? 2 : 3;
+    const std::size_t n = s.D.size(), np = (s.fixed_n || s.fixed_k) ? 2 : 3;
     Result r;
+    if (s.fixed_k) k0 = s.k0;
     const double xk = s.D.back() - k0 * s.d;
     if (xk <= 0) return r;
     const double c0 = s.W.back() / std::pow(xk, s.n0);
     std::vector<double> x0 = {std::log(c0), k0, s.n0};
+    if (s.fixed_k) x0 = {std::log(c0), s.n0};
     gsl_vector_view x = gsl_vector_view_array(x0.data(), np);
     gsl_multifit_nlinear_fdf fdf;
     fdf.f = residuals;
@@ -94,13 +97,14 @@ Result fit_from(Data& s, double k0) {
 
 int main(int argc, char** argv) {
     if (argc < 3) {
-        std::fprintf(stderr, "usage: rodem_beverloo_fit TABLE d [n0 [fixed]]\n");
+        std::fprintf(stderr, "usage: rodem_beverloo_fit TABLE d [n0 [fixed | fixk=K]]\n");
         return 2;
     }
     Data s;
     s.d = std::stod(argv[2]);
     s.n0 = argc > 3 ? std::stod(argv[3]) : 1.5;
     s.fixed_n = argc > 4 && std::strcmp(argv[4], "fixed") == 0;
+    if (argc > 4 && std::strncmp(argv[4], "fixk=", 5) == 0) s.fixed_k = true, s.k0 = std::stod(argv[4] + 5);
     std::ifstream in(argv[1]);
     bool weighted = true;
     for (std::string line; std::getline(in, line);) {
@@ -113,7 +117,7 @@ int main(int argc, char** argv) {
     s.weighted = weighted;
     if (!weighted)
         for (std::size_t i = 0; i < s.W.size(); ++i) s.sigma[i] = s.W[i];  // relative residuals
-    const std::size_t n = s.D.size(), np = s.fixed_n ? 2 : 3;
+    const std::size_t n = s.D.size(), np = (s.fixed_n || s.fixed_k) ? 2 : 3;
     if (n < np + 1) {
         std::fprintf(stderr, "%s: need at least %zu widths with a positive flow rate (got %zu)\n", argv[1], np + 1, n);
         return 1;
@@ -128,15 +132,19 @@ int main(int argc, char** argv) {
         return 1;
     }
     const double c = std::exp(best.x[0]);
+    const double kb = s.fixed_k ? s.k0 : best.x[1], nb = s.fixed_n ? s.n0 : best.x[s.fixed_k ? 1 : 2];
     if (s.fixed_n)
         std::printf("n %.4f 0 (fixed)\n", s.n0);
     else
-        std::printf("n %.4f %.4f\n", best.x[2], best.err[2]);
+        std::printf("n %.4f %.4f\n", nb, best.err[s.fixed_k ? 1 : 2]);
     std::printf("C %.6g %.3g\n", c, c * best.err[0]);
-    std::printf("k %.4f %.4f\n", best.x[1], best.err[1]);
+    if (s.fixed_k)
+        std::printf("k %.4f 0 (fixed)\n", s.k0);
+    else
+        std::printf("k %.4f %.4f\n", kb, best.err[1]);
     double rel = 0.0;
     {
-        double cc = c, k = best.x[1], nn = s.fixed_n ? s.n0 : best.x[2];
+        double cc = c, k = kb, nn = nb;
         for (std::size_t i = 0; i < n; ++i) {
             const double m = cc * std::pow(std::max(s.D[i] - k * s.d, 1e-12), nn);
             rel += (m - s.W[i]) * (m - s.W[i]) / (s.W[i] * s.W[i]);
