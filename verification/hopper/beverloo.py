@@ -61,7 +61,7 @@ LAYER_POUR = {2: 0.02, 3: 0.03}  # [s] each layer pours during this
 T_FILL = {2: 1.6, 3: 0.9}  # [s] the fill ends (settled) and the outlet opens
 T_MAX = {2: 7.0, 3: 4.0}  # [s] longest discharge (a run normally stops at STOP_FRAC)
 WIDTHS = {2: [0.030, 0.035, 0.038, 0.041, 0.048, 0.056], 3: [0.015, 0.0175, 0.020, 0.0225]}  # 3D 12.5 mm: ~400 rods/s, too slow
-BUMPY_WIDTHS = {2: [0.035, 0.048]}
+BUMPY_WIDTHS = {2: [0.035, 0.048, 0.056]}
 SEED1_ONLY = {2: [0.030]}  # jammed after 228 rods with seed 1: not repeated for more seeds
 D_FILL_3D = 0.024  # [m] the fill's front/back floor plates span this (>= every 3D width)
 DEMO_WIDTH = {2: 0.041, 3: 0.015}
