@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
-# Beverloo study (issue 6; not part of the default main job): steady hopper discharge rate vs
-# outlet width, 5 widths in 2D and 4 in 3D plus a bumpy-rod run each, fitted with GSL. Writes
-# results/beverloo/report.md. About 5 min (2D) + 15-20 min (3D) on 2 cores; `--dims 2` for 2D only.
+# Beverloo study (issue 6 item 6; not part of the default main job): steady discharge rate of a
+# flat-bottomed silo vs outlet width, 2D (6 widths, 2 packings, bumpy rods at 3 widths) and 3D
+# (4 widths), fitted with GSL; design and limits in verification/hopper/BEVERLOO.md. Writes
+# results/beverloo/report.md (+ 2d/, 3d/: table.csv, fit.txt, beverloo.png, steadiness.png).
+# Runs 2 single-threaded rodem processes at once; ~3.5 h of CPU in all (measured: ~2 h wall with
+# 2 processes at nice 10 on a shared 2-core machine). Finished runs are reused (--fresh reruns);
+# `--dims 2` for 2D only, `--analyse-only` to redo the tables and plots. BUILD=dir picks the build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
