@@ -258,6 +258,18 @@ def start_rodem(cmd):
     return p
 
 
+def reap(p, block=True):
+    """Like Popen.wait/poll, and keeps the child's CPU time (user + system) in p.cpu_s."""
+    if p.returncode is not None:
+        return p.returncode
+    pid, status, ru = os.wait4(p.pid, 0 if block else os.WNOHANG)
+    if pid == 0:
+        return None
+    p.returncode = os.waitstatus_to_exitcode(status)
+    p.cpu_s = ru.ru_utime + ru.ru_stime
+    return p.returncode
+
+
 def stop_children(*_):
     with LOCK:
         for p in CHILDREN:
@@ -286,13 +298,13 @@ def do_fill(a, dim, model, seed):
     log(f"{dim}D {model} seed {seed}: fill ({LAYERS[dim] * PER_LAYER[dim]} rods, {T_FILL[dim]} s)")
     t0 = time.time()
     p = start_rodem(rodem_cmd(a.rodem, dim, rundir, sets))
-    if p.wait() != 0:
+    if reap(p) != 0:
         raise RuntimeError(f"rodem failed ({p.returncode}) in {rundir}")
     ck = sorted(glob.glob(os.path.join(rundir, "checkpoints", "t_*.ckpt")))
     with open(os.path.join(rundir, "summary.json")) as f:
         summ = json.load(f)
     masses = [bd["mass"] for bd in summ["bodies"] if not bd["fixed"]]
-    info = dict(checkpoint=ck[-1], wall_s=time.time() - t0, n_rods=len(masses), rod_mass=sum(masses) / len(masses),
+    info = dict(checkpoint=ck[-1], wall_s=time.time() - t0, cpu_s=getattr(p, "cpu_s", None), n_rods=len(masses), rod_mass=sum(masses) / len(masses),
                 time_step=summ["time_step"], dropped=summ["dropped"])
     # Settledness and height of the pile at the opening.
     with open(os.path.join(rundir, "final_state.csv"), newline="") as f:
@@ -323,7 +335,7 @@ def do_discharge(a, dim, model, seed, D, fill):
     p = start_rodem(rodem_cmd(a.rodem, dim, rundir, sets, restart=fill["checkpoint"]))
     status, n0 = "ended", fill["n_rods"]
     path = os.path.join(rundir, "discharge.csv")
-    while p.poll() is None:
+    while reap(p, block=False) is None:
         time.sleep(2.0)
         for c in sorted(glob.glob(os.path.join(rundir, "checkpoints", "t_*.ckpt")))[:-1]:
             os.remove(c)
@@ -340,12 +352,12 @@ def do_discharge(a, dim, model, seed, D, fill):
                 status = "jammed"
         if status != "ended":
             p.terminate()
-            p.wait()
+            reap(p)
             break
     if p.returncode not in (0, None) and status == "ended":
         raise RuntimeError(f"rodem failed ({p.returncode}) in {rundir}")
     shutil.rmtree(os.path.join(rundir, "checkpoints"), ignore_errors=True)
-    info = dict(D=D, status=status, wall_s=time.time() - t0, n0=n0)
+    info = dict(D=D, status=status, wall_s=time.time() - t0, cpu_s=getattr(p, "cpu_s", None), n0=n0)
     with open(os.path.join(rundir, "run.json"), "w") as f:
         json.dump(info, f, indent=1)
     rows = read_discharge(path)
@@ -712,9 +724,12 @@ def write_report(a, plan, start, echo=False):
         rd = {(k[1], k[2], k[3]): v for k, v in results.items() if k[0] == dim}
         if rd:
             report += analyse(a, dim, rd, fd)
-    tot = sum(v["wall_s"] for v in list(fills.values()) + list(results.values()))
+    runs = list(fills.values()) + list(results.values())
+    tot = sum(v["wall_s"] for v in runs)
+    cpu = [v["cpu_s"] for v in runs if v.get("cpu_s")]
     report += [f"Sum of the runs' wall times: {tot:.0f} s ({tot / 60:.0f} min) with up to {a.jobs} rodem processes at once "
-               "(single-threaded, nice 10, on a shared machine).", ""]
+               "(single-threaded, nice 10, on a shared machine)"
+               + (f"; CPU time of the {len(cpu)} runs that recorded it: {sum(cpu):.0f} s" if cpu else "") + ".", ""]
     with open(os.path.join(a.out, "report.md"), "w") as f:
         f.write("\n".join(report) + "\n")
     if echo:
