@@ -605,7 +605,7 @@ def analyse(a, dim, results, fills):
     if "free" in fits and "n" in fits["free"][1]:
         v = fits["free"][1]
         n, en = float(v["n"][0]), float(v["n"][1])
-        conv = v.get("status", [""])[0] == "success" and en < 1.0 and 0.3 < n < 6
+        conv = v.get("status", [""])[0] == "success" and en < 1.0 and 0.05 < n < 10
         if conv:
             ok = abs(n - N_EXPECTED[dim]) <= 0.3
             L += [f"**Free fit: n = {n:.2f} +- {en:.2f}** (expected {N_EXPECTED[dim]}); within +-0.3: "
