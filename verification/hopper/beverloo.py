@@ -82,6 +82,7 @@ MIN_SPAN = 0.20  # a jammed run enters the fit if its window still spans this fr
 POLL_CKPT = 0.05  # [s] checkpoints (and so discharge.csv) of a discharge run, for polling
 N_EXPECTED = {2: 1.5, 3: 2.5}
 K_SENSITIVITY = [0, 1, 2, 3, 4]
+N_PROFILE = [1.0, 1.5, 2.0, 2.5, 3.0, 3.5]
 DENSITY = 2500.0
 THICKNESS_2D = 1.0e-3
 
@@ -416,6 +417,15 @@ def local_rates(rows, t_open, n0, nbin=10):
     return out
 
 
+def free_converged(v):
+    """Whether the free fit's output (parsed) is a usable estimate."""
+    try:
+        n, en = float(v["n"][0]), float(v["n"][1])
+    except (KeyError, IndexError, ValueError):
+        return False
+    return v.get("status", [""])[0] == "success" and en < 1.0 and 0.05 < n < 10
+
+
 def run_fit(a, base, table, deq, n_exp, mode, tag):
     path = os.path.join(base, f"fit_input_{tag}.txt")
     with open(path, "w") as f:
@@ -480,9 +490,13 @@ def analyse(a, dim, results, fills):
     fits = {}
     if len(table) >= 4:
         fits["free"] = run_fit(a, base, table, deq, N_EXPECTED[dim], None, "free")
-    ksens = []
+    ksens, nprof = [], []
     if len(table) >= 3:
         fits["fixed"] = run_fit(a, base, table, deq, N_EXPECTED[dim], "fixed", "fixed_n")
+        for nf in N_PROFILE:
+            txt, v = run_fit(a, base, table, deq, nf, "fixed", f"fixn{nf}")
+            if "k" in v and "chi2" in v:
+                nprof.append((nf, float(v["k"][0]), float(v["k"][1]), float(v["chi2"][0]), int(v["dof"][0])))
         for kf in K_SENSITIVITY:
             txt, v = run_fit(a, base, table, deq, N_EXPECTED[dim], f"fixk={kf}", f"fixk{kf}")
             if "n" in v and "chi2" in v:
@@ -494,17 +508,25 @@ def analyse(a, dim, results, fills):
     fig, ax = plt.subplots(figsize=(5.5, 4.2), dpi=120)
     if table:
         ax.errorbar([x[0] * 1e3 for x in table], [x[1] * 1e3 for x in table], yerr=[2 * x[2] * 1e3 for x in table],
-                    fmt="o", color="C0", capsize=3, label="superposed (error bars 2 s.e.)")
+                    fmt="o", color="C0", capsize=3, label="superposed, mean (error bars 2 s.e.)")
     for r in jammed:
         ax.plot([r["D"] * 1e3], [0], "x", color="k", label="jammed (excluded)")
     Dmax = max([x[0] for x in table] + [w for w in WIDTHS[dim]])
     Ds = [Dmax * i / 200 for i in range(201)]
     styles = {"free": ("-", "C0"), "fixed": ("--", "C2")}
+    singles = [r for r in rows_out if r["model"] == "superposed" and r["st"]]
+    if len({r["seed"] for r in singles}) > 1:
+        ax.plot([r["D"] * 1e3 for r in singles], [r["st"]["W"] * 1e3 for r in singles], ".", color="C0", alpha=0.5,
+                label="superposed, single packings")
     for k, (_, v) in fits.items():
+        if k == "free" and not free_converged(v):
+            continue
         if all(x in v for x in ("n", "C", "k")):
             n, C, kk = float(v["n"][0]), float(v["C"][0]), float(v["k"][0])
             ax.plot([x * 1e3 for x in Ds], [1e3 * C * max(x - kk * deq, 0) ** n for x in Ds], styles[k][0],
                     color=styles[k][1], label=("fit" if k == "free" else "fit with n fixed") + f": n = {n:.2f}, k = {kk:.2f}")
+    if "free" in fits and not free_converged(fits["free"][1]):
+        ax.plot([], [], " ", label="free fit (n, C, k): not determined")
     bumpy = [r for r in rows_out if r["model"] == "bumpy" and r["st"]]
     if bumpy:
         ax.plot([r["D"] * 1e3 for r in bumpy], [r["st"]["W"] * 1e3 for r in bumpy], "s", color="C3",
@@ -597,6 +619,11 @@ def analyse(a, dim, results, fills):
           f"parameter errors scaled by sqrt(chi^2/dof)) on {len(table)} widths:", ""]
     for k, (txt, v) in fits.items():
         L += [("free n, C, k:" if k == "free" else f"n fixed at {N_EXPECTED[dim]}:"), "", "```", txt.strip(), "```", ""]
+    if nprof:
+        L += ["chi^2 profile: the best k at fixed n (k < 0 would make the effective outlet wider than D):", "",
+              "| n (fixed) | k (units of d_eq) | s.e. | chi^2 / dof |", "|---|---|---|---|"]
+        L += [f"| {nf:g} | {kk:.2f} | {ek:.2f} | {c2:.2f} / {dof} |" for nf, kk, ek, c2, dof in nprof]
+        L.append("")
     if ksens:
         L += ["n with k held fixed (how strongly n and k trade off on these widths):", "",
               "| k (units of d_eq) | n | s.e. | chi^2 / dof |", "|---|---|---|---|"]
@@ -605,8 +632,7 @@ def analyse(a, dim, results, fills):
     if "free" in fits and "n" in fits["free"][1]:
         v = fits["free"][1]
         n, en = float(v["n"][0]), float(v["n"][1])
-        conv = v.get("status", [""])[0] == "success" and en < 1.0 and 0.05 < n < 10
-        if conv:
+        if free_converged(v):
             ok = abs(n - N_EXPECTED[dim]) <= 0.3
             L += [f"**Free fit: n = {n:.2f} +- {en:.2f}** (expected {N_EXPECTED[dim]}); within +-0.3: "
                   f"**{'yes' if ok else 'no'}**.", ""]
