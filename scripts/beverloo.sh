@@ -3,8 +3,8 @@
 # flat-bottomed silo vs outlet width, 2D (6 widths, 2 packings, bumpy rods at 3 widths) and 3D
 # (4 widths), fitted with GSL; design and limits in verification/hopper/BEVERLOO.md. Writes
 # results/beverloo/report.md (+ 2d/, 3d/: table.csv, fit.txt, beverloo.png, steadiness.png).
-# Runs 2 single-threaded rodem processes at once; ~3.5 h of CPU in all (measured: ~2 h wall with
-# 2 processes at nice 10 on a shared 2-core machine). Finished runs are reused (--fresh reruns);
+# Runs 2 single-threaded rodem processes at once; ~2 h of CPU in all (~1.1 h wall on 2 free
+# cores; 3.5 h of process time on a shared machine). Finished runs are reused (--fresh reruns);
 # `--dims 2` for 2D only, `--analyse-only` to redo the tables and plots. BUILD=dir picks the build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
