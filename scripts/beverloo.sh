@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Beverloo study (issue 6 item 6; not part of the default main job): steady discharge rate of a
-# flat-bottomed silo vs outlet width, 2D (6 widths, 2 packings, bumpy rods at 3 widths) and 3D
+# flat-bottomed silo vs outlet width, 2D (6 widths, 3 packings, bumpy rods at 3 widths) and 3D
 # (4 widths), fitted with GSL; design and limits in verification/hopper/BEVERLOO.md. Writes
 # results/beverloo/report.md (+ 2d/, 3d/: table.csv, fit.txt, beverloo.png, steadiness.png).
 # Runs 2 single-threaded rodem processes at once; ~2 h of CPU in all (~1.1 h wall on 2 free

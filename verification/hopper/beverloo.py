@@ -21,7 +21,7 @@ Design (the first try, with the 400-rod funnel of data/hopper_2d.toml, had no st
   volume (3D), with the exact union area/volume of SPEC §1.
 
     python3 verification/hopper/beverloo.py --rodem build/rodem --fit build/rodem_beverloo_fit \\
-        --out results/beverloo [--dims 2 3] [--jobs 2] [--seeds 2] [--seeds3 1] [--fresh]
+        --out results/beverloo [--dims 2 3] [--jobs 2] [--seeds 3] [--seeds3 1] [--fresh]
     python3 verification/hopper/beverloo.py --write-scenes     # regenerate data/beverloo_*.toml
 
 Finished runs (RUNDIR/run.json) are reused unless --fresh, so an interrupted study continues.
@@ -326,6 +326,8 @@ def do_discharge(a, dim, model, seed, D, fill):
     done = finished(rundir)
     if done:
         return done
+    if glob.glob(os.path.join(rundir, "checkpoints", "abort_*.ckpt")):  # deterministic: it would stop again
+        raise RuntimeError(f"{rundir} was stopped by a solver guard before (remove it or use --fresh to rerun)")
     if os.path.isdir(rundir):
         shutil.rmtree(rundir)
     T0 = T_FILL[dim]
@@ -666,7 +668,7 @@ def main():
     ap.add_argument("--fit", default="build/rodem_beverloo_fit")
     ap.add_argument("--out", default="results/beverloo")
     ap.add_argument("--dims", type=int, nargs="+", default=[2, 3])
-    ap.add_argument("--seeds", type=int, default=2, help="2D fills (packings) of superposed rods; seeds after the "
+    ap.add_argument("--seeds", type=int, default=3, help="2D fills (packings) of superposed rods; seeds after the "
                     "first skip the widths in SEED1_ONLY")
     ap.add_argument("--seeds3", type=int, default=1, help="3D fills of superposed rods")
     ap.add_argument("--jobs", type=int, default=2, help="rodem processes at once (each single-threaded)")
