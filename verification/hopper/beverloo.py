@@ -21,7 +21,7 @@ Design (the first try, with the 400-rod funnel of data/hopper_2d.toml, had no st
   volume (3D), with the exact union area/volume of SPEC §1.
 
     python3 verification/hopper/beverloo.py --rodem build/rodem --fit build/rodem_beverloo_fit \\
-        --out results/beverloo [--dims 2 3] [--jobs 2] [--seeds 2] [--seeds3 1] [--fresh]
+        --out results/beverloo [--dims 2 3] [--jobs 2] [--seeds 3] [--seeds3 1] [--fresh]
     python3 verification/hopper/beverloo.py --write-scenes     # regenerate data/beverloo_*.toml
 
 Finished runs (RUNDIR/run.json) are reused unless --fresh, so an interrupted study continues.
@@ -82,6 +82,7 @@ MIN_SPAN = 0.20  # a jammed run enters the fit if its window still spans this fr
 POLL_CKPT = 0.05  # [s] checkpoints (and so discharge.csv) of a discharge run, for polling
 N_EXPECTED = {2: 1.5, 3: 2.5}
 K_SENSITIVITY = [0, 1, 2, 3, 4]
+N_PROFILE = [1.0, 1.5, 2.0, 2.5, 3.0, 3.5]
 DENSITY = 2500.0
 THICKNESS_2D = 1.0e-3
 
@@ -325,6 +326,8 @@ def do_discharge(a, dim, model, seed, D, fill):
     done = finished(rundir)
     if done:
         return done
+    if glob.glob(os.path.join(rundir, "checkpoints", "abort_*.ckpt")):  # deterministic: it would stop again
+        raise RuntimeError(f"{rundir} was stopped by a solver guard before (remove it or use --fresh to rerun)")
     if os.path.isdir(rundir):
         shutil.rmtree(rundir)
     T0 = T_FILL[dim]
@@ -416,6 +419,15 @@ def local_rates(rows, t_open, n0, nbin=10):
     return out
 
 
+def free_converged(v):
+    """Whether the free fit's output (parsed) is a usable estimate."""
+    try:
+        n, en = float(v["n"][0]), float(v["n"][1])
+    except (KeyError, IndexError, ValueError):
+        return False
+    return v.get("status", [""])[0] == "success" and en < 1.0 and 0.05 < n < 10
+
+
 def run_fit(a, base, table, deq, n_exp, mode, tag):
     path = os.path.join(base, f"fit_input_{tag}.txt")
     with open(path, "w") as f:
@@ -480,9 +492,13 @@ def analyse(a, dim, results, fills):
     fits = {}
     if len(table) >= 4:
         fits["free"] = run_fit(a, base, table, deq, N_EXPECTED[dim], None, "free")
-    ksens = []
+    ksens, nprof = [], []
     if len(table) >= 3:
         fits["fixed"] = run_fit(a, base, table, deq, N_EXPECTED[dim], "fixed", "fixed_n")
+        for nf in N_PROFILE:
+            txt, v = run_fit(a, base, table, deq, nf, "fixed", f"fixn{nf}")
+            if "k" in v and "chi2" in v:
+                nprof.append((nf, float(v["k"][0]), float(v["k"][1]), float(v["chi2"][0]), int(v["dof"][0])))
         for kf in K_SENSITIVITY:
             txt, v = run_fit(a, base, table, deq, N_EXPECTED[dim], f"fixk={kf}", f"fixk{kf}")
             if "n" in v and "chi2" in v:
@@ -494,17 +510,25 @@ def analyse(a, dim, results, fills):
     fig, ax = plt.subplots(figsize=(5.5, 4.2), dpi=120)
     if table:
         ax.errorbar([x[0] * 1e3 for x in table], [x[1] * 1e3 for x in table], yerr=[2 * x[2] * 1e3 for x in table],
-                    fmt="o", color="C0", capsize=3, label="superposed (error bars 2 s.e.)")
+                    fmt="o", color="C0", capsize=3, label="superposed, mean (error bars 2 s.e.)")
     for r in jammed:
         ax.plot([r["D"] * 1e3], [0], "x", color="k", label="jammed (excluded)")
     Dmax = max([x[0] for x in table] + [w for w in WIDTHS[dim]])
     Ds = [Dmax * i / 200 for i in range(201)]
     styles = {"free": ("-", "C0"), "fixed": ("--", "C2")}
+    singles = [r for r in rows_out if r["model"] == "superposed" and r["st"]]
+    if len({r["seed"] for r in singles}) > 1:
+        ax.plot([r["D"] * 1e3 for r in singles], [r["st"]["W"] * 1e3 for r in singles], ".", color="C0", alpha=0.5,
+                label="superposed, single packings")
     for k, (_, v) in fits.items():
+        if k == "free" and not free_converged(v):
+            continue
         if all(x in v for x in ("n", "C", "k")):
             n, C, kk = float(v["n"][0]), float(v["C"][0]), float(v["k"][0])
             ax.plot([x * 1e3 for x in Ds], [1e3 * C * max(x - kk * deq, 0) ** n for x in Ds], styles[k][0],
                     color=styles[k][1], label=("fit" if k == "free" else "fit with n fixed") + f": n = {n:.2f}, k = {kk:.2f}")
+    if "free" in fits and not free_converged(fits["free"][1]):
+        ax.plot([], [], " ", label="free fit (n, C, k): not determined")
     bumpy = [r for r in rows_out if r["model"] == "bumpy" and r["st"]]
     if bumpy:
         ax.plot([r["D"] * 1e3 for r in bumpy], [r["st"]["W"] * 1e3 for r in bumpy], "s", color="C3",
@@ -597,6 +621,11 @@ def analyse(a, dim, results, fills):
           f"parameter errors scaled by sqrt(chi^2/dof)) on {len(table)} widths:", ""]
     for k, (txt, v) in fits.items():
         L += [("free n, C, k:" if k == "free" else f"n fixed at {N_EXPECTED[dim]}:"), "", "```", txt.strip(), "```", ""]
+    if nprof:
+        L += ["chi^2 profile: the best k at fixed n (k < 0 would make the effective outlet wider than D):", "",
+              "| n (fixed) | k (units of d_eq) | s.e. | chi^2 / dof |", "|---|---|---|---|"]
+        L += [f"| {nf:g} | {kk:.2f} | {ek:.2f} | {c2:.2f} / {dof} |" for nf, kk, ek, c2, dof in nprof]
+        L.append("")
     if ksens:
         L += ["n with k held fixed (how strongly n and k trade off on these widths):", "",
               "| k (units of d_eq) | n | s.e. | chi^2 / dof |", "|---|---|---|---|"]
@@ -605,8 +634,7 @@ def analyse(a, dim, results, fills):
     if "free" in fits and "n" in fits["free"][1]:
         v = fits["free"][1]
         n, en = float(v["n"][0]), float(v["n"][1])
-        conv = v.get("status", [""])[0] == "success" and en < 1.0 and 0.3 < n < 6
-        if conv:
+        if free_converged(v):
             ok = abs(n - N_EXPECTED[dim]) <= 0.3
             L += [f"**Free fit: n = {n:.2f} +- {en:.2f}** (expected {N_EXPECTED[dim]}); within +-0.3: "
                   f"**{'yes' if ok else 'no'}**.", ""]
@@ -640,7 +668,7 @@ def main():
     ap.add_argument("--fit", default="build/rodem_beverloo_fit")
     ap.add_argument("--out", default="results/beverloo")
     ap.add_argument("--dims", type=int, nargs="+", default=[2, 3])
-    ap.add_argument("--seeds", type=int, default=2, help="2D fills (packings) of superposed rods; seeds after the "
+    ap.add_argument("--seeds", type=int, default=3, help="2D fills (packings) of superposed rods; seeds after the "
                     "first skip the widths in SEED1_ONLY")
     ap.add_argument("--seeds3", type=int, default=1, help="3D fills of superposed rods")
     ap.add_argument("--jobs", type=int, default=2, help="rodem processes at once (each single-threaded)")
@@ -707,12 +735,14 @@ def main():
 
 
 def write_report(a, plan, start, echo=False):
-    fills, results = {}, {}
+    fills, results, aborted = {}, {}, []
     for p in plan:
         rd = os.path.join(a.out, f"{p[1]}d", f"{p[2]}_s{p[3]}", "fill" if p[0] == "fill" else f"D{p[4] * 1e3:g}mm")
         info = finished(rd)
         if info:
             (fills if p[0] == "fill" else results)[(p[1], p[2], p[3]) if p[0] == "fill" else (p[1], p[2], p[3], p[4])] = info
+        elif glob.glob(os.path.join(rd, "checkpoints", "abort_*.ckpt")):
+            aborted.append((p, os.path.basename(glob.glob(os.path.join(rd, "checkpoints", "abort_*.ckpt"))[0])))
     report = ["# Beverloo study (`scripts/beverloo.sh`)", "",
               "Steady discharge rate W of a flat-bottomed silo vs outlet width D (SPEC §5, issue 6 item 6), fitted by "
               "W = C (D - k d_eq)^n. Generated by `verification/hopper/beverloo.py`; design, history and limits in "
@@ -724,6 +754,11 @@ def write_report(a, plan, start, echo=False):
         rd = {(k[1], k[2], k[3]): v for k, v in results.items() if k[0] == dim}
         if rd:
             report += analyse(a, dim, rd, fd)
+        ab = [(p, f) for p, f in aborted if p[1] == dim]
+        if ab:
+            report += [f"{dim}D runs stopped by a solver guard (no result; the state is in RUNDIR/checkpoints/; "
+                       "verification/hopper/SOLVER_REQUESTS.md): "
+                       + ", ".join(f"{p[2]} seed {p[3]} D = {p[4] * 1e3:g} mm ({f})" for p, f in ab) + ".", ""]
     runs = list(fills.values()) + list(results.values())
     tot = sum(v["wall_s"] for v in runs)
     cpu = [v["cpu_s"] for v in runs if v.get("cpu_s")]
