@@ -37,13 +37,7 @@ import time
 import tomllib
 from pathlib import Path
 
-
-def write_atomic(path, text):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+from atomic_write import write_atomic
 
 
 def slope(pts):

@@ -79,10 +79,9 @@ NormalInputs normal_inputs(double delta0, double v0, double dt, double m_eff, do
     return in;
 }
 
-void BM_LinearDashpot_force(benchmark::State& state) {
-    // The hopper's contact: k_n = 2e3 N/m, e = 0.3, rod mass ~2e-5 kg, dt ~5e-6 s.
-    const LinearDashpot law = LinearDashpot::from_restitution(2.0e3, 0.3);
-    const NormalInputs in = normal_inputs(1e-6, 0.05, 5e-6, 1e-5, 0.375e-3);
+/// Times law.force over a ring of precomputed inputs (so the branch pattern is not one value's).
+template <class Law>
+void time_normal_law(benchmark::State& state, const Law& law, const NormalInputs& in) {
     int i = 0;
     for (auto _ : state) {
         const NormalResult r = law.force(in.delta[i], in.delta_dot[i], in.dt, in.m_eff, in.r_star);
@@ -92,21 +91,18 @@ void BM_LinearDashpot_force(benchmark::State& state) {
     state.SetItemsProcessed(state.iterations());
     counters(state);
 }
+
+void BM_LinearDashpot_force(benchmark::State& state) {
+    // The hopper's contact: k_n = 2e3 N/m, e = 0.3, rod mass ~2e-5 kg, dt ~5e-6 s.
+    time_normal_law(state, LinearDashpot::from_restitution(2.0e3, 0.3),
+                    normal_inputs(1e-6, 0.05, 5e-6, 1e-5, 0.375e-3));
+}
 BENCHMARK(BM_LinearDashpot_force);
 
 void BM_Hertz_force(benchmark::State& state) {
     // The rod silo's material: E = 1e7 Pa, nu = 0.3 (E* = E / (2 (1 - nu^2))), e = 0.5.
     const double e_star = 1.0e7 / (2.0 * (1.0 - 0.09));
-    const Hertz law = Hertz::from_restitution(e_star, 0.5);
-    const NormalInputs in = normal_inputs(2e-6, 0.05, 5e-6, 1e-6, 0.25e-3);
-    int i = 0;
-    for (auto _ : state) {
-        const NormalResult r = law.force(in.delta[i], in.delta_dot[i], in.dt, in.m_eff, in.r_star);
-        benchmark::DoNotOptimize(r);
-        i = (i + 1) & (kInputs - 1);
-    }
-    state.SetItemsProcessed(state.iterations());
-    counters(state);
+    time_normal_law(state, Hertz::from_restitution(e_star, 0.5), normal_inputs(2e-6, 0.05, 5e-6, 1e-6, 0.25e-3));
 }
 BENCHMARK(BM_Hertz_force);
 

@@ -4,9 +4,10 @@
 with one row per aggregate) as a short markdown table: bench/micro_table.py micro.csv [micro.md]."""
 import csv
 import io
-import os
 import sys
 from pathlib import Path
+
+from atomic_write import write_atomic
 
 UNIT = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
 
@@ -40,10 +41,7 @@ def main():
     out = "\n".join(md) + "\n"
     print(out, end="")
     if len(sys.argv) > 2:
-        dst = Path(sys.argv[2])
-        tmp = dst.with_name(dst.name + ".tmp")
-        tmp.write_text(out)
-        os.replace(tmp, dst)
+        write_atomic(sys.argv[2], out)
 
 
 if __name__ == "__main__":

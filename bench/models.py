@@ -13,16 +13,9 @@ Writes OUT_DIR/models.csv and OUT_DIR/models.md (temporary file + rename) and pr
 """
 import argparse
 import csv
-import os
 from pathlib import Path
 
-
-def write_atomic(path, text):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+from atomic_write import write_atomic
 
 
 def main():

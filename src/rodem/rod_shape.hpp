@@ -16,6 +16,8 @@ struct RodShape {
     /// Distance between the end sphere centres (capsule: between the cap centres) [m].
     double L() const { return N > 1 ? (N - 1) * s : L_core; }
     bool is_capsule() const { return L_core > 0.0; }
+    /// One plain sphere: isotropic inertia, orientation irrelevant to every force.
+    bool is_sphere() const { return N == 1 && !is_capsule(); }
     /// Position of sphere k along the axis, measured from the centre of mass [m].
     double offset(int k) const { return (k - 0.5 * (N - 1)) * s; }
 };

@@ -475,7 +475,7 @@ void Solver<Dim>::step() {
         B.v[b] += (h * B.inv_mass[b]) * B.force[b];
         B.l[b] += h * B.torque[b];
         B.x[b] += dt_ * B.v[b];
-        if (B.shape[b].N == 1 && !B.shape[b].is_capsule()) {
+        if (B.shape[b].is_sphere()) {
             // A sphere: isotropic inertia, so its world inverse inertia never changes and its
             // orientation has no effect on any force (not tracked; its axis stays as given).
             B.sphere_x[B.first_sphere[b]] = B.x[b];
@@ -532,7 +532,7 @@ void Solver<Dim>::update_neighbors() {
             const Vec x0 = B.x[b];
             periodic_.wrap(B.x[b]);
             if (B.x[b] == x0) continue;
-            if (B.shape[b].N == 1 && !B.shape[b].is_capsule())
+            if (B.shape[b].is_sphere())
                 B.sphere_x[B.first_sphere[b]] = B.x[b];
             else
                 B.update_spheres(b);

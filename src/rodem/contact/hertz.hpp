@@ -8,6 +8,7 @@
 // by solving that equation numerically once per restitution value (no fitted formula), so a
 // single sphere on a wall rebounds with e to the solver's precision.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <string_view>
 
@@ -51,19 +52,11 @@ struct Hertz {
         if (hi <= 0.0 || p125(hi) <= t125) return {};
         if (lo >= 0.0 && p125(lo) >= t125)
             return {k * delta * std::sqrt(delta) + g * std::sqrt(std::sqrt(delta)) * delta_dot, 1.0};
-        const double threshold = delta_dot < 0.0 ? std::pow(t125, 0.8) : 0.0;
-        const Window w = Window::make(delta, delta_dot, dt, threshold);
-        switch (w.kind) {
-            case Window::full:
-                return {k * delta * std::sqrt(delta) + g * std::sqrt(std::sqrt(delta)) * delta_dot, 1.0};
-            case Window::partial: {
-                auto p52 = [](double x) { return x * x * std::sqrt(x); };
-                auto p54 = [](double x) { return x * std::sqrt(std::sqrt(x)); };
-                const double integral = 0.4 * k * (p52(w.hi) - p52(w.a)) + 0.8 * g * delta_dot * (p54(w.hi) - p54(w.a));
-                return {integral / (w.hi - w.lo), w.active_fraction()};
-            }
-            default: return {};
-        }
+        // Partial: the force pushes over [a, hi] of the window, a the threshold itself.
+        const double a = std::clamp(delta_dot < 0.0 ? std::pow(t125, 0.8) : 0.0, lo, hi);
+        auto p52 = [](double x) { return x * x * std::sqrt(x); };
+        const double integral = 0.4 * k * (p52(hi) - p52(a)) + 0.8 * g * delta_dot * (p125(hi) - p125(a));
+        return {integral / (hi - lo), (hi - a) / (hi - lo)};
     }
 };
 
