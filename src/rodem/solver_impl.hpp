@@ -127,6 +127,7 @@ Solver<Dim>::Solver(const Scene& scene) {
         }
         walls_.push_back(std::move(w));
     }
+    mark_seams(walls_);
 
     // Rods still to come count as present (twice: they will meet each other) while the time
     // step and skin are chosen.
@@ -678,7 +679,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         Vec n;
         const double r = B.sphere_r[sphere];
         const double delta = w.overlap(x, r, n);
-        if (delta <= -reject_margin_) {
+        if (delta <= -reject_margin_ || (w.has_seam && w.defers(x, walls_, t_))) {
             if constexpr (Frictional) xi = Vec::Zero();
             return;
         }

@@ -2,6 +2,7 @@
 // Walls<Dim>: infinite planes (3D) / lines (2D), and finite convex polygons (3D) / segments (2D),
 // each optionally removed at a given time (a hopper outlet that opens). SPEC §1.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -22,8 +23,48 @@ struct Wall {
     int material = 0;
     double remove_at = std::numeric_limits<double>::infinity();  ///< [s]
     int id = 0;
+    /// A stretch of this wall's boundary shared with a coplanar tile on its far side (3D: edge
+    /// `edge` from vertex edge to edge + 1, parameters [u0, u1] of it; 2D: the end `edge`).
+    struct Seam {
+        int edge, wall;
+        double u0, u1;
+    };
+    std::vector<Seam> seams;
+    bool has_seam = false;
 
     bool active(double t) const { return t < remove_at; }
+
+    /// Whether a sphere centred at x is left to a coplanar neighbour: x lies strictly beyond a
+    /// shared edge (on the neighbour's side) and this wall's closest point is on that edge.
+    /// Without it a sphere near the seam of two tiles touches both, the face of one and the
+    /// edge of the other, both pushing it: nearly twice the force of one flat wall. `walls`
+    /// are indexed by id; a neighbour removed at time t takes no contact over.
+    template <class Walls>
+    bool defers(const Vec& x, const Walls& walls, double t) const {
+        for (const Seam& sm : seams) {
+            if (!walls[sm.wall].active(t)) continue;
+            // beyond > 0: on the neighbour's side; exactly on the seam, the higher id defers.
+            auto past = [&](double beyond) { return beyond > 0.0 || (beyond == 0.0 && sm.wall < id); };
+            if constexpr (Dim == 2) {
+                const Vec ab = vertices[1] - vertices[0];
+                const double u = (x - vertices[0]).dot(ab) / ab.squaredNorm();
+                if (past(sm.edge == 0 ? -u : u - 1.0)) return true;
+            } else {
+                const Vec& a = vertices[sm.edge];
+                const Vec& b = vertices[(sm.edge + 1) % vertices.size()];
+                const Vec ab = b - a;
+                if (!past(-ab.cross(x - a).dot(normal))) continue;
+                // The closest point must lie on the shared stretch of that edge.
+                const Vec q = closest_point(x);
+                const double l2 = ab.squaredNorm();
+                const double u = (q - a).dot(ab) / l2;
+                const double tol = 1e-9;
+                if ((a + u * ab - q).squaredNorm() <= tol * tol * l2 && u >= sm.u0 - tol && u <= sm.u1 + tol)
+                    return true;
+            }
+        }
+        return false;
+    }
 
     /// Closest point of the wall to x. For a plane the sphere is always on the +normal side
     /// (a sphere that crossed is pushed back); finite walls push from either side.
@@ -113,5 +154,57 @@ struct Wall {
         return r - dist;
     }
 };
+
+/// Finds the seams of coplanar tiles (see Wall::defers): two finite walls in one plane (line,
+/// 2D) whose boundaries share a stretch (3D: collinear, overlapping edges; 2D: an end) with the
+/// tiles on either side of it. Lengths are compared relative to the edge.
+template <int Dim>
+void mark_seams(std::vector<Wall<Dim>>& walls) {
+    using W = Wall<Dim>;
+    using Vec = typename W::Vec;
+    constexpr double tol = 1e-9;
+    for (auto& w : walls) {
+        w.seams.clear();
+        if (w.kind != W::polygon) continue;
+        for (const auto& o : walls) {
+            if (o.id == w.id || o.kind != W::polygon) continue;
+            if (std::abs(std::abs(w.normal.dot(o.normal)) - 1.0) > tol) continue;
+            if constexpr (Dim == 2) {
+                const Vec ab = w.vertices[1] - w.vertices[0];
+                const double len = ab.norm();
+                if (std::abs((o.vertices[0] - w.vertices[0]).dot(w.normal)) > tol * len) continue;
+                for (int k = 0; k < 2; ++k)
+                    for (int e = 0; e < 2; ++e) {
+                        if ((w.vertices[k] - o.vertices[e]).norm() > tol * len) continue;
+                        // The other end of o lies beyond this end: tiles, not overlapping.
+                        const double u = (o.vertices[1 - e] - w.vertices[0]).dot(ab) / (len * len);
+                        if (k == 0 ? u < 0.0 : u > 1.0) w.seams.push_back({k, o.id, 0.0, 0.0});
+                    }
+            } else {
+                const std::size_t n = w.vertices.size(), m = o.vertices.size();
+                if (std::abs((o.point - w.point).dot(w.normal)) > tol * (w.vertices[1] - w.vertices[0]).norm()) continue;
+                Vec centroid = Vec::Zero();
+                for (const auto& v : o.vertices) centroid += v;
+                centroid /= static_cast<double>(m);
+                for (std::size_t k = 0; k < n; ++k) {
+                    const Vec& a = w.vertices[k];
+                    const Vec ab = w.vertices[(k + 1) % n] - a;
+                    const double l2 = ab.squaredNorm(), len = std::sqrt(l2);
+                    if (ab.cross(centroid - a).dot(w.normal) >= 0.0) continue;  // o not across this edge
+                    for (std::size_t e = 0; e < m; ++e) {
+                        const Vec& c = o.vertices[e];
+                        const Vec& d = o.vertices[(e + 1) % m];
+                        auto off_line = [&](const Vec& p) { return ab.cross(p - a).norm() / len > tol * len; };
+                        if (off_line(c) || off_line(d)) continue;
+                        const double uc = (c - a).dot(ab) / l2, ud = (d - a).dot(ab) / l2;
+                        const double u0 = std::max(0.0, std::min(uc, ud)), u1 = std::min(1.0, std::max(uc, ud));
+                        if (u1 - u0 > tol) w.seams.push_back({static_cast<int>(k), o.id, u0, u1});
+                    }
+                }
+            }
+        }
+        w.has_seam = !w.seams.empty();
+    }
+}
 
 }  // namespace rodem

@@ -163,10 +163,12 @@ class NeighborList {
     /// How far the spheres of mobile body k can have moved since the last build [m] (a bound:
     /// a rod's ends move further than its centre when it turns). Valid when !stale(b).
     double moved(const Bodies<Dim>& b, int k) const {
-        const double d2 = (b.x[k] - built_x_[k]).squaredNorm();
-        if (reach_[k] == 0.0) return d2;  // squared, compared against the squared limit
-        const double d = std::sqrt(d2) + reach_[k] * (b.a[k] - built_a_[k]).norm();
-        return d * d;
+        const Vec dx = b.x[k] - built_x_[k];
+        if (reach_[k] == 0.0) return dx.squaredNorm();  // squared, compared against the squared limit
+        // A point at offset o along the axis moved by dx + o da; its length is convex in o, so
+        // the furthest moved point of the body is one of the two ends o = +-reach.
+        const Vec da = reach_[k] * (b.a[k] - built_a_[k]);
+        return std::max((dx + da).squaredNorm(), (dx - da).squaredNorm());
     }
     /// Whether some body has moved by more than half the skin since the last build.
     bool needs_rebuild(const Bodies<Dim>& b) const {
@@ -199,10 +201,22 @@ class NeighborList {
     char stale_ = 1;
     std::vector<Vec> built_x_, built_a_;  ///< per body at the last build
     std::vector<double> reach_;          ///< per body: furthest sphere point from the axis centre [m]
-    std::vector<int> cell_start_, cell_items_, sphere_cell_, body_block_;
+    std::vector<int> cell_start_, cell_items_, sphere_cell_, body_block_, fill_;
+    std::vector<long> load_;
     std::vector<Vec> wrapped_;
+    struct Cell {
+        Vec x;         ///< sphere centre (not wrapped: images are found from it) [m]
+        double bound;  ///< radius plus capsule half length [m]
+        int sphere, body;
+    };
+    std::vector<Cell> cells_;  ///< the spheres in cell order
     std::vector<PairContact<Dim>> old_pairs_;
-    std::vector<std::vector<PairContact<Dim>>> thread_pairs_;
+    /// A pair found by the search, before it becomes a PairContact (12 bytes: cheap to sort).
+    struct Found {
+        int i, j, image;
+    };
+    std::vector<std::vector<Found>> thread_found_;
+    std::vector<long> thread_offset_;
     std::vector<int> old_first_;  ///< CSR of old_pairs_ by i
     std::vector<WallContact<Dim>> old_walls_;
 
@@ -234,7 +248,8 @@ class NeighborList {
         const int nb = b.n_bodies();
         // Contacts per body, then cut into blocks of about block_contacts contacts (small
         // scenes stay in one block and run without a thread team).
-        std::vector<long> load(nb + 1, 0);
+        auto& load = load_;  // members, so a rebuild allocates nothing once the sizes settle
+        load.assign(nb + 1, 0);
         for (const auto& p : pairs) ++load[p.bi];
         for (const auto& w : wall_contacts) ++load[b.sphere_body[w.sphere]];
         const long total = static_cast<long>(pairs.size() + wall_contacts.size());
@@ -268,12 +283,15 @@ class NeighborList {
             block_slot_first[k + 1] += block_slot_first[k];
         }
         slot_body.resize(block_slot_first[nbl]);
-        std::vector<int> fill(block_slot_first.begin(), block_slot_first.end() - 1);
-        for (auto& p : pairs) {
+        auto& fill = fill_;
+        fill.assign(block_slot_first.begin(), block_slot_first.end() - 1);
+        for (std::size_t m = 0; m < pairs.size(); ++m) {
+            auto& p = pairs[m];
             p.slot = -1;
-            if (body_block_[p.bj] == body_block_[p.bi]) continue;
-            p.slot = fill[body_block_[p.bj]]++;
-            slot_body[p.slot] = p.bj;
+            if (body_block_[p.bj] != body_block_[p.bi]) {
+                p.slot = fill[body_block_[p.bj]]++;
+                slot_body[p.slot] = p.bj;
+            }
         }
     }
 
@@ -344,9 +362,13 @@ class NeighborList {
         }
         for (long k = 0; k < n_cells; ++k) cell_start_[k + 1] += cell_start_[k];
         cell_items_.resize(n);
-        {
-            std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
-            for (int k = 0; k < n; ++k) cell_items_[fill[sphere_cell_[k]]++] = k;
+        fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+        for (int k = 0; k < n; ++k) cell_items_[fill_[sphere_cell_[k]]++] = k;
+        // What the search reads of a candidate, in cell order: one contiguous run per cell.
+        cells_.resize(n);
+        for (int m = 0; m < n; ++m) {
+            const int k = cell_items_[m];
+            cells_[m] = {b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], k, b.sphere_body[k]};
         }
         // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
         // joined in order, so the list does not depend on the number of threads.
@@ -354,7 +376,8 @@ class NeighborList {
 #ifdef _OPENMP
         if (n >= parallel_spheres) n_threads = omp_get_max_threads();
 #endif
-        thread_pairs_.resize(n_threads);
+        thread_found_.resize(n_threads);
+        thread_offset_.assign(n_threads + 1, 0);
 #pragma omp parallel num_threads(n_threads) if (n_threads > 1)
         {
 #ifdef _OPENMP
@@ -362,13 +385,15 @@ class NeighborList {
 #else
         const int t = 0;
 #endif
-        auto& out = thread_pairs_[t];
+        auto& out = thread_found_[t];
         out.clear();
         std::array<long, Dim> c{};
         const int i_begin = static_cast<int>(static_cast<long>(n) * t / n_threads);
         const int i_end = static_cast<int>(static_cast<long>(n) * (t + 1) / n_threads);
         for (int i = i_begin; i < i_end; ++i) {
             const int bi = b.sphere_body[i];
+            const Vec x_i = b.sphere_x[i];
+            const double bound_i = b.sphere_r[i] + b.sphere_half_length[i];
             cell_of(wrapped_[i], c);
             std::array<long, Dim> o{};
             for (int a = 0; a < Dim; ++a) o[a] = -1;
@@ -384,17 +409,17 @@ class NeighborList {
                 }
                 if (ok) {
                     for (int m = cell_start_[idx]; m < cell_start_[idx + 1]; ++m) {
-                        const int j = cell_items_[m];
+                        const Cell& cj = cells_[m];
+                        const int j = cj.sphere;
                         if (j <= i) continue;
-                        const int bj = b.sphere_body[j];
+                        const int bj = cj.body;
                         if (bj == bi || (b.fixed[bi] && b.fixed[bj])) continue;
-                        const double cut = b.sphere_r[i] + b.sphere_half_length[i] + b.sphere_r[j] +
-                                           b.sphere_half_length[j] + skin;
-                        const int image = image_of(b.sphere_x[i], b.sphere_x[j]);
-                        const Vec xj = b.sphere_x[j] + shift[image];
-                        bool near = (xj - b.sphere_x[i]).squaredNorm() < cut * cut;
-                        const double hi_ = b.sphere_half_length[i], hj = b.sphere_half_length[j];
-                        if (near && (hi_ > 0.0 || hj > 0.0)) {
+                        const double cut = bound_i + cj.bound + skin;
+                        const int image = image_of(x_i, cj.x);
+                        const Vec xj = cj.x + shift[image];
+                        bool near = (xj - x_i).squaredNorm() < cut * cut;
+                        if (near && (b.sphere_half_length[i] > 0.0 || b.sphere_half_length[j] > 0.0)) {
+                            const double hi_ = b.sphere_half_length[i], hj = b.sphere_half_length[j];
                             // Capsules: their bounding spheres lie, test the core segments.
                             const Vec u = (2.0 * hi_) * b.a[bi], v = (2.0 * hj) * b.a[bj];
                             const Vec p0 = b.sphere_x[i] - 0.5 * u, q0 = xj - 0.5 * v;
@@ -403,11 +428,7 @@ class NeighborList {
                             const double reach = b.sphere_r[i] + b.sphere_r[j] + skin;
                             near = (q0 + tb * v - p0 - sa * u).squaredNorm() < reach * reach;
                         }
-                        if (near) {
-                            const PairContact<Dim>* old = carried(i, j);
-                            out.push_back({i, j, old ? old->xi : Vec::Zero(), old ? old->xi2 : Vec::Zero(), bi, bj,
-                                           image, -1});
-                        }
+                        if (near) out.push_back({i, j, image});
                     }
                 }
                 int a = 0;
@@ -419,14 +440,26 @@ class NeighborList {
             // not depend on how the cells happened to be visited.
             std::sort(out.begin() + first, out.end(), [](const auto& p, const auto& q) { return p.j < q.j; });
         }
+#pragma omp barrier
+#pragma omp single
+        {
+            for (int u = 0; u < n_threads; ++u)
+                thread_offset_[u + 1] = thread_offset_[u] + static_cast<long>(thread_found_[u].size());
+            pairs.resize(thread_offset_[n_threads]);
         }
-        for (const auto& part : thread_pairs_) pairs.insert(pairs.end(), part.begin(), part.end());
-    }
-
-    const PairContact<Dim>* carried(int i, int j) const {
-        for (int m = old_first_[i]; m < old_first_[i + 1]; ++m)
-            if (old_pairs_[m].j == j) return &old_pairs_[m];
-        return nullptr;
+        // Each thread writes its part of the list in place. Springs are carried from the old
+        // list, whose pairs of each i are in increasing j too: a merge.
+        long o = thread_offset_[t];
+        int m = 0, m_end = 0, last_i = -1;
+        for (const Found& f : out) {
+            if (f.i != last_i) last_i = f.i, m = old_first_[f.i], m_end = old_first_[f.i + 1];
+            while (m < m_end && old_pairs_[m].j < f.j) ++m;
+            const bool kept = m < m_end && old_pairs_[m].j == f.j;
+            pairs[o] = {f.i, f.j, kept ? old_pairs_[m].xi : Vec::Zero(), kept ? old_pairs_[m].xi2 : Vec::Zero(),
+                        b.sphere_body[f.i], b.sphere_body[f.j], f.image, -1};
+            ++o;
+        }
+        }
     }
 
     void build_walls(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
