@@ -103,6 +103,29 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(insertion_never_overlaps, T, Dims) {
     for (int i = 0; i < s.bodies().n_bodies(); ++i) BOOST_TEST((s2.bodies().x[i] - s.bodies().x[i]).norm() == 0.0);
 }
 
+BOOST_AUTO_TEST_CASE_TEMPLATE(bulk_pour_drops_only_the_rods_that_fail, T, Dims) {
+    constexpr int D = T::value;
+    // 200 spheres of 1 mm due at once (the first pour is the source's last chance), one try
+    // each, in a box of 4 mm a side: random sequential addition places the first few, then
+    // fails more and more often. Every rod gets its try: a failure drops that rod only (the
+    // first failure comes after a handful of rods, so the count below tells them apart).
+    const std::string box_lo = D == 3 ? "[0.0, 0.0, 0.0]" : "[0.0, 0.0]";
+    const std::string box_hi = D == 3 ? "[0.004, 0.004, 0.004]" : "[0.004, 0.004]";
+    const std::string text = simulation(D, 2e-6, "time_step = 1e-6") + material() +
+                             "[[source]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 1\nrate = 2.0e8\nstop = 1e-6\n"
+                             "seed = 3\nmax_tries = 1\nregion_min = " + box_lo + "\nregion_max = " + box_hi + "\n";
+    const Scene scene = load_scene_from_string(text, "bulk.toml");
+    Solver<D> s(scene);
+    SourceState st{Rng(scene.sources[0].seed)};
+    pour(s, scene.sources[0], st);
+    BOOST_TEST(st.inserted + st.dropped == 200);
+    BOOST_TEST(st.dropped > 0);
+    BOOST_TEST(st.inserted >= (D == 3 ? 20 : 8));
+    const auto& b = s.bodies();
+    for (int i = 0; i < b.n_spheres(); ++i)
+        for (int k = i + 1; k < b.n_spheres(); ++k) BOOST_TEST((b.sphere_x[i] - b.sphere_x[k]).norm() >= 1e-3);
+}
+
 BOOST_AUTO_TEST_CASE_TEMPLATE(sink_counts_mass, T, Dims) {
     constexpr int D = T::value;
     const Scene scene = load_scene_from_string(funnel<D>(0.12, 0.045), "f.toml");

@@ -110,9 +110,9 @@ int pour(Solver<Dim>& solver, const SourceSpec& src, SourceState& st) {
             ++st.inserted, ++placed;
             continue;
         }
-        if (last_chance) {
-            st.dropped += due - st.inserted - st.dropped;
-            break;
+        if (last_chance) {  // this rod is given up; the others still get their tries
+            ++st.dropped;
+            continue;
         }
         // Deferred: try again after a tenth of the mean interval between rods.
         st.retry_step = solver.steps() + std::max(1L, std::lround(0.1 / (src.rate * solver.dt())));

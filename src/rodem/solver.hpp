@@ -95,7 +95,8 @@ class Solver {
     /// Guards: abort with SimulationError when an overlap exceeds this fraction of the smaller
     /// diameter, or a speed exceeds speed_limit [m/s].
     double overlap_limit = 0.1;
-    /// Loops shorter than this run on one thread (thread start-up costs more than they save).
+    /// Body loops with fewer mobile bodies and spheres than this run on one thread (thread
+    /// start-up costs more than they save; a rod's update is a sphere's per sphere).
     long parallel_threshold = 2000;
     double speed_limit = 1e300;
     /// Scenes of at least sort_threshold spheres renumber their bodies in cell order at every

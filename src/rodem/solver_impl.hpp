@@ -465,7 +465,7 @@ void Solver<Dim>::step() {
     auto& B = bodies_;
     const double h = 0.5 * dt_;
     const long n_mobile = static_cast<long>(B.mobile.size());
-    const bool parallel = n_mobile > parallel_threshold;
+    const bool parallel = n_mobile > parallel_threshold || B.n_spheres() > parallel_threshold;
     const bool stale = neighbors_.stale(B);
     // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
     // finds the fastest body (reject margin) and the furthest moved (neighbour rebuild).
@@ -516,7 +516,7 @@ void Solver<Dim>::compute_forces() {
     auto& B = bodies_;
     const double h = 0.5 * dt_;
     const long n_mobile = static_cast<long>(B.mobile.size());
-    const double v_max = detail::max_over(n_mobile, n_mobile > parallel_threshold, [&](long m) {
+    const double v_max = detail::max_over(n_mobile, n_mobile > parallel_threshold || B.n_spheres() > parallel_threshold, [&](long m) {
         const int b = B.mobile[m];
         return detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, ext_force_, ext_torque_);
     });
@@ -746,7 +746,9 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
     // candidates, in pair order, and the contact sweep visits only those. Boundary slots of
     // pairs left out are zeroed here.
     auto own = [&](int k) {
-        Guard& g = block_guard_[k];
+        // A local tally, stored once: neighbouring blocks' guards share cache lines, and two
+        // threads bumping them on every contact would bounce the line between the cores.
+        Guard g;
         int* cand = candidates_.data() + bp[k];
         long nc = 0;
         for (long m = bp[k]; m < bp[k + 1]; ++m) {
@@ -768,6 +770,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         }
         for (long c = 0; c < nc; ++c) one_pair(cand[c], g);
         for (long m = bw[k]; m < bw[k + 1]; ++m) one_wall(m, g);
+        block_guard_[k] = g;
     };
     auto received = [&](int k) {
         for (int e = bs[k]; e < bs[k + 1]; ++e) {
@@ -785,7 +788,9 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
     if (parallel) {
 #pragma omp parallel
         {
-#pragma omp for schedule(dynamic, 1)
+            // Static: each thread takes the run of blocks whose bodies it just moved in the
+            // sweep (also static, in body order), so they are still in its own cache.
+#pragma omp for schedule(static)
             for (int k = 0; k < n_blocks; ++k) own(k);
 #pragma omp for schedule(static)
             for (int k = 0; k < n_blocks; ++k) received(k);
