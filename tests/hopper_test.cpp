@@ -103,6 +103,41 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(insertion_never_overlaps, T, Dims) {
     for (int i = 0; i < s.bodies().n_bodies(); ++i) BOOST_TEST((s2.bodies().x[i] - s.bodies().x[i]).norm() == 0.0);
 }
 
+BOOST_AUTO_TEST_CASE_TEMPLATE(pouring_lists_new_rods_without_rebuilds, T, Dims) {
+    constexpr int D = T::value;
+    // The funnel's pour, once with each new rod's contacts listed on their own and once with a
+    // full rebuild after every insertion: the lists stay current through an insertion, and the
+    // motion is the same (the two differ in the order forces are summed, so by round-off grown
+    // over the run, not by a missed contact).
+    const Scene scene = load_scene_from_string(funnel<D>(0.05, 1.0), "f.toml");
+    Solver<D> a(scene), b(scene);
+    b.incremental_insertion = false;
+    SourceState sa{Rng(scene.sources[0].seed)}, sb{Rng(scene.sources[0].seed)};
+    const long builds0 = a.neighbors().n_builds;
+    int kept = 0, pours = 0;
+    while (a.time() < 0.05) {
+        a.step(), b.step();
+        const bool listed = !a.neighbors().stale(a.bodies());
+        if (pour(a, scene.sources[0], sa) > 0) {
+            ++pours;
+            kept += listed && !a.neighbors().stale(a.bodies());
+        }
+        if (pour(b, scene.sources[0], sb) > 0) BOOST_TEST(b.neighbors().stale(b.bodies()));
+    }
+    BOOST_TEST_REQUIRE(sa.inserted == sb.inserted);
+    BOOST_TEST(sa.inserted > 30);
+    BOOST_TEST(kept == pours);  // every pour into current lists left them current
+    BOOST_TEST(a.neighbors().n_builds < b.neighbors().n_builds);
+    BOOST_TEST(b.neighbors().n_builds - builds0 >= sb.inserted);
+    double dx = 0.0, v_max = 0.0;
+    for (int i = 0; i < a.bodies().n_bodies(); ++i) {
+        dx = std::max(dx, (a.bodies().x[i] - b.bodies().x[i]).norm());
+        v_max = std::max(v_max, b.bodies().v[i].norm());
+    }
+    BOOST_TEST(v_max > 0.1);
+    BOOST_TEST(dx < 1e-9);
+}
+
 BOOST_AUTO_TEST_CASE_TEMPLATE(bulk_pour_drops_only_the_rods_that_fail, T, Dims) {
     constexpr int D = T::value;
     // 200 spheres of 1 mm due at once (the first pour is the source's last chance), one try

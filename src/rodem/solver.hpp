@@ -98,6 +98,9 @@ class Solver {
     /// Body loops with fewer mobile bodies and spheres than this run on one thread (thread
     /// start-up costs more than they save; a rod's update is a sphere's per sphere).
     long parallel_threshold = 2000;
+    /// A body added while the neighbour lists are current gets its contacts listed on its own
+    /// (false: the lists are rebuilt, as for a removal).
+    bool incremental_insertion = true;
     double speed_limit = 1e300;
     /// Scenes of at least sort_threshold spheres renumber their bodies in cell order at every
     /// sort_every-th neighbour rebuild, so that spheres close in space are close in memory.

@@ -204,7 +204,10 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     w_pred_.push_back(w0);
     ext_force_.push_back(Vec::Zero());
     ext_torque_.push_back(S::zero_angvel());
-    neighbors_.invalidate();
+    if (incremental_insertion)
+        neighbors_.add_body(B, b, walls_, t_);
+    else
+        neighbors_.invalidate();
     return b;
 }
 
@@ -690,8 +693,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         resolve(b, -1, Vec::Zero(), c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, xi, nullptr, g);
     };
 
-    auto one_pair = [&](long m, Guard& g) __attribute__((always_inline)) {
-        auto& p = pairs[m];
+    auto one_pair_at = [&](PairContact<Dim>& p, Guard& g) __attribute__((always_inline)) {
         Slot* slot = nullptr;
         if (p.slot >= 0) {
             slot = &slots_[p.slot];
@@ -717,8 +719,8 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         }
         pair_contact(p, B.sphere_x[p.i], Vec(B.sphere_x[p.j] + sh), sh, p.xi, slot, g);
     };
-    auto one_wall = [&](long m, Guard& g) __attribute__((always_inline)) {
-        auto& wc = walls[m];
+    auto one_pair = [&](long m, Guard& g) __attribute__((always_inline)) { one_pair_at(pairs[m], g); };
+    auto one_wall_at = [&](WallContact<Dim>& wc, Guard& g) __attribute__((always_inline)) {
         const Wall<Dim>& w = walls_[wc.wall];
         if (!w.active(t_)) return;
         if constexpr (Capsules) {
@@ -737,6 +739,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         }
         wall_contact(w, wc.sphere, B.sphere_x[wc.sphere], wc.xi, g);
     };
+    auto one_wall = [&](long m, Guard& g) __attribute__((always_inline)) { one_wall_at(walls[m], g); };
 
     const auto& bp = neighbors_.block_pair_first;
     const auto& bw = neighbors_.block_wall_first;
@@ -799,11 +802,17 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         for (int k = 0; k < n_blocks; ++k) own(k);
         for (int k = 0; k < n_blocks; ++k) received(k);
     }
+    // Contacts of bodies added since the last build, after the blocks, on one thread.
+    Guard extra;
+    for (auto& p : neighbors_.extra_pairs) one_pair_at(p, extra);
+    for (auto& wc : neighbors_.extra_walls) one_wall_at(wc, extra);
     Guard total;
     for (const Guard& g : block_guard_) {  // block order: independent of the threads
         total.active += g.active;
         if (g.ratio > total.ratio) total.ratio = g.ratio, total.body = g.body;
     }
+    total.active += extra.active;
+    if (extra.ratio > total.ratio) total.ratio = extra.ratio, total.body = extra.body;
     n_active_ = total.active;
     max_overlap_ratio_ = total.ratio;
     max_overlap_body_ = total.body;
@@ -813,7 +822,7 @@ template <int Dim>
 std::string Solver<Dim>::save_state() const {
     ByteWriter w;
     const auto& B = bodies_;
-    w.bytes = "RODEMST2";
+    w.bytes = "RODEMST3";
     w.put(Dim);
     w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
     w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
@@ -830,7 +839,9 @@ std::string Solver<Dim>::save_state() const {
 
 template <int Dim>
 void Solver<Dim>::load_state(std::string_view bytes) {
-    if (bytes.substr(0, 8) != "RODEMST2") throw std::runtime_error("not a rodem state (bad magic)");
+    // Format 3 adds the lists of bodies added since the last build; format 2 is still read.
+    const bool v3 = bytes.substr(0, 8) == "RODEMST3";
+    if (!v3 && bytes.substr(0, 8) != "RODEMST2") throw std::runtime_error("not a rodem state (bad magic)");
     ByteReader r{bytes, 8};
     int dim = 0;
     r.get(dim);
@@ -848,7 +859,7 @@ void Solver<Dim>::load_state(std::string_view bytes) {
     r.get(B.sphere_x), r.get(B.sphere_r), r.get(B.sphere_offset), r.get(B.sphere_half_length), r.get(B.sphere_body);
     r.get(has_capsules_);
     r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
-    neighbors_.load(r);
+    neighbors_.load(r, v3);
     if (r.pos != bytes.size()) throw std::runtime_error("state has trailing bytes");
     for (int m : B.material)
         if (m < 0 || m >= n_materials_) throw std::runtime_error("state refers to a material the scene lacks");

@@ -62,6 +62,10 @@ class NeighborList {
     /// Ordered by first sphere (so by first body and block); wall contacts by (sphere, wall).
     std::vector<PairContact<Dim>> pairs;
     std::vector<WallContact<Dim>> wall_contacts;
+    /// Contacts of bodies added since the last build (see add_body), in the order they came;
+    /// the force pass runs them after the blocks, on one thread. The next build takes them in.
+    std::vector<PairContact<Dim>> extra_pairs;
+    std::vector<WallContact<Dim>> extra_walls;
     long n_builds = 0;
     /// Image shifts [m]: shift[0] is zero; a pair adds shift[image] to its second sphere.
     std::array<Vec, n_images> shift{};
@@ -90,6 +94,7 @@ class NeighborList {
     /// A pair whose spheres change order swaps them and negates its springs (a spring is the
     /// second sphere's tangential displacement relative to the first).
     void remap(const std::vector<int>& new_index) {
+        fold_extras();
         std::size_t o = 0;
         for (const auto& p : pairs) {
             const int i = new_index[p.i], j = new_index[p.j];
@@ -119,12 +124,9 @@ class NeighborList {
     // before a 16-byte aligned vector) and must not make equal states differ.
     template <class Out>
     void save(Out& out) const {
-        out.put(static_cast<std::uint64_t>(pairs.size()));
-        for (const auto& p : pairs)
-            out.put(p.i), out.put(p.j), out.put(p.xi), out.put(p.xi2), out.put(p.bi), out.put(p.bj), out.put(p.image),
-                out.put(p.slot);
-        out.put(static_cast<std::uint64_t>(wall_contacts.size()));
-        for (const auto& w : wall_contacts) out.put(w.sphere), out.put(w.wall), out.put(w.xi), out.put(w.xi2);
+        save_lists(out, pairs, wall_contacts);
+        save_lists(out, extra_pairs, extra_walls);
+        out.put(n_built_spheres_);
         out.put(built_x_);
         out.put(built_a_);
         out.put(reach_);
@@ -133,19 +135,17 @@ class NeighborList {
         out.put(n_builds);
         out.put(stale_);
     }
+    /// `with_extras`: the state was written with the lists of added bodies (format 3).
     template <class In>
-    void load(In& in) {
-        std::uint64_t n = 0;
-        in.get(n);
-        in.need(n * (6 * sizeof(int) + 2 * sizeof(Vec)));
-        pairs.resize(n);
-        for (auto& p : pairs)
-            in.get(p.i), in.get(p.j), in.get(p.xi), in.get(p.xi2), in.get(p.bi), in.get(p.bj), in.get(p.image),
-                in.get(p.slot);
-        in.get(n);
-        in.need(n * (2 * sizeof(int) + 2 * sizeof(Vec)));
-        wall_contacts.resize(n);
-        for (auto& w : wall_contacts) in.get(w.sphere), in.get(w.wall), in.get(w.xi), in.get(w.xi2);
+    void load(In& in, bool with_extras) {
+        load_lists(in, pairs, wall_contacts);
+        extra_pairs.clear(), extra_walls.clear();
+        n_built_spheres_ = -1;
+        if (with_extras) {
+            load_lists(in, extra_pairs, extra_walls);
+            in.get(n_built_spheres_);
+        }
+        grid_valid_ = false;  // the cell grid is not state: additions scan linearly until the next build
         in.get(built_x_);
         in.get(built_a_);
         in.get(reach_);
@@ -155,7 +155,76 @@ class NeighborList {
         in.get(stale_);
         for (const auto& p : pairs)
             if (p.image < 0 || p.image >= n_images) throw std::runtime_error("state has a bad pair image");
+        for (const auto& p : extra_pairs)
+            if (p.image != 0) throw std::runtime_error("state has a bad pair image");
         set_shifts();
+    }
+
+    /// Body k was just added (the last body). Without periodic axes, and when the lists are
+    /// otherwise current, its contacts are found now and kept with the extras (the lists stay
+    /// valid: no rebuild for each poured rod); else the next force pass rebuilds.
+    /// A sphere that was in the last build may have moved skin/2 since, and may move skin/2
+    /// back before the next, while the new one moves skin/2: so a new pair is listed within
+    /// 1.5 skin, not one. The pairs found are the same whether the cell grid of the last build
+    /// is at hand or not (after a restart every sphere is tested), so a restarted run lists what
+    /// the uninterrupted one did.
+    void add_body(const Bodies<Dim>& b, int k, const std::vector<Wall<Dim>>& walls, double t) {
+        if (periodic_.any || stale_ || n_built_spheres_ < 0 || static_cast<int>(built_x_.size()) != k ||
+            k + 1 != b.n_bodies()) {
+            invalidate();
+            return;
+        }
+        built_x_.push_back(b.x[k]);
+        built_a_.push_back(b.a[k]);
+        double reach = 0.0;
+        for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s)
+            reach = std::max(reach, std::abs(b.sphere_offset[s]) + b.sphere_half_length[s]);
+        reach_.push_back(reach);
+        const double margin = 1.5 * skin;
+        for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s) {
+            const Vec& x = b.sphere_x[s];
+            const double bound_s = b.sphere_r[s] + b.sphere_half_length[s];
+            auto consider = [&](int j) {
+                const int bj = b.sphere_body[j];
+                if (bj == k || (b.fixed[k] && b.fixed[bj])) return;
+                const double cut = bound_s + b.sphere_r[j] + b.sphere_half_length[j] + margin;
+                if ((b.sphere_x[j] - x).squaredNorm() < cut * cut)
+                    extra_pairs.push_back({j, s, Vec::Zero(), Vec::Zero(), bj, k, 0, -1});
+            };
+            if (grid_valid_) {
+                // Spheres of the last build, from the cells around x (binned where they were
+                // then, at most skin/2 from where they are), in increasing index like the scan.
+                found_.clear();
+                const double R = bound_s + bound_max_ + margin + 0.5 * skin;
+                std::array<long, Dim> c0{}, c1{};
+                for (int a = 0; a < Dim; ++a) {
+                    c0[a] = std::clamp(static_cast<long>(std::floor((x[a] - R - grid_lo_[a]) / grid_size_[a])), 0L, grid_dims_[a] - 1);
+                    c1[a] = std::clamp(static_cast<long>(std::floor((x[a] + R - grid_lo_[a]) / grid_size_[a])), 0L, grid_dims_[a] - 1);
+                }
+                std::array<long, Dim> c = c0;
+                for (;;) {
+                    long idx = 0;
+                    for (int a = Dim - 1; a >= 0; --a) idx = idx * grid_dims_[a] + c[a];
+                    for (int m = cell_start_[idx]; m < cell_start_[idx + 1]; ++m) found_.push_back(cells_[m].sphere);
+                    int a = 0;
+                    while (a < Dim && c[a] == c1[a]) c[a] = c0[a], ++a;
+                    if (a == Dim) break;
+                    ++c[a];
+                }
+                std::sort(found_.begin(), found_.end());
+                for (int j : found_) consider(j);
+            } else {
+                for (int j = 0; j < n_built_spheres_; ++j) consider(j);
+            }
+            for (int j = n_built_spheres_; j < b.first_sphere[k]; ++j) consider(j);  // added since
+            if (b.fixed[k]) continue;  // fixed bodies meet no wall (as in build_walls)
+            for (const auto& w : walls) {
+                if (!w.active(t)) continue;
+                Vec nrm;
+                if (w.overlap(x, bound_s, nrm) <= -skin) continue;
+                extra_walls.push_back({s, w.id, Vec::Zero(), Vec::Zero()});
+            }
+        }
     }
 
     /// Whether the lists are out of date whatever the motion (bodies added or removed).
@@ -182,6 +251,7 @@ class NeighborList {
 
     /// Builds the lists from the bodies as they are (wrapped into the periodic box).
     void build(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
+        fold_extras();
         ++n_builds;
         stale_ = 0;
         set_shifts();
@@ -194,10 +264,59 @@ class NeighborList {
         build_pairs(b);
         build_walls(b, walls, t);
         build_blocks(b);
+        n_built_spheres_ = b.n_spheres();
     }
 
   private:
     Periodic<Dim> periodic_;
+    int n_built_spheres_ = -1;  ///< spheres at the last build (-1: none, or not known)
+    bool grid_valid_ = false;   ///< cell_start_ / cells_ hold the last build's grid
+    Vec grid_lo_ = Vec::Zero();
+    std::array<double, Dim> grid_size_{};
+    std::array<long, Dim> grid_dims_{};
+    double bound_max_ = 0.0;
+    std::vector<int> found_;
+    std::vector<PairContact<Dim>> merged_;
+
+    /// Moves the extras into the main lists, in their orders (pairs by (i, j), wall contacts by
+    /// (sphere, wall): the added spheres come last), so that a build carries their springs.
+    void fold_extras() {
+        if (!extra_pairs.empty()) {
+            auto less = [](const auto& p, const auto& q) { return p.i < q.i || (p.i == q.i && p.j < q.j); };
+            std::stable_sort(extra_pairs.begin(), extra_pairs.end(), less);
+            merged_.resize(pairs.size() + extra_pairs.size());
+            std::merge(pairs.begin(), pairs.end(), extra_pairs.begin(), extra_pairs.end(), merged_.begin(), less);
+            pairs.swap(merged_);
+            extra_pairs.clear();
+        }
+        wall_contacts.insert(wall_contacts.end(), extra_walls.begin(), extra_walls.end());
+        extra_walls.clear();
+        grid_valid_ = false;
+    }
+
+    template <class Out>
+    static void save_lists(Out& out, const std::vector<PairContact<Dim>>& ps, const std::vector<WallContact<Dim>>& ws) {
+        out.put(static_cast<std::uint64_t>(ps.size()));
+        for (const auto& p : ps)
+            out.put(p.i), out.put(p.j), out.put(p.xi), out.put(p.xi2), out.put(p.bi), out.put(p.bj), out.put(p.image),
+                out.put(p.slot);
+        out.put(static_cast<std::uint64_t>(ws.size()));
+        for (const auto& w : ws) out.put(w.sphere), out.put(w.wall), out.put(w.xi), out.put(w.xi2);
+    }
+    template <class In>
+    static void load_lists(In& in, std::vector<PairContact<Dim>>& ps, std::vector<WallContact<Dim>>& ws) {
+        std::uint64_t n = 0;
+        in.get(n);
+        in.need(n * (6 * sizeof(int) + 2 * sizeof(Vec)));
+        ps.resize(n);
+        for (auto& p : ps)
+            in.get(p.i), in.get(p.j), in.get(p.xi), in.get(p.xi2), in.get(p.bi), in.get(p.bj), in.get(p.image),
+                in.get(p.slot);
+        in.get(n);
+        in.need(n * (2 * sizeof(int) + 2 * sizeof(Vec)));
+        ws.resize(n);
+        for (auto& w : ws) in.get(w.sphere), in.get(w.wall), in.get(w.xi), in.get(w.xi2);
+    }
     char stale_ = 1;
     std::vector<Vec> built_x_, built_a_;  ///< per body at the last build
     std::vector<double> reach_;          ///< per body: furthest sphere point from the axis centre [m]
@@ -351,6 +470,8 @@ class NeighborList {
         };
         long n_cells = 1;
         for (int a = 0; a < Dim; ++a) n_cells *= dims[a];
+        grid_lo_ = lo, grid_size_ = size, grid_dims_ = dims, bound_max_ = r_max;
+        grid_valid_ = !periodic_.any;
         cell_start_.assign(n_cells + 1, 0);
         sphere_cell_.resize(n);
         {
