@@ -174,7 +174,7 @@ inline HopperBed make_hopper_bed(const HopperOptions& opt) {
         }
 
     // Probe: the walls only, to test sphere-wall clearance with the solver's own geometry.
-    const Solver<3> probe(scene);
+    Solver<3> probe(scene);
     const double r = 0.5 * d, gap = 0.02 * d;
     const double pitch = d + gap;                     // rows and layers
     const double len = L + d;                         // tip to tip

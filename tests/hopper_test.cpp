@@ -138,6 +138,37 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(pouring_lists_new_rods_without_rebuilds, T, Dims) 
     BOOST_TEST(dx < 1e-9);
 }
 
+BOOST_AUTO_TEST_CASE_TEMPLATE(insertion_test_agrees_with_a_full_scan, T, Dims) {
+    constexpr int D = T::value;
+    // overlaps_anything answers from the last build's cell grid: for points all over the funnel
+    // it must say what testing every sphere and wall says.
+    const Scene scene = load_scene_from_string(funnel<D>(0.03, 1.0), "f.toml");
+    Solver<D> s(scene);
+    SourceState st{Rng(scene.sources[0].seed)};
+    while (s.time() < 0.03) s.step(), pour(s, scene.sources[0], st);
+    BOOST_TEST_REQUIRE(st.inserted > 20);
+    Rng rng(11);
+    int hits = 0;
+    const double r = 0.5e-3, gap = 0.1e-3;
+    for (int q = 0; q < 3000; ++q) {
+        typename Space<D>::Vec x;
+        for (int a = 0; a < D; ++a) x[a] = a == D - 1 ? rng.uniform(-0.001, 0.02) : rng.uniform(-0.009, 0.009);
+        bool brute = false;
+        const auto& b = s.bodies();
+        for (int k = 0; k < b.n_spheres() && !brute; ++k)
+            brute = (b.sphere_x[k] - x).norm() < r + gap + b.sphere_r[k];
+        for (const auto& w : s.walls()) {
+            typename Space<D>::Vec n;
+            brute = brute || (w.active(s.time()) && w.overlap(x, r, n) > -gap);
+        }
+        const bool fast = s.overlaps_anything(x, r, gap);
+        BOOST_TEST(fast == brute);
+        hits += fast;
+    }
+    BOOST_TEST(hits > 300);
+    BOOST_TEST(hits < 2700);
+}
+
 BOOST_AUTO_TEST_CASE_TEMPLATE(bulk_pour_drops_only_the_rods_that_fail, T, Dims) {
     constexpr int D = T::value;
     // 200 spheres of 1 mm due at once (the first pour is the source's last chance), one try

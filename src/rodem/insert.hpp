@@ -73,7 +73,7 @@ typename Space<Dim>::Vec random_axis(Rng& rng, const SourceSpec& src) {
 
 /// Whether a rod of `shape` at x with unit axis a would overlap anything now (by more than -gap).
 template <int Dim>
-bool rod_overlaps(const Solver<Dim>& solver, const RodShape& shape, const typename Space<Dim>::Vec& x,
+bool rod_overlaps(Solver<Dim>& solver, const RodShape& shape, const typename Space<Dim>::Vec& x,
                   const typename Space<Dim>::Vec& a, double gap) {
     for (int k = 0; k < shape.N; ++k)
         if (solver.overlaps_anything(x + shape.offset(k) * a, shape.r(), gap)) return true;

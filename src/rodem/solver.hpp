@@ -76,7 +76,7 @@ class Solver {
     void remove_bodies(const std::vector<int>& indices);
     /// Largest overlap of any sphere pair or sphere-wall contact now [m], and whether a sphere
     /// of radius r at x (3D/2D) would overlap anything (bodies or active walls) by more than -gap.
-    bool overlaps_anything(const Vec& x, double r, double gap) const;
+    bool overlaps_anything(const Vec& x, double r, double gap);
 
     /// Makes the axes with periodic[a] = true periodic with the box [lo, hi]; bodies are wrapped
     /// into it and contacts use the minimum image. Bodies are wrapped again at each neighbour

@@ -297,12 +297,8 @@ void Solver<Dim>::sort_bodies() {
 }
 
 template <int Dim>
-bool Solver<Dim>::overlaps_anything(const Vec& x, double r, double gap) const {
-    const auto& B = bodies_;
-    for (int k = 0; k < B.n_spheres(); ++k) {
-        const double reach = r + B.sphere_r[k] + gap;
-        if ((B.sphere_x[k] - x).squaredNorm() < reach * reach) return true;
-    }
+bool Solver<Dim>::overlaps_anything(const Vec& x, double r, double gap) {
+    if (neighbors_.any_sphere_within(bodies_, x, r + gap)) return true;
     for (const auto& w : walls_) {
         if (!w.active(t_)) continue;
         Vec n;

@@ -160,6 +160,27 @@ class NeighborList {
         set_shifts();
     }
 
+    /// Whether some sphere's centre lies closer to x than reach + its radius (the insertion
+    /// test). Valid while the lists are current (every sphere within skin/2 of where the last
+    /// build binned it): the last build's grid then finds exactly the spheres a full scan
+    /// would; else every sphere is tested.
+    bool any_sphere_within(const Bodies<Dim>& b, const Vec& x, double reach) {
+        auto hit = [&](int k) {
+            const double d = reach + b.sphere_r[k];
+            return (b.sphere_x[k] - x).squaredNorm() < d * d;
+        };
+        int k0 = 0;
+        if (grid_valid_ && !stale_ && n_built_spheres_ >= 0 && static_cast<int>(built_x_.size()) == b.n_bodies()) {
+            gather_near(x, reach);
+            for (int k : found_)
+                if (hit(k)) return true;
+            k0 = n_built_spheres_;  // and the spheres added since, one by one
+        }
+        for (int k = k0; k < b.n_spheres(); ++k)
+            if (hit(k)) return true;
+        return false;
+    }
+
     /// Body k was just added (the last body). Without periodic axes, and when the lists are
     /// otherwise current, its contacts are found now and kept with the extras (the lists stay
     /// valid: no rebuild for each poured rod); else the next force pass rebuilds.
@@ -192,25 +213,9 @@ class NeighborList {
                     extra_pairs.push_back({j, s, Vec::Zero(), Vec::Zero(), bj, k, 0, -1});
             };
             if (grid_valid_) {
-                // Spheres of the last build, from the cells around x (binned where they were
-                // then, at most skin/2 from where they are), in increasing index like the scan.
-                found_.clear();
-                const double R = bound_s + bound_max_ + margin + 0.5 * skin;
-                std::array<long, Dim> c0{}, c1{};
-                for (int a = 0; a < Dim; ++a) {
-                    c0[a] = std::clamp(static_cast<long>(std::floor((x[a] - R - grid_lo_[a]) / grid_size_[a])), 0L, grid_dims_[a] - 1);
-                    c1[a] = std::clamp(static_cast<long>(std::floor((x[a] + R - grid_lo_[a]) / grid_size_[a])), 0L, grid_dims_[a] - 1);
-                }
-                std::array<long, Dim> c = c0;
-                for (;;) {
-                    long idx = 0;
-                    for (int a = Dim - 1; a >= 0; --a) idx = idx * grid_dims_[a] + c[a];
-                    for (int m = cell_start_[idx]; m < cell_start_[idx + 1]; ++m) found_.push_back(cells_[m].sphere);
-                    int a = 0;
-                    while (a < Dim && c[a] == c1[a]) c[a] = c0[a], ++a;
-                    if (a == Dim) break;
-                    ++c[a];
-                }
+                // Spheres of the last build, from the cells around x, in increasing index like
+                // the scan.
+                gather_near(x, bound_s + margin);
                 std::sort(found_.begin(), found_.end());
                 for (int j : found_) consider(j);
             } else {
@@ -277,6 +282,28 @@ class NeighborList {
     double bound_max_ = 0.0;
     std::vector<int> found_;
     std::vector<PairContact<Dim>> merged_;
+
+    /// The spheres of the last build that may now lie within `reach` + their own bound of x,
+    /// into found_ (binned where they were at the build, at most skin/2 from where they are).
+    void gather_near(const Vec& x, double reach) {
+        found_.clear();
+        const double R = reach + bound_max_ + 0.5 * skin;
+        std::array<long, Dim> c0{}, c1{};
+        for (int a = 0; a < Dim; ++a) {
+            c0[a] = std::clamp(static_cast<long>(std::floor((x[a] - R - grid_lo_[a]) / grid_size_[a])), 0L, grid_dims_[a] - 1);
+            c1[a] = std::clamp(static_cast<long>(std::floor((x[a] + R - grid_lo_[a]) / grid_size_[a])), 0L, grid_dims_[a] - 1);
+        }
+        std::array<long, Dim> c = c0;
+        for (;;) {
+            long idx = 0;
+            for (int a = Dim - 1; a >= 0; --a) idx = idx * grid_dims_[a] + c[a];
+            for (int m = cell_start_[idx]; m < cell_start_[idx + 1]; ++m) found_.push_back(cells_[m].sphere);
+            int a = 0;
+            while (a < Dim && c[a] == c1[a]) c[a] = c0[a], ++a;
+            if (a == Dim) break;
+            ++c[a];
+        }
+    }
 
     /// Moves the extras into the main lists, in their orders (pairs by (i, j), wall contacts by
     /// (sphere, wall): the added spheres come last), so that a build carries their springs.
