@@ -174,9 +174,9 @@ cp "$tmp/lg1.log" "$fill/discharge_liggghts1.log"
 waits=spinning; [ "$YIELD" = 1 ] && waits=passive
 SILO_WAITS="$waits (YIELD=$YIELD)" python3 bench/silo/silo_report.py summary "$out/silo.csv" "$out/silo_physics.csv" "$out/silo.md" "$out/silo_cpu.csv"
 # The fills' own cost, from their logs (made by the binaries of their time: FRESH_FILL=1 redoes them).
-read -r r_fill_s r_fill_builds < <(python3 -c "import json; s = json.load(open('$fill/rodem/summary.json')); print(s['wall_seconds'], s['neighbor_builds'])")
+read -r r_fill_s r_fill_builds < <(python3 -c "import json; s = json.load(open('$fill/rodem/summary.json')); print(round(s['wall_seconds'], 1), s['neighbor_builds'])")
 read -r l_fill_s l_fill_builds < <(awk '/^Loop time of/ {t += $4} /^Neighbor list builds/ {b += $5} END {print t, b}' "$lg/fill.log")
 { cat "$out/silo.md"
   echo
-  echo "Fills ($FILL_STEPS steps, pouring $RODS rods during the first $(python3 -c "print(round($POUR_STOP / $DT))")): rodem $r_fill_s s and $r_fill_builds neighbour builds at 1 thread; LIGGGHTS $l_fill_s s (loop times) and $l_fill_builds builds at 1 rank."
+  echo "Fills ($FILL_STEPS steps, pouring $RODS rods during the first $(python3 -c "print(round($POUR_STOP / $DT))")): rodem $r_fill_s s and $r_fill_builds neighbour builds at 1 thread; LIGGGHTS $l_fill_s s (loop times) and $l_fill_builds builds at 1 rank. Fills are cached in results/bench/silo_fill/ and timed when they were made (FRESH_FILL=1 redoes both)."
 } > "$out/silo.md.tmp" && mv "$out/silo.md.tmp" "$out/silo.md"
