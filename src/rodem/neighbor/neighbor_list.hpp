@@ -15,6 +15,10 @@
 // a slot that the later block adds after its own contacts. The blocks depend on the lists only,
 // never on the number of threads, so every body sums its forces in the same order whatever the
 // number of threads: bit-identical results.
+//
+// Insertion: a body added while the lists are current (a poured rod) gets its pairs and wall
+// contacts listed on their own ("extras", from the last build's cell grid), which the force pass
+// runs after the blocks; the next build takes them into the lists with their springs.
 #pragma once
 #include <algorithm>
 #include <array>
