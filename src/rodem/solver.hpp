@@ -101,6 +101,10 @@ class Solver {
     /// A body added while the neighbour lists are current gets its contacts listed on its own
     /// (false: the lists are rebuilt, as for a removal).
     bool incremental_insertion = true;
+    /// Whether the body sweeps run on the thread team (see parallel_threshold).
+    bool parallel_sweeps() const {
+        return static_cast<long>(bodies_.mobile.size()) > parallel_threshold || bodies_.n_spheres() > parallel_threshold;
+    }
     double speed_limit = 1e300;
     /// Scenes of at least sort_threshold spheres renumber their bodies in cell order at every
     /// sort_every-th neighbour rebuild, so that spheres close in space are close in memory.

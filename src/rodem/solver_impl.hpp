@@ -464,7 +464,7 @@ void Solver<Dim>::step() {
     auto& B = bodies_;
     const double h = 0.5 * dt_;
     const long n_mobile = static_cast<long>(B.mobile.size());
-    const bool parallel = n_mobile > parallel_threshold || B.n_spheres() > parallel_threshold;
+    const bool parallel = parallel_sweeps();
     const bool stale = neighbors_.stale(B);
     // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
     // finds the fastest body (reject margin) and the furthest moved (neighbour rebuild).
@@ -515,7 +515,7 @@ void Solver<Dim>::compute_forces() {
     auto& B = bodies_;
     const double h = 0.5 * dt_;
     const long n_mobile = static_cast<long>(B.mobile.size());
-    const double v_max = detail::max_over(n_mobile, n_mobile > parallel_threshold || B.n_spheres() > parallel_threshold, [&](long m) {
+    const double v_max = detail::max_over(n_mobile, parallel_sweeps(), [&](long m) {
         const int b = B.mobile[m];
         return detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, ext_force_, ext_torque_);
     });

@@ -227,12 +227,8 @@ class NeighborList {
             }
             for (int j = n_built_spheres_; j < b.first_sphere[k]; ++j) consider(j);  // added since
             if (b.fixed[k]) continue;  // fixed bodies meet no wall (as in build_walls)
-            for (const auto& w : walls) {
-                if (!w.active(t)) continue;
-                Vec nrm;
-                if (w.overlap(x, bound_s, nrm) <= -skin) continue;
-                extra_walls.push_back({s, w.id, Vec::Zero(), Vec::Zero()});
-            }
+            for (const auto& w : walls)
+                if (wall_listed(b, s, w, t)) extra_walls.push_back({s, w.id, Vec::Zero(), Vec::Zero()});
         }
     }
 
@@ -286,6 +282,14 @@ class NeighborList {
     double bound_max_ = 0.0;
     std::vector<int> found_;
     std::vector<PairContact<Dim>> merged_;
+
+    /// Whether sphere k and wall w make a listed contact: the wall is in place and the sphere
+    /// (its bounding sphere, for a capsule) within a skin of it. Walls do not move.
+    bool wall_listed(const Bodies<Dim>& b, int k, const Wall<Dim>& w, double t) const {
+        if (!w.active(t)) return false;
+        Vec nrm;
+        return w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) > -skin;
+    }
 
     /// The spheres of the last build that may now lie within `reach` + their own bound of x,
     /// into found_ (binned where they were at the build, at most skin/2 from where they are).
@@ -621,9 +625,7 @@ class NeighborList {
         for (int body : b.mobile)
             for (int k = b.first_sphere[body]; k < b.first_sphere[body + 1]; ++k)
                 for (const auto& w : walls) {
-                    if (!w.active(t)) continue;
-                    Vec nrm;
-                    if (w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) <= -skin) continue;
+                    if (!wall_listed(b, k, w, t)) continue;
                     while (o < old_walls_.size() &&
                            (old_walls_[o].sphere < k || (old_walls_[o].sphere == k && old_walls_[o].wall < w.id)))
                         ++o;
