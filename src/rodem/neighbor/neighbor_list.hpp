@@ -24,6 +24,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -99,6 +100,7 @@ class NeighborList {
     /// second sphere's tangential displacement relative to the first).
     void remap(const std::vector<int>& new_index) {
         fold_extras();
+        pair_first_valid_ = false;
         std::size_t o = 0;
         for (const auto& p : pairs) {
             const int i = new_index[p.i], j = new_index[p.j];
@@ -143,6 +145,7 @@ class NeighborList {
     template <class In>
     void load(In& in, bool with_extras) {
         load_lists(in, pairs, wall_contacts);
+        pair_first_valid_ = false;
         extra_pairs.clear(), extra_walls.clear();
         n_built_spheres_ = -1;
         if (with_extras) {
@@ -323,6 +326,7 @@ class NeighborList {
             std::merge(pairs.begin(), pairs.end(), extra_pairs.begin(), extra_pairs.end(), merged_.begin(), less);
             pairs.swap(merged_);
             extra_pairs.clear();
+            pair_first_valid_ = false;
         }
         wall_contacts.insert(wall_contacts.end(), extra_walls.begin(), extra_walls.end());
         extra_walls.clear();
@@ -373,6 +377,15 @@ class NeighborList {
     std::vector<long> thread_offset_;
     std::vector<int> old_first_;  ///< CSR of old_pairs_ by i
     std::vector<WallContact<Dim>> old_walls_;
+    std::vector<std::vector<WallContact<Dim>>> thread_walls_;
+    std::vector<long> thread_wall_offset_;
+    std::vector<Vec> thread_lo_, thread_hi_;
+    std::vector<double> thread_r_;
+    /// pair_first_[i]: where the pairs of first sphere i begin in `pairs` (valid after a build
+    /// until the list is changed otherwise), so the next build need not count them.
+    std::vector<int> pair_first_;
+    bool pair_first_valid_ = false;
+    std::vector<std::vector<int>> thread_near_;
 
     void set_shifts() {
         for (int c = 0; c < n_images; ++c) {
@@ -400,14 +413,25 @@ class NeighborList {
 
     void build_blocks(const Bodies<Dim>& b) {
         const int nb = b.n_bodies();
-        // Contacts per body, then cut into blocks of about block_contacts contacts (small
-        // scenes stay in one block and run without a thread team).
+        // Work per body, then cut into blocks of about equal work, as many as there are runs of
+        // block_contacts contacts (small scenes stay in one block and run without a thread team).
+        // A listed pair costs its distance test every step; one that touches costs the whole
+        // contact too, about ten times more (silo profile): weigh by what touches now, so the
+        // dense bottom of a pile is not one thread's share. Deterministic: positions only.
+        constexpr long touch_weight = 8;
         auto& load = load_;  // members, so a rebuild allocates nothing once the sizes settle
         load.assign(nb + 1, 0);
-        for (const auto& p : pairs) ++load[p.bi];
-        for (const auto& w : wall_contacts) ++load[b.sphere_body[w.sphere]];
-        const long total = static_cast<long>(pairs.size() + wall_contacts.size());
-        const long blocks = std::clamp(total / std::max(block_contacts, 1L), 1L, 64L);
+        long total = 0;
+        for (const auto& p : pairs) {
+            const double reach = b.sphere_r[p.i] + b.sphere_half_length[p.i] + b.sphere_r[p.j] + b.sphere_half_length[p.j];
+            const bool touching = (b.sphere_x[p.j] + shift[p.image] - b.sphere_x[p.i]).squaredNorm() < reach * reach;
+            const long w = 1 + touch_weight * touching;
+            load[p.bi] += w, total += w;
+        }
+        for (const auto& w : wall_contacts)  // about half the listed ones touch
+            load[b.sphere_body[w.sphere]] += 1 + touch_weight / 2, total += 1 + touch_weight / 2;
+        const long count = static_cast<long>(pairs.size() + wall_contacts.size());
+        const long blocks = std::clamp(count / std::max(block_contacts, 1L), 1L, 64L);
         const long target = (total + blocks - 1) / blocks;
         block_body_first.assign(1, 0);
         long acc = 0;
@@ -453,25 +477,56 @@ class NeighborList {
         const int n = b.n_spheres();
         old_pairs_.swap(pairs);
         pairs.clear();
-        old_first_.assign(n + 1, 0);
-        for (const auto& p : old_pairs_)
-            if (p.i < n) ++old_first_[p.i + 1];
-        for (int k = 0; k < n; ++k) old_first_[k + 1] += old_first_[k];
+        int n_threads = 1;
+#ifdef _OPENMP
+        if (n >= parallel_spheres) n_threads = omp_get_max_threads();
+#endif
+        // Where each first sphere's pairs begin in the old list: kept from the build that wrote
+        // it, else counted (a pass over the whole old list).
+        if (pair_first_valid_ && static_cast<int>(pair_first_.size()) == n + 1 &&
+            pair_first_[n] == static_cast<long>(old_pairs_.size())) {
+            old_first_.swap(pair_first_);
+        } else {
+            old_first_.assign(n + 1, 0);
+            for (const auto& p : old_pairs_)
+                if (p.i < n) ++old_first_[p.i + 1];
+            for (int k = 0; k < n; ++k) old_first_[k + 1] += old_first_[k];
+        }
+        pair_first_valid_ = false;
         if (b.n_bodies() < 2 || b.mobile.empty()) return;  // nothing can pair: no grid at all
 
         // Positions binned: wrapped into the box along periodic axes (a rod's spheres may stick
-        // out of it).
+        // out of it). Per-thread bounds, joined in thread order (min/max: exact in any order).
         wrapped_.resize(n);
-        for (int k = 0; k < n; ++k) {
-            wrapped_[k] = b.sphere_x[k];
-            periodic_.wrap(wrapped_[k]);
+        thread_lo_.assign(n_threads, Vec::Constant(std::numeric_limits<double>::infinity()));
+        thread_hi_.assign(n_threads, Vec::Constant(-std::numeric_limits<double>::infinity()));
+        thread_r_.assign(n_threads, 0.0);
+#pragma omp parallel num_threads(n_threads) if (n_threads > 1)
+        {
+#ifdef _OPENMP
+            const int t = omp_get_thread_num();
+#else
+            const int t = 0;
+#endif
+            Vec lo_t = thread_lo_[t], hi_t = thread_hi_[t];
+            double r_t = 0.0;
+            const int k0 = static_cast<int>(static_cast<long>(n) * t / n_threads);
+            const int k1 = static_cast<int>(static_cast<long>(n) * (t + 1) / n_threads);
+            for (int k = k0; k < k1; ++k) {
+                wrapped_[k] = b.sphere_x[k];
+                periodic_.wrap(wrapped_[k]);
+                lo_t = lo_t.cwiseMin(wrapped_[k]);
+                hi_t = hi_t.cwiseMax(wrapped_[k]);
+                r_t = std::max(r_t, b.sphere_r[k] + b.sphere_half_length[k]);
+            }
+            thread_lo_[t] = lo_t, thread_hi_[t] = hi_t, thread_r_[t] = r_t;
         }
-        Vec lo = wrapped_[0], hi = wrapped_[0];
+        Vec lo = thread_lo_[0], hi = thread_hi_[0];
         double r_max = 0.0;
-        for (int k = 0; k < n; ++k) {
-            lo = lo.cwiseMin(wrapped_[k]);
-            hi = hi.cwiseMax(wrapped_[k]);
-            r_max = std::max(r_max, b.sphere_r[k] + b.sphere_half_length[k]);
+        for (int t = 0; t < n_threads; ++t) {
+            lo = lo.cwiseMin(thread_lo_[t]);
+            hi = hi.cwiseMax(thread_hi_[t]);
+            r_max = std::max(r_max, thread_r_[t]);
         }
         for (int a = 0; a < Dim; ++a)
             if (periodic_.axis[a]) lo[a] = periodic_.lo[a], hi[a] = periodic_.hi[a];
@@ -509,9 +564,10 @@ class NeighborList {
         grid_valid_ = !periodic_.any;
         cell_start_.assign(n_cells + 1, 0);
         sphere_cell_.resize(n);
-        {
+#pragma omp parallel for num_threads(n_threads) schedule(static) if (n_threads > 1)
+        for (int k = 0; k < n; ++k) {
             std::array<long, Dim> c{};
-            for (int k = 0; k < n; ++k) sphere_cell_[k] = static_cast<int>(cell_of(wrapped_[k], c));
+            sphere_cell_[k] = static_cast<int>(cell_of(wrapped_[k], c));
         }
         for (int k = 0; k < n; ++k) {
             ++cell_start_[sphere_cell_[k] + 1];
@@ -522,16 +578,14 @@ class NeighborList {
         for (int k = 0; k < n; ++k) cell_items_[fill_[sphere_cell_[k]]++] = k;
         // What the search reads of a candidate, in cell order: one contiguous run per cell.
         cells_.resize(n);
+#pragma omp parallel for num_threads(n_threads) schedule(static) if (n_threads > 1)
         for (int m = 0; m < n; ++m) {
             const int k = cell_items_[m];
             cells_[m] = {b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], k, b.sphere_body[k]};
         }
         // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
         // joined in order, so the list does not depend on the number of threads.
-        int n_threads = 1;
-#ifdef _OPENMP
-        if (n >= parallel_spheres) n_threads = omp_get_max_threads();
-#endif
+        pair_first_.resize(n + 1);
         thread_found_.resize(n_threads);
         thread_offset_.assign(n_threads + 1, 0);
 #pragma omp parallel num_threads(n_threads) if (n_threads > 1)
@@ -548,6 +602,8 @@ class NeighborList {
         const int i_end = static_cast<int>(static_cast<long>(n) * (t + 1) / n_threads);
         for (int i = i_begin; i < i_end; ++i) {
             const int bi = b.sphere_body[i];
+            const int after_i = b.first_sphere[bi + 1];
+            const bool fixed_i = b.fixed[bi];
             const Vec x_i = b.sphere_x[i];
             const double bound_i = b.sphere_r[i] + b.sphere_half_length[i];
             cell_of(wrapped_[i], c);
@@ -564,12 +620,17 @@ class NeighborList {
                     idx = idx * dims[a] + ca;
                 }
                 if (ok) {
-                    for (int m = cell_start_[idx]; m < cell_start_[idx + 1]; ++m) {
+                    // A cell's run is in increasing sphere index, and a body's spheres are
+                    // consecutive: the partners j > i of other bodies are the run's tail from
+                    // the first j past i's body (no per-candidate test of either).
+                    int m = cell_start_[idx];
+                    const int m_end = cell_start_[idx + 1];
+                    while (m < m_end && cells_[m].sphere < after_i) ++m;
+                    for (; m < m_end; ++m) {
                         const Cell& cj = cells_[m];
                         const int j = cj.sphere;
-                        if (j <= i) continue;
                         const int bj = cj.body;
-                        if (bj == bi || (b.fixed[bi] && b.fixed[bj])) continue;
+                        if (fixed_i && b.fixed[bj]) continue;
                         const double cut = bound_i + cj.bound + skin;
                         const int image = image_of(x_i, cj.x);
                         const Vec xj = cj.x + shift[image];
@@ -605,26 +666,77 @@ class NeighborList {
         }
         // Each thread writes its part of the list in place. Springs are carried from the old
         // list, whose pairs of each i are in increasing j too: a merge.
+        // And where each first sphere's pairs begin, for the next build's merge.
         long o = thread_offset_[t];
-        int m = 0, m_end = 0, last_i = -1;
+        int m = 0, m_end = 0, last_i = -1, next_first = i_begin;
         for (const Found& f : out) {
-            if (f.i != last_i) last_i = f.i, m = old_first_[f.i], m_end = old_first_[f.i + 1];
+            if (f.i != last_i) {
+                last_i = f.i, m = old_first_[f.i], m_end = old_first_[f.i + 1];
+                while (next_first <= f.i) pair_first_[next_first++] = static_cast<int>(o);
+            }
             while (m < m_end && old_pairs_[m].j < f.j) ++m;
             const bool kept = m < m_end && old_pairs_[m].j == f.j;
             pairs[o] = {f.i, f.j, kept ? old_pairs_[m].xi : Vec::Zero(), kept ? old_pairs_[m].xi2 : Vec::Zero(),
                         b.sphere_body[f.i], b.sphere_body[f.j], f.image, -1};
             ++o;
         }
+        while (next_first < i_end) pair_first_[next_first++] = static_cast<int>(o);
+        if (t == n_threads - 1) pair_first_[n] = static_cast<int>(o);
         }
+        pair_first_valid_ = true;
     }
 
     void build_walls(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
         old_walls_.swap(wall_contacts);
         wall_contacts.clear();
-        std::size_t o = 0;  // old entries are ordered by (sphere, wall): merge
-        for (int body : b.mobile)
+        const long nm = static_cast<long>(b.mobile.size());
+        if (walls.empty() || nm == 0) return;
+        int n_threads = 1;
+#ifdef _OPENMP
+        if (b.n_spheres() >= parallel_spheres) n_threads = omp_get_max_threads();
+#endif
+        thread_walls_.resize(n_threads);
+        thread_near_.resize(n_threads);
+        thread_wall_offset_.assign(n_threads + 1, 0);
+#pragma omp parallel num_threads(n_threads) if (n_threads > 1)
+        {
+#ifdef _OPENMP
+        const int th = omp_get_thread_num();
+#else
+        const int th = 0;
+#endif
+        // Each thread lists the spheres of a contiguous run of mobile bodies (increasing sphere
+        // index), so joining the runs in order gives the list of one thread.
+        auto& out = thread_walls_[th];
+        out.clear();
+        const long m0 = nm * th / n_threads, m1 = nm * (th + 1) / n_threads;
+        auto& near = thread_near_[th];  // the walls a body's bounding sphere comes within a skin of
+        // Old entries are ordered by (sphere, wall): merge, from the run's first sphere.
+        std::size_t o = 0;
+        if (m0 < m1) {
+            const int first = b.first_sphere[b.mobile[m0]];
+            o = std::lower_bound(old_walls_.begin(), old_walls_.end(), first,
+                                 [](const auto& e, int k) { return e.sphere < k; }) - old_walls_.begin();
+        }
+        for (long m = m0; m < m1; ++m) {
+            const int body = b.mobile[m];
+            // Whole body first: the distance to a convex wall (or the side of a plane) changes
+            // by at most |offset| from the body's centre to a sphere's, so a wall that the bound
+            // R = max(|offset| + r + half length) keeps beyond a skin lists none of its spheres.
+            // A hair of slack keeps the test from deciding on rounding.
+            double R = 0.0;
             for (int k = b.first_sphere[body]; k < b.first_sphere[body + 1]; ++k)
-                for (const auto& w : walls) {
+                R = std::max(R, std::abs(b.sphere_offset[k]) + b.sphere_r[k] + b.sphere_half_length[k]);
+            near.clear();
+            for (std::size_t q = 0; q < walls.size(); ++q) {
+                if (!walls[q].active(t)) continue;
+                Vec nrm;
+                if (walls[q].overlap(b.x[body], R, nrm) > -skin * (1.0 + 1e-9) - 1e-12 * R) near.push_back(static_cast<int>(q));
+            }
+            if (near.empty()) continue;
+            for (int k = b.first_sphere[body]; k < b.first_sphere[body + 1]; ++k)
+                for (int q : near) {
+                    const auto& w = walls[q];
                     if (!wall_listed(b, k, w, t)) continue;
                     while (o < old_walls_.size() &&
                            (old_walls_[o].sphere < k || (old_walls_[o].sphere == k && old_walls_[o].wall < w.id)))
@@ -632,8 +744,18 @@ class NeighborList {
                     Vec xi = Vec::Zero(), xi2 = Vec::Zero();
                     if (o < old_walls_.size() && old_walls_[o].wall == w.id && old_walls_[o].sphere == k)
                         xi = old_walls_[o].xi, xi2 = old_walls_[o].xi2;
-                    wall_contacts.push_back({k, w.id, xi, xi2});
+                    out.push_back({k, w.id, xi, xi2});
                 }
+        }
+#pragma omp barrier
+#pragma omp single
+        {
+            for (int u = 0; u < n_threads; ++u)
+                thread_wall_offset_[u + 1] = thread_wall_offset_[u] + static_cast<long>(thread_walls_[u].size());
+            wall_contacts.resize(thread_wall_offset_[n_threads]);
+        }
+        std::copy(out.begin(), out.end(), wall_contacts.begin() + thread_wall_offset_[th]);
+        }
     }
 };
 
