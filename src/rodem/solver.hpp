@@ -173,8 +173,17 @@ class Solver {
 
     void compute_forces();
     /// The contact part of a force pass (after prepare_force on every mobile body, the fastest
-    /// moving at v_max [m/s]); rebuilds the neighbour lists first when asked.
-    void contact_forces(double v_max, bool rebuild);
+    /// moving at v_max [m/s]); rebuilds the neighbour lists first when asked. With `kick`, the
+    /// pass may also give each body its closing half kick as soon as its force is whole (in
+    /// the block sweep that adds the boundary slots: no separate sweep, one barrier less per
+    /// step); it returns whether it did, and kick_bad_ holds the guard flag (see closing_kick).
+    bool contact_forces(double v_max, bool rebuild, bool kick = false);
+    /// Closing half kick of mobile body b: 0, 1 (faster than speed_limit) or 2 (non-finite).
+    double closing_kick(int b);
+    bool kick_in_pass_ = false;
+    bool kicked_ = false;
+    double kick_bad_ = 0.0;
+    std::vector<double> block_bad_;
     /// Wraps the bodies into the periodic box and rebuilds the neighbour lists, when needed.
     void update_neighbors();
     template <class Normal, bool Frictional, DampingMassKind DM, bool Capsules>

@@ -494,20 +494,25 @@ void Solver<Dim>::step() {
         for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
     }
     t_ += dt_;
-    contact_forces(v_max, stale || moved2 > 0.25 * neighbors_.skin * neighbors_.skin);
-    // The closing kick; a non-finite or too fast body raises the flag (the max), and then
-    // check_guards finds and names it.
-    const double bad = detail::max_over(n_mobile, parallel, [&](long m) {
-        const int b = B.mobile[m];
-        B.v[b] += (h * B.inv_mass[b]) * B.force[b];
-        B.l[b] += h * B.torque[b];
-        B.w[b] = S::apply(B.inv_inertia_world[b], B.l[b]);
-        const double v2 = B.v[b].squaredNorm();
-        if (!std::isfinite(v2 + S::dot(B.l[b], B.l[b]) + B.x[b].squaredNorm())) return 2.0;
-        return v2 > speed_limit * speed_limit ? 1.0 : 0.0;
-    });
+    // The closing kick, in the contact pass when it can; a non-finite or too fast body raises
+    // the flag (the max), and then check_guards finds and names it.
+    const bool kicked = contact_forces(v_max, stale || moved2 > 0.25 * neighbors_.skin * neighbors_.skin, true);
+    const double bad =
+        kicked ? kick_bad_ : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
     ++steps_;
     if (bad > 0.0 || max_overlap_ratio_ > overlap_limit) check_guards();
+}
+
+template <int Dim>
+[[gnu::always_inline]] inline double Solver<Dim>::closing_kick(int b) {
+    auto& B = bodies_;
+    const double h = 0.5 * dt_;
+    B.v[b] += (h * B.inv_mass[b]) * B.force[b];
+    B.l[b] += h * B.torque[b];
+    B.w[b] = S::apply(B.inv_inertia_world[b], B.l[b]);
+    const double v2 = B.v[b].squaredNorm();
+    if (!std::isfinite(v2 + S::dot(B.l[b], B.l[b]) + B.x[b].squaredNorm())) return 2.0;
+    return v2 > speed_limit * speed_limit ? 1.0 : 0.0;
 }
 
 template <int Dim>
@@ -542,8 +547,13 @@ void Solver<Dim>::update_neighbors() {
 }
 
 template <int Dim>
-void Solver<Dim>::contact_forces(double v_max, bool rebuild) {
+bool Solver<Dim>::contact_forces(double v_max, bool rebuild, bool kick) {
     if (rebuild) update_neighbors();
+    // Every body must be in a block, and no contact may come after the blocks (the extras).
+    const auto& bbf = neighbors_.block_body_first;
+    kick_in_pass_ = kick && neighbors_.n_blocks() >= 1 && bbf.front() == 0 && bbf.back() == bodies_.n_bodies() &&
+                    neighbors_.extra_pairs.empty() && neighbors_.extra_walls.empty();
+    kicked_ = false;
     // A pair further apart than this cannot touch within the step's window.
     reject_margin_ = 2.0 * v_max * dt_;
     n_active_ = 0;
@@ -566,6 +576,7 @@ void Solver<Dim>::contact_forces(double v_max, bool rebuild) {
             }
         },
         normal_);
+    return kicked_;
 }
 
 template <int Dim>
@@ -581,6 +592,8 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
     slots_.resize(neighbors_.slot_body.size());
     candidates_.resize(pairs.size());
     block_guard_.assign(n_blocks, Guard{});
+    const bool kick = kick_in_pass_;
+    if (kick) block_bad_.assign(n_blocks, 0.0);
 
     // The contact's force on the second body f (first -> second along n) is added to both
     // bodies: the first always (it is in the running block), the second directly when it is in
@@ -778,6 +791,13 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
             B.force[b] += slots_[e].f;
             B.torque[b] += slots_[e].tq;
         }
+        if (kick) {  // the block's bodies now have all their forces
+            const auto& bbf = neighbors_.block_body_first;
+            double bad = 0.0;
+            for (int b = bbf[k]; b < bbf[k + 1]; ++b)
+                if (!B.fixed[b]) bad = std::max(bad, closing_kick(b));
+            block_bad_[k] = bad;
+        }
     };
 #ifdef _OPENMP
     const bool parallel = n_blocks > 1 && omp_get_max_threads() > 1;
@@ -812,6 +832,11 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
     n_active_ = total.active;
     max_overlap_ratio_ = total.ratio;
     max_overlap_body_ = total.body;
+    if (kick) {
+        kick_bad_ = 0.0;
+        for (double b : block_bad_) kick_bad_ = std::max(kick_bad_, b);
+        kicked_ = true;
+    }
 }
 
 template <int Dim>
