@@ -156,7 +156,6 @@ class Solver {
     std::vector<int> candidates_;  ///< per pair: pairs near enough to touch this step, per block
     std::vector<Vec> ext_force_;
     std::vector<AngVel> ext_torque_;
-    double reject_margin_ = 0.0;
     double max_overlap_ratio_ = 0.0;
     int max_overlap_body_ = -1;
     int next_id_ = 0;
@@ -186,8 +185,14 @@ class Solver {
     std::vector<double> block_bad_;
     /// Wraps the bodies into the periodic box and rebuilds the neighbour lists, when needed.
     void update_neighbors();
+    /// Whether the contact pass runs on a thread team (more than one block and thread).
+    bool pass_parallel() const;
+    /// Sets up a contact pass (one thread, from the lists only), then run_pass (every thread of
+    /// the team, or one thread alone) with the fastest body's speed v_max [m/s].
+    void begin_pass(bool kick);
+    void run_pass(double v_max);
     template <class Normal, bool Frictional, DampingMassKind DM, bool Capsules>
-    void contact_pass(const std::vector<Normal>& table);
+    void contact_pass(const std::vector<Normal>& table, double v_max);
     void choose_time_step(const Scene& scene);
 };
 

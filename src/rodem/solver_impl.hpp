@@ -487,16 +487,39 @@ void Solver<Dim>::step() {
         vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, ext_force_, ext_torque_));
         if (!stale) mv = std::max(mv, neighbors_.moved(B, b));
     };
-    if (parallel) {
-#pragma omp parallel for schedule(static) reduction(max : v_max, moved2)
-        for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+    t_ += dt_;  // (the sweep does not read the time; the force pass does)
+    const double half_skin2 = 0.25 * neighbors_.skin * neighbors_.skin;
+    // The closing kick is given in the contact pass when it can; a non-finite or too fast body
+    // raises the flag (the max), and then check_guards finds and names it.
+    bool kicked = false;
+    if (parallel && !stale && pass_parallel()) {
+        // While the lists hold, one thread team for the whole step: the sweep, then the contact
+        // pass with the closing kick, joined by barriers only. Each team start wakes the
+        // sleeping threads, which costs tens of microseconds here: too much for short steps.
+        bool rebuild = false;
+        begin_pass(true);  // (depends on the lists only; redone after a rebuild)
+#pragma omp parallel
+        {
+#pragma omp for schedule(static) reduction(max : v_max, moved2)
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+            // After the loop's barrier every thread reads the same reduced values.
+            if (moved2 > half_skin2) {
+#pragma omp single nowait
+                rebuild = true;
+            } else {
+                run_pass(v_max);
+            }
+        }
+        kicked = rebuild ? contact_forces(v_max, true, true) : kicked_;
     } else {
-        for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+        if (parallel) {
+#pragma omp parallel for schedule(static) reduction(max : v_max, moved2)
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+        } else {
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+        }
+        kicked = contact_forces(v_max, stale || moved2 > half_skin2, true);
     }
-    t_ += dt_;
-    // The closing kick, in the contact pass when it can; a non-finite or too fast body raises
-    // the flag (the max), and then check_guards finds and names it.
-    const bool kicked = contact_forces(v_max, stale || moved2 > 0.25 * neighbors_.skin * neighbors_.skin, true);
     const double bad =
         kicked ? kick_bad_ : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
     ++steps_;
@@ -549,23 +572,50 @@ void Solver<Dim>::update_neighbors() {
 template <int Dim>
 bool Solver<Dim>::contact_forces(double v_max, bool rebuild, bool kick) {
     if (rebuild) update_neighbors();
+    begin_pass(kick);
+    if (pass_parallel()) {
+#pragma omp parallel
+        run_pass(v_max);
+    } else {
+        run_pass(v_max);
+    }
+    return kicked_;
+}
+
+template <int Dim>
+bool Solver<Dim>::pass_parallel() const {
+#ifdef _OPENMP
+    return neighbors_.n_blocks() > 1 && omp_get_max_threads() > 1;
+#else
+    return false;
+#endif
+}
+
+template <int Dim>
+void Solver<Dim>::begin_pass(bool kick) {
     // Every body must be in a block, and no contact may come after the blocks (the extras).
     const auto& bbf = neighbors_.block_body_first;
     kick_in_pass_ = kick && neighbors_.n_blocks() >= 1 && bbf.front() == 0 && bbf.back() == bodies_.n_bodies() &&
                     neighbors_.extra_pairs.empty() && neighbors_.extra_walls.empty();
     kicked_ = false;
-    // A pair further apart than this cannot touch within the step's window.
-    reject_margin_ = 2.0 * v_max * dt_;
-    n_active_ = 0;
+    const int n_blocks = neighbors_.n_blocks();
+    slots_.resize(neighbors_.slot_body.size());
+    candidates_.resize(neighbors_.pairs.size());
+    block_guard_.assign(n_blocks, Guard{});
+    if (kick_in_pass_) block_bad_.assign(n_blocks, 0.0);
+}
+
+template <int Dim>
+void Solver<Dim>::run_pass(double v_max) {
     std::visit(
         [&](const auto& table) {
             using Normal = typename std::decay_t<decltype(table)>::value_type;
             const bool contact = damping_mass_ == DampingMassKind::contact;
             auto pass = [&]<bool F, DampingMassKind DM>() {
                 if (has_capsules_)
-                    contact_pass<Normal, F, DM, true>(table);
+                    contact_pass<Normal, F, DM, true>(table, v_max);
                 else
-                    contact_pass<Normal, F, DM, false>(table);
+                    contact_pass<Normal, F, DM, false>(table, v_max);
             };
             if (frictional_) {
                 if (contact) pass.template operator()<true, DampingMassKind::contact>();
@@ -576,24 +626,21 @@ bool Solver<Dim>::contact_forces(double v_max, bool rebuild, bool kick) {
             }
         },
         normal_);
-    return kicked_;
 }
 
 template <int Dim>
 template <class Normal, bool Frictional, DampingMassKind DM, bool Capsules>
-void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
+void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max) {
     auto& B = bodies_;
+    // A pair further apart than this cannot touch within the step's window.
+    const double reject_margin = 2.0 * v_max * dt_;
     const double dt = dt_;
     const int nm = n_materials_;
     auto& pairs = neighbors_.pairs;
     auto& walls = neighbors_.wall_contacts;
     const auto& shift = neighbors_.shift;
     const int n_blocks = neighbors_.n_blocks();
-    slots_.resize(neighbors_.slot_body.size());
-    candidates_.resize(pairs.size());
-    block_guard_.assign(n_blocks, Guard{});
     const bool kick = kick_in_pass_;
-    if (kick) block_bad_.assign(n_blocks, 0.0);
 
     // The contact's force on the second body f (first -> second along n) is added to both
     // bodies: the first always (it is in the running block), the second directly when it is in
@@ -669,7 +716,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         const Vec d = xb - xa;
         const double ri = B.sphere_r[p.i], rj = B.sphere_r[p.j];
         const double rs = ri + rj;
-        const double reach = rs + reject_margin_;
+        const double reach = rs + reject_margin;
         const double dist2 = d.squaredNorm();
         if (dist2 >= reach * reach) {
             // Not touching: the spring is forgotten (written only when it holds something, so
@@ -691,7 +738,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         Vec n;
         const double r = B.sphere_r[sphere];
         const double delta = w.overlap(x, r, n);
-        if (delta <= -reject_margin_ || (w.has_seam && w.defers(x, walls_, t_))) {
+        if (delta <= -reject_margin || (w.has_seam && w.defers(x, walls_, t_))) {
             if constexpr (Frictional) xi = Vec::Zero();
             return;
         }
@@ -766,7 +813,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         for (long m = bp[k]; m < bp[k + 1]; ++m) {
             auto& p = pairs[m];
             const Vec d = B.sphere_x[p.j] + shift[p.image] - B.sphere_x[p.i];
-            double reach = B.sphere_r[p.i] + B.sphere_r[p.j] + reject_margin_;
+            double reach = B.sphere_r[p.i] + B.sphere_r[p.j] + reject_margin;
             if constexpr (Capsules) reach += B.sphere_half_length[p.i] + B.sphere_half_length[p.j];
             const bool near = d.squaredNorm() < reach * reach;
             cand[nc] = static_cast<int>(m);
@@ -799,25 +846,16 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
             block_bad_[k] = bad;
         }
     };
-#ifdef _OPENMP
-    const bool parallel = n_blocks > 1 && omp_get_max_threads() > 1;
-#else
-    const bool parallel = false;
-#endif
-    if (parallel) {
-#pragma omp parallel
-        {
-            // Static: each thread takes the run of blocks whose bodies it just moved in the
-            // sweep (also static, in body order), so they are still in its own cache.
+    // Run by every thread of a team (the worksharing loops share the blocks out) or by one
+    // thread alone (they run whole): the same blocks in the same order either way. Static:
+    // each thread takes the run of blocks whose bodies it just moved in the sweep (also
+    // static, in body order), so they are still in its own cache.
 #pragma omp for schedule(static)
-            for (int k = 0; k < n_blocks; ++k) own(k);
+    for (int k = 0; k < n_blocks; ++k) own(k);
 #pragma omp for schedule(static)
-            for (int k = 0; k < n_blocks; ++k) received(k);
-        }
-    } else {  // the same blocks in the same order, without a thread team
-        for (int k = 0; k < n_blocks; ++k) own(k);
-        for (int k = 0; k < n_blocks; ++k) received(k);
-    }
+    for (int k = 0; k < n_blocks; ++k) received(k);
+#pragma omp single nowait
+    {
     // Contacts of bodies added since the last build, after the blocks, on one thread.
     Guard extra;
     for (auto& p : neighbors_.extra_pairs) one_pair_at(p, extra);
@@ -837,6 +875,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table) {
         for (double b : block_bad_) kick_bad_ = std::max(kick_bad_, b);
         kicked_ = true;
     }
+    }  // single (the end of the team's region is the barrier after it)
 }
 
 template <int Dim>
