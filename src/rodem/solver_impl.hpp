@@ -693,16 +693,9 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max) {
             const PairFriction& fr = friction_[pair];
             if (fr.mu > 0.0) {
                 const Vec v_t = v_rel - v_rel.dot(n) * n;
-                const double dpos = std::max(delta, 0.0);
-                const double k_t = fr.kt_ratio * law.stiffness(dpos, r_star);
-                double gamma_t = 0.0;
-                if (fr.gt_ratio > 0.0) {
-                    if constexpr (std::is_same_v<Normal, LinearDashpot>)
-                        gamma_t = fr.gt_ratio * law.damping_for_restitution(1.0 / inv_m);
-                    else
-                        gamma_t = fr.gt_ratio * law.damping_for_restitution(1.0 / inv_m, r_star) *
-                                  std::sqrt(std::sqrt(dpos));
-                }
+                // The law's own stiffness and damping at this overlap (no second evaluation).
+                const double k_t = fr.kt_ratio * nr.stiffness;
+                const double gamma_t = fr.gt_ratio > 0.0 ? fr.gt_ratio * nr.damping * nr.damping_scale : 0.0;
                 f += CundallStrack::force(xi, n, v_t, k_t, gamma_t, fr.mu, nr.force, dt, nr.active);
             }
         }

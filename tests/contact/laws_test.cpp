@@ -2,6 +2,7 @@
 // Normal laws: the restitution and contact time closed forms (clipped linear dashpot) and the
 // numerical inversion (Hertz) against an independent fine integration of the same 1-DOF contact.
 #include <boost/test/unit_test.hpp>
+#include <algorithm>
 #include <cmath>
 
 #include "rodem/contact/hertz.hpp"
@@ -80,6 +81,35 @@ BOOST_AUTO_TEST_CASE(window_average_is_exact_for_linear_overlap) {
     BOOST_TEST(r.force == exact, boost::test_tools::tolerance(1e-12));
     BOOST_TEST(r.active == 0.3, boost::test_tools::tolerance(1e-12));
     BOOST_TEST(law.force(-0.6 * v * dt, v, dt, m, 0).active == 0.0);
+}
+
+// The stiffness and damping a force evaluation hands to the tangential law are the laws' closed
+// forms at max(delta, 0), bit for bit (the force pass relies on it to stay as it was), in full
+// and partial windows, approaching and separating.
+BOOST_AUTO_TEST_CASE(force_carries_the_tangent_stiffness_and_damping) {
+    const double m = 1e-5, dt = 1e-6, r = 5e-4;
+    const auto lin = LinearDashpot::from_restitution(2e5, 0.5);
+    const auto hz = Hertz::from_restitution(1e7 / (2 * (1 - 0.09)), 0.5);
+    int checked = 0;
+    for (double delta : {2e-6, 5e-8, -2e-7, 1e-5})
+        for (double v : {0.3, -0.3, 0.0}) {
+            const NormalResult a = lin.force(delta, v, dt, m, r);
+            if (a.active > 0.0) {
+                BOOST_TEST(a.stiffness == lin.stiffness(std::max(delta, 0.0), r));
+                BOOST_TEST(a.damping * a.damping_scale == lin.damping_for_restitution(m));
+                ++checked;
+            }
+            const NormalResult b = hz.force(delta, v, dt, m, r);
+            if (b.active > 0.0) {
+                const double dpos = std::max(delta, 0.0);
+                BOOST_TEST(b.stiffness == hz.stiffness(dpos, r));
+                BOOST_TEST(b.damping == hz.damping_for_restitution(m, r));
+                BOOST_TEST(b.damping_scale == std::sqrt(std::sqrt(dpos)));
+                ++checked;
+                if (b.active < 1.0) ++checked;  // partial windows are among them
+            }
+        }
+    BOOST_TEST(checked >= 12);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

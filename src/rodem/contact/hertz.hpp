@@ -44,19 +44,23 @@ struct Hertz {
         const double g = c * std::sqrt(m_eff * k);
         // The clipping threshold t (k t^1.5 + g t^0.25 delta_dot = 0 when separating) is
         // t = (-g delta_dot / k)^0.8; the window is decided on t^1.25 = -g delta_dot / k, so the
-        // power is taken only for a partial window.
+        // power is taken only for a partial window. Approaching (t = 0) the signs decide alone.
         const double half = 0.5 * dt * delta_dot;
         const double lo = std::min(delta - half, delta + half), hi = std::max(delta - half, delta + half);
-        const double t125 = delta_dot < 0.0 ? -g * delta_dot / k : 0.0;
+        const bool separating = delta_dot < 0.0;
+        const double t125 = separating ? -g * delta_dot / k : 0.0;
         auto p125 = [](double x) { return x * std::sqrt(std::sqrt(x)); };
-        if (hi <= 0.0 || p125(hi) <= t125) return {};
-        if (lo >= 0.0 && p125(lo) >= t125)
-            return {k * delta * std::sqrt(delta) + g * std::sqrt(std::sqrt(delta)) * delta_dot, 1.0};
+        if (hi <= 0.0 || (separating && p125(hi) <= t125)) return {};
+        if (lo >= 0.0 && (!separating || p125(lo) >= t125)) {
+            const double sd = std::sqrt(delta), qd = std::sqrt(sd);
+            return {k * delta * sd + g * qd * delta_dot, 1.0, 1.5 * k * sd, g, qd};
+        }
         // Partial: the force pushes over [a, hi] of the window, a the threshold itself.
-        const double a = std::clamp(delta_dot < 0.0 ? std::pow(t125, 0.8) : 0.0, lo, hi);
+        const double a = std::clamp(separating ? std::pow(t125, 0.8) : 0.0, lo, hi);
         auto p52 = [](double x) { return x * x * std::sqrt(x); };
         const double integral = 0.4 * k * (p52(hi) - p52(a)) + 0.8 * g * delta_dot * (p125(hi) - p125(a));
-        return {integral / (hi - lo), (hi - a) / (hi - lo)};
+        const double sd = std::sqrt(std::max(delta, 0.0));
+        return {integral / (hi - lo), (hi - a) / (hi - lo), 1.5 * k * sd, g, std::sqrt(sd)};
     }
 };
 

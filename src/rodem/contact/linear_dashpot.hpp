@@ -44,10 +44,10 @@ struct LinearDashpot {
         const double threshold = delta_dot < 0.0 ? -gamma * delta_dot / k_n : 0.0;
         const Window w = Window::make(delta, delta_dot, dt, threshold);
         switch (w.kind) {
-            case Window::full: return {k_n * delta + gamma * delta_dot, 1.0};
+            case Window::full: return {k_n * delta + gamma * delta_dot, 1.0, k_n, gamma, 1.0};
             case Window::partial: {
                 const double integral = 0.5 * k_n * (w.hi * w.hi - w.a * w.a) + gamma * delta_dot * (w.hi - w.a);
-                return {integral / (w.hi - w.lo), w.active_fraction()};
+                return {integral / (w.hi - w.lo), w.active_fraction(), k_n, gamma, 1.0};
             }
             default: return {};
         }

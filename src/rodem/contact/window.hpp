@@ -18,6 +18,13 @@ namespace rodem {
 struct NormalResult {
     double force = 0.0;
     double active = 0.0;
+    /// For the tangential law, from the values the normal law already has: the tangent normal
+    /// stiffness [N/m] at max(delta, 0), and the damping coefficient [N s/m] as a product
+    /// damping * damping_scale (Hertz: c sqrt(m k_h) times max(delta, 0)^(1/4); linear: gamma
+    /// times 1), kept apart so the tangential damping multiplies in the same order as before.
+    double stiffness = 0.0;
+    double damping = 0.0;
+    double damping_scale = 1.0;
 };
 
 /// Overlap range over the window and the part of it where the force is positive. `threshold` is
