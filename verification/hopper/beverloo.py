@@ -49,36 +49,41 @@ ROD = {  # the rods of data/hopper_{2,3}d.toml
 BUMPY = {2: dict(spheres=6, spacing=1.0e-3)}  # same d and tip-to-tip length (6 mm) as ROD[2]
 # 3D has no bumpy rod of ROD[3]'s length: (N - 1) d + d = 5.25 mm needs N = 3.5.
 MATERIAL = {2: 1.0e3, 3: 2.0e3}  # linear stiffness [N/m], as in data/hopper_{2,3}d.toml
-HALF_WIDTH = {2: 0.060, 3: 0.016}  # bin half-width [m] (3D: square bin)
+HALF_WIDTH = {2: 0.060, 3: 0.032}  # bin half-width [m] (3D: square bin)
 WALL_TOP = {2: 0.26, 3: 0.10}
-LAYERS = {2: 14, 3: 6}
-PER_LAYER = {2: 168, 3: 520}
-LAYER_PITCH = {2: 0.011, 3: 0.007}  # [m] the settled thickness of one layer (roughly)
+LAYERS = {2: 14, 3: 8}
+PER_LAYER = {2: 168, 3: 1900}
+LAYER_PITCH = {2: 0.011, 3: 0.0075}  # [m] the settled thickness of one layer (roughly)
 LAYER_BOX = {2: 0.024, 3: 0.025}  # [m] height of a layer's insertion box
 LAYER_MARGIN = {2: 0.004, 3: 0.0045}  # [m] box edge to the side walls
 LAYER_DT = {2: 0.09, 3: 0.10}  # [s] between layers
 LAYER_POUR = {2: 0.02, 3: 0.03}  # [s] each layer pours during this
-T_FILL = {2: 1.6, 3: 0.9}  # [s] the fill ends (settled) and the outlet opens
+T_FILL = {2: 1.6, 3: 1.1}  # [s] the fill ends (settled) and the outlet opens
 T_MAX = {2: 7.0, 3: 4.0}  # [s] longest discharge (a run normally stops at STOP_FRAC)
-WIDTHS = {2: [0.030, 0.035, 0.038, 0.041, 0.048, 0.056], 3: [0.015, 0.0175, 0.020, 0.0225]}  # 3D 12.5 mm: ~400 rods/s, too slow
+# 3D: 15-25 mm (D/l = 2.9-4.8; B / D_max = 2.56); 12.5 mm flowed at ~400 rods/s in the 32 mm bin, too slow here
+WIDTHS = {2: [0.030, 0.035, 0.038, 0.041, 0.048, 0.056], 3: [0.015, 0.0175, 0.020, 0.0225, 0.025]}
 BUMPY_WIDTHS = {2: [0.035, 0.048, 0.056]}
 SEED1_ONLY = {2: [0.030]}  # jammed after 228 rods with seed 1: not repeated for more seeds
-D_FILL_3D = 0.024  # [m] the fill's front/back floor plates span this (>= every 3D width)
+D_FILL_3D = 0.026  # [m] the fill's front/back floor plates span this (>= every 3D width)
 DEMO_WIDTH = {2: 0.041, 3: 0.015}
 # dt = t_c / steps. 2D: 20, as data/hopper_2d.toml; with 10 the dense 2D packings of 11-sphere
 # rods went numerically unstable (rods spun up to ~1000 rad/s and tripped the speed or overlap
 # guard; verification/hopper/SOLVER_REQUESTS.md item 2). 3D: 10 (half of data/hopper_3d.toml's
 # 20, for run time: results/runtime_cheapest.md finds 10 the cheapest setting for 1 % error);
-# the 3D fill settled to 1e-4 m/s and no 3D run tripped a guard.
+# the 3D fills settled to a mean speed < 1e-5 m/s and no 3D run tripped a guard.
 STEPS_PER_CONTACT = {2: 20, 3: 10}  # the outlet of the scene file run on its own
-# Fit window (fractions of the rods in the bin at opening) and where a run stops. 3D is shorter:
-# its runs cost ~0.6 us of CPU per rod and step, and 1000 rods already give a rate to a few %.
-LO = {2: 0.20, 3: 0.15}
-HI = {2: 0.70, 3: 0.50}
-STOP_FRAC = {2: 0.72, 3: 0.52}
+# Fit window (fractions of the rods in the bin at opening) and where a run stops. 3D is much
+# shorter: with all ~15000 rods in the bin a step costs 15-22 ms of CPU (1-1.5 us per rod), i.e.
+# 0.4-0.6 h of CPU per simulated second, so the window is ~750 rods (2 % to 7 % out; the first
+# 2 %, ~300 rods, pass the start-up transient); the pile then falls by only ~5 % of its height and
+# stays > 2 D_max high.
+LO = {2: 0.20, 3: 0.02}
+HI = {2: 0.70, 3: 0.07}
+STOP_FRAC = {2: 0.72, 3: 0.075}
+LOCAL_TOP = {2: 1.0, 3: 0.075}  # the steadiness plot's local rates: 10 bins of the discharged fraction up to this
 JAM_S = 0.5  # [s] no rod out for this long: jammed
 JAM_MARGIN = 10  # rods: a jammed run's window ends this many rods before the jam
-MIN_SPAN = 0.20  # a jammed run enters the fit if its window still spans this fraction of the rods
+MIN_SPAN = {2: 0.20, 3: 0.03}  # a jammed (or unfinished) run enters the fit if its window still spans this fraction
 POLL_CKPT = 0.05  # [s] checkpoints (and so discharge.csv) of a discharge run, for polling
 N_EXPECTED = {2: 1.5, 3: 2.5}
 K_SENSITIVITY = [0, 1, 2, 3, 4]
@@ -241,7 +246,7 @@ def model_sets(dim, model, seed):
 
 
 def rodem_cmd(rodem, dim, out, sets, restart=None):
-    cmd = ["nice", "-n", "10", rodem, "run", scene_path(dim), "--out", out, "--quiet", "--threads", "1"]
+    cmd = ["nice", "-n", "19", rodem, "run", scene_path(dim), "--out", out, "--quiet", "--threads", "1"]
     if restart:
         cmd += ["--restart", restart]
     for s in sets:
@@ -253,7 +258,7 @@ CHILDREN = set()
 
 
 def start_rodem(cmd):
-    p = subprocess.Popen(cmd)
+    p = subprocess.Popen(cmd, env=dict(os.environ, OMP_NUM_THREADS="1"))
     with LOCK:
         CHILDREN.add(p)
     return p
@@ -378,17 +383,18 @@ def linfit(t, m):
     return sum((x - mt) * (y - mm) for x, y in zip(t, m)) / sxx if sxx > 0 else float("nan")
 
 
-def steady_rate(rows, t_open, n0, LO, HI, jammed=False):
+def steady_rate(rows, t_open, n0, LO, HI, jammed=False, min_span=0.2):
     """W [kg/s] while the discharged count goes from LO*n0 to HI*n0, the rates of the window's
     halves, a standard error from 5 blocks, the number rate [rods/s] and the window's times. A
     run that jammed inside the window is measured up to JAM_MARGIN rods before the jam (the rate
-    of the flowing avalanche) if that still spans MIN_SPAN of the rods; else None."""
+    of the flowing avalanche) if that still spans min_span of the rods; else None. So is a run
+    that was interrupted before the end of its window (jammed=True too)."""
     if not rows:
         return None
     hi = HI
     if jammed:
         hi = min(HI, (rows[-1]["discharged_count"] - JAM_MARGIN) / n0)
-        if hi - LO < MIN_SPAN:
+        if hi - LO < min_span:
             return None
     elif rows[-1]["discharged_count"] < HI * n0:
         return None
@@ -408,11 +414,11 @@ def steady_rate(rows, t_open, n0, LO, HI, jammed=False):
                 rods_per_s=linfit(t, c), t_lo=t[0], t_hi=t[-1], blocks=blocks, hi=hi)
 
 
-def local_rates(rows, t_open, n0, nbin=10):
-    """Rate [kg/s] in bins of the discharged fraction (for the steadiness plot)."""
+def local_rates(rows, t_open, n0, top=1.0, nbin=10):
+    """Rate [kg/s] in nbin bins of the discharged fraction from 0 to top (steadiness plot)."""
     out = []
     for i in range(nbin):
-        lo, hi = i / nbin, (i + 1) / nbin
+        lo, hi = top * i / nbin, top * (i + 1) / nbin
         pts = [r for r in rows if r["t"] > t_open and lo * n0 <= r["discharged_count"] <= hi * n0]
         if len(pts) >= 4 and pts[-1]["discharged_count"] >= 0.9 * hi * n0:
             out.append(((lo + hi) / 2, linfit([r["t"] for r in pts], [r["discharged_mass"] for r in pts])))
@@ -458,10 +464,10 @@ def analyse(a, dim, results, fills):
     for (model, seed, D), info in sorted(results.items()):
         rows = read_discharge(os.path.join(base, f"{model}_s{seed}", f"D{D * 1e3:g}mm", "discharge.csv"))
         n0 = info["n0"]
-        st = steady_rate(rows, T0, n0, LO[dim], HI[dim], info["status"] == "jammed")
+        st = steady_rate(rows, T0, n0, LO[dim], HI[dim], info["status"] in ("jammed", "unfinished"), MIN_SPAN[dim])
         out = rows[-1]["discharged_count"] if rows else 0
         rows_out.append(dict(model=model, seed=seed, D=D, status=info["status"], n0=n0, out=out, wall_s=info["wall_s"],
-                             st=st, local=local_rates(rows, T0, n0)))
+                             st=st, local=local_rates(rows, T0, n0, LOCAL_TOP[dim])))
         curves[(model, seed, D)] = rows
     with open(os.path.join(base, "table.csv"), "w") as f:
         f.write("model,seed,D_m,D_over_tip_length,status,rods_at_opening,rods_out,W_kg_s,W_se_kg_s,W_first_half,"
@@ -489,6 +495,7 @@ def analyse(a, dim, results, fills):
     L = []
     jammed = [r for r in rows_out if r["status"] == "jammed" and not r["st"]]
     partial = [r for r in rows_out if r["status"] == "jammed" and r["st"]]
+    cut = [r for r in rows_out if r["status"] == "unfinished"]
     fits = {}
     if len(table) >= 4:
         fits["free"] = run_fit(a, base, table, deq, N_EXPECTED[dim], None, "free")
@@ -548,7 +555,7 @@ def analyse(a, dim, results, fills):
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), dpi=110)
     for i, r in enumerate(rows_out):
         rows = [x for x in curves[(r["model"], r["seed"], r["D"])] if x["t"] >= T0]
-        lab = f"{r['model']} s{r['seed']} D = {r['D'] * 1e3:g} mm" + (" (jammed)" if r["status"] == "jammed" else "")
+        lab = f"{r['model']} s{r['seed']} D = {r['D'] * 1e3:g} mm" + (f" ({r['status']})" if r["status"] in ("jammed", "unfinished") else "")
         ls = "-" if r["model"] == "superposed" else ":"
         ax1.plot([x["t"] - T0 for x in rows], [x["discharged_mass"] * 1e3 for x in rows], ls, color=f"C{i % 10}", label=lab)
         if r["st"]:
@@ -562,7 +569,7 @@ def analyse(a, dim, results, fills):
     ax2.axvspan(LO[dim], HI[dim], color="grey", alpha=0.1, label="fit window")
     ax2.axhline(1, color="k", lw=0.5)
     ax2.set_xlabel("discharged fraction of the rods in the bin at opening")
-    ax2.set_ylabel("rate in 10 % bins / steady W")
+    ax2.set_ylabel(f"rate in {10 * LOCAL_TOP[dim]:.2g} % bins / steady W")
     ax2.set_ylim(0, 2)
     fig.suptitle(f"{dim}D: steadiness of the discharge", fontsize=9)
     fig.tight_layout()
@@ -594,7 +601,8 @@ def analyse(a, dim, results, fills):
     for r in rows_out:
         st = r["st"]
         if st:
-            stat = r["status"] if r["status"] != "jammed" else f"jammed at {100 * r['out'] / r['n0']:.0f} %"
+            stat = (f"jammed at {100 * r['out'] / r['n0']:.0f} %" if r["status"] == "jammed" else
+                    f"unfinished at {100 * r['out'] / r['n0']:.1f} %" if r["status"] == "unfinished" else r["status"])
             L.append(f"| {r['model']} | {r['seed']} | {r['D'] * 1e3:g} | {r['D'] / ell:.2f} | {stat} | "
                      f"{st['W'] * 1e3:.4g} | {st['se'] * 1e3:.2g} | {st['W1'] * 1e3:.4g} | {st['W2'] * 1e3:.4g} | "
                      f"{100 * (st['W2'] - st['W1']) / st['W']:+.1f} % | {st['rods_per_s']:.0f} | {r['wall_s']:.0f} |")
@@ -604,19 +612,26 @@ def analyse(a, dim, results, fills):
     L.append("")
     if jammed:
         L += ["Excluded from the fit (jammed, no rod out for %.1f s, before the window spanned %.0f %% of the rods): %s." % (
-            JAM_S, 100 * MIN_SPAN, ", ".join(f"{r['model']} D = {r['D'] * 1e3:g} mm seed {r['seed']} "
+            JAM_S, 100 * MIN_SPAN[dim], ", ".join(f"{r['model']} D = {r['D'] * 1e3:g} mm seed {r['seed']} "
                                              f"({r['out']:.0f}/{r['n0']} rods out)" for r in jammed)), ""]
     if partial:
         L += ["Jammed inside the window, measured up to %d rods before the jam (the flowing avalanche's rate): %s." % (
             JAM_MARGIN, ", ".join(f"{r['model']} D = {r['D'] * 1e3:g} mm seed {r['seed']} (window {100 * LO[dim]:.0f}-"
                                   f"{100 * r['st']['hi']:.0f} %)" for r in partial)), ""]
+    if cut:
+        L += ["**Unfinished** (interrupted before the run stopped; no run.json, so `scripts/beverloo.sh` reruns them), "
+              "measured on the rods out so far where the window spans at least %.0f %% of the rods, else left out: %s." % (
+                  100 * MIN_SPAN[dim], ", ".join(
+                      f"D = {r['D'] * 1e3:g} mm seed {r['seed']} ({r['out']:.0f}/{r['n0']} out; "
+                      + (f"window {100 * LO[dim]:.1f}-{100 * r['st']['hi']:.1f} %)" if r["st"] else "left out)")
+                      for r in cut)), ""]
     unsteady = [r for r in rows_out if r["st"] and abs(r["st"]["W2"] - r["st"]["W1"]) > 0.1 * r["st"]["W"]]
     steady = [r for r in rows_out if r["st"]]
     if steady:
         worst = max(abs(r["st"]["W2"] - r["st"]["W1"]) / r["st"]["W"] for r in steady)
         L += [f"Steadiness: the two halves of the window differ by at most {100 * worst:.1f} % "
               f"({len(unsteady)} of {len(steady)} runs by more than 10 %); "
-              f"see steadiness.png (the rate in 10 % bins of the discharged fraction).", ""]
+              f"see steadiness.png (the rate in {10 * LOCAL_TOP[dim]:.2g} % bins of the discharged fraction).", ""]
     L += [f"Fit W = C (D - k d_eq)^n (GSL trust-region Levenberg-Marquardt, residuals weighted by the s.e. of W; "
           f"parameter errors scaled by sqrt(chi^2/dof)) on {len(table)} widths:", ""]
     for k, (txt, v) in fits.items():
@@ -693,12 +708,19 @@ def main():
 
     def widths(d, s):
         return [D for D in sorted(WIDTHS[d]) if s == 1 or D not in SEED1_ONLY.get(d, [])]
-    plan = [("fill", d, "superposed", s) for d in a.dims for s in seeds[d]]
-    plan += [("dis", 2, "superposed", s, D) for s in seeds[2] for D in widths(2, s) if 2 in a.dims]
-    plan += [("dis", d, "superposed", s, D) for d in a.dims if d != 2 for s in seeds[d] for D in widths(d, s)]
-    bumpy = [d for d in a.dims if d in BUMPY and not a.no_bumpy]
-    plan += [("fill", d, "bumpy", 1) for d in bumpy]
-    plan += [("dis", d, "bumpy", 1, D) for d in bumpy for D in BUMPY_WIDTHS[d]]
+
+    def make_plan(dims):
+        plan = [("fill", d, "superposed", s) for d in dims for s in seeds[d]]
+        plan += [("dis", 2, "superposed", s, D) for s in seeds[2] for D in widths(2, s) if 2 in dims]
+        plan += [("dis", d, "superposed", s, D) for d in dims if d != 2 for s in seeds[d] for D in widths(d, s)]
+        bumpy = [d for d in dims if d in BUMPY and not a.no_bumpy]
+        plan += [("fill", d, "bumpy", 1) for d in bumpy]
+        plan += [("dis", d, "bumpy", 1, D) for d in bumpy for D in BUMPY_WIDTHS[d]]
+        return plan
+    plan = make_plan(a.dims)
+    # The report covers both dimensions, with whatever runs are on disk (so `--dims 3` keeps the
+    # 2D section of the report, from the 2D runs made before).
+    report_plan = make_plan([2, 3])
     signal.signal(signal.SIGTERM, stop_children)
     signal.signal(signal.SIGINT, stop_children)
     done_fill, failed = {}, set()
@@ -729,9 +751,9 @@ def main():
                 except Exception as e:  # noqa: BLE001
                     log(f"run {p} failed: {e}")
                     failed.add(p[1:])
-            write_report(a, plan, start)
+            write_report(a, report_plan, start)
         ex.shutdown()
-    write_report(a, plan, start, echo=True)
+    write_report(a, report_plan, start, echo=True)
 
 
 def write_report(a, plan, start, echo=False):
@@ -743,13 +765,19 @@ def write_report(a, plan, start, echo=False):
             (fills if p[0] == "fill" else results)[(p[1], p[2], p[3]) if p[0] == "fill" else (p[1], p[2], p[3], p[4])] = info
         elif glob.glob(os.path.join(rd, "checkpoints", "abort_*.ckpt")):
             aborted.append((p, os.path.basename(glob.glob(os.path.join(rd, "checkpoints", "abort_*.ckpt"))[0])))
+        elif p[0] == "dis" and (p[1], p[2], p[3]) in fills and os.path.exists(os.path.join(rd, "discharge.csv")):
+            # Running or interrupted: reported as unfinished (measured so far, clearly labelled).
+            t_start = os.path.getmtime(os.path.join(rd, "walls.csv")) if os.path.exists(os.path.join(rd, "walls.csv")) \
+                else os.path.getmtime(rd)
+            results[(p[1], p[2], p[3], p[4])] = dict(D=p[4], status="unfinished", n0=fills[(p[1], p[2], p[3])]["n_rods"],
+                                                     wall_s=os.path.getmtime(os.path.join(rd, "discharge.csv")) - t_start)
     report = ["# Beverloo study (`scripts/beverloo.sh`)", "",
               "Steady discharge rate W of a flat-bottomed silo vs outlet width D (SPEC §5, issue 6 item 6), fitted by "
               "W = C (D - k d_eq)^n. Generated by `verification/hopper/beverloo.py`; design, history and limits in "
               "`verification/hopper/BEVERLOO.md`; "
               f"scenes `data/beverloo_2d.toml`, `data/beverloo_3d.toml`. Study wall time of this call: "
               f"{time.time() - start:.0f} s (runs reused from earlier calls not counted; per-run wall times below).", ""]
-    for dim in a.dims:
+    for dim in (2, 3):
         fd = {(k[1], k[2]): v for k, v in fills.items() if k[0] == dim}
         rd = {(k[1], k[2], k[3]): v for k, v in results.items() if k[0] == dim}
         if rd:
@@ -759,12 +787,16 @@ def write_report(a, plan, start, echo=False):
             report += [f"{dim}D runs stopped by a solver guard (no result; the state is in RUNDIR/checkpoints/; "
                        "verification/hopper/SOLVER_REQUESTS.md): "
                        + ", ".join(f"{p[2]} seed {p[3]} D = {p[4] * 1e3:g} mm ({f})" for p, f in ab) + ".", ""]
-    runs = list(fills.values()) + list(results.values())
-    tot = sum(v["wall_s"] for v in runs)
-    cpu = [v["cpu_s"] for v in runs if v.get("cpu_s")]
-    report += [f"Sum of the runs' wall times: {tot:.0f} s ({tot / 60:.0f} min) with up to {a.jobs} rodem processes at once "
-               "(single-threaded, nice 10, on a shared machine)"
-               + (f"; CPU time of the {len(cpu)} runs that recorded it: {sum(cpu):.0f} s" if cpu else "") + ".", ""]
+    for dim in (2, 3):
+        runs = [v for k, v in list(fills.items()) + list(results.items()) if k[0] == dim]
+        if not runs:
+            continue
+        tot = sum(v["wall_s"] for v in runs)
+        cpu = [v["cpu_s"] for v in runs if v.get("cpu_s")]
+        report += [f"{dim}D: sum of the {len(runs)} runs' wall times: {tot:.0f} s ({tot / 60:.0f} min), up to 2 "
+                   "single-threaded rodem processes at once on a shared machine"
+                   + (f"; CPU time of the {len(cpu)} runs that recorded it: {sum(cpu):.0f} s ({sum(cpu) / 60:.0f} min)"
+                      if cpu else "") + ".", ""]
     with open(os.path.join(a.out, "report.md"), "w") as f:
         f.write("\n".join(report) + "\n")
     if echo:
