@@ -257,6 +257,24 @@ class NeighborList {
     /// Spheres at least this many: the pair search runs on the thread team (same result).
     int parallel_spheres = 8192;
 
+  private:
+    /// Threads for a build over n spheres (one below parallel_spheres), and this thread's number.
+    int team_size(int n) const {
+#ifdef _OPENMP
+        if (n >= parallel_spheres) return omp_get_max_threads();
+#endif
+        return 1;
+    }
+    static int thread_id() {
+#ifdef _OPENMP
+        return omp_get_thread_num();
+#else
+        return 0;
+#endif
+    }
+
+  public:
+
     /// Builds the lists from the bodies as they are (wrapped into the periodic box).
     void build(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
         fold_extras();
@@ -477,10 +495,7 @@ class NeighborList {
         const int n = b.n_spheres();
         old_pairs_.swap(pairs);
         pairs.clear();
-        int n_threads = 1;
-#ifdef _OPENMP
-        if (n >= parallel_spheres) n_threads = omp_get_max_threads();
-#endif
+        const int n_threads = team_size(n);
         // Where each first sphere's pairs begin in the old list: kept from the build that wrote
         // it, else counted (a pass over the whole old list).
         if (pair_first_valid_ && static_cast<int>(pair_first_.size()) == n + 1 &&
@@ -503,11 +518,7 @@ class NeighborList {
         thread_r_.assign(n_threads, 0.0);
 #pragma omp parallel num_threads(n_threads) if (n_threads > 1)
         {
-#ifdef _OPENMP
-            const int t = omp_get_thread_num();
-#else
-            const int t = 0;
-#endif
+            const int t = thread_id();
             Vec lo_t = thread_lo_[t], hi_t = thread_hi_[t];
             double r_t = 0.0;
             const int k0 = static_cast<int>(static_cast<long>(n) * t / n_threads);
@@ -590,11 +601,7 @@ class NeighborList {
         thread_offset_.assign(n_threads + 1, 0);
 #pragma omp parallel num_threads(n_threads) if (n_threads > 1)
         {
-#ifdef _OPENMP
-        const int t = omp_get_thread_num();
-#else
-        const int t = 0;
-#endif
+        const int t = thread_id();
         auto& out = thread_found_[t];
         out.clear();
         std::array<long, Dim> c{};
@@ -691,20 +698,13 @@ class NeighborList {
         wall_contacts.clear();
         const long nm = static_cast<long>(b.mobile.size());
         if (walls.empty() || nm == 0) return;
-        int n_threads = 1;
-#ifdef _OPENMP
-        if (b.n_spheres() >= parallel_spheres) n_threads = omp_get_max_threads();
-#endif
+        const int n_threads = team_size(b.n_spheres());
         thread_walls_.resize(n_threads);
         thread_near_.resize(n_threads);
         thread_wall_offset_.assign(n_threads + 1, 0);
 #pragma omp parallel num_threads(n_threads) if (n_threads > 1)
         {
-#ifdef _OPENMP
-        const int th = omp_get_thread_num();
-#else
-        const int th = 0;
-#endif
+        const int th = thread_id();
         // Each thread lists the spheres of a contiguous run of mobile bodies (increasing sphere
         // index), so joining the runs in order gives the list of one thread.
         auto& out = thread_walls_[th];
