@@ -265,6 +265,12 @@ class NeighborList {
 #endif
         return 1;
     }
+    /// Where each thread's run starts in the joined list (offset[0] = 0), and its length.
+    template <class T>
+    static long join_offsets(const std::vector<std::vector<T>>& runs, std::vector<long>& offset) {
+        for (std::size_t u = 0; u < runs.size(); ++u) offset[u + 1] = offset[u] + static_cast<long>(runs[u].size());
+        return offset[runs.size()];
+    }
     static int thread_id() {
 #ifdef _OPENMP
         return omp_get_thread_num();
@@ -666,11 +672,7 @@ class NeighborList {
         }
 #pragma omp barrier
 #pragma omp single
-        {
-            for (int u = 0; u < n_threads; ++u)
-                thread_offset_[u + 1] = thread_offset_[u] + static_cast<long>(thread_found_[u].size());
-            pairs.resize(thread_offset_[n_threads]);
-        }
+        pairs.resize(join_offsets(thread_found_, thread_offset_));
         // Each thread writes its part of the list in place. Springs are carried from the old
         // list, whose pairs of each i are in increasing j too: a merge.
         // And where each first sphere's pairs begin, for the next build's merge.
@@ -749,11 +751,7 @@ class NeighborList {
         }
 #pragma omp barrier
 #pragma omp single
-        {
-            for (int u = 0; u < n_threads; ++u)
-                thread_wall_offset_[u + 1] = thread_wall_offset_[u] + static_cast<long>(thread_walls_[u].size());
-            wall_contacts.resize(thread_wall_offset_[n_threads]);
-        }
+        wall_contacts.resize(join_offsets(thread_walls_, thread_wall_offset_));
         std::copy(out.begin(), out.end(), wall_contacts.begin() + thread_wall_offset_[th]);
         }
     }
