@@ -139,6 +139,12 @@ class Solver {
     // second-order velocity instead of the half-step one.
     std::vector<Vec> v_pred_;
     std::vector<AngVel> w_pred_;
+    /// Per body, a bound on the speed of any point of its surface at the force time [m/s]
+    /// (|v| + |w| (L/2 + r)); 0 for fixed bodies. Two spheres further apart than their bounds
+    /// allow cannot touch within the step's window: the candidate sweep drops them.
+    std::vector<double> speed_bound_;
+    /// Per body, the part of speed_bound_ that the rotation gives, |w| (L/2 + r) [m/s].
+    std::vector<double> spin_bound_;
     /// Share of a pair's force [N] and torque [N m] for a second body in a later block (see
     /// neighbor_list.hpp), added by that block after its own contacts.
     struct Slot {
@@ -176,7 +182,8 @@ class Solver {
     /// pass may also give each body its closing half kick as soon as its force is whole (in
     /// the block sweep that adds the boundary slots: no separate sweep, one barrier less per
     /// step); it returns whether it did, and kick_bad_ holds the guard flag (see closing_kick).
-    bool contact_forces(double v_max, bool rebuild, bool kick = false);
+    /// spin_max [rad/s]: the largest angular speed (for the candidate bound, see contact_pass).
+    bool contact_forces(double v_max, double spin_max, bool rebuild, bool kick = false);
     /// Closing half kick of mobile body b: 0, 1 (faster than speed_limit) or 2 (non-finite).
     double closing_kick(int b);
     bool kick_in_pass_ = false;
@@ -190,9 +197,9 @@ class Solver {
     /// Sets up a contact pass (one thread, from the lists only), then run_pass (every thread of
     /// the team, or one thread alone) with the fastest body's speed v_max [m/s].
     void begin_pass(bool kick);
-    void run_pass(double v_max);
+    void run_pass(double v_max, double spin_max);
     template <class Normal, bool Frictional, DampingMassKind DM, bool Capsules>
-    void contact_pass(const std::vector<Normal>& table, double v_max);
+    void contact_pass(const std::vector<Normal>& table, double v_max, double spin_max);
     void choose_time_step(const Scene& scene);
 };
 

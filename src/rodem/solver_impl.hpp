@@ -202,6 +202,8 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     if (!rod.fixed) B.mobile.push_back(b);
     v_pred_.push_back(B.v[b]);
     w_pred_.push_back(w0);
+    speed_bound_.push_back(0.0);  // (set by every force pass for a mobile body)
+    spin_bound_.push_back(0.0);
     ext_force_.push_back(Vec::Zero());
     ext_torque_.push_back(S::zero_angvel());
     if (incremental_insertion)
@@ -230,6 +232,7 @@ void Solver<Dim>::reorder_bodies(const std::vector<int>& order) {
     N.first_sphere.push_back(0);
     std::vector<Vec> vp, ef;
     std::vector<AngVel> wp, et;
+    std::vector<double> sb, spb;
     for (int b : order) {
         const int nb = N.n_bodies();
         N.id.push_back(B.id[b]);
@@ -260,12 +263,16 @@ void Solver<Dim>::reorder_bodies(const std::vector<int>& order) {
         if (!B.fixed[b]) N.mobile.push_back(nb);
         vp.push_back(v_pred_[b]);
         wp.push_back(w_pred_[b]);
+        sb.push_back(speed_bound_[b]);
+        spb.push_back(spin_bound_[b]);
         ef.push_back(ext_force_[b]);
         et.push_back(ext_torque_[b]);
     }
     B = std::move(N);
     v_pred_ = std::move(vp);
     w_pred_ = std::move(wp);
+    speed_bound_ = std::move(sb);
+    spin_bound_ = std::move(spb);
     ext_force_ = std::move(ef);
     ext_torque_ = std::move(et);
     neighbors_.remap(new_sphere);
@@ -443,16 +450,23 @@ void Solver<Dim>::set_inertia(int b, const typename S::Inertia& inertia) {
 
 // Per-body pieces of the step, shared by step() and compute_forces() so both give the same bits.
 namespace detail {
-/// Velocities predicted at the force time, the speed bound of the body for the reject margin, and
-/// the force reset to the body's own loads.
+/// Velocities predicted at the force time, the speed of the body's end sphere centres for the
+/// reject margin (returned), the bound on its surface speed, its angular speed (spin), and the
+/// force reset to the body's own loads.
 template <int Dim, class B_, class V_, class W_, class E_, class T_>
 [[gnu::always_inline]] inline double prepare_force(B_& B, int b, double h, const typename Space<Dim>::Vec& gravity,
-                                                   V_& v_pred, W_& w_pred, const E_& ext_force, const T_& ext_torque) {
+                                                   V_& v_pred, W_& w_pred, std::vector<double>& speed_bound,
+                                                   std::vector<double>& spin_bound, double& spin,
+                                                   const E_& ext_force, const T_& ext_torque) {
     using S = Space<Dim>;
     v_pred[b] = B.v[b] + (h * B.inv_mass[b]) * B.force[b];
     w_pred[b] = S::apply(B.inv_inertia_world[b], typename S::AngVel(B.l[b] + h * B.torque[b]));
     const double lever = 0.5 * B.shape[b].L();
-    const double speed = v_pred[b].norm() + std::sqrt(S::dot(w_pred[b], w_pred[b])) * lever;
+    const double w_norm = std::sqrt(S::dot(w_pred[b], w_pred[b]));
+    const double speed = v_pred[b].norm() + w_norm * lever;
+    spin_bound[b] = w_norm * (lever + B.shape[b].r());
+    speed_bound[b] = v_pred[b].norm() + spin_bound[b];
+    spin = std::max(spin, w_norm);
     B.force[b] = B.mass[b] * gravity + ext_force[b];
     B.torque[b] = ext_torque[b];
     return speed;
@@ -469,8 +483,8 @@ void Solver<Dim>::step() {
     // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
     // finds the fastest body (reject margin) and the furthest moved (neighbour rebuild).
     double moved2 = 0.0;
-    double v_max = 0.0;
-    auto sweep = [&](long m, double& vm, double& mv) {
+    double v_max = 0.0, spin = 0.0;
+    auto sweep = [&](long m, double& vm, double& mv, double& sp) {
         const int b = B.mobile[m];
         B.v[b] += (h * B.inv_mass[b]) * B.force[b];
         B.l[b] += h * B.torque[b];
@@ -484,7 +498,8 @@ void Solver<Dim>::step() {
             B.update_inverse_inertia(b);
             B.update_spheres(b);
         }
-        vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, ext_force_, ext_torque_));
+        vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, speed_bound_, spin_bound_,
+                                                     sp, ext_force_, ext_torque_));
         if (!stale) mv = std::max(mv, neighbors_.moved(B, b));
     };
     t_ += dt_;  // (the sweep does not read the time; the force pass does)
@@ -500,25 +515,25 @@ void Solver<Dim>::step() {
         begin_pass(true);  // (depends on the lists only; redone after a rebuild)
 #pragma omp parallel
         {
-#pragma omp for schedule(static) reduction(max : v_max, moved2)
-            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+#pragma omp for schedule(static) reduction(max : v_max, moved2, spin)
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2, spin);
             // After the loop's barrier every thread reads the same reduced values.
             if (moved2 > half_skin2) {
 #pragma omp single nowait
                 rebuild = true;
             } else {
-                run_pass(v_max);
+                run_pass(v_max, spin);
             }
         }
-        kicked = rebuild ? contact_forces(v_max, true, true) : kicked_;
+        kicked = rebuild ? contact_forces(v_max, spin, true, true) : kicked_;
     } else {
         if (parallel) {
-#pragma omp parallel for schedule(static) reduction(max : v_max, moved2)
-            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+#pragma omp parallel for schedule(static) reduction(max : v_max, moved2, spin)
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2, spin);
         } else {
-            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2);
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2, spin);
         }
-        kicked = contact_forces(v_max, stale || moved2 > half_skin2, true);
+        kicked = contact_forces(v_max, spin, stale || moved2 > half_skin2, true);
     }
     const double bad =
         kicked ? kick_bad_ : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
@@ -543,11 +558,11 @@ void Solver<Dim>::compute_forces() {
     auto& B = bodies_;
     const double h = 0.5 * dt_;
     const long n_mobile = static_cast<long>(B.mobile.size());
-    const double v_max = detail::max_over(n_mobile, parallel_sweeps(), [&](long m) {
-        const int b = B.mobile[m];
-        return detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, ext_force_, ext_torque_);
-    });
-    contact_forces(v_max, neighbors_.needs_rebuild(B));
+    double v_max = 0.0, spin = 0.0;
+    for (long m = 0; m < n_mobile; ++m)  // (rare: at construction and set-up)
+        v_max = std::max(v_max, detail::prepare_force<Dim>(B, B.mobile[m], h, gravity_, v_pred_, w_pred_, speed_bound_,
+                                                           spin_bound_, spin, ext_force_, ext_torque_));
+    contact_forces(v_max, spin, neighbors_.needs_rebuild(B));
 }
 
 template <int Dim>
@@ -570,14 +585,14 @@ void Solver<Dim>::update_neighbors() {
 }
 
 template <int Dim>
-bool Solver<Dim>::contact_forces(double v_max, bool rebuild, bool kick) {
+bool Solver<Dim>::contact_forces(double v_max, double spin_max, bool rebuild, bool kick) {
     if (rebuild) update_neighbors();
     begin_pass(kick);
     if (pass_parallel()) {
 #pragma omp parallel
-        run_pass(v_max);
+        run_pass(v_max, spin_max);
     } else {
-        run_pass(v_max);
+        run_pass(v_max, spin_max);
     }
     return kicked_;
 }
@@ -606,16 +621,16 @@ void Solver<Dim>::begin_pass(bool kick) {
 }
 
 template <int Dim>
-void Solver<Dim>::run_pass(double v_max) {
+void Solver<Dim>::run_pass(double v_max, double spin_max) {
     std::visit(
         [&](const auto& table) {
             using Normal = typename std::decay_t<decltype(table)>::value_type;
             const bool contact = damping_mass_ == DampingMassKind::contact;
             auto pass = [&]<bool F, DampingMassKind DM>() {
                 if (has_capsules_)
-                    contact_pass<Normal, F, DM, true>(table, v_max);
+                    contact_pass<Normal, F, DM, true>(table, v_max, spin_max);
                 else
-                    contact_pass<Normal, F, DM, false>(table, v_max);
+                    contact_pass<Normal, F, DM, false>(table, v_max, spin_max);
             };
             if (frictional_) {
                 if (contact) pass.template operator()<true, DampingMassKind::contact>();
@@ -630,10 +645,22 @@ void Solver<Dim>::run_pass(double v_max) {
 
 template <int Dim>
 template <class Normal, bool Frictional, DampingMassKind DM, bool Capsules>
-void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max) {
+void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, double spin_max) {
     auto& B = bodies_;
     // A pair further apart than this cannot touch within the step's window.
     const double reject_margin = 2.0 * v_max * dt_;
+    // Tighter, per pair: a contact's window [delta - dt/2 |delta_dot|, delta + ...] reaches a
+    // positive overlap only if the gap g < dt/2 |v_rel| at the contact point, which lies within
+    // L/2 + r + g/2 of each centre: g (1 - dt/4 (w_i + w_j)) < dt/2 (bound_i + bound_j), so
+    // g < dt/2 (bound_i + bound_j) / (1 - dt/2 spin_max). A pair dropped so is exactly one whose
+    // window the law finds empty (the slack covers rounding): the same bits, fewer contacts.
+    // A pair that passes but does not overlap is tested again with the relative velocity of
+    // the centres, |v_j - v_i| + |w_i| (L_i/2 + r_i) + |w_j| (...), in place of the sum of the
+    // bounds (in a flowing bed most near pairs move together).
+    const double rot = 0.5 * dt_ * spin_max;
+    const double bound_scale = rot < 0.5 ? 0.5 * dt_ / (1.0 - rot) * (1.0 + 1e-9) : 1e150;
+    const double* speed_bound = speed_bound_.data();
+    const double* spin_bound = spin_bound_.data();
     const double dt = dt_;
     const int nm = n_materials_;
     auto& pairs = neighbors_.pairs;
@@ -719,6 +746,13 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max) {
             return;
         }
         const double dist = std::sqrt(dist2);
+        if (dist > rs) {
+            const double rel = (v_pred_[p.bj] - v_pred_[p.bi]).norm() + spin_bound[p.bi] + spin_bound[p.bj];
+            if (dist - rs >= rs * 1e-12 + bound_scale * rel) {
+                if constexpr (Frictional) xi = Vec::Zero();
+                return;
+            }
+        }
         const Vec n = d * (1.0 / dist);
         const double delta = rs - dist;
         const Vec c = xa + (ri - 0.5 * delta) * n;
@@ -806,7 +840,9 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max) {
         for (long m = bp[k]; m < bp[k + 1]; ++m) {
             auto& p = pairs[m];
             const Vec d = B.sphere_x[p.j] + shift[p.image] - B.sphere_x[p.i];
-            double reach = B.sphere_r[p.i] + B.sphere_r[p.j] + reject_margin;
+            const double rs = B.sphere_r[p.i] + B.sphere_r[p.j];
+            double reach = std::min(rs + reject_margin,
+                                    rs * (1.0 + 1e-12) + bound_scale * (speed_bound[p.bi] + speed_bound[p.bj]));
             if constexpr (Capsules) reach += B.sphere_half_length[p.i] + B.sphere_half_length[p.j];
             const bool near = d.squaredNorm() < reach * reach;
             cand[nc] = static_cast<int>(m);
@@ -912,6 +948,8 @@ void Solver<Dim>::load_state(std::string_view bytes) {
     r.get(B.sphere_x), r.get(B.sphere_r), r.get(B.sphere_offset), r.get(B.sphere_half_length), r.get(B.sphere_body);
     r.get(has_capsules_);
     r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
+    speed_bound_.assign(B.x.size(), 0.0);  // (set by every force pass for a mobile body)
+    spin_bound_.assign(B.x.size(), 0.0);
     neighbors_.load(r, v3);
     if (r.pos != bytes.size()) throw std::runtime_error("state has trailing bytes");
     for (int m : B.material)
