@@ -765,12 +765,14 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         Vec n;
         const double r = B.sphere_r[sphere];
         const double delta = w.overlap(x, r, n);
-        if (delta <= -reject_margin || (w.has_seam && w.defers(x, walls_, t_))) {
+        const int b = B.sphere_body[sphere];
+        // (The walls stand still: the body's own bound is the relative speed's, as for a pair.)
+        if (delta <= -reject_margin || -delta >= r * 1e-12 + bound_scale * speed_bound[b] ||
+            (w.has_seam && w.defers(x, walls_, t_))) {
             if constexpr (Frictional) xi = Vec::Zero();
             return;
         }
         const Vec c = x - (r - 0.5 * delta) * n;
-        const int b = B.sphere_body[sphere];
         // The sphere's body is the first body and the wall (-1) the second, so the normal passed
         // points from the sphere into the wall.
         resolve(b, -1, Vec::Zero(), c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, xi, nullptr, g);
