@@ -499,8 +499,9 @@ class NeighborList {
 
     void build_pairs(const Bodies<Dim>& b) {
         const int n = b.n_spheres();
+        // pairs keeps the size of the list before last: the join below resizes it, and only
+        // the elements beyond that are constructed (each element is then written whole).
         old_pairs_.swap(pairs);
-        pairs.clear();
         const int n_threads = team_size(n);
         // Where each first sphere's pairs begin in the old list: kept from the build that wrote
         // it, else counted (a pass over the whole old list).
@@ -514,7 +515,10 @@ class NeighborList {
             for (int k = 0; k < n; ++k) old_first_[k + 1] += old_first_[k];
         }
         pair_first_valid_ = false;
-        if (b.n_bodies() < 2 || b.mobile.empty()) return;  // nothing can pair: no grid at all
+        if (b.n_bodies() < 2 || b.mobile.empty()) {  // nothing can pair: no grid at all
+            pairs.clear();
+            return;
+        }
 
         // Positions binned: wrapped into the box along periodic axes (a rod's spheres may stick
         // out of it). Per-thread bounds, joined in thread order (min/max: exact in any order).
@@ -555,8 +559,10 @@ class NeighborList {
             for (int a = 0; a < Dim; ++a) {
                 if (periodic_.axis[a]) {
                     dims[a] = static_cast<long>(periodic_.length(a) / h);
-                    if (dims[a] < 3)
+                    if (dims[a] < 3) {
+                        pairs.clear();
                         throw std::runtime_error("periodic box shorter than 3 neighbour cells along an axis");
+                    }
                     size[a] = periodic_.length(a) / dims[a];
                 } else {
                     dims[a] = static_cast<long>((hi[a] - lo[a]) / h) + 1;
@@ -609,7 +615,7 @@ class NeighborList {
         {
         const int t = thread_id();
         auto& out = thread_found_[t];
-        out.clear();
+        std::size_t n_out = 0;  // out[0, n_out) holds the pairs; out is only grown
         std::array<long, Dim> c{};
         const int i_begin = static_cast<int>(static_cast<long>(n) * t / n_threads);
         const int i_end = static_cast<int>(static_cast<long>(n) * (t + 1) / n_threads);
@@ -619,57 +625,100 @@ class NeighborList {
             const bool fixed_i = b.fixed[bi];
             const Vec x_i = b.sphere_x[i];
             const double bound_i = b.sphere_r[i] + b.sphere_half_length[i];
+            const bool capsule_i = b.sphere_half_length[i] > 0.0;
             cell_of(wrapped_[i], c);
-            std::array<long, Dim> o{};
-            for (int a = 0; a < Dim; ++a) o[a] = -1;
-            const std::size_t first = out.size();
+            // The neighbouring cells are visited as runs along x (cells x-1, x, x+1 are
+            // consecutive in the grid: one run, or two where a periodic x wraps) for each of
+            // the 3^(Dim-1) rows around; the other axes' row coordinates are found once per
+            // sphere (wrapped, or -1 off the grid). Cells hold one or two spheres: a loop per
+            // cell ended in a mispredicted branch per cell, which cost more than the tests.
+            std::array<std::array<long, 3>, Dim> nb{};
+            for (int a = 1; a < Dim; ++a)
+                for (int e = 0; e < 3; ++e) {
+                    long ca = c[a] + e - 1;
+                    if (ca < 0) ca = periodic_.axis[a] ? ca + dims[a] : -1;
+                    else if (ca >= dims[a]) ca = periodic_.axis[a] ? ca - dims[a] : -1;
+                    nb[a][e] = ca;
+                }
+            long x_from[2], x_to[2];  // inclusive cell ranges along x
+            int n_runs = 1;
+            if (!periodic_.axis[0]) {
+                x_from[0] = std::max(c[0] - 1, 0L), x_to[0] = std::min(c[0] + 1, dims[0] - 1);
+            } else if (c[0] == 0) {
+                x_from[0] = 0, x_to[0] = 1, x_from[1] = x_to[1] = dims[0] - 1, n_runs = 2;
+            } else if (c[0] == dims[0] - 1) {
+                x_from[0] = x_to[0] = 0, x_from[1] = dims[0] - 2, x_to[1] = dims[0] - 1, n_runs = 2;
+            } else {
+                x_from[0] = c[0] - 1, x_to[0] = c[0] + 1;
+            }
+            const std::size_t first = n_out;
+            std::array<int, Dim> o{};  // row offsets (axes 1..Dim-1), 0..2
             for (;;) {
-                long idx = 0;
+                long row = 0;
                 bool ok = true;
-                for (int a = Dim - 1; a >= 0; --a) {
-                    long ca = c[a] + o[a];
-                    if (periodic_.axis[a]) ca = (ca + dims[a]) % dims[a];
-                    else if (ca < 0 || ca >= dims[a]) ok = false;
-                    idx = idx * dims[a] + ca;
+                for (int a = Dim - 1; a >= 1; --a) {
+                    const long ca = nb[a][o[a]];
+                    ok = ok && ca >= 0;
+                    row = (row + ca) * dims[a - 1];
                 }
-                if (ok) {
-                    // A cell's run is in increasing sphere index, and a body's spheres are
-                    // consecutive: the partners j > i of other bodies are the run's tail from
-                    // the first j past i's body (no per-candidate test of either).
-                    int m = cell_start_[idx];
-                    const int m_end = cell_start_[idx + 1];
-                    while (m < m_end && cells_[m].sphere < after_i) ++m;
-                    for (; m < m_end; ++m) {
-                        const Cell& cj = cells_[m];
-                        const int j = cj.sphere;
-                        const int bj = cj.body;
-                        if (fixed_i && b.fixed[bj]) continue;
-                        const double cut = bound_i + cj.bound + skin;
-                        const int image = image_of(x_i, cj.x);
-                        const Vec xj = cj.x + shift[image];
-                        bool near = (xj - x_i).squaredNorm() < cut * cut;
-                        if (near && (b.sphere_half_length[i] > 0.0 || b.sphere_half_length[j] > 0.0)) {
-                            const double hi_ = b.sphere_half_length[i], hj = b.sphere_half_length[j];
-                            // Capsules: their bounding spheres lie, test the core segments.
-                            const Vec u = (2.0 * hi_) * b.a[bi], v = (2.0 * hj) * b.a[bj];
-                            const Vec p0 = b.sphere_x[i] - 0.5 * u, q0 = xj - 0.5 * v;
-                            double sa = 0.0, tb = 0.0;
-                            geometry::closest_parameters(p0, u, q0, v, sa, tb);
-                            const double reach = b.sphere_r[i] + b.sphere_r[j] + skin;
-                            near = (q0 + tb * v - p0 - sa * u).squaredNorm() < reach * reach;
+                if (ok)
+                    for (int r = 0; r < n_runs; ++r) {
+                        const int m0 = cell_start_[row + x_from[r]], m1 = cell_start_[row + x_to[r] + 1];
+                        if (out.size() < n_out + (m1 - m0)) out.resize(2 * (n_out + (m1 - m0)) + 64);
+                        Found* dst = out.data();
+                        // Branch-free: every candidate is tested and written, and kept (the count
+                        // advanced) when it is near, of a later body (a rod's spheres are
+                        // consecutive, so j >= after_i), and not fixed with i fixed.
+                        for (int m = m0; m < m1; ++m) {
+                            const Cell& cj = cells_[m];
+                            const int j = cj.sphere;
+                            const double cut = bound_i + cj.bound + skin;
+                            const int image = image_of(x_i, cj.x);
+                            const Vec xj = cj.x + shift[image];
+                            bool near = (xj - x_i).squaredNorm() < cut * cut;
+                            near = near && j >= after_i && !(fixed_i && b.fixed[cj.body]);
+                            dst[n_out] = {i, j, image};
+                            n_out += near;
                         }
-                        if (near) out.push_back({i, j, image});
                     }
-                }
-                int a = 0;
-                while (a < Dim && o[a] == 1) o[a++] = -1;
+                int a = 1;
+                while (a < Dim && o[a] == 2) o[a++] = 0;
                 if (a == Dim) break;
                 ++o[a];
             }
+            // Capsules: their bounding spheres lie, test the core segments.
+            bool dropped = false;
+            for (std::size_t e = first; e < n_out; ++e) {
+                const Found f = out[e];
+                const double hj = b.sphere_half_length[f.j];
+                if (!capsule_i && hj == 0.0) continue;
+                const double hi_ = b.sphere_half_length[i];
+                const int bj = b.sphere_body[f.j];
+                const Vec xj = b.sphere_x[f.j] + shift[f.image];
+                const Vec u = (2.0 * hi_) * b.a[bi], v = (2.0 * hj) * b.a[bj];
+                const Vec p0 = b.sphere_x[i] - 0.5 * u, q0 = xj - 0.5 * v;
+                double sa = 0.0, tb = 0.0;
+                geometry::closest_parameters(p0, u, q0, v, sa, tb);
+                const double reach = b.sphere_r[i] + b.sphere_r[f.j] + skin;
+                if (!((q0 + tb * v - p0 - sa * u).squaredNorm() < reach * reach)) out[e].j = -1, dropped = true;
+            }
+            if (dropped) {
+                std::size_t kept = first;
+                for (std::size_t e = first; e < n_out; ++e)
+                    if (out[e].j >= 0) out[kept++] = out[e];
+                n_out = kept;
+            }
             // Increasing j within i: memory order of the second spheres, and an order that does
-            // not depend on how the cells happened to be visited.
-            std::sort(out.begin() + first, out.end(), [](const auto& p, const auto& q) { return p.j < q.j; });
+            // not depend on how the cells happened to be visited (a handful per sphere: an
+            // insertion sort).
+            for (std::size_t e = first + 1; e < n_out; ++e) {
+                const Found f = out[e];
+                std::size_t k = e;
+                for (; k > first && out[k - 1].j > f.j; --k) out[k] = out[k - 1];
+                out[k] = f;
+            }
         }
+        out.resize(n_out);
 #pragma omp barrier
 #pragma omp single
         pairs.resize(join_offsets(thread_found_, thread_offset_));
