@@ -9,6 +9,10 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# No program here reads errno after a math function: without it, std::sqrt is one instruction
+# (no test and library call for a negative argument, which gives NaN either way). The same bits
+# come out (silo discharge and harness compared in bench/SOLVER_NOTES.md §7), ~4 % faster.
+add_compile_options(-fno-math-errno)
 
 option(RODEM_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
 option(RODEM_BUILD_VERIFICATION "Build the verification harness" ${PROJECT_IS_TOP_LEVEL})
