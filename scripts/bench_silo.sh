@@ -99,6 +99,7 @@ rodem_fill() {
   rm -rf "$fill/rodem"
   env "${rodem_env[@]}" nice -n "$NICE" "$rodem" run "$scene" --out "$fill/rodem" --quiet --threads "$FILL_THREADS" "${sets[@]}" \
     --set "simulation.duration=$fill_t" --set "output.checkpoint_every=$fill_t"
+  echo "$FILL_THREADS" > "$fill/rodem/fill_threads"  # (the fill's timing below names it)
 }
 if [ "$FRESH_FILL" = 1 ] || [ ! -f "$ckpt" ]; then rodem_fill; fi
 if [ "$FRESH_FILL" = 1 ] || [ ! -f "$lg/silo.restart" ]; then
@@ -175,8 +176,9 @@ waits=spinning; [ "$YIELD" = 1 ] && waits=passive
 SILO_WAITS="$waits (YIELD=$YIELD)" python3 bench/silo/silo_report.py summary "$out/silo.csv" "$out/silo_physics.csv" "$out/silo.md" "$out/silo_cpu.csv"
 # The fills' own cost, from their logs (made by the binaries of their time: FRESH_FILL=1 redoes them).
 read -r r_fill_s r_fill_builds < <(python3 -c "import json; s = json.load(open('$fill/rodem/summary.json')); print(round(s['wall_seconds'], 1), s['neighbor_builds'])")
+r_fill_threads=$(cat "$fill/rodem/fill_threads" 2>/dev/null || echo "an unrecorded number of")
 read -r l_fill_s l_fill_builds < <(awk '/^Loop time of/ {t += $4} /^Neighbor list builds/ {b += $5} END {print t, b}' "$lg/fill.log")
 { cat "$out/silo.md"
   echo
-  echo "Fills ($FILL_STEPS steps, pouring $RODS rods during the first $(python3 -c "print(round($POUR_STOP / $DT))")): rodem $r_fill_s s and $r_fill_builds neighbour builds at 1 thread; LIGGGHTS $l_fill_s s (loop times) and $l_fill_builds builds at 1 rank. Fills are cached in results/bench/silo_fill/ and timed when they were made (FRESH_FILL=1 redoes both)."
+  echo "Fills ($FILL_STEPS steps, pouring $RODS rods during the first $(python3 -c "print(round($POUR_STOP / $DT))")): rodem $r_fill_s s and $r_fill_builds neighbour builds at $r_fill_threads thread(s); LIGGGHTS $l_fill_s s (loop times) and $l_fill_builds builds at 1 rank. Fills are cached in results/bench/silo_fill/ and timed when they were made (FRESH_FILL=1 redoes both)."
 } > "$out/silo.md.tmp" && mv "$out/silo.md.tmp" "$out/silo.md"
