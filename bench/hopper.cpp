@@ -5,7 +5,7 @@
 // For each model and size: the hopper is packed with a jittered log pile (bench/hopper_scene.hpp)
 // and settles under gravity for `settle` simulated seconds (not timed; cached in state_dir when
 // given), then `repeats` timed blocks of `steps` steps alternate 1 and 2 threads in this process
-// (the solver is bit-identical for any thread count, so both time the same kind of state).
+// (each block from the same saved state, so every block times the same work).
 // Reports sphere-steps/s, rod-steps/s, ns per sphere-step and per rod-step (medians of the
 // blocks), the 2T/1T speed-up (median of the per-repeat ratios) and the wall time per rod per
 // simulated second (ns per rod-step / dt: what a model's time step costs as well).
@@ -268,10 +268,15 @@ int main(int argc, char** argv) try {
                 }
                 steps = std::max(min_steps, static_cast<long>(block_s / (wall / static_cast<double>(n))));
             }
+            // Every timed block starts from this state: successive blocks of a discharging or
+            // settling hopper do not do the same work, and the later thread counts would always
+            // get the later (here lighter or heavier) intervals.
+            const std::string timed_start = solver.save_state();
             std::vector<std::vector<Block>> blocks(max_threads + 1);
             for (int rep = 0; rep < repeats; ++rep)
                 for (int th = 1; th <= max_threads; ++th) {
                     set_threads(th);
+                    solver.load_state(timed_start);
                     blocks[th].push_back(run_block(steps));
                 }
             const long listed = static_cast<long>(solver.neighbors().pairs.size());

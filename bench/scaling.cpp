@@ -4,14 +4,17 @@
 // settling under gravity, at a given number of spheres. The rods start as a jittered dense
 // "log pile" (layers alternately along x and y, 0.02 mm gaps), run `warmup` steps so the bed
 // is loaded and in contact everywhere, then `repeats` timed blocks of `steps` steps, alternating
-// 1 and 2 threads inside the one process (results are bit-identical for any thread count, so
-// both see the same state). Reports sphere-steps/s, rod-steps/s and ns per sphere-step (medians).
+// 1 and 2 threads inside the one process, each block from the state after the warm-up (saved
+// and restored: the same work for every block; the blocks' final states are checked equal).
+// Reports sphere-steps/s, rod-steps/s and ns per sphere-step (medians).
 //
 //   bench_scaling spheres=10000 steps=1000 warmup=400 repeats=3 csv=results/bench/scaling.csv
 #include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -125,15 +128,26 @@ int main(int argc, char** argv) try {
                n_rods, n_spheres, W * 1e3, solver.dt(), warmup);
     for (long i = 0; i < warmup; ++i) solver.step();
 
+    // Every timed run starts from the state after the warm-up: the bed is still settling (its
+    // contacts grow), so runs over successive intervals would not do the same work, and the
+    // later thread counts would always get the heavier ones. 1 and 2 threads are bit-identical,
+    // so the final states must agree: a check that the same work was timed.
+    const std::string start = solver.save_state();
+    std::string end_state;
     std::vector<std::vector<double>> wall(max_threads + 1);
     for (int rep = 0; rep < repeats; ++rep)
         for (int th = 1; th <= max_threads; ++th) {
 #ifdef _OPENMP
             omp_set_num_threads(th);
 #endif
+            solver.load_state(start);
             const double t0 = bench::now_s();
             for (long i = 0; i < steps; ++i) solver.step();
             wall[th].push_back(bench::now_s() - t0);
+            std::string state = solver.save_state();
+            if (end_state.empty()) end_state = std::move(state);
+            else if (state != end_state)
+                throw std::runtime_error(fmt::format("the run on {} thread(s) ended in another state", th));
         }
     fmt::print("  after {} steps: {} listed pairs, {} active contacts, {} neighbour builds, KE {:.4g} J\n",
                solver.steps(), solver.neighbors().pairs.size(), solver.n_active_contacts(),
