@@ -7,6 +7,7 @@
 #   scripts/bench.sh                 # everything (about 5-10 min on 2 cores)
 #   REPEATS=5 CHUTE_STEPS=2000 scripts/bench.sh
 # Environment: REPEATS (3), CHUTE_STEPS (1000), BUILD (build-bench), SCALING_SIZES ("1000 10000 100000"),
+# SCALING_STEPS (1000: steps per timed block of the rod bed, every block from the warmed-up state),
 # OMP_WAIT_POLICY (PASSIVE).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -15,6 +16,7 @@ REPEATS=${REPEATS:-3}
 CHUTE_STEPS=${CHUTE_STEPS:-1000}
 BUILD=${BUILD:-build-bench}
 SCALING_SIZES=${SCALING_SIZES:-"1000 10000 100000"}
+SCALING_STEPS=${SCALING_STEPS:-1000}
 CHUTE_SRC=${CHUTE_SRC:-$root/../shared/bench/lammps_chute}
 out=results/bench
 mkdir -p "$out"
@@ -73,7 +75,9 @@ done
 scaling_csv="$out/scaling.csv"
 rm -f "$scaling_csv"
 for n in $SCALING_SIZES; do
-  steps=$(python3 -c "print(max(50, int(5e6 / $n)))")
+  # The same simulated interval at every size (the beds settle, so a longer block of a small bed
+  # would time a heavier stretch of its settling than a short one of a large bed).
+  steps=$SCALING_STEPS
   warm=$(python3 -c "print(max(100, min(400, int(4e7 / $n))))")
   "$bin/bench_scaling" spheres="$n" steps="$steps" warmup="$warm" repeats="$REPEATS" csv="$scaling_csv" | grep -v '^RESULT'
 done
