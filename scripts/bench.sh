@@ -77,9 +77,8 @@ rm -f "$scaling_csv"
 for n in $SCALING_SIZES; do
   # The same simulated interval at every size (the beds settle, so a longer block of a small bed
   # would time a heavier stretch of its settling than a short one of a large bed).
-  steps=$SCALING_STEPS
   warm=$(python3 -c "print(max(100, min(400, int(4e7 / $n))))")
-  "$bin/bench_scaling" spheres="$n" steps="$steps" warmup="$warm" repeats="$REPEATS" csv="$scaling_csv" | grep -v '^RESULT'
+  "$bin/bench_scaling" spheres="$n" steps="$SCALING_STEPS" warmup="$warm" repeats="$REPEATS" csv="$scaling_csv" | grep -v '^RESULT'
 done
 
 # 5. Summary.
