@@ -114,6 +114,8 @@ class Solver {
     /// Contacts per block of the parallel force pass; the blocks, not the threads, fix the
     /// order of the force sums (see neighbor_list.hpp).
     long block_contacts = 4096;
+    /// Pair search by whole rods or by spheres (NeighborList::rod_search; -1: by the scene).
+    int rod_search = -1;
 
     /// The complete dynamic state (bodies, spheres, contact histories, time) as bytes; restoring
     /// it into a Solver built from the same scene continues bit for bit.

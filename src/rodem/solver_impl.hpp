@@ -581,6 +581,7 @@ void Solver<Dim>::update_neighbors() {
                 B.update_spheres(b);
         }
     neighbors_.block_contacts = block_contacts;
+    neighbors_.rod_search = rod_search;
     neighbors_.build(B, walls_, t_);
 }
 

@@ -256,6 +256,12 @@ class NeighborList {
     }
     /// Spheres at least this many: the pair search runs on the thread team (same result).
     int parallel_spheres = 8192;
+    /// Pair search by whole rods (see build_pairs): -1 when the scene is mostly rods (at least
+    /// two spheres per body on average) and has no periodic axis, 0 never, 1 whenever there
+    /// is no periodic axis. Same pairs, in the same order, either way.
+    int rod_search = -1;
+    /// Whether the last build searched by rods.
+    bool searched_by_rods() const { return by_rods_; }
 
   private:
     /// Threads for a build over n spheres (one below parallel_spheres), and this thread's number.
@@ -410,6 +416,35 @@ class NeighborList {
     std::vector<int> pair_first_;
     bool pair_first_valid_ = false;
     std::vector<std::vector<int>> thread_near_;
+    /// The rod search (search_rods): a body's centre, unit axis, furthest sphere centre from
+    /// it along the axis E [m], sphere bound (radius plus capsule half length) [m], spheres
+    /// [first, first + N) spaced 1 / inv_s [m] apart.
+    struct Rod {
+        Vec x, a;
+        double E, bound, inv_s;
+        int first, N;
+        char fixed;
+    };
+    /// What the centre test reads, in cell order: R = E + bound [m].
+    struct RodKey {
+        Vec x;
+        double R;
+        int body;
+        char fixed;
+    };
+    /// A rod near the one searched, and the range of the searched rod's spheres [i0, i1] that
+    /// come near its axis.
+    struct Near {
+        int body, i0, i1;
+    };
+    bool by_rods_ = false;
+    std::vector<Rod> rods_;  ///< by body
+    std::vector<RodKey> rod_keys_;
+    std::vector<int> rod_cell_start_, rod_cell_;
+    Vec rod_lo_ = Vec::Zero();
+    double rod_h_ = 0.0;
+    std::array<long, Dim> rod_dims_{};
+    std::vector<std::vector<Near>> rod_near_;
 
     void set_shifts() {
         for (int c = 0; c < n_images; ++c) {
@@ -609,6 +644,9 @@ class NeighborList {
         // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
         // joined in order, so the list does not depend on the number of threads.
         pair_first_.resize(n + 1);
+        by_rods_ = !periodic_.any && (rod_search == 1 || (rod_search < 0 && n >= 2 * b.n_bodies()));
+        if (by_rods_) bin_rods(b);
+        rod_near_.resize(n_threads);
         thread_found_.resize(n_threads);
         thread_offset_.assign(n_threads + 1, 0);
 #pragma omp parallel num_threads(n_threads) if (n_threads > 1)
@@ -617,8 +655,15 @@ class NeighborList {
         auto& out = thread_found_[t];
         std::size_t n_out = 0;  // out[0, n_out) holds the pairs; out is only grown
         std::array<long, Dim> c{};
-        const int i_begin = static_cast<int>(static_cast<long>(n) * t / n_threads);
-        const int i_end = static_cast<int>(static_cast<long>(n) * (t + 1) / n_threads);
+        int i_begin = static_cast<int>(static_cast<long>(n) * t / n_threads);
+        int i_end = static_cast<int>(static_cast<long>(n) * (t + 1) / n_threads);
+        if (by_rods_) {
+            const int nb = b.n_bodies();
+            const int a0 = static_cast<int>(static_cast<long>(nb) * t / n_threads);
+            const int a1 = static_cast<int>(static_cast<long>(nb) * (t + 1) / n_threads);
+            i_begin = b.first_sphere[a0], i_end = b.first_sphere[a1];
+            search_rods(b, a0, a1, out, n_out, rod_near_[t]);
+        } else
         for (int i = i_begin; i < i_end; ++i) {
             const int bi = b.sphere_body[i];
             const int after_i = b.first_sphere[bi + 1];
@@ -686,28 +731,7 @@ class NeighborList {
                 if (a == Dim) break;
                 ++o[a];
             }
-            // Capsules: their bounding spheres lie, test the core segments.
-            bool dropped = false;
-            for (std::size_t e = first; e < n_out; ++e) {
-                const Found f = out[e];
-                const double hj = b.sphere_half_length[f.j];
-                if (!capsule_i && hj == 0.0) continue;
-                const double hi_ = b.sphere_half_length[i];
-                const int bj = b.sphere_body[f.j];
-                const Vec xj = b.sphere_x[f.j] + shift[f.image];
-                const Vec u = (2.0 * hi_) * b.a[bi], v = (2.0 * hj) * b.a[bj];
-                const Vec p0 = b.sphere_x[i] - 0.5 * u, q0 = xj - 0.5 * v;
-                double sa = 0.0, tb = 0.0;
-                geometry::closest_parameters(p0, u, q0, v, sa, tb);
-                const double reach = b.sphere_r[i] + b.sphere_r[f.j] + skin;
-                if (!((q0 + tb * v - p0 - sa * u).squaredNorm() < reach * reach)) out[e].j = -1, dropped = true;
-            }
-            if (dropped) {
-                std::size_t kept = first;
-                for (std::size_t e = first; e < n_out; ++e)
-                    if (out[e].j >= 0) out[kept++] = out[e];
-                n_out = kept;
-            }
+            capsule_filter(b, i, capsule_i, out, first, n_out);
             // Increasing j within i: memory order of the second spheres, and an order that does
             // not depend on how the cells happened to be visited (a handful per sphere: an
             // insertion sort).
@@ -742,6 +766,212 @@ class NeighborList {
         if (t == n_threads - 1) pair_first_[n] = static_cast<int>(o);
         }
         pair_first_valid_ = true;
+    }
+
+    /// Capsules: their bounding spheres lie, so the core segments decide; drops the entries of
+    /// out[first, n_out) (partners of sphere i) whose cores are further apart than the cut.
+    void capsule_filter(const Bodies<Dim>& b, int i, bool capsule_i, std::vector<Found>& out, std::size_t first,
+                        std::size_t& n_out) const {
+        const int bi = b.sphere_body[i];
+        bool dropped = false;
+        for (std::size_t e = first; e < n_out; ++e) {
+            const Found f = out[e];
+            const double hj = b.sphere_half_length[f.j];
+            if (!capsule_i && hj == 0.0) continue;
+            const double hi_ = b.sphere_half_length[i];
+            const int bj = b.sphere_body[f.j];
+            const Vec xj = b.sphere_x[f.j] + shift[f.image];
+            const Vec u = (2.0 * hi_) * b.a[bi], v = (2.0 * hj) * b.a[bj];
+            const Vec p0 = b.sphere_x[i] - 0.5 * u, q0 = xj - 0.5 * v;
+            double sa = 0.0, tb = 0.0;
+            geometry::closest_parameters(p0, u, q0, v, sa, tb);
+            const double reach = b.sphere_r[i] + b.sphere_r[f.j] + skin;
+            if (!((q0 + tb * v - p0 - sa * u).squaredNorm() < reach * reach)) out[e].j = -1, dropped = true;
+        }
+        if (dropped) {
+            std::size_t kept = first;
+            for (std::size_t e = first; e < n_out; ++e)
+                if (out[e].j >= 0) out[kept++] = out[e];
+            n_out = kept;
+        }
+    }
+
+    /// The bodies binned by centre for the rod search: cells of 2 R_max + skin, R being a
+    /// body's furthest sphere centre from its centre (E) plus its spheres' bound, so two bodies
+    /// that can list a pair lie in neighbouring cells.
+    void bin_rods(const Bodies<Dim>& b) {
+        const int nb = b.n_bodies();
+        rods_.resize(nb);
+        double R_max = 0.0;
+        Vec lo = Vec::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+        for (int k = 0; k < nb; ++k) {
+            Rod& r = rods_[k];
+            r.x = b.x[k], r.a = b.a[k];
+            r.E = 0.0, r.bound = 0.0;
+            for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s) {
+                r.E = std::max(r.E, std::abs(b.sphere_offset[s]));
+                r.bound = std::max(r.bound, b.sphere_r[s] + b.sphere_half_length[s]);
+            }
+            r.first = b.first_sphere[k], r.N = b.first_sphere[k + 1] - r.first;
+            r.inv_s = r.N > 1 ? 1.0 / b.shape[k].s : 0.0;  // (the scene checks s > 0)
+            r.fixed = b.fixed[k];
+            R_max = std::max(R_max, r.E + r.bound);
+            lo = lo.cwiseMin(r.x), hi = hi.cwiseMax(r.x);
+        }
+        double h = (2.0 * R_max + skin) * (1.0 + 1e-6);
+        for (;;) {
+            long total = 1;
+            for (int a = 0; a < Dim; ++a) {
+                rod_dims_[a] = static_cast<long>((hi[a] - lo[a]) / h) + 1;
+                total *= rod_dims_[a];
+            }
+            if (total <= 4L * nb + 64) break;
+            h *= 1.5;
+        }
+        rod_lo_ = lo, rod_h_ = h;
+        long n_cells = 1;
+        for (int a = 0; a < Dim; ++a) n_cells *= rod_dims_[a];
+        rod_cell_start_.assign(n_cells + 1, 0);
+        rod_cell_.resize(nb);
+        for (int k = 0; k < nb; ++k) {
+            std::array<long, Dim> c{};
+            rod_cell_[k] = static_cast<int>(rod_cell_of(rods_[k].x, c));
+            ++rod_cell_start_[rod_cell_[k] + 1];
+        }
+        for (long k = 0; k < n_cells; ++k) rod_cell_start_[k + 1] += rod_cell_start_[k];
+        rod_keys_.resize(nb);
+        fill_.assign(rod_cell_start_.begin(), rod_cell_start_.end() - 1);
+        for (int k = 0; k < nb; ++k)
+            rod_keys_[fill_[rod_cell_[k]]++] = {rods_[k].x, rods_[k].E + rods_[k].bound, k, rods_[k].fixed};
+    }
+    long rod_cell_of(const Vec& x, std::array<long, Dim>& c) const {
+        long idx = 0;
+        for (int a = Dim - 1; a >= 0; --a) {
+            c[a] = std::clamp(static_cast<long>((x[a] - rod_lo_[a]) / rod_h_), 0L, rod_dims_[a] - 1);
+            idx = idx * rod_dims_[a] + c[a];
+        }
+        return idx;
+    }
+
+    /// The pairs of the spheres of bodies [a0, a1) with later bodies, by whole rods, in three
+    /// stages: the later bodies whose centres are near enough (branch-free over the runs of
+    /// neighbouring cells); for each, the range of this rod's spheres that come within the cut
+    /// of the other rod's axis line (a quadratic in the position along this rod); and for each
+    /// sphere in range, only the window of the other rod's spheres around its projection on
+    /// that axis (the spheres are equally spaced on it), each tested exactly as the sphere
+    /// search tests it. So the same pairs as the sphere grid lists, in the same order (i, then
+    /// j), with far fewer tests: a rod of 11 spheres meets a handful of rods, not the hundred-odd
+    /// spheres of the 27 cells around each of its spheres. Every stage is conservative by a
+    /// relative 1e-7 of the cut (1e-6 of the spacing for the index windows), far above the
+    /// rounding of the sphere positions off the ideal axis.
+    void search_rods(const Bodies<Dim>& b, int a0, int a1, std::vector<Found>& out, std::size_t& n_out,
+                     std::vector<Near>& near) const {
+        const double grow = 1.0 + 1e-7;
+        auto seg_dist2 = [](const Vec& p, const Rod& r) {
+            const Vec d = p - r.x;
+            const double t = std::clamp(d.dot(r.a), -r.E, r.E);
+            return (d - t * r.a).squaredNorm();
+        };
+        for (int ka = a0; ka < a1; ++ka) {
+            const Rod& A = rods_[ka];
+            const double R_A = A.E + A.bound;
+            std::array<long, Dim> c{}, c0{}, c1{};
+            rod_cell_of(A.x, c);
+            for (int a = 0; a < Dim; ++a) c0[a] = std::max(c[a] - 1, 0L), c1[a] = std::min(c[a] + 1, rod_dims_[a] - 1);
+            // 1. Later bodies with centres within R_A + R_B + skin, the cells visited as runs
+            //    along x (consecutive in the grid).
+            std::size_t n_near = 0;
+            std::array<long, Dim> q = c0;
+            for (;;) {
+                long row = 0;
+                for (int a = Dim - 1; a >= 1; --a) row = (row + q[a]) * rod_dims_[a - 1];
+                const int m0 = rod_cell_start_[row + c0[0]], m1 = rod_cell_start_[row + c1[0] + 1];
+                if (near.size() < n_near + (m1 - m0)) near.resize(2 * (n_near + (m1 - m0)) + 16);
+                Near* dst = near.data();
+                for (int m = m0; m < m1; ++m) {
+                    const RodKey& key = rod_keys_[m];
+                    const double reach = (R_A + key.R + skin) * grow;
+                    const bool pass = key.body > ka && !(A.fixed && key.fixed) && (key.x - A.x).squaredNorm() < reach * reach;
+                    dst[n_near].body = key.body;
+                    n_near += pass;
+                }
+                int a = 1;
+                while (a < Dim && q[a] == c1[a]) q[a] = c0[a], ++a;
+                if (a == Dim) break;
+                ++q[a];
+            }
+            // 2. The range of A's spheres near each one's axis line (a point for a single
+            //    sphere or capsule: its centre), in increasing body.
+            std::size_t kept = 0;
+            for (std::size_t e = 0; e < n_near; ++e) {
+                const Rod& B = rods_[near[e].body];
+                const double cut = (A.bound + B.bound + skin) * grow;
+                // Each centre against the other's segment of sphere centres first (cheap, and
+                // robust: point-segment distances do not cancel).
+                const double ra = B.E + cut, rb = A.E + cut;
+                if (seg_dist2(B.x, A) >= ra * ra || seg_dist2(A.x, B) >= rb * rb) continue;
+                int k0 = 0, k1 = A.N - 1;
+                if (A.N > 1) {
+                    const Vec d0 = A.x - B.x;
+                    Vec p = d0, u = A.a;
+                    if (B.N > 1) p -= d0.dot(B.a) * B.a, u -= A.a.dot(B.a) * B.a;
+                    const double u2 = u.squaredNorm();
+                    if (u2 > 1e-6) {  // (else nearly parallel: every sphere of A is in range)
+                        const double o = -p.dot(u) / u2;
+                        const double f_min = (p + o * u).squaredNorm();
+                        if (f_min >= cut * cut) continue;
+                        const double hw = std::sqrt((cut * cut - f_min) / u2) + 1e-6 * (cut + A.E + std::abs(o));
+                        const double lo = (o - hw + A.E) * A.inv_s, hi = (o + hw + A.E) * A.inv_s;
+                        if (hi < -1e-6 || lo > A.N - 1 + 1e-6) continue;
+                        k0 = static_cast<int>(std::ceil(std::max(lo - 1e-6, 0.0)));
+                        k1 = static_cast<int>(std::floor(std::min(hi + 1e-6, A.N - 1.0)));
+                        if (k0 > k1) continue;
+                    }
+                }
+                near[kept++] = {near[e].body, A.first + k0, A.first + k1};
+            }
+            for (std::size_t e = 1; e < kept; ++e) {  // by body: the partners come in increasing j
+                const Near r = near[e];
+                std::size_t k = e;
+                for (; k > 0 && near[k - 1].body > r.body; --k) near[k] = near[k - 1];
+                near[k] = r;
+            }
+            // 3. Per sphere, the window of each rod in range.
+            for (int i = A.first; i < A.first + A.N; ++i) {
+                const Vec x_i = b.sphere_x[i];
+                const double bound_i = b.sphere_r[i] + b.sphere_half_length[i];
+                const double scale_i = x_i.cwiseAbs().maxCoeff();
+                const std::size_t first = n_out;
+                for (std::size_t e = 0; e < kept; ++e) {
+                    if (i < near[e].i0 || i > near[e].i1) continue;
+                    const Rod& B = rods_[near[e].body];
+                    int k0 = 0, k1 = B.N - 1;
+                    if (B.N > 1) {
+                        const double cut =
+                            (bound_i + B.bound + skin) * grow + 1e-14 * (scale_i + B.x.cwiseAbs().maxCoeff() + B.E);
+                        const Vec d = x_i - B.x;
+                        const double t = d.dot(B.a);
+                        const double perp2 = (d - t * B.a).squaredNorm();
+                        if (perp2 >= cut * cut) continue;
+                        const double w = std::sqrt(cut * cut - perp2);
+                        const double u0 = (t - w + B.E) * B.inv_s, u1 = (t + w + B.E) * B.inv_s;
+                        if (u1 < -1e-6 || u0 > B.N - 1 + 1e-6) continue;
+                        k0 = static_cast<int>(std::ceil(std::max(u0 - 1e-6, 0.0)));
+                        k1 = static_cast<int>(std::floor(std::min(u1 + 1e-6, B.N - 1.0)));
+                    }
+                    if (out.size() < n_out + (k1 - k0 + 1)) out.resize(2 * (n_out + (k1 - k0 + 1)) + 64);
+                    Found* dst = out.data();
+                    for (int k = k0; k <= k1; ++k) {  // the sphere search's test, branch-free
+                        const int j = B.first + k;
+                        const double cut = bound_i + (b.sphere_r[j] + b.sphere_half_length[j]) + skin;
+                        const Vec xj = b.sphere_x[j] + shift[0];
+                        dst[n_out] = {i, j, 0};
+                        n_out += (xj - x_i).squaredNorm() < cut * cut;
+                    }
+                }
+                capsule_filter(b, i, b.sphere_half_length[i] > 0.0, out, first, n_out);
+            }
+        }
     }
 
     void build_walls(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
