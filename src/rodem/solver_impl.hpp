@@ -689,10 +689,20 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         }
     };
 
+    // A block's running tally, and the law's coefficients of its last contact: consecutive
+    // contacts mostly share the effective mass and R* (equal rods, or a rod and a wall), and
+    // then the division and square roots they cost are not redone (same values, same bits).
+    struct Tally : Guard {
+        int pair = -1;
+        double inv_m = 0.0, r_star = 0.0;
+        typename Normal::Coeffs cf{};
+        double ri = -1.0, rj = -1.0, r_star_ij = 0.0;
+    };
+
     // Shared by sphere-sphere and sphere-wall: law, damping mass, tangential spring. xj_body is
     // the second body's centre in the image of the contact (unused for a wall).
     auto resolve = [&](int bi, int bj, const Vec& xj_body, const Vec& c, const Vec& n, double delta, double r_star,
-                       double r_guard, int pair, Vec& xi, Slot* slot, Guard& g) __attribute__((always_inline)) {
+                       double r_guard, int pair, Vec& xi, Slot* slot, Tally& g) __attribute__((always_inline)) {
         const Vec ra = c - B.x[bi];
         // Fixed bodies keep zero predicted velocities and inverse inertia: no branch needed.
         const Vec va = v_pred_[bi] + S::cross(w_pred_[bi], ra);
@@ -710,7 +720,9 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         }
         if (delta > g.ratio * 2.0 * r_guard) g.ratio = delta / (2.0 * r_guard), g.body = bi;
         const Normal& law = table[pair];
-        const NormalResult nr = law.force(delta, delta_dot, dt, 1.0 / inv_m, r_star);
+        if (pair != g.pair || inv_m != g.inv_m || r_star != g.r_star)
+            g.pair = pair, g.inv_m = inv_m, g.r_star = r_star, g.cf = law.coeffs(1.0 / inv_m, r_star);
+        const NormalResult nr = law.force(delta, delta_dot, dt, g.cf);
         if (nr.active == 0.0) {
             if constexpr (Frictional) xi = Vec::Zero();
             return;
@@ -733,7 +745,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     // One sphere-sphere (or capsule) contact between points xa (on sphere i) and xb (on j's
     // image nearest i).
     auto pair_contact = [&](const PairContact<Dim>& p, const Vec& xa, const Vec& xb, const Vec& sh, Vec& xi,
-                            Slot* slot, Guard& g) __attribute__((always_inline)) {
+                            Slot* slot, Tally& g) __attribute__((always_inline)) {
         const Vec d = xb - xa;
         const double ri = B.sphere_r[p.i], rj = B.sphere_r[p.j];
         const double rs = ri + rj;
@@ -757,11 +769,12 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         const Vec n = d * (1.0 / dist);
         const double delta = rs - dist;
         const Vec c = xa + (ri - 0.5 * delta) * n;
-        const double r_star = ri * rj / rs;
+        if (ri != g.ri || rj != g.rj) g.ri = ri, g.rj = rj, g.r_star_ij = ri * rj / rs;
+        const double r_star = g.r_star_ij;
         resolve(p.bi, p.bj, Vec(B.x[p.bj] + sh), c, n, delta, r_star, std::min(ri, rj),
                 B.material[p.bi] * nm + B.material[p.bj], xi, slot, g);
     };
-    auto wall_contact = [&](const Wall<Dim>& w, int sphere, const Vec& x, Vec& xi, Guard& g)
+    auto wall_contact = [&](const Wall<Dim>& w, int sphere, const Vec& x, Vec& xi, Tally& g)
                             __attribute__((always_inline)) {
         Vec n;
         const double r = B.sphere_r[sphere];
@@ -779,7 +792,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         resolve(b, -1, Vec::Zero(), c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, xi, nullptr, g);
     };
 
-    auto one_pair_at = [&](PairContact<Dim>& p, Guard& g) __attribute__((always_inline)) {
+    auto one_pair_at = [&](PairContact<Dim>& p, Tally& g) __attribute__((always_inline)) {
         Slot* slot = nullptr;
         if (p.slot >= 0) {
             slot = &slots_[p.slot];
@@ -805,8 +818,8 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         }
         pair_contact(p, B.sphere_x[p.i], Vec(B.sphere_x[p.j] + sh), sh, p.xi, slot, g);
     };
-    auto one_pair = [&](long m, Guard& g) __attribute__((always_inline)) { one_pair_at(pairs[m], g); };
-    auto one_wall_at = [&](WallContact<Dim>& wc, Guard& g) __attribute__((always_inline)) {
+    auto one_pair = [&](long m, Tally& g) __attribute__((always_inline)) { one_pair_at(pairs[m], g); };
+    auto one_wall_at = [&](WallContact<Dim>& wc, Tally& g) __attribute__((always_inline)) {
         const Wall<Dim>& w = walls_[wc.wall];
         if (!w.active(t_)) return;
         if constexpr (Capsules) {
@@ -825,7 +838,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         }
         wall_contact(w, wc.sphere, B.sphere_x[wc.sphere], wc.xi, g);
     };
-    auto one_wall = [&](long m, Guard& g) __attribute__((always_inline)) { one_wall_at(walls[m], g); };
+    auto one_wall = [&](long m, Tally& g) __attribute__((always_inline)) { one_wall_at(walls[m], g); };
 
     const auto& bp = neighbors_.block_pair_first;
     const auto& bw = neighbors_.block_wall_first;
@@ -837,7 +850,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     auto own = [&](int k) {
         // A local tally, stored once: neighbouring blocks' guards share cache lines, and two
         // threads bumping them on every contact would bounce the line between the cores.
-        Guard g;
+        Tally g;
         int* cand = candidates_.data() + bp[k];
         long nc = 0;
         for (long m = bp[k]; m < bp[k + 1]; ++m) {
@@ -889,7 +902,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
 #pragma omp single nowait
     {
     // Contacts of bodies added since the last build, after the blocks, on one thread.
-    Guard extra;
+    Tally extra;
     for (auto& p : neighbors_.extra_pairs) one_pair_at(p, extra);
     for (auto& wc : neighbors_.extra_walls) one_wall_at(wc, extra);
     Guard total;

@@ -39,9 +39,21 @@ struct Hertz {
         return 1.5 * k_h(r_star) * std::sqrt(std::max(delta, 0.0));
     }
 
-    [[gnu::always_inline]] NormalResult force(double delta, double delta_dot, double dt, double m_eff, double r_star) const {
+    /// What a contact's force needs of its effective mass [kg] and radius [m]: k_h [N/m^1.5] and
+    /// the damping constant c sqrt(m_eff k_h) (the force pass keeps them while consecutive
+    /// contacts share m_eff and R*).
+    struct Coeffs {
+        double k, g;
+    };
+    Coeffs coeffs(double m_eff, double r_star) const {
         const double k = k_h(r_star);
-        const double g = c * std::sqrt(m_eff * k);
+        return {k, c * std::sqrt(m_eff * k)};
+    }
+    [[gnu::always_inline]] NormalResult force(double delta, double delta_dot, double dt, double m_eff, double r_star) const {
+        return force(delta, delta_dot, dt, coeffs(m_eff, r_star));
+    }
+    [[gnu::always_inline]] NormalResult force(double delta, double delta_dot, double dt, const Coeffs& cf) const {
+        const double k = cf.k, g = cf.g;
         // The clipping threshold t (k t^1.5 + g t^0.25 delta_dot = 0 when separating) is
         // t = (-g delta_dot / k)^0.8; the window is decided on t^1.25 = -g delta_dot / k, so the
         // power is taken only for a partial window. Approaching (t = 0) the signs decide alone.

@@ -36,11 +36,20 @@ struct LinearDashpot {
     /// Tangent stiffness [N/m] (for the tangential spring and the stability limit).
     double stiffness(double /*delta*/, double /*r_star*/) const { return k_n; }
 
+    /// What a contact's force needs of its effective mass [kg] and radius [m]: the damping
+    /// [N s/m] (the force pass keeps it while consecutive contacts share m_eff).
+    struct Coeffs {
+        double gamma;
+    };
+    Coeffs coeffs(double m_eff, double /*r_star*/) const { return {damping_for_restitution(m_eff)}; }
     /// Window-averaged force over [t - dt/2, t + dt/2] (see window.hpp). delta [m] > 0 overlap,
     /// delta_dot [m/s] > 0 approaching.
     [[gnu::always_inline]] NormalResult force(double delta, double delta_dot, double dt, double m_eff,
-                                              double /*r_star*/) const {
-        const double gamma = damping_for_restitution(m_eff);
+                                              double r_star) const {
+        return force(delta, delta_dot, dt, coeffs(m_eff, r_star));
+    }
+    [[gnu::always_inline]] NormalResult force(double delta, double delta_dot, double dt, const Coeffs& cf) const {
+        const double gamma = cf.gamma;
         const double threshold = delta_dot < 0.0 ? -gamma * delta_dot / k_n : 0.0;
         const Window w = Window::make(delta, delta_dot, dt, threshold);
         switch (w.kind) {
