@@ -438,11 +438,13 @@ class NeighborList {
         int body, i0, i1;
     };
     bool by_rods_ = false;
+    bool any_capsule_ = false;  ///< some sphere has a core segment (at the last build)
     std::vector<Rod> rods_;  ///< by body
     std::vector<RodKey> rod_keys_;
     std::vector<int> rod_cell_start_, rod_cell_;
     Vec rod_lo_ = Vec::Zero();
     double rod_h_ = 0.0;
+    static constexpr long rod_cell_depth = 2;
     std::array<long, Dim> rod_dims_{};
     std::vector<std::vector<Near>> rod_near_;
 
@@ -644,6 +646,7 @@ class NeighborList {
         // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
         // joined in order, so the list does not depend on the number of threads.
         pair_first_.resize(n + 1);
+        any_capsule_ = std::any_of(b.sphere_half_length.begin(), b.sphere_half_length.end(), [](double h) { return h > 0.0; });
         by_rods_ = !periodic_.any && (rod_search == 1 || (rod_search < 0 && n >= 2 * b.n_bodies()));
         if (by_rods_) bin_rods(b);
         rod_near_.resize(n_threads);
@@ -731,7 +734,7 @@ class NeighborList {
                 if (a == Dim) break;
                 ++o[a];
             }
-            capsule_filter(b, i, capsule_i, out, first, n_out);
+            if (any_capsule_) capsule_filter(b, i, capsule_i, out, first, n_out);
             // Increasing j within i: memory order of the second spheres, and an order that does
             // not depend on how the cells happened to be visited (a handful per sphere: an
             // insertion sort).
@@ -818,7 +821,9 @@ class NeighborList {
             R_max = std::max(R_max, r.E + r.bound);
             lo = lo.cwiseMin(r.x), hi = hi.cwiseMax(r.x);
         }
-        double h = (2.0 * R_max + skin) * (1.0 + 1e-6);
+        // Cells of a half of that, searched two deep: the 5^Dim cells around hold fewer
+        // bodies than 3^Dim cells of the full size.
+        double h = (2.0 * R_max + skin) * (1.0 + 1e-6) / rod_cell_depth;
         for (;;) {
             long total = 1;
             for (int a = 0; a < Dim; ++a) {
@@ -877,7 +882,8 @@ class NeighborList {
             const double R_A = A.E + A.bound;
             std::array<long, Dim> c{}, c0{}, c1{};
             rod_cell_of(A.x, c);
-            for (int a = 0; a < Dim; ++a) c0[a] = std::max(c[a] - 1, 0L), c1[a] = std::min(c[a] + 1, rod_dims_[a] - 1);
+            for (int a = 0; a < Dim; ++a)
+                c0[a] = std::max(c[a] - rod_cell_depth, 0L), c1[a] = std::min(c[a] + rod_cell_depth, rod_dims_[a] - 1);
             // 1. Later bodies with centres within R_A + R_B + skin, the cells visited as runs
             //    along x (consecutive in the grid).
             std::size_t n_near = 0;
@@ -969,7 +975,7 @@ class NeighborList {
                         n_out += (xj - x_i).squaredNorm() < cut * cut;
                     }
                 }
-                capsule_filter(b, i, b.sphere_half_length[i] > 0.0, out, first, n_out);
+                if (any_capsule_) capsule_filter(b, i, b.sphere_half_length[i] > 0.0, out, first, n_out);
             }
         }
     }
