@@ -3,7 +3,9 @@
 // index window per sphere) list the same pairs in the same order, on random jumbles of every
 // body kind (superposed and bumpy rods of several N, s and d, spheres, capsules, fixed bodies),
 // and both list exactly the pairs a scan of all sphere pairs finds; a pile run with either
-// search ends in the same state, bit for bit.
+// search ends in the same state, bit for bit. Either search on two threads lists what it lists on one.
+#include <omp.h>
+
 #include <boost/test/unit_test.hpp>
 #include <random>
 
@@ -56,11 +58,15 @@ Scene jumble(unsigned seed, int n_bodies, double box) {
 }
 
 template <int D>
-std::vector<std::array<int, 5>> listed(const Bodies<D>& b, double skin, int rod_search, bool& by_rods) {
+std::vector<std::array<int, 5>> listed(const Bodies<D>& b, double skin, int rod_search, bool& by_rods,
+                                       int threads = 1) {
     NeighborList<D> nl;
     nl.skin = skin;
     nl.rod_search = rod_search;
+    nl.parallel_spheres = threads > 1 ? 1 : 1 << 30;  // each thread searches a run of bodies / spheres
+    omp_set_num_threads(threads);
     nl.build(b, {}, 0.0);
+    omp_set_num_threads(2);
     by_rods = nl.searched_by_rods();
     std::vector<std::array<int, 5>> out;
     for (const auto& p : nl.pairs) out.push_back({p.i, p.j, p.bi, p.bj, p.image});
@@ -85,6 +91,10 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(rod_search_lists_what_the_sphere_grid_lists, T, Di
         BOOST_TEST(by_rods_1);
         BOOST_TEST(spheres.size() == rods.size());
         BOOST_TEST((spheres == rods));
+        bool by_rods_2 = false, by_rods_3 = true;
+        BOOST_TEST((listed<D>(b, skin, 1, by_rods_2, 2) == rods));  // two threads, joined in order
+        BOOST_TEST((listed<D>(b, skin, 0, by_rods_3, 2) == spheres));
+        BOOST_TEST((by_rods_2 && !by_rods_3));
         // Every pair of spheres of different bodies (not both fixed, no capsule) within the cut.
         long scanned = 0, listed_plain = 0;
         for (int i = 0; i < b.n_spheres(); ++i)
