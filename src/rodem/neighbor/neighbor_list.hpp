@@ -646,7 +646,7 @@ class NeighborList {
         // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
         // joined in order, so the list does not depend on the number of threads.
         pair_first_.resize(n + 1);
-        any_capsule_ = std::any_of(b.sphere_half_length.begin(), b.sphere_half_length.end(), [](double h) { return h > 0.0; });
+        any_capsule_ = std::any_of(b.sphere_half_length.begin(), b.sphere_half_length.end(), [](double half) { return half > 0.0; });
         by_rods_ = !periodic_.any && (rod_search == 1 || (rod_search < 0 && n >= 2 * b.n_bodies()));
         if (by_rods_) bin_rods(b);
         rod_near_.resize(n_threads);
@@ -799,9 +799,9 @@ class NeighborList {
         }
     }
 
-    /// The bodies binned by centre for the rod search: cells of 2 R_max + skin, R being a
-    /// body's furthest sphere centre from its centre (E) plus its spheres' bound, so two bodies
-    /// that can list a pair lie in neighbouring cells.
+    /// The bodies binned by centre for the rod search: cells of (2 R_max + skin) / rod_cell_depth,
+    /// R being a body's furthest sphere centre from its centre (E) plus its spheres' bound, so two
+    /// bodies that can list a pair lie at most rod_cell_depth cells apart along each axis.
     void bin_rods(const Bodies<Dim>& b) {
         const int nb = b.n_bodies();
         rods_.resize(nb);
