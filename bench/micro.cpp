@@ -7,7 +7,8 @@
 //     sticking and sliding);
 //   - one neighbour rebuild: NeighborList<3>::build of the packed hopper bed (bench/hopper_scene.hpp)
 //     of about RODEM_MICRO_SPHERES spheres (default 10000), into a list kept between iterations
-//     (buffers warm, histories carried, as in a run); counters: pairs, ns per sphere;
+//     (buffers warm, histories carried, as in a run), searched by rods (/1) and by spheres (/0);
+//     counters: pairs, ns per sphere;
 //   - one integration step: Solver<3>::step on the same bed after a short settle, at 1 and 2
 //     threads; counters: time per body-step and per sphere-step.
 //
@@ -150,11 +151,14 @@ Solver<3>& bed() {
     return *solver;
 }
 
+/// Argument: NeighborList::rod_search (1: by whole rods, what the bed uses; 0: the sphere grid),
+/// so the table compares the two searches on the same bed (they list the same pairs).
 void BM_NeighborList_build(benchmark::State& state) {
     Solver<3>& s = bed();
     const auto& B = s.bodies();
     NeighborList<3> list;
     list.skin = s.neighbors().skin;
+    list.rod_search = static_cast<int>(state.range(0));
     list.build(B, s.walls(), s.time());  // buffers allocated, histories in place
     for (auto _ : state) {
         list.build(B, s.walls(), s.time());
@@ -165,7 +169,7 @@ void BM_NeighborList_build(benchmark::State& state) {
     counters(state, B.n_spheres(), B.n_bodies(), static_cast<double>(list.pairs.size()),
              static_cast<double>(list.wall_contacts.size()));
 }
-BENCHMARK(BM_NeighborList_build)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NeighborList_build)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 void BM_Solver_step(benchmark::State& state) {
     Solver<3>& s = bed();

@@ -422,6 +422,7 @@ class NeighborList {
     struct Rod {
         Vec x, a;
         double E, bound, inv_s;
+        double scale;  ///< largest |coordinate| of the centre plus E [m]: the rounding slack's scale
         int first, N;
         char fixed;
     };
@@ -818,6 +819,7 @@ class NeighborList {
             r.first = b.first_sphere[k], r.N = b.first_sphere[k + 1] - r.first;
             r.inv_s = r.N > 1 ? 1.0 / b.shape[k].s : 0.0;  // (the scene checks s > 0)
             r.fixed = b.fixed[k];
+            r.scale = r.x.cwiseAbs().maxCoeff() + r.E;
             R_max = std::max(R_max, r.E + r.bound);
             lo = lo.cwiseMin(r.x), hi = hi.cwiseMax(r.x);
         }
@@ -954,7 +956,7 @@ class NeighborList {
                     int k0 = 0, k1 = B.N - 1;
                     if (B.N > 1) {
                         const double cut =
-                            (bound_i + B.bound + skin) * grow + 1e-14 * (scale_i + B.x.cwiseAbs().maxCoeff() + B.E);
+                            (bound_i + B.bound + skin) * grow + 1e-14 * (scale_i + B.scale);
                         const Vec d = x_i - B.x;
                         const double t = d.dot(B.a);
                         const double perp2 = (d - t * B.a).squaredNorm();
