@@ -301,7 +301,7 @@ class NeighborList {
                 reach_[k] = std::max(reach_[k], std::abs(b.sphere_offset[s]) + b.sphere_half_length[s]);
         build_pairs(b);
         build_walls(b, walls, t);
-        build_blocks(b);
+        build_blocks(b, walls);
         n_built_spheres_ = b.n_spheres();
     }
 
@@ -473,13 +473,15 @@ class NeighborList {
         return code;
     }
 
-    void build_blocks(const Bodies<Dim>& b) {
+    void build_blocks(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls) {
         const int nb = b.n_bodies();
         // Work per body, then cut into blocks of about equal work, as many as there are runs of
         // block_contacts contacts (small scenes stay in one block and run without a thread team).
         // A listed pair costs its distance test every step; one that touches costs the whole
         // contact too, about ten times more (silo profile): weigh by what touches now, so the
-        // dense bottom of a pile is not one thread's share. Deterministic: positions only.
+        // dense bottom of a pile is not one thread's share; wall contacts likewise (weighed as
+        // half touching, the silo floor's rods gave the first thread 30 % vs 24 % of the pass's
+        // samples). Deterministic: positions only.
         constexpr long touch_weight = 8;
         auto& load = load_;  // members, so a rebuild allocates nothing once the sizes settle
         load.assign(nb + 1, 0);
@@ -490,10 +492,17 @@ class NeighborList {
             const long w = 1 + touch_weight * touching;
             load[p.bi] += w, total += w;
         }
-        for (const auto& w : wall_contacts)  // about half the listed ones touch
-            load[b.sphere_body[w.sphere]] += 1 + touch_weight / 2, total += 1 + touch_weight / 2;
+        for (const auto& w : wall_contacts) {
+            Vec n;
+            const double r = b.sphere_r[w.sphere] + b.sphere_half_length[w.sphere];
+            const long wt = 1 + touch_weight * (walls[w.wall].overlap(b.sphere_x[w.sphere], r, n) > 0.0);
+            load[b.sphere_body[w.sphere]] += wt, total += wt;
+        }
         const long count = static_cast<long>(pairs.size() + wall_contacts.size());
-        const long blocks = std::clamp(count / std::max(block_contacts, 1L), 1L, 64L);
+        // A multiple of 4 once there are several: a static share of the blocks over 2 or 4
+        // threads is then even (15 blocks on 2 threads gave one of them 8/7 of the other's).
+        long blocks = std::clamp(count / std::max(block_contacts, 1L), 1L, 64L);
+        if (blocks > 1) blocks = (blocks + 3) / 4 * 4;
         const long target = (total + blocks - 1) / blocks;
         block_body_first.assign(1, 0);
         long acc = 0;
