@@ -39,11 +39,17 @@ with open(out / "chute_ke.csv", "w") as f:
         f.write(",".join(f"{x:.9g}" for x in r) + "\n")
 
 sc = list(csv.DictReader(open(out / "scaling.csv")))
+if os.environ.get("OMP_WAIT_POLICY"):
+    wait_policy = f"OMP_WAIT_POLICY={os.environ['OMP_WAIT_POLICY']}"
+elif os.environ.get("GOMP_SPINCOUNT"):
+    wait_policy = f"GOMP_SPINCOUNT={os.environ['GOMP_SPINCOUNT']} (spin, then sleep)"
+else:
+    wait_policy = "libgomp default (spin 300000, then sleep)"
 L = []
 L.append("## Performance\n")
 L.append(f"Measured by `scripts/bench.sh` on this machine (2 cores, shared and noisy); medians of {repeats} repeats, "
          "the codes run alternately in one invocation; OpenMP wait policy "
-         f"`{os.environ.get('OMP_WAIT_POLICY', 'default (spinning)')}`. CSVs in `results/bench/`.\n")
+         f"`{wait_policy}`. CSVs in `results/bench/`.\n")
 L.append(f"### LAMMPS granular chute benchmark (32 000 spheres, {chute_steps} steps)\n")
 L.append("| code | threads/ranks | median sphere-steps/s |")
 L.append("|---|---|---|")

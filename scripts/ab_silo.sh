@@ -5,11 +5,13 @@
 # (summary.json's wall_seconds) and the md5 of each final state (equal hashes: same trajectory).
 #   scripts/ab_silo.sh OLD/rodem NEW/rodem            # THREADS=1 REPEATS=3 by default
 #   THREADS=2 REPEATS=5 scripts/ab_silo.sh A/rodem B/rodem
+# Waiting threads spin at most SPINCOUNT (30000, as scripts/bench_silo.sh with YIELD=1), then sleep.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 THREADS=${THREADS:-1}
 REPEATS=${REPEATS:-3}
+SPINCOUNT=${SPINCOUNT:-30000}
 ckpt=$(ls results/bench/silo_fill/*-r3000-f24000-e0.5/rodem/checkpoints/t_0000.120000.ckpt 2>/dev/null | head -1)
 [ -n "$ckpt" ] || { echo "ab_silo: no cached fill; run scripts/bench_silo.sh first" >&2; exit 2; }
 # The discharge settings of scripts/bench_silo.sh (3000 rods, 24 000 fill steps, 2000 timed).
@@ -21,7 +23,7 @@ trap 'rm -rf "$tmp"' EXIT
 for r in $(seq "$REPEATS"); do
   for b in "$@"; do
     d="$tmp/run"; rm -rf "$d"
-    OMP_WAIT_POLICY=PASSIVE "$b" run bench/silo/silo.toml --out "$d" --quiet --threads "$THREADS" --restart "$ckpt" "${sets[@]}"
+    env -u OMP_WAIT_POLICY GOMP_SPINCOUNT="$SPINCOUNT" "$b" run bench/silo/silo.toml --out "$d" --quiet --threads "$THREADS" --restart "$ckpt" "${sets[@]}"
     s=$(python3 -c "import json; print(json.load(open('$d/summary.json'))['wall_seconds'])")
     echo "round $r $b loop_s=$s final_state_md5=$(md5sum < "$d/final_state.csv" | cut -c1-12)"
   done

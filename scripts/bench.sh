@@ -8,7 +8,7 @@
 #   REPEATS=5 CHUTE_STEPS=2000 scripts/bench.sh
 # Environment: REPEATS (3), CHUTE_STEPS (1000), BUILD (build-bench), SCALING_SIZES ("1000 10000 100000"),
 # SCALING_STEPS (1000: steps per timed block of the rod bed, every block from the warmed-up state),
-# OMP_WAIT_POLICY (PASSIVE).
+# GOMP_SPINCOUNT (30000: waiting threads spin about 2 ms, then sleep), OMP_WAIT_POLICY (unset).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -20,9 +20,11 @@ SCALING_STEPS=${SCALING_STEPS:-1000}
 CHUTE_SRC=${CHUTE_SRC:-$root/../shared/bench/lammps_chute}
 out=results/bench
 mkdir -p "$out"
-# Threads that spin while they wait lose their core to the other processes of a shared machine
-# (2 threads ran at 0.2-0.4x one thread so); OMP_WAIT_POLICY=ACTIVE to measure spinning anyway.
-export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
+# Threads that spin without bound while they wait lose their core to the other processes of a
+# shared machine (2 threads ran at 0.2-0.4x one thread so); threads that sleep at once pay
+# 40-80 us of CPU per wait on this VM (a step has several). A bounded spin, then sleep: the
+# waits within a step are short. OMP_WAIT_POLICY=ACTIVE or PASSIVE to measure either extreme.
+[ -z "${OMP_WAIT_POLICY:-}" ] && export GOMP_SPINCOUNT=${GOMP_SPINCOUNT:-30000}
 
 # 1. Tools (idempotent).
 need=()

@@ -13,9 +13,11 @@
 # more rods), BUILD (build-bench), FRESH_FILL (0: reuse a fill made with the same inputs;
 # 1: always refill), NICE (5: niceness of every run; the machine is shared), LIGGGHTS_E (0.5:
 # the restitution given to LIGGGHTS; 0.4363 gives it rodem's Hertz damping constant, see README),
-# YIELD (0: each code's default waiting; 1: waiting threads and ranks sleep instead of spinning,
-# OMP_WAIT_POLICY=PASSIVE for rodem and --mca mpi_yield_when_idle 1 for LIGGGHTS's ranks: on a
-# machine shared with other jobs, spinning 2-way runs are several times slower than 1-way ones),
+# YIELD (0: each code's default waiting; 1: waits bounded for a shared machine, where unbounded
+# spinning makes 2-way runs several times slower than 1-way ones: rodem's waiting threads spin
+# at most GOMP_SPINCOUNT (30000, about 2 ms here) and then sleep, LIGGGHTS's ranks poll with
+# --mca mpi_yield_when_idle 1; SPINCOUNT=0 makes rodem's threads sleep at once, which costs
+# 40-80 us of CPU per wait on this VM, several per step),
 # FILL_THREADS (1: rodem's threads for the untimed fill; 2 is faster on an idle machine only).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -66,7 +68,8 @@ if command -v mpirun >/dev/null; then
   [ "$YIELD" = 1 ] && ((${#mpi[@]})) && mpi+=(--mca mpi_yield_when_idle 1)
 fi
 rodem_env=()
-[ "$YIELD" = 1 ] && rodem_env=(OMP_WAIT_POLICY=PASSIVE)
+SPINCOUNT=${SPINCOUNT:-30000}
+[ "$YIELD" = 1 ] && rodem_env=(-u OMP_WAIT_POLICY GOMP_SPINCOUNT="$SPINCOUNT")
 
 # 2. Build rodem (Release, at most 2 jobs).
 cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null
@@ -172,7 +175,7 @@ mv "$phys" "$out/silo_physics.csv.tmp" && mv "$out/silo_physics.csv.tmp" "$out/s
 cp "$tmp/lg1.log" "$fill/discharge_liggghts1.log"
 
 # 7. Summary.
-waits=spinning; [ "$YIELD" = 1 ] && waits=passive
+waits=spinning; [ "$YIELD" = 1 ] && waits="rodem spins at most GOMP_SPINCOUNT=$SPINCOUNT then sleeps, LIGGGHTS ranks yield when idle"
 SILO_WAITS="$waits (YIELD=$YIELD)" python3 bench/silo/silo_report.py summary "$out/silo.csv" "$out/silo_physics.csv" "$out/silo.md" "$out/silo_cpu.csv"
 # The fills' own cost, from their logs (made by the binaries of their time: FRESH_FILL=1 redoes them).
 read -r r_fill_s r_fill_builds < <(python3 -c "import json; s = json.load(open('$fill/rodem/summary.json')); print(round(s['wall_seconds'], 1), s['neighbor_builds'])")
