@@ -192,6 +192,8 @@ class Solver {
     bool kicked_ = false;
     double kick_bad_ = 0.0;
     std::vector<double> block_bad_;
+    /// Blocks taken so far in the running pass (two threads take them from the two ends).
+    int blocks_taken_ = 0;
     /// Wraps the bodies into the periodic box and rebuilds the neighbour lists, when needed.
     void update_neighbors();
     /// Whether the contact pass runs on a thread team (more than one block and thread).

@@ -450,6 +450,31 @@ void Solver<Dim>::set_inertia(int b, const typename S::Inertia& inertia) {
 
 // Per-body pieces of the step, shared by step() and compute_forces() so both give the same bits.
 namespace detail {
+/// Called by both threads of a team of two: runs f(i) once for every i in [0, n), the first
+/// thread from 0 up, the second from n - 1 down, until they meet, so that each keeps a
+/// contiguous run and where they meet follows the work actually done (the two cores of this
+/// VM do not run equally fast: the same static share took one thread 30 % longer than the
+/// other). `taken` is shared and 0 at the start. No barrier. Returns false, doing nothing, in
+/// a team of another size.
+template <class F>
+bool two_ended(int n, int& taken, F&& f) {
+#ifdef _OPENMP
+    if (omp_get_num_threads() != 2) return false;
+    const bool first = omp_get_thread_num() == 0;
+    for (int next = first ? 0 : n - 1;; next += first ? 1 : -1) {
+        int t;
+#pragma omp atomic capture
+        t = taken++;
+        if (t >= n) break;
+        f(next);
+    }
+    return true;
+#else
+    (void)n, (void)taken, (void)f;
+    return false;
+#endif
+}
+
 /// Velocities predicted at the force time, the speed of the body's end sphere centres for the
 /// reject margin (returned), the bound on its surface speed, its angular speed (spin), and the
 /// force reset to the body's own loads.
@@ -614,6 +639,7 @@ void Solver<Dim>::begin_pass(bool kick) {
     kick_in_pass_ = kick && neighbors_.n_blocks() >= 1 && bbf.front() == 0 && bbf.back() == bodies_.n_bodies() &&
                     neighbors_.extra_pairs.empty() && neighbors_.extra_walls.empty();
     kicked_ = false;
+    blocks_taken_ = 0;
     const int n_blocks = neighbors_.n_blocks();
     slots_.resize(neighbors_.slot_body.size());
     candidates_.resize(neighbors_.pairs.size());
@@ -892,11 +918,16 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         }
     };
     // Run by every thread of a team (the worksharing loops share the blocks out) or by one
-    // thread alone (they run whole): the same blocks in the same order either way. Static:
-    // each thread takes the run of blocks whose bodies it just moved in the sweep (also
-    // static, in body order), so they are still in its own cache.
+    // thread alone (they run whole): each block's sums are the same whichever thread runs it.
+    // Two threads take the blocks from the two ends (detail::two_ended), other team sizes
+    // statically: either way a thread mostly gets the blocks whose bodies it just moved in
+    // the sweep (in body order), so they are still in its cache.
+    if (detail::two_ended(n_blocks, blocks_taken_, own)) {
+#pragma omp barrier
+    } else {
 #pragma omp for schedule(static)
-    for (int k = 0; k < n_blocks; ++k) own(k);
+        for (int k = 0; k < n_blocks; ++k) own(k);
+    }
 #pragma omp for schedule(static)
     for (int k = 0; k < n_blocks; ++k) received(k);
 #pragma omp single nowait
