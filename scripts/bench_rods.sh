@@ -12,6 +12,7 @@
 #   BUILD (build-bench), OUT (results/bench), REPEATS (3), THREADS (2: timed blocks alternate 1..THREADS)
 #   micro:    MICRO_SPHERES (10000), MICRO_MIN_TIME (0.5 s per benchmark), MICRO_FILTER (all)
 #   hopper:   HOPPER_SIZES ("1000 10000 100000" spheres), HOPPER_SETTLE (longest settle, 0.08 s simulated),
+#             HOPPER_SETTLE_THREADS (1: threads of the untimed settle; the settled state is the same),
 #             HOPPER_BLOCK_S (1.0 s per timed block), HOPPER_OPEN (0: closed outlet; 1: discharging),
 #             STATE_DIR (out/bench_states: settled beds are cached there; empty = no cache)
 #   models:   MODELS ("bumpy superposed:0.5 superposed:0.75 spherocylinder"), MODELS_RODS (1500),
@@ -26,6 +27,8 @@ OUT=${OUT:-results/bench}
 REPEATS=${REPEATS:-3}
 THREADS=${THREADS:-2}
 STATE_DIR=${STATE_DIR-out/bench_states}
+# Waiting threads spin at most about 2 ms, then sleep (as scripts/bench.sh; bench/SOLVER_NOTES.md §9).
+[ -z "${OMP_WAIT_POLICY:-}" ] && export GOMP_SPINCOUNT=${GOMP_SPINCOUNT:-30000}
 sections=("$@")
 ((${#sections[@]})) || sections=(micro hopper models accuracy)
 for s in "${sections[@]}"; do
@@ -68,9 +71,12 @@ for s in "${sections[@]}"; do
       build bench_hopper
       sizes=$(tr ' ' ',' <<<"${HOPPER_SIZES:-1000 10000 100000}")
       "${nice_[@]}" "$BUILD/bench/bench_hopper" sizes="$sizes" repeats="$REPEATS" threads="$THREADS" \
-        ${HOPPER_SETTLE:+settle=$HOPPER_SETTLE} block_s="${HOPPER_BLOCK_S:-1.0}" open="${HOPPER_OPEN:-0}" \
+        ${HOPPER_SETTLE:+settle=$HOPPER_SETTLE} settle_threads="${HOPPER_SETTLE_THREADS:-1}" block_s="${HOPPER_BLOCK_S:-1.0}" open="${HOPPER_OPEN:-0}" \
         state_dir="$STATE_DIR" csv="$OUT/hopper.csv"
-      echo "wrote $OUT/hopper.csv"
+      python3 bench/hopper_table.py "$OUT/hopper.csv" "$OUT/hopper.md" \
+        "$(printf 'REPEATS=%s HOPPER_SIZES="%s" HOPPER_SETTLE=%s HOPPER_SETTLE_THREADS=%s GOMP_SPINCOUNT=%s scripts/bench_rods.sh hopper' \
+           "$REPEATS" "${HOPPER_SIZES:-1000 10000 100000}" "${HOPPER_SETTLE:-0.08}" "${HOPPER_SETTLE_THREADS:-1}" "${GOMP_SPINCOUNT:-unset}")" >/dev/null
+      echo "wrote $OUT/hopper.csv, $OUT/hopper.md"
       ;;
     models)
       build bench_hopper

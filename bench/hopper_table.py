@@ -1,0 +1,51 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
+"""bench_hopper's size table (hopper.csv, one row per model, size and thread count) as the README's
+markdown block, with the issue 7 targets: cost per sphere-step flat within 25 % over the sizes
+(1 thread), 2 threads >= 1.7x one. bench/hopper_table.py hopper.csv [hopper.md] [command]."""
+import csv
+import sys
+
+from atomic_write import write_atomic
+
+TARGET_SPREAD = 0.25
+TARGET_SPEEDUP = 1.7
+
+
+def main():
+    rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["rods"] and int(r["threads"]) >= 1]
+    command = sys.argv[3] if len(sys.argv) > 3 else "scripts/bench_rods.sh hopper"
+    md = []
+    for model in dict.fromkeys(r["model"] for r in rows):
+        mine = [r for r in rows if r["model"] == model]
+        md.append(f"`{command}`: the packed hopper of `data/hopper_3d.toml` ({model} rods, "
+                  f"alpha {float(mine[0]['alpha']):.2f}, N = {mine[0]['spheres_per_rod']}, outlet "
+                  f"{'open' if mine[0]['open'] == '1' else 'closed'}), dt = {float(mine[0]['dt_s']):.4g} s; "
+                  f"medians of {mine[0]['repeats']} timed blocks per thread count, alternating in one process.\n")
+        md.append("| spheres | rods | threads | steps per block | sphere-steps/s | rod-steps/s | ns per sphere-step | "
+                  "2T/1T | active contacts | listed pairs / sphere | builds / 1000 steps |")
+        md.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        for r in mine:
+            md.append(f"| {r['spheres']} | {r['rods']} | {r['threads']} | {r['steps']} | "
+                      f"{float(r['sphere_steps_per_s']):.3g} | {float(r['rod_steps_per_s']):.3g} | "
+                      f"{float(r['ns_per_sphere_step']):.1f} | {float(r['speedup_vs_1']):.2f} | {r['active_contacts']} | "
+                      f"{float(r['listed_pairs_per_sphere']):.2f} | {float(r['neighbor_builds_per_1000_steps']):.2f} |")
+        one = [float(r["ns_per_sphere_step"]) for r in mine if r["threads"] == "1"]
+        spread = max(one) / min(one) - 1 if one else float("nan")
+        verdict = "met" if spread <= TARGET_SPREAD else "**missed**"
+        md.append("")
+        md.append(f"- cost per sphere-step (1 thread) from {min(one):.1f} to {max(one):.1f} ns over the sizes: "
+                  f"spread {spread * 100:.0f} % (target: flat within {TARGET_SPREAD * 100:.0f} %: {verdict})")
+        two = [(r["spheres"], float(r["speedup_vs_1"])) for r in mine if r["threads"] == "2"]
+        if two:
+            parts = ", ".join(f"{s:.2f}x ({n} spheres)" for n, s in two)
+            md.append(f"- 2 threads / 1 thread: {parts} (target >= {TARGET_SPEEDUP}x)")
+        md.append("")
+    out = "\n".join(md).rstrip() + "\n"
+    print(out, end="")
+    if len(sys.argv) > 2:
+        write_atomic(sys.argv[2], out)
+
+
+if __name__ == "__main__":
+    main()
