@@ -11,7 +11,11 @@ add_executable(bench_hopper hopper.cpp)
 target_link_libraries(bench_hopper PRIVATE rodem::core rodem_warnings)
 target_compile_definitions(bench_hopper PRIVATE RODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-set(rodem_bench_targets bench_chute bench_scaling bench_hopper)
+# The CPU cost of an OpenMP thread's wait under the environment's wait policy.
+add_executable(bench_wait_cost wait_cost.cpp)
+target_link_libraries(bench_wait_cost PRIVATE rodem::core rodem_warnings)
+
+set(rodem_bench_targets bench_chute bench_scaling bench_hopper bench_wait_cost)
 
 # Google Benchmark micro-benchmarks (Debian: libbenchmark-dev); skipped when it is missing.
 find_package(benchmark QUIET)

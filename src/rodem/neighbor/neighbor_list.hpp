@@ -479,9 +479,9 @@ class NeighborList {
         // block_contacts contacts (small scenes stay in one block and run without a thread team).
         // A listed pair costs its distance test every step; one that touches costs the whole
         // contact too, about ten times more (silo profile): weigh by what touches now, so the
-        // dense bottom of a pile is not one thread's share; wall contacts likewise (weighed as
-        // half touching, the silo floor's rods gave the first thread 30 % vs 24 % of the pass's
-        // samples). Deterministic: positions only.
+        // dense bottom of a pile is not one thread's share; wall contacts likewise (weighing
+        // them all as half touching gave the first thread, which holds the silo floor's rods,
+        // 30 % vs 24 % of the pass's samples). Deterministic: positions only.
         constexpr long touch_weight = 8;
         auto& load = load_;  // members, so a rebuild allocates nothing once the sizes settle
         load.assign(nb + 1, 0);
@@ -499,8 +499,9 @@ class NeighborList {
             load[b.sphere_body[w.sphere]] += wt, total += wt;
         }
         const long count = static_cast<long>(pairs.size() + wall_contacts.size());
-        // A multiple of 4 once there are several: a static share of the blocks over 2 or 4
-        // threads is then even (15 blocks on 2 threads gave one of them 8/7 of the other's).
+        // A multiple of 4 once there are several, so that a static share over 2 or 4 threads
+        // (the slot loop; the contact loop beyond 2 threads) is even: 15 blocks on 2 threads
+        // gave one of them 8/7 of the other's.
         long blocks = std::clamp(count / std::max(block_contacts, 1L), 1L, 64L);
         if (blocks > 1) blocks = (blocks + 3) / 4 * 4;
         const long target = (total + blocks - 1) / blocks;
@@ -656,7 +657,8 @@ class NeighborList {
         // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
         // joined in order, so the list does not depend on the number of threads.
         pair_first_.resize(n + 1);
-        any_capsule_ = std::any_of(b.sphere_half_length.begin(), b.sphere_half_length.end(), [](double half) { return half > 0.0; });
+        any_capsule_ = std::any_of(b.sphere_half_length.begin(), b.sphere_half_length.end(),
+                                   [](double half) { return half > 0.0; });
         by_rods_ = !periodic_.any && (rod_search == 1 || (rod_search < 0 && n >= 2 * b.n_bodies()));
         if (by_rods_) bin_rods(b);
         rod_near_.resize(n_threads);
