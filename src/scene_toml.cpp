@@ -215,6 +215,8 @@ Scene parse(const toml::table& root, const std::string& path) {
         if (sim.dimension == 3 && r.has("thickness")) r.fail("thickness", "only for dimension = 2");
         if (r.has("thickness")) sim.thickness = r.positive("thickness");  // absent: each rod's diameter
         if (r.has("skin")) sim.skin = r.non_negative("skin");
+        sim.skin_growth = r.positive("skin_growth", sim.skin_growth);
+        if (sim.skin_growth < 1.0) r.fail("skin_growth", fmt::format("must be >= 1 (got {})", sim.skin_growth));
         if (r.has("impact_velocity")) sim.impact_velocity = r.positive("impact_velocity");
         if (r.has("sink")) sim.sink = r.number("sink");
         sim.scale = r.positive("scale", 1.0);

@@ -83,6 +83,7 @@ BOOST_AUTO_TEST_CASE(each_bad_input_names_file_line_key) {
         {"dimension = 3", "dimension = 4", "bad.toml:2: simulation.dimension: must be 2 or 3"},
         {"duration = 1e-4", "duration = 1e-4\ntime_step = 1e-3", "bad.toml:4: simulation.time_step: 0.001 s exceeds the stability limit"},
         {"duration = 1e-4", "duration = 1e-4\nthickness = 1e-3", "bad.toml:4: simulation.thickness: only for dimension = 2"},
+        {"duration = 1e-4", "duration = 1e-4\nskin_growth = 0.5", "bad.toml:4: simulation.skin_growth: must be >= 1"},
         {"gravity = [0, 0, -9.81]", "gravity = [0, -9.81]", "bad.toml:4: simulation.gravity: expected 3 components"},
         {"[[wall]]", "[[walls]]", "bad.toml:20: walls: unknown table or key"},
         {"[[rod]]", "[[material]]\nname = \"glass\"\ndensity = 1.0\nstiffness = 1.0\nrestitution = 0.5\n[[rod]]",

@@ -75,6 +75,7 @@ struct SimulationSpec {
     Vec3 gravity{};                 ///< [m/s^2]
     double thickness = 0.0;         ///< 2D disk thickness [m]; 0 = each rod's own diameter
     double skin = -1.0;             ///< neighbour-list skin [m]; negative = 0.2 d_min
+    double skin_growth = 16.0;      ///< a fast, uncrowded body's skin may grow to this many skins (>= 1; 1 = one skin for all)
     double impact_velocity = 0.0;   ///< speed for Hertz contact times [m/s]; 0 = estimated from the scene
     int line_time_step = 0;
     /// Rods whose centre falls below this vertical coordinate (y in 2D, z in 3D) are removed and

@@ -80,7 +80,7 @@ class Solver {
 
     /// Makes the axes with periodic[a] = true periodic with the box [lo, hi]; bodies are wrapped
     /// into it and contacts use the minimum image. Bodies are wrapped again at each neighbour
-    /// rebuild, so between rebuilds one may be up to half a skin outside the box.
+    /// rebuild, so between rebuilds one may be up to its half skin outside the box.
     void set_periodic(const std::array<bool, Dim>& periodic, const Vec& lo, const Vec& hi);
     const Periodic<Dim>& periodic() const { return periodic_; }
 

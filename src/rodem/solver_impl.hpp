@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "rodem/geometry/segment.hpp"
@@ -137,6 +138,7 @@ Solver<Dim>::Solver(const Scene& scene) {
     double d_min = 1e300;
     for (const auto& s : bodies_.shape) d_min = std::min(d_min, s.d);
     neighbors_.skin = sim.skin >= 0.0 ? sim.skin : 0.2 * d_min;
+    neighbors_.skin_growth = sim.skin_growth;
     choose_time_step(scene);
     std::vector<int> expected;
     for (int b = n_scene; b < bodies_.n_bodies(); ++b) expected.push_back(b);
@@ -506,8 +508,9 @@ void Solver<Dim>::step() {
     const bool parallel = parallel_sweeps();
     const bool stale = neighbors_.stale(B);
     // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
-    // finds the fastest body (reject margin) and the furthest moved (neighbour rebuild).
-    double moved2 = 0.0;
+    // finds the fastest body (reject margin) and the furthest moved beyond its half skin
+    // (neighbour rebuild when positive).
+    double moved2 = -std::numeric_limits<double>::infinity();
     double v_max = 0.0, spin = 0.0;
     auto sweep = [&](long m, double& vm, double& mv, double& sp) {
         const int b = B.mobile[m];
@@ -525,10 +528,9 @@ void Solver<Dim>::step() {
         }
         vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, speed_bound_, spin_bound_,
                                                      sp, ext_force_, ext_torque_));
-        if (!stale) mv = std::max(mv, neighbors_.moved(B, b));
+        if (!stale) mv = std::max(mv, neighbors_.excess(B, b));
     };
     t_ += dt_;  // (the sweep does not read the time; the force pass does)
-    const double half_skin2 = 0.25 * neighbors_.skin * neighbors_.skin;
     // The closing kick is given in the contact pass when it can; a non-finite or too fast body
     // raises the flag (the max), and then check_guards finds and names it.
     bool kicked = false;
@@ -543,7 +545,7 @@ void Solver<Dim>::step() {
 #pragma omp for schedule(static) reduction(max : v_max, moved2, spin)
             for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2, spin);
             // After the loop's barrier every thread reads the same reduced values.
-            if (moved2 > half_skin2) {
+            if (moved2 > 0.0) {
 #pragma omp single nowait
                 rebuild = true;
             } else {
@@ -558,7 +560,7 @@ void Solver<Dim>::step() {
         } else {
             for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2, spin);
         }
-        kicked = contact_forces(v_max, spin, stale || moved2 > half_skin2, true);
+        kicked = contact_forces(v_max, spin, stale || moved2 > 0.0, true);
     }
     const double bad =
         kicked ? kick_bad_ : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
@@ -958,7 +960,7 @@ template <int Dim>
 std::string Solver<Dim>::save_state() const {
     ByteWriter w;
     const auto& B = bodies_;
-    w.bytes = "RODEMST3";
+    w.bytes = "RODEMST4";
     w.put(Dim);
     w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
     w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
@@ -975,9 +977,11 @@ std::string Solver<Dim>::save_state() const {
 
 template <int Dim>
 void Solver<Dim>::load_state(std::string_view bytes) {
-    // Format 3 adds the lists of bodies added since the last build; format 2 is still read.
-    const bool v3 = bytes.substr(0, 8) == "RODEMST3";
-    if (!v3 && bytes.substr(0, 8) != "RODEMST2") throw std::runtime_error("not a rodem state (bad magic)");
+    // Format 3 adds the lists of bodies added since the last build, format 4 the per-body half
+    // skins; formats 2 and 3 are still read (their skins were all skin / 2).
+    const std::string_view magic = bytes.substr(0, 8);
+    const bool v4 = magic == "RODEMST4", v3 = v4 || magic == "RODEMST3";
+    if (!v3 && magic != "RODEMST2") throw std::runtime_error("not a rodem state (bad magic)");
     ByteReader r{bytes, 8};
     int dim = 0;
     r.get(dim);
@@ -997,7 +1001,7 @@ void Solver<Dim>::load_state(std::string_view bytes) {
     r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
     speed_bound_.assign(B.x.size(), 0.0);  // (set by every force pass for a mobile body)
     spin_bound_.assign(B.x.size(), 0.0);
-    neighbors_.load(r, v3);
+    neighbors_.load(r, v3, v4);
     if (r.pos != bytes.size()) throw std::runtime_error("state has trailing bytes");
     for (int m : B.material)
         if (m < 0 || m >= n_materials_) throw std::runtime_error("state refers to a material the scene lacks");

@@ -8,6 +8,7 @@
 
 #include <boost/test/unit_test.hpp>
 #include <random>
+#include <set>
 
 #include "../helpers.hpp"
 #include "rodem/neighbor/neighbor_list.hpp"
@@ -129,6 +130,85 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(a_pile_runs_the_same_with_either_search, T, Dims) 
     BOOST_TEST(by_rods.neighbors().searched_by_rods());
     BOOST_TEST(!by_spheres.neighbors().searched_by_rods());
     BOOST_TEST((by_spheres.save_state() == by_rods.save_state()));
+}
+
+namespace {
+/// A pile of rods at rest on a floor, and three projectiles (two spheres, one rod) shot down at
+/// it: most bodies are still, a few fast and in free flight.
+std::string rain(int D, double skin_growth) {
+    std::string t = simulation(D, 1.0,
+                               "gravity = " + vec(D, 0, -9.81) + "\nsteps_per_contact = 10\nskin_growth = " +
+                                   std::to_string(skin_growth)) +
+                    material("friction = 0.5");
+    for (int n = 0; n < 36; ++n)
+        t += "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 7\nspacing = 0.5e-3\nposition = " +
+             vec(D, 4.2e-3 * (n % 6) + 0.3e-3 * (n / 6), 0.5e-3 + 1.0e-3 * (n / 6)) + "\naxis = " + vec(D, 1.0, 0.0) + "\n";
+    for (int n = 0; n < 3; ++n)
+        t += "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\n" +
+             std::string(n == 2 ? "spheres = 5\nspacing = 0.5e-3\n" : "model = \"sphere\"\n") + "position = " +
+             vec(D, 3e-3 + 8e-3 * n, 9e-3 + 1e-3 * n) + "\naxis = " + vec(D, 1.0, 0.5) + "\nvelocity = " +
+             vec(D, 0.1, -2.0) + "\n";
+    return t + floor_wall(D);
+}
+
+/// Overlapping sphere pairs (of different bodies, not both fixed) that no list holds.
+template <int D>
+long missed_overlaps(const Solver<D>& s, long& overlaps) {
+    const auto& b = s.bodies();
+    const auto& nl = s.neighbors();
+    std::set<std::pair<int, int>> listed;
+    for (const auto& p : nl.pairs) listed.insert({p.i, p.j});
+    for (const auto& p : nl.extra_pairs) listed.insert({std::min(p.i, p.j), std::max(p.i, p.j)});
+    long missed = 0;
+    for (int i = 0; i < b.n_spheres(); ++i)
+        for (int j = i + 1; j < b.n_spheres(); ++j) {
+            const int bi = b.sphere_body[i], bj = b.sphere_body[j];
+            if (bi == bj || (b.fixed[bi] && b.fixed[bj])) continue;
+            const double cut = b.sphere_r[i] + b.sphere_r[j];
+            if ((b.sphere_x[j] - b.sphere_x[i]).squaredNorm() >= cut * cut) continue;
+            ++overlaps;
+            missed += !listed.count({i, j});
+        }
+    return missed;
+}
+}  // namespace
+
+// Per-body skins (simulation.skin_growth): the projectiles get grown skins while the pile keeps
+// skin/2, the lists are rebuilt less often than with one skin for all, no overlapping pair is
+// ever missing from them, and a restart from a state saved with grown skins goes on bit for bit.
+BOOST_AUTO_TEST_CASE_TEMPLATE(grown_skins_miss_no_contact, T, Dims) {
+    constexpr int D = T::value;
+    auto grown = make_solver<D>(rain(D, 16.0)), uniform = make_solver<D>(rain(D, 1.0));
+    const double half = 0.5 * grown.neighbors().skin;
+    const long builds0 = grown.neighbors().n_builds;
+    long missed = 0, overlaps = 0;
+    double growth_seen = 1.0;
+    std::string saved, later;  // states at saved_at and 500 steps on
+    int saved_at = -1;
+    const int n_bodies = grown.bodies().n_bodies();
+    for (int k = 0; k < 4000; ++k) {
+        grown.step(), uniform.step();
+        const long before = overlaps;
+        missed += missed_overlaps(grown, overlaps);
+        for (int q = n_bodies - 3; q < n_bodies; ++q) growth_seen = std::max(growth_seen, grown.neighbors().half_skin(q) / half);
+        for (int q = 0; q < n_bodies - 3; ++q) BOOST_TEST_REQUIRE(grown.neighbors().half_skin(q) <= half * 16.0);
+        if (saved_at < 0 && growth_seen > 2.0 && overlaps > before) saved = grown.save_state(), saved_at = k;
+        if (saved_at >= 0 && k == saved_at + 500) later = grown.save_state();
+    }
+    BOOST_TEST_MESSAGE(D << "D: builds " << grown.neighbors().n_builds - builds0 << " (uniform skin "
+                          << uniform.neighbors().n_builds - builds0 << "), largest projectile skin "
+                          << growth_seen << " x, overlaps " << overlaps << ", saved at step " << saved_at);
+    long uniform_overlaps = 0;
+    BOOST_TEST(missed_overlaps(uniform, uniform_overlaps) == 0);
+    BOOST_TEST(missed == 0);
+    BOOST_TEST(overlaps > 1000);  // the pile rests on itself and the projectiles hit it
+    BOOST_TEST(growth_seen > 2.0);
+    BOOST_TEST(grown.neighbors().n_builds - builds0 < uniform.neighbors().n_builds - builds0);
+    BOOST_TEST_REQUIRE(!later.empty());
+    auto again = make_solver<D>(rain(D, 16.0));
+    again.load_state(saved);
+    for (int k = 0; k < 500; ++k) again.step();
+    BOOST_TEST((again.save_state() == later));
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: MIT
 // NeighborList<Dim>: Verlet lists of sphere pairs and sphere-wall pairs within a skin, built with a
 // cell grid (cost linear in the number of spheres) and rebuilt when a sphere has moved more than
-// half the skin. Each entry carries its contact's tangential spring, carried over on rebuild, so
+// half the skin (its body's own half skin: fast bodies in free flight get larger ones, see
+// set_half_skins). Each entry carries its contact's tangential spring, carried over on rebuild, so
 // history lookup is O(1) in the force pass. Spheres of one body never pair; nor do two fixed ones.
 //
 // Periodic axes: each pair stores the image shift of its second sphere found at the build, and
 // bodies are wrapped into the box only at builds (as LAMMPS remaps atoms at reneighbouring), so
-// the force pass needs no minimum-image search; between builds a body is at most half a skin
+// the force pass needs no minimum-image search; between builds a body is at most its half skin
 // outside the box.
 //
 // Blocks: the bodies are cut into contiguous ranges holding about equal numbers of contacts. The
@@ -62,6 +63,11 @@ class NeighborList {
     static constexpr int n_images = Dim == 3 ? 27 : 9;
 
     double skin = 0.0;  ///< [m]
+    /// Per-body skins: a body that moves fast at a build gets a skin up to this many times
+    /// `skin` (see set_half_skins); 1 = the classic uniform skin.
+    double skin_growth = 1.0;
+    /// The fraction of mobile bodies whose speed sets the reference for the grown skins.
+    double skin_quantile = 0.9;
     /// Contacts per block aimed at (the blocks are the units of parallel work).
     long block_contacts = 4096;
     /// Ordered by first sphere (so by first body and block); wall contacts by (sphere, wall).
@@ -136,14 +142,16 @@ class NeighborList {
         out.put(built_x_);
         out.put(built_a_);
         out.put(reach_);
+        out.put(half_skin_);
         out.put(block_body_first), out.put(block_pair_first), out.put(block_wall_first);
         out.put(block_slot_first), out.put(slot_body);
         out.put(n_builds);
         out.put(stale_);
     }
-    /// `with_extras`: the state was written with the lists of added bodies (format 3).
+    /// `with_extras`: the state was written with the lists of added bodies (format 3 on);
+    /// `with_skins`: with the per-body half skins (format 4; before, every one was skin / 2).
     template <class In>
-    void load(In& in, bool with_extras) {
+    void load(In& in, bool with_extras, bool with_skins) {
         load_lists(in, pairs, wall_contacts);
         pair_first_valid_ = false;
         extra_pairs.clear(), extra_walls.clear();
@@ -156,6 +164,19 @@ class NeighborList {
         in.get(built_x_);
         in.get(built_a_);
         in.get(reach_);
+        if (with_skins) {
+            in.get(half_skin_);
+            if (half_skin_.size() != reach_.size()) throw std::runtime_error("state has a bad list of skins");
+        } else {
+            half_skin_.assign(reach_.size(), 0.5 * skin);
+        }
+        half_skin2_.resize(half_skin_.size());
+        half_skin_max_ = 0.5 * skin;
+        for (std::size_t k = 0; k < half_skin_.size(); ++k) {
+            if (!(half_skin_[k] >= 0.0) || !std::isfinite(half_skin_[k])) throw std::runtime_error("state has a bad skin");
+            half_skin2_[k] = half_skin_[k] * half_skin_[k];
+            half_skin_max_ = std::max(half_skin_max_, half_skin_[k]);
+        }
         in.get(block_body_first), in.get(block_pair_first), in.get(block_wall_first);
         in.get(block_slot_first), in.get(slot_body);
         in.get(n_builds);
@@ -208,14 +229,18 @@ class NeighborList {
         for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s)
             reach = std::max(reach, std::abs(b.sphere_offset[s]) + b.sphere_half_length[s]);
         reach_.push_back(reach);
-        const double margin = 1.5 * skin;
+        const double sigma_k = 0.5 * skin;  // (a new body's skin is the base one)
+        half_skin_.push_back(sigma_k);
+        half_skin2_.push_back(sigma_k * sigma_k);
+        // A built body j may have moved its half skin sigma_j since and may move sigma_j back.
+        const double margin = 2.0 * half_skin_max_ + sigma_k;
         for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s) {
             const Vec& x = b.sphere_x[s];
             const double bound_s = b.sphere_r[s] + b.sphere_half_length[s];
             auto consider = [&](int j) {
                 const int bj = b.sphere_body[j];
                 if (bj == k || (b.fixed[k] && b.fixed[bj])) return;
-                const double cut = bound_s + b.sphere_r[j] + b.sphere_half_length[j] + margin;
+                const double cut = bound_s + b.sphere_r[j] + b.sphere_half_length[j] + (2.0 * half_skin_[bj] + sigma_k);
                 if ((b.sphere_x[j] - x).squaredNorm() < cut * cut)
                     extra_pairs.push_back({j, s, Vec::Zero(), Vec::Zero(), bj, k, 0, -1});
             };
@@ -247,13 +272,19 @@ class NeighborList {
         const Vec da = reach_[k] * (b.a[k] - built_a_[k]);
         return std::max((dx + da).squaredNorm(), (dx - da).squaredNorm());
     }
-    /// Whether some body has moved by more than half the skin since the last build.
+    /// How far the squared bound of moved() is beyond body k's half skin [m^2]: positive when
+    /// the lists may miss a pair of it. Valid when !stale(b).
+    double excess(const Bodies<Dim>& b, int k) const { return moved(b, k) - half_skin2_[k]; }
+    /// Whether some body has moved by more than its half skin since the last build.
     bool needs_rebuild(const Bodies<Dim>& b) const {
         if (stale(b)) return true;
         for (int k : b.mobile)
-            if (moved(b, k) > 0.25 * skin * skin) return true;
+            if (excess(b, k) > 0.0) return true;
         return false;
     }
+    /// Half skin of body k at the last build [m]: it may move this far before a rebuild, and
+    /// its pairs were listed within the sum of the two bodies' half skins.
+    double half_skin(int k) const { return half_skin_[k]; }
     /// Spheres at least this many: the pair search runs on the thread team (same result).
     int parallel_spheres = 8192;
     /// Pair search by whole rods (see build_pairs): -1 when the scene is mostly rods (at least
@@ -299,6 +330,7 @@ class NeighborList {
         for (int k = 0; k < b.n_bodies(); ++k)
             for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s)
                 reach_[k] = std::max(reach_[k], std::abs(b.sphere_offset[s]) + b.sphere_half_length[s]);
+        set_half_skins(b);
         build_pairs(b);
         build_walls(b, walls, t);
         build_blocks(b, walls);
@@ -316,19 +348,84 @@ class NeighborList {
     std::vector<int> found_;
     std::vector<PairContact<Dim>> merged_;
 
+    /// Per-body half skins sigma_k for the build about to run: a pair is listed when its gap is
+    /// below sigma_i + sigma_j, and the lists hold until some body has moved its own sigma. With
+    /// one skin for all, the fastest few bodies (rods falling free below a silo's outlet) set
+    /// off every rebuild while the bed has hardly moved; so each body's sigma is scaled with its
+    /// speed at the build, u_k = |v_k| + |w_k| reach_k: sigma_k = skin/2 clamp(u_k / u_ref, 1, G)
+    /// with u_ref = max(u_q, u_max / G), u_q the speed that a fraction skin_quantile of the
+    /// mobile bodies does not exceed and G = skin_growth. Then every body takes about
+    /// (skin/2) / u_ref to use its sigma, up to G times longer than the fastest one's skin/2
+    /// took, and only the fastest tenth list more pairs. A mere estimate (the speeds change),
+    /// never a correctness matter: the rebuild test is each body's own sigma. Deterministic (a
+    /// selection over the speeds, on one thread). skin_growth = 1: every sigma is skin/2, and
+    /// the lists and rebuilds are those of the classic uniform skin, bit for bit.
+    void set_half_skins(const Bodies<Dim>& b) {
+        const int nb = b.n_bodies();
+        const double base = 0.5 * skin;
+        half_skin_.assign(nb, base);
+        half_skin_max_ = base;
+        double growth = skin_growth;
+        if (growth > 1.0 && periodic_.any) {
+            // The periodic grid needs 3 cells per axis of at least 2 r_max + 2 sigma_max.
+            double r_max = 0.0, l_min = std::numeric_limits<double>::infinity();
+            for (int k = 0; k < b.n_spheres(); ++k) r_max = std::max(r_max, b.sphere_r[k] + b.sphere_half_length[k]);
+            for (int a = 0; a < Dim; ++a)
+                if (periodic_.axis[a]) l_min = std::min(l_min, periodic_.length(a));
+            growth = std::min(growth, (l_min / 3.0 * (1.0 - 1e-9) - 2.0 * r_max) / skin);
+        }
+        if (growth > 1.0 && !b.mobile.empty() && base > 0.0) {
+            // Crowded bodies keep skin/2: in a dense flow a grown skin would list many more
+            // pairs (a shell of width 2 sigma holds ~(1 + 2 sigma/d)^3 times the neighbours),
+            // while a body in free flight has few around it. Crowded: more than crowd_limit
+            // partners per sphere within a skin now, counted in the lists of the last build
+            // (which hold every such pair of a body that has not moved far since).
+            auto& n_close = n_close_;
+            n_close.assign(nb, 0);
+            for (const auto& p : pairs) {
+                const double cut = b.sphere_r[p.i] + b.sphere_half_length[p.i] + b.sphere_r[p.j] +
+                                   b.sphere_half_length[p.j] + skin;
+                if ((b.sphere_x[p.j] + shift[p.image] - b.sphere_x[p.i]).squaredNorm() < cut * cut)
+                    ++n_close[p.bi], ++n_close[p.bj];
+            }
+            auto speed = [&](int k) { return b.v[k].norm() + std::sqrt(Space<Dim>::dot(b.w[k], b.w[k])) * reach_[k]; };
+            auto& u = speed_scratch_;
+            u.resize(b.mobile.size());
+            double u_sum = 0.0;  // (finite iff every speed is: the selection needs numbers)
+            for (std::size_t m = 0; m < b.mobile.size(); ++m) u[m] = speed(b.mobile[m]), u_sum += u[m];
+            const auto q = static_cast<std::ptrdiff_t>(skin_quantile * static_cast<double>(u.size() - 1));
+            double u_ref = 0.0;
+            if (std::isfinite(u_sum)) {
+                const double u_max = *std::max_element(u.begin(), u.end());
+                std::nth_element(u.begin(), u.begin() + q, u.end());
+                u_ref = std::max(u[q], u_max / growth);
+            }
+            if (u_ref > 0.0)
+                for (int k : b.mobile) {
+                    if (n_close[k] > crowd_limit * b.n_spheres_of(k)) continue;
+                    const double sigma = base * std::clamp(speed(k) / u_ref, 1.0, growth);
+                    half_skin_[k] = sigma;
+                    half_skin_max_ = std::max(half_skin_max_, sigma);
+                }
+        }
+        half_skin2_.resize(nb);
+        for (int k = 0; k < nb; ++k) half_skin2_[k] = half_skin_[k] * half_skin_[k];
+    }
+
     /// Whether sphere k and wall w make a listed contact: the wall is in place and the sphere
-    /// (its bounding sphere, for a capsule) within a skin of it. Walls do not move.
+    /// (its bounding sphere, for a capsule) within twice its body's half skin of it (walls
+    /// stand still, so once would do; twice keeps the lists of a uniform skin).
     bool wall_listed(const Bodies<Dim>& b, int k, const Wall<Dim>& w, double t) const {
         if (!w.active(t)) return false;
         Vec nrm;
-        return w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) > -skin;
+        return w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) > -2.0 * half_skin_[b.sphere_body[k]];
     }
 
     /// The spheres of the last build that may now lie within `reach` + their own bound of x,
-    /// into found_ (binned where they were at the build, at most skin/2 from where they are).
+    /// into found_ (binned where they were at the build, at most a half skin from where they are).
     void gather_near(const Vec& x, double reach) {
         found_.clear();
-        const double R = reach + bound_max_ + 0.5 * skin;
+        const double R = reach + bound_max_ + half_skin_max_;
         std::array<long, Dim> c0{}, c1{};
         for (int a = 0; a < Dim; ++a) {
             c0[a] = std::clamp(static_cast<long>(std::floor((x[a] - R - grid_lo_[a]) / grid_size_[a])), 0L, grid_dims_[a] - 1);
@@ -389,12 +486,19 @@ class NeighborList {
     char stale_ = 1;
     std::vector<Vec> built_x_, built_a_;  ///< per body at the last build
     std::vector<double> reach_;          ///< per body: furthest sphere point from the axis centre [m]
+    std::vector<double> half_skin_;      ///< per body: how far it may move before a rebuild [m]
+    std::vector<double> half_skin2_;     ///< their squares [m^2]
+    double half_skin_max_ = 0.0;         ///< the largest (at least skin / 2) [m]
+    std::vector<double> speed_scratch_;
+    std::vector<int> n_close_;
+    static constexpr int crowd_limit = 4;
     std::vector<int> cell_start_, cell_items_, sphere_cell_, body_block_, fill_;
     std::vector<long> load_;
     std::vector<Vec> wrapped_;
     struct Cell {
         Vec x;         ///< sphere centre (not wrapped: images are found from it) [m]
         double bound;  ///< radius plus capsule half length [m]
+        double sigma;  ///< its body's half skin [m]
         int sphere, body;
     };
     std::vector<Cell> cells_;  ///< the spheres in cell order
@@ -422,6 +526,7 @@ class NeighborList {
     struct Rod {
         Vec x, a;
         double E, bound, inv_s;
+        double sigma;  ///< half skin [m]
         double scale;  ///< largest |coordinate| of the centre plus E [m]: the rounding slack's scale
         int first, N;
         char fixed;
@@ -429,7 +534,7 @@ class NeighborList {
     /// What the centre test reads, in cell order: R = E + bound [m].
     struct RodKey {
         Vec x;
-        double R;
+        double R, sigma;
         int body;
         char fixed;
     };
@@ -599,7 +704,7 @@ class NeighborList {
         }
         for (int a = 0; a < Dim; ++a)
             if (periodic_.axis[a]) lo[a] = periodic_.lo[a], hi[a] = periodic_.hi[a];
-        double h = 2.0 * r_max + skin;
+        double h = 2.0 * r_max + 2.0 * half_skin_max_;
         std::array<long, Dim> dims{};
         std::array<double, Dim> size{};  // cell size per axis (periodic axes: the box divided evenly)
         for (;;) {
@@ -652,7 +757,8 @@ class NeighborList {
 #pragma omp parallel for num_threads(n_threads) schedule(static) if (n_threads > 1)
         for (int m = 0; m < n; ++m) {
             const int k = cell_items_[m];
-            cells_[m] = {b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], k, b.sphere_body[k]};
+            cells_[m] = {b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], half_skin_[b.sphere_body[k]], k,
+                         b.sphere_body[k]};
         }
         // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
         // joined in order, so the list does not depend on the number of threads.
@@ -683,6 +789,7 @@ class NeighborList {
             const int bi = b.sphere_body[i];
             const int after_i = b.first_sphere[bi + 1];
             const bool fixed_i = b.fixed[bi];
+            const double sigma_i = half_skin_[bi];
             const Vec x_i = b.sphere_x[i];
             const double bound_i = b.sphere_r[i] + b.sphere_half_length[i];
             const bool capsule_i = b.sphere_half_length[i] > 0.0;
@@ -732,7 +839,7 @@ class NeighborList {
                         for (int m = m0; m < m1; ++m) {
                             const Cell& cj = cells_[m];
                             const int j = cj.sphere;
-                            const double cut = bound_i + cj.bound + skin;
+                            const double cut = bound_i + cj.bound + (sigma_i + cj.sigma);
                             const int image = image_of(x_i, cj.x);
                             const Vec xj = cj.x + shift[image];
                             bool near = (xj - x_i).squaredNorm() < cut * cut;
@@ -800,7 +907,7 @@ class NeighborList {
             const Vec p0 = b.sphere_x[i] - 0.5 * u, q0 = xj - 0.5 * v;
             double sa = 0.0, tb = 0.0;
             geometry::closest_parameters(p0, u, q0, v, sa, tb);
-            const double reach = b.sphere_r[i] + b.sphere_r[f.j] + skin;
+            const double reach = b.sphere_r[i] + b.sphere_r[f.j] + (half_skin_[bi] + half_skin_[bj]);
             if (!((q0 + tb * v - p0 - sa * u).squaredNorm() < reach * reach)) out[e].j = -1, dropped = true;
         }
         if (dropped) {
@@ -830,13 +937,14 @@ class NeighborList {
             r.first = b.first_sphere[k], r.N = b.first_sphere[k + 1] - r.first;
             r.inv_s = r.N > 1 ? 1.0 / b.shape[k].s : 0.0;  // (the scene checks s > 0)
             r.fixed = b.fixed[k];
+            r.sigma = half_skin_[k];
             r.scale = r.x.cwiseAbs().maxCoeff() + r.E;
             R_max = std::max(R_max, r.E + r.bound);
             lo = lo.cwiseMin(r.x), hi = hi.cwiseMax(r.x);
         }
         // Cells of a half of that, searched two deep: the 5^Dim cells around hold fewer
         // bodies than 3^Dim cells of the full size.
-        double h = (2.0 * R_max + skin) * (1.0 + 1e-6) / rod_cell_depth;
+        double h = (2.0 * R_max + 2.0 * half_skin_max_) * (1.0 + 1e-6) / rod_cell_depth;
         for (;;) {
             long total = 1;
             for (int a = 0; a < Dim; ++a) {
@@ -860,7 +968,7 @@ class NeighborList {
         rod_keys_.resize(nb);
         fill_.assign(rod_cell_start_.begin(), rod_cell_start_.end() - 1);
         for (int k = 0; k < nb; ++k)
-            rod_keys_[fill_[rod_cell_[k]]++] = {rods_[k].x, rods_[k].E + rods_[k].bound, k, rods_[k].fixed};
+            rod_keys_[fill_[rod_cell_[k]]++] = {rods_[k].x, rods_[k].E + rods_[k].bound, rods_[k].sigma, k, rods_[k].fixed};
     }
     long rod_cell_of(const Vec& x, std::array<long, Dim>& c) const {
         long idx = 0;
@@ -897,7 +1005,7 @@ class NeighborList {
             rod_cell_of(A.x, c);
             for (int a = 0; a < Dim; ++a)
                 c0[a] = std::max(c[a] - rod_cell_depth, 0L), c1[a] = std::min(c[a] + rod_cell_depth, rod_dims_[a] - 1);
-            // 1. Later bodies with centres within R_A + R_B + skin, the cells visited as runs
+            // 1. Later bodies with centres within R_A + R_B + their half skins, the cells visited as runs
             //    along x (consecutive in the grid).
             std::size_t n_near = 0;
             std::array<long, Dim> q = c0;
@@ -909,7 +1017,7 @@ class NeighborList {
                 Near* dst = near.data();
                 for (int m = m0; m < m1; ++m) {
                     const RodKey& key = rod_keys_[m];
-                    const double reach = (R_A + key.R + skin) * grow;
+                    const double reach = (R_A + key.R + (A.sigma + key.sigma)) * grow;
                     const bool pass = key.body > ka && !(A.fixed && key.fixed) && (key.x - A.x).squaredNorm() < reach * reach;
                     dst[n_near].body = key.body;
                     n_near += pass;
@@ -924,7 +1032,7 @@ class NeighborList {
             std::size_t kept = 0;
             for (std::size_t e = 0; e < n_near; ++e) {
                 const Rod& B = rods_[near[e].body];
-                const double cut = (A.bound + B.bound + skin) * grow;
+                const double cut = (A.bound + B.bound + (A.sigma + B.sigma)) * grow;
                 // Each centre against the other's segment of sphere centres first (cheap, and
                 // robust: point-segment distances do not cancel).
                 const double ra = B.E + cut, rb = A.E + cut;
@@ -967,7 +1075,7 @@ class NeighborList {
                     int k0 = 0, k1 = B.N - 1;
                     if (B.N > 1) {
                         const double cut =
-                            (bound_i + B.bound + skin) * grow + 1e-14 * (scale_i + B.scale);
+                            (bound_i + B.bound + (A.sigma + B.sigma)) * grow + 1e-14 * (scale_i + B.scale);
                         const Vec d = x_i - B.x;
                         const double t = d.dot(B.a);
                         const double perp2 = (d - t * B.a).squaredNorm();
@@ -982,7 +1090,7 @@ class NeighborList {
                     Found* dst = out.data();
                     for (int k = k0; k <= k1; ++k) {  // the sphere search's test, branch-free
                         const int j = B.first + k;
-                        const double cut = bound_i + (b.sphere_r[j] + b.sphere_half_length[j]) + skin;
+                        const double cut = bound_i + (b.sphere_r[j] + b.sphere_half_length[j]) + (A.sigma + B.sigma);
                         const Vec xj = b.sphere_x[j] + shift[0];
                         dst[n_out] = {i, j, 0};
                         n_out += (xj - x_i).squaredNorm() < cut * cut;
@@ -1010,7 +1118,7 @@ class NeighborList {
         auto& out = thread_walls_[th];
         out.clear();
         const long m0 = nm * th / n_threads, m1 = nm * (th + 1) / n_threads;
-        auto& near = thread_near_[th];  // the walls a body's bounding sphere comes within a skin of
+        auto& near = thread_near_[th];  // the walls a body's bounding sphere comes within its skin of
         // Old entries are ordered by (sphere, wall): merge, from the run's first sphere.
         std::size_t o = 0;
         if (m0 < m1) {
@@ -1022,7 +1130,7 @@ class NeighborList {
             const int body = b.mobile[m];
             // Whole body first: the distance to a convex wall (or the side of a plane) changes
             // by at most |offset| from the body's centre to a sphere's, so a wall that the bound
-            // R = max(|offset| + r + half length) keeps beyond a skin lists none of its spheres.
+            // R = max(|offset| + r + half length) keeps beyond its skin lists none of its spheres.
             // A hair of slack keeps the test from deciding on rounding.
             double R = 0.0;
             for (int k = b.first_sphere[body]; k < b.first_sphere[body + 1]; ++k)
@@ -1031,7 +1139,8 @@ class NeighborList {
             for (std::size_t q = 0; q < walls.size(); ++q) {
                 if (!walls[q].active(t)) continue;
                 Vec nrm;
-                if (walls[q].overlap(b.x[body], R, nrm) > -skin * (1.0 + 1e-9) - 1e-12 * R) near.push_back(static_cast<int>(q));
+                if (walls[q].overlap(b.x[body], R, nrm) > -(2.0 * half_skin_[body]) * (1.0 + 1e-9) - 1e-12 * R)
+                    near.push_back(static_cast<int>(q));
             }
             if (near.empty()) continue;
             for (int k = b.first_sphere[body]; k < b.first_sphere[body + 1]; ++k)
