@@ -5,7 +5,7 @@
 // kinetic energy every 100 steps (translational and rotational, as LAMMPS's thermo `ke` and
 // `c_1` with `norm no`) for the physics check against LAMMPS's log.
 //
-//   bench_chute data=/path/data.chute steps=1000 csv=results/bench/chute_rodem.csv
+//   bench_chute data=/path/data.chute steps=1000 csv=results/bench/chute_rodem.csv [skin_growth=16]
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -94,6 +94,7 @@ int main(int argc, char** argv) try {
     scene.simulation.dimension = 3;
     scene.simulation.time_step = 1e-4;
     scene.simulation.skin = 0.1;
+    scene.simulation.skin_growth = args.num("skin_growth", scene.simulation.skin_growth);  // (1: LAMMPS's uniform skin)
     const double deg = 26.0 * std::numbers::pi / 180.0;
     scene.simulation.gravity = {std::sin(deg), 0.0, -std::cos(deg)};
     for (int k = 0; k < 2; ++k) {
