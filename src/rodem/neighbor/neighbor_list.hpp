@@ -167,6 +167,8 @@ class NeighborList {
         if (with_skins) {
             in.get(half_skin_);
             if (half_skin_.size() != reach_.size()) throw std::runtime_error("state has a bad list of skins");
+            if (!built_x_.empty() && built_x_.size() != reach_.size())  // (the lists are current only then)
+                throw std::runtime_error("state has bad build positions");
         } else {
             half_skin_.assign(reach_.size(), 0.5 * skin);
         }
