@@ -510,7 +510,7 @@ void Solver<Dim>::step() {
     // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
     // finds the fastest body (reject margin) and the furthest moved beyond its half skin
     // (neighbour rebuild when positive).
-    double moved2 = -std::numeric_limits<double>::infinity();
+    double over_skin = -std::numeric_limits<double>::infinity();
     double v_max = 0.0, spin = 0.0;
     auto sweep = [&](long m, double& vm, double& mv, double& sp) {
         const int b = B.mobile[m];
@@ -542,10 +542,10 @@ void Solver<Dim>::step() {
         begin_pass(true);  // (depends on the lists only; redone after a rebuild)
 #pragma omp parallel
         {
-#pragma omp for schedule(static) reduction(max : v_max, moved2, spin)
-            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2, spin);
+#pragma omp for schedule(static) reduction(max : v_max, over_skin, spin)
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
             // After the loop's barrier every thread reads the same reduced values.
-            if (moved2 > 0.0) {
+            if (over_skin > 0.0) {
 #pragma omp single nowait
                 rebuild = true;
             } else {
@@ -555,12 +555,12 @@ void Solver<Dim>::step() {
         kicked = rebuild ? contact_forces(v_max, spin, true, true) : kicked_;
     } else {
         if (parallel) {
-#pragma omp parallel for schedule(static) reduction(max : v_max, moved2, spin)
-            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2, spin);
+#pragma omp parallel for schedule(static) reduction(max : v_max, over_skin, spin)
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
         } else {
-            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, moved2, spin);
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
         }
-        kicked = contact_forces(v_max, spin, stale || moved2 > 0.0, true);
+        kicked = contact_forces(v_max, spin, stale || over_skin > 0.0, true);
     }
     const double bad =
         kicked ? kick_bad_ : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });

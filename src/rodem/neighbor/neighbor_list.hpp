@@ -381,7 +381,9 @@ class NeighborList {
             // pairs (a shell of width 2 sigma holds ~(1 + 2 sigma/d)^3 times the neighbours),
             // while a body in free flight has few around it. Crowded: more than crowd_limit
             // partners per sphere within a skin now, counted in the lists of the last build
-            // (which hold every such pair of a body that has not moved far since).
+            // (which hold every such pair of a body that has not moved far since; with the
+            // periodic images of that build, so a body wrapped since may be counted short: a
+            // matter of cost only, like every choice of sigma).
             auto& n_close = n_close_;
             n_close.assign(nb, 0);
             for (const auto& p : pairs) {
