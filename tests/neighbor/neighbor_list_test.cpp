@@ -4,6 +4,7 @@
 // body kind (superposed and bumpy rods of several N, s and d, spheres, capsules, fixed bodies),
 // and both list exactly the pairs a scan of all sphere pairs finds; a pile run with either
 // search ends in the same state, bit for bit. Either search on two threads lists what it lists on one.
+// Per-body skins grown for fast bodies never let an overlapping pair go unlisted, and restart exactly.
 #include <omp.h>
 
 #include <boost/test/unit_test.hpp>
