@@ -2,9 +2,12 @@
 # A/B timing of rodem binaries on the rod silo's discharge (bench/SOLVER_NOTES.md §6): each
 # binary restarts the cached fill of scripts/bench_silo.sh (run that once first) and runs its
 # 2000 timed steps; the binaries alternate, REPEATS rounds; prints the loop seconds per binary
-# (summary.json's wall_seconds) and the md5 of each final state (equal hashes: same trajectory).
+# (summary.json's wall_seconds), the discharge's neighbour rebuilds and the md5 of each final
+# state (equal hashes: same trajectory).
 #   scripts/ab_silo.sh OLD/rodem NEW/rodem            # THREADS=1 REPEATS=3 by default
 #   THREADS=2 REPEATS=5 scripts/ab_silo.sh A/rodem B/rodem
+#   scripts/ab_silo.sh build/rodem::simulation.skin_growth=1 build/rodem::simulation.skin_growth=16
+# An argument BIN::KEY=VALUE[::KEY=VALUE...] runs BIN with those extra --set overrides.
 # Waiting threads spin at most SPINCOUNT (30000, as scripts/bench_silo.sh with YIELD=1), then sleep.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -18,13 +21,19 @@ ckpt=$(ls results/bench/silo_fill/*-r3000-f24000-e0.5/rodem/checkpoints/t_0000.1
 sets=(--set source.0.rate=60000.0 --set source.0.stop=0.05
       --set "source.0.region_min=[-0.0145, -0.0145, 0.0285]" --set "source.0.region_max=[0.0145, 0.0145, 0.0915]"
       --set wall.8.remove_at=0.12 --set simulation.duration=0.13 --set output.checkpoint_every=0)
+# (The checkpoint carries the fill's build count; the rebuilds printed are the discharge's.)
+fill_builds=$(python3 -c "import json; print(json.load(open('$(dirname "$(dirname "$ckpt")")/summary.json'))['neighbor_builds'])")
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for r in $(seq "$REPEATS"); do
-  for b in "$@"; do
+  for arg in "$@"; do
+    IFS=: read -r -a parts <<< "${arg//::/:}"
+    b=${parts[0]}
+    extra=()
+    for kv in "${parts[@]:1}"; do extra+=(--set "$kv"); done
     d="$tmp/run"; rm -rf "$d"
-    env -u OMP_WAIT_POLICY GOMP_SPINCOUNT="$SPINCOUNT" "$b" run bench/silo/silo.toml --out "$d" --quiet --threads "$THREADS" --restart "$ckpt" "${sets[@]}"
-    s=$(python3 -c "import json; print(json.load(open('$d/summary.json'))['wall_seconds'])")
-    echo "round $r $b loop_s=$s final_state_md5=$(md5sum < "$d/final_state.csv" | cut -c1-12)"
+    env -u OMP_WAIT_POLICY GOMP_SPINCOUNT="$SPINCOUNT" "$b" run bench/silo/silo.toml --out "$d" --quiet --threads "$THREADS" --restart "$ckpt" "${sets[@]}" "${extra[@]}"
+    read -r s builds < <(python3 -c "import json; j = json.load(open('$d/summary.json')); print(j['wall_seconds'], j['neighbor_builds'] - $fill_builds)")
+    echo "round $r $arg loop_s=$s neighbor_builds=$builds final_state_md5=$(md5sum < "$d/final_state.csv" | cut -c1-12)"
   done
 done

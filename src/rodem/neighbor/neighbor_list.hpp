@@ -386,12 +386,8 @@ class NeighborList {
             // matter of cost only, like every choice of sigma).
             auto& n_close = n_close_;
             n_close.assign(nb, 0);
-            for (const auto& p : pairs) {
-                const double cut = b.sphere_r[p.i] + b.sphere_half_length[p.i] + b.sphere_r[p.j] +
-                                   b.sphere_half_length[p.j] + skin;
-                if ((b.sphere_x[p.j] + shift[p.image] - b.sphere_x[p.i]).squaredNorm() < cut * cut)
-                    ++n_close[p.bi], ++n_close[p.bj];
-            }
+            for (const auto& p : pairs)
+                if (within(b, p, skin)) ++n_close[p.bi], ++n_close[p.bj];
             auto speed = [&](int k) { return b.v[k].norm() + std::sqrt(Space<Dim>::dot(b.w[k], b.w[k])) * reach_[k]; };
             auto& u = speed_scratch_;
             u.resize(b.mobile.size());
@@ -569,6 +565,12 @@ class NeighborList {
             shift[c] = s;
         }
     }
+    /// Whether listed pair p's spheres (their bounding spheres, for capsules) are now closer than
+    /// their bounds plus `extra` [m] (0: touching), in the image of the build.
+    bool within(const Bodies<Dim>& b, const PairContact<Dim>& p, double extra) const {
+        const double cut = b.sphere_r[p.i] + b.sphere_half_length[p.i] + b.sphere_r[p.j] + b.sphere_half_length[p.j] + extra;
+        return (b.sphere_x[p.j] + shift[p.image] - b.sphere_x[p.i]).squaredNorm() < cut * cut;
+    }
     /// The image of x_j nearest x_i: its code in shift[].
     int image_of(const Vec& xi, const Vec& xj) const {
         if (!periodic_.any) return 0;
@@ -596,9 +598,7 @@ class NeighborList {
         load.assign(nb + 1, 0);
         long total = 0;
         for (const auto& p : pairs) {
-            const double reach = b.sphere_r[p.i] + b.sphere_half_length[p.i] + b.sphere_r[p.j] + b.sphere_half_length[p.j];
-            const bool touching = (b.sphere_x[p.j] + shift[p.image] - b.sphere_x[p.i]).squaredNorm() < reach * reach;
-            const long w = 1 + touch_weight * touching;
+            const long w = 1 + touch_weight * within(b, p, 0.0);
             load[p.bi] += w, total += w;
         }
         for (const auto& w : wall_contacts) {
