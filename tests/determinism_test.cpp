@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: MIT
 // Determinism: the same scene gives bit-identical states run to run and with 1 or 2 threads
 // (contact forces are summed per body in an order fixed by the blocks, see neighbor_list.hpp);
-// renumbering the bodies in cell order changes only round-off.
+// renumbering the bodies in cell order changes only round-off. Both for rods of spheres and for
+// spherocylinders, whose parallel contacts hold a second spring (NeighborList::pair_xi2, which
+// must follow its pair through the renumbering).
 #include <omp.h>
 
+#include <boost/test/data/test_case.hpp>
 #include <boost/test/unit_test.hpp>
 
 #include "helpers.hpp"
@@ -12,8 +15,25 @@ using namespace rodem;
 using namespace rodem::test;
 
 namespace {
+/// Spherocylinders in rows lying on each other, each sliding along its axis against the rows
+/// next to it: parallel contacts at two points, both springs stretched. Damped (e = 0.1), so
+/// the rows stay in contact.
 template <int D>
-Solver<D> pile() {
+Solver<D> capsule_pile() {
+    std::string t = simulation(D, 1.0, "gravity = " + vec(D, 0, -9.81)) + material("friction = 0.5", 0.1);
+    for (int n = 0; n < 40; ++n) {
+        const int k = (17 * n) % 40;  // listed out of spatial order, so renumbering moves them
+        t += "[[rod]]\nmaterial = \"m\"\nmodel = \"spherocylinder\"\ndiameter = 1e-3\nlength = 3e-3\nposition = " +
+             vec(D, 4.2e-3 * (k % 5) + 0.3e-3 * (k / 5), 0.5e-3 + 1e-3 * (k / 5)) + "\naxis = " + vec(D, 1.0, 0.0) +
+             "\nvelocity = " + vec(D, (k / 5) % 2 ? 0.05 : -0.05, 0) + "\n";
+    }
+    t += floor_wall(D);
+    return make_solver<D>(t);
+}
+
+template <int D>
+Solver<D> pile(bool capsules = false) {
+    if (capsules) return capsule_pile<D>();
     std::string t = simulation(D, 1.0, "gravity = " + vec(D, 0, -9.81)) + material("friction = 0.5");
     for (int n = 0; n < 40; ++n) {
         const int k = (17 * n) % 40;  // listed out of spatial order, so renumbering moves them
@@ -24,39 +44,46 @@ Solver<D> pile() {
     return make_solver<D>(t);
 }
 
+/// Pairs holding a non-zero second spring now.
 template <int D>
-std::string run_pile(int threads) {
-    auto s = pile<D>();
+int second_springs(const Solver<D>& s) {
+    int n = 0;
+    for (const auto& x : s.neighbors().pair_xi2) n += x.squaredNorm() != 0.0;
+    return n;
+}
+
+template <int D>
+std::string run_pile(int threads, bool capsules = false, int* held = nullptr) {
+    auto s = pile<D>(capsules);
     s.parallel_threshold = 0;  // use the thread team even for this small pile
     s.block_contacts = 64;     // and several blocks, some pairs crossing between them
     s.sort_threshold = 0;      // renumbered in cell order too
     s.sort_every = 3;
     omp_set_num_threads(threads);
-    for (int k = 0; k < 1500; ++k) s.step();
+    int most = 0;
+    for (int k = 0; k < 1500; ++k) s.step(), most = std::max(most, second_springs(s));
+    if (held) *held = most;
     omp_set_num_threads(2);
     return s.save_state();
 }
-}  // namespace
-
-BOOST_AUTO_TEST_SUITE(determinism)
-
-BOOST_AUTO_TEST_CASE_TEMPLATE(one_and_two_threads_agree_bit_for_bit, T, Dims) {
-    constexpr int D = T::value;
-    const std::string one = run_pile<D>(1), two = run_pile<D>(2), again = run_pile<D>(2);
-    BOOST_TEST(one.size() == two.size());
-    BOOST_TEST((one == two));
-    BOOST_TEST((two == again));
-}
-
-BOOST_AUTO_TEST_CASE_TEMPLATE(renumbering_changes_only_round_off, T, Dims) {
-    constexpr int D = T::value;
-    auto plain = pile<D>(), sorted = pile<D>();
+/// Renumbering at every rebuild against never: the same motion up to round-off.
+template <int D>
+void renumbering_check(bool capsules) {
+    auto plain = pile<D>(capsules), sorted = pile<D>(capsules);
     plain.sort_threshold = 1L << 40;  // never renumbered
     sorted.sort_threshold = 0;
     sorted.sort_every = 1;  // at every rebuild
     const long builds0 = sorted.neighbors().n_builds;
-    for (int k = 0; k < 40000 && sorted.neighbors().n_builds < builds0 + 1; ++k) plain.step(), sorted.step();
+    // Capsules: until a renumbering found second springs to carry.
+    int carried = 0;
+    for (int k = 0; k < 40000 && (sorted.neighbors().n_builds < builds0 + 1 || (capsules && carried == 0)); ++k) {
+        const long builds = sorted.neighbors().n_builds;
+        const int held = second_springs(sorted);
+        plain.step(), sorted.step();
+        if (sorted.neighbors().n_builds > builds) carried = std::max(carried, held);
+    }
     BOOST_TEST(sorted.neighbors().n_builds >= builds0 + 1);
+    if (capsules) BOOST_TEST(carried > 0);
     const auto& a = plain.bodies();
     const auto& b = sorted.bodies();
     bool renumbered = false;
@@ -72,6 +99,32 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(renumbering_changes_only_round_off, T, Dims) {
     }
     BOOST_TEST(dx < 1e-10);  // [m], rods of 1 mm: round-off grown over the run, not a force error
     BOOST_TEST(dv < 1e-6 * std::max(v, 1e-3));
+}
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(determinism)
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(one_and_two_threads_agree_bit_for_bit, T, Dims) {
+    constexpr int D = T::value;
+    const std::string one = run_pile<D>(1), two = run_pile<D>(2), again = run_pile<D>(2);
+    BOOST_TEST(one.size() == two.size());
+    BOOST_TEST((one == two));
+    BOOST_TEST((two == again));
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_one_and_two_threads_agree_bit_for_bit, T, Dims) {
+    constexpr int D = T::value;
+    int held = 0;
+    const std::string one = run_pile<D>(1, true, &held), two = run_pile<D>(2, true);
+    BOOST_TEST(held > 0);  // second springs were in play
+    BOOST_TEST((one == two));
+}
+
+BOOST_DATA_TEST_CASE(renumbering_changes_only_round_off_2d, boost::unit_test::data::make({false, true}), capsules) {
+    renumbering_check<2>(capsules);
+}
+BOOST_DATA_TEST_CASE(renumbering_changes_only_round_off_3d, boost::unit_test::data::make({false, true}), capsules) {
+    renumbering_check<3>(capsules);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

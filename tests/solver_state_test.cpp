@@ -40,6 +40,45 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(restore_continues_bit_for_bit, T, Dims) {
     BOOST_CHECK_THROW(b.load_state(saved.substr(0, saved.size() / 2)), std::runtime_error);
 }
 
+// Spherocylinders lying parallel hold a second spring per pair (NeighborList::pair_xi2); one
+// poured in while they do (its contacts listed on their own, then folded into the lists). A
+// restart from a state saved with both continues bit for bit.
+BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_restore_continues_bit_for_bit, T, Dims) {
+    constexpr int D = T::value;
+    // (Stacked, touching from the start, damped: e = 0.1, so they stay in contact.)
+    std::string t = simulation(D, 1.0, "gravity = " + vec(D, 0, -9.81)) + material("friction = 0.5", 0.1);
+    for (int k = 0; k < 4; ++k)
+        t += "[[rod]]\nmaterial = \"m\"\nmodel = \"spherocylinder\"\ndiameter = 1e-3\nlength = 3e-3\nposition = " +
+             vec(D, 0.3e-3 * k, 0.5e-3 + 1e-3 * k) + "\naxis = " + vec(D, 1.0, 0.0) +
+             "\nvelocity = " + vec(D, k % 2 ? 0.05 : -0.05, 0) + "\n";  // sliding: the springs stretch
+    t += floor_wall(D);
+    auto held = [](const auto& s) {
+        int n = 0;
+        for (const auto& x : s.neighbors().pair_xi2) n += x.squaredNorm() != 0.0;
+        return n;
+    };
+    auto a = make_solver<D>(t);
+    int k = 0;
+    for (; k < 20000 && held(a) == 0; ++k) a.step();
+    BOOST_TEST_REQUIRE(held(a) > 0);
+    RodSpec r;
+    r.model = RodModel::spherocylinder;
+    r.diameter = 1e-3, r.length = 3e-3;
+    r.position = {0, 0, 0};
+    r.position[D - 1] = 6e-3;
+    r.axis = {1, 0, 0};
+    a.add_body(r);
+    for (int m = 0; m < 50; ++m) a.step();
+    BOOST_TEST(held(a) > 0);
+    BOOST_TEST(a.neighbors().extra_pairs.size() + a.neighbors().extra_walls.size() > 0);
+    const std::string saved = a.save_state();
+    for (int m = 0; m < 3000; ++m) a.step();
+    auto b = make_solver<D>(t);
+    b.load_state(saved);
+    for (int m = 0; m < 3000; ++m) b.step();
+    BOOST_TEST(a.save_state() == b.save_state());
+}
+
 BOOST_AUTO_TEST_CASE_TEMPLATE(add_and_remove_bodies, T, Dims) {
     constexpr int D = T::value;
     auto s = make_solver<D>(pile<D>());

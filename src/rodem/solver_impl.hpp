@@ -645,6 +645,10 @@ void Solver<Dim>::begin_pass(bool kick) {
     const int n_blocks = neighbors_.n_blocks();
     slots_.resize(neighbors_.slot_body.size());
     candidates_.resize(neighbors_.pairs.size());
+    // Second springs of capsule pairs: the lists keep none when they were built (or loaded)
+    // without a non-zero one; all zero then.
+    if (has_capsules_ && neighbors_.pair_xi2.size() != neighbors_.pairs.size())
+        neighbors_.pair_xi2.assign(neighbors_.pairs.size(), Vec::Zero());
     block_guard_.assign(n_blocks, Guard{});
     if (kick_in_pass_) block_bad_.assign(n_blocks, 0.0);
 }
@@ -693,6 +697,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     const double dt = dt_;
     const int nm = n_materials_;
     auto& pairs = neighbors_.pairs;
+    Vec* const pair_xi2 = neighbors_.pair_xi2.data();  // (sized when Capsules, see begin_pass)
     auto& walls = neighbors_.wall_contacts;
     const auto& shift = neighbors_.shift;
     const int n_blocks = neighbors_.n_blocks();
@@ -820,7 +825,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         resolve(b, -1, Vec::Zero(), c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, xi, nullptr, g);
     };
 
-    auto one_pair_at = [&](PairContact<Dim>& p, Tally& g) __attribute__((always_inline)) {
+    auto one_pair_at = [&](PairContact<Dim>& p, Vec* xi2, Tally& g) __attribute__((always_inline)) {
         Slot* slot = nullptr;
         if (p.slot >= 0) {
             slot = &slots_[p.slot];
@@ -838,15 +843,17 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
                     geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua, Vec(xj - 0.5 * ub), ub, ca, cb);
                 pair_contact(p, ca[0], cb[0], sh, p.xi, slot, g);
                 if (mc == 2)
-                    pair_contact(p, ca[1], cb[1], sh, p.xi2, slot, g);
+                    pair_contact(p, ca[1], cb[1], sh, *xi2, slot, g);
                 else if constexpr (Frictional)
-                    p.xi2 = Vec::Zero();
+                    *xi2 = Vec::Zero();
                 return;
             }
         }
         pair_contact(p, B.sphere_x[p.i], Vec(B.sphere_x[p.j] + sh), sh, p.xi, slot, g);
     };
-    auto one_pair = [&](long m, Tally& g) __attribute__((always_inline)) { one_pair_at(pairs[m], g); };
+    auto one_pair = [&](long m, Tally& g) __attribute__((always_inline)) {
+        one_pair_at(pairs[m], Capsules ? pair_xi2 + m : nullptr, g);
+    };
     auto one_wall_at = [&](WallContact<Dim>& wc, Tally& g) __attribute__((always_inline)) {
         const Wall<Dim>& w = walls_[wc.wall];
         if (!w.active(t_)) return;
@@ -887,7 +894,11 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
             const double rs = B.sphere_r[p.i] + B.sphere_r[p.j];
             double reach = std::min(rs + reject_margin,
                                     rs * (1.0 + 1e-12) + bound_scale * (speed_bound[p.bi] + speed_bound[p.bj]));
-            if constexpr (Capsules) reach += B.sphere_half_length[p.i] + B.sphere_half_length[p.j];
+            double cores = 0.0;
+            if constexpr (Capsules) {
+                cores = B.sphere_half_length[p.i] + B.sphere_half_length[p.j];
+                reach += cores;
+            }
             const bool near = d.squaredNorm() < reach * reach;
             cand[nc] = static_cast<int>(m);
             nc += near;
@@ -895,7 +906,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
                 if constexpr (Frictional) {
                     if (p.xi.squaredNorm() != 0.0) p.xi = Vec::Zero();
                     if constexpr (Capsules)
-                        if (p.xi2.squaredNorm() != 0.0) p.xi2 = Vec::Zero();
+                        if (cores > 0.0 && pair_xi2[m].squaredNorm() != 0.0) pair_xi2[m] = Vec::Zero();
                 }
                 if (p.slot >= 0) slots_[p.slot] = {Vec::Zero(), S::zero_angvel()};
             }
@@ -936,7 +947,8 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     {
     // Contacts of bodies added since the last build, after the blocks, on one thread.
     Tally extra;
-    for (auto& p : neighbors_.extra_pairs) one_pair_at(p, extra);
+    for (std::size_t e = 0; e < neighbors_.extra_pairs.size(); ++e)
+        one_pair_at(neighbors_.extra_pairs[e], &neighbors_.extra_xi2[e], extra);
     for (auto& wc : neighbors_.extra_walls) one_wall_at(wc, extra);
     Guard total;
     for (const Guard& g : block_guard_) {  // block order: independent of the threads

@@ -44,7 +44,6 @@ template <int Dim>
 struct PairContact {
     int i, j;                       ///< sphere indices, i < j
     typename Space<Dim>::Vec xi;    ///< tangential spring [m]
-    typename Space<Dim>::Vec xi2;   ///< second spring: parallel capsules touch at two points
     int bi = 0, bj = 0;             ///< their bodies
     int image = 0;                  ///< index into NeighborList::shift of the image of j nearest i
     int slot = -1;                  ///< boundary slot of j's share (j in a later block), else -1
@@ -72,10 +71,16 @@ class NeighborList {
     long block_contacts = 4096;
     /// Ordered by first sphere (so by first body and block); wall contacts by (sphere, wall).
     std::vector<PairContact<Dim>> pairs;
+    /// The second springs of the pairs (parallel capsules touch at two points), pair_xi2[m] of
+    /// pairs[m]; empty, meaning all zero, when no sphere had a core segment at the last build.
+    /// Kept apart so that a pair record is 48 bytes, not 72 (3D): a third less list memory for
+    /// rods of spheres, which never hold one.
+    std::vector<Vec> pair_xi2;
     std::vector<WallContact<Dim>> wall_contacts;
     /// Contacts of bodies added since the last build (see add_body), in the order they came;
     /// the force pass runs them after the blocks, on one thread. The next build takes them in.
     std::vector<PairContact<Dim>> extra_pairs;
+    std::vector<Vec> extra_xi2;  ///< second springs of extra_pairs (always as many)
     std::vector<WallContact<Dim>> extra_walls;
     long n_builds = 0;
     /// Image shifts [m]: shift[0] is zero; a pair adds shift[image] to its second sphere.
@@ -107,19 +112,30 @@ class NeighborList {
     void remap(const std::vector<int>& new_index) {
         fold_extras();
         pair_first_valid_ = false;
+        const bool two = !pair_xi2.empty();
         std::size_t o = 0;
-        for (const auto& p : pairs) {
+        for (std::size_t m = 0; m < pairs.size(); ++m) {
+            const auto p = pairs[m];
             const int i = new_index[p.i], j = new_index[p.j];
             if (i < 0 || j < 0) continue;
             pairs[o] = p;
-            if (i < j)
+            if (two) pair_xi2[o] = pair_xi2[m];
+            if (i < j) {
                 pairs[o].i = i, pairs[o].j = j;
-            else
-                pairs[o].i = j, pairs[o].j = i, pairs[o].xi = -p.xi, pairs[o].xi2 = -p.xi2;
+            } else {
+                pairs[o].i = j, pairs[o].j = i, pairs[o].xi = -p.xi;
+                if (two) pair_xi2[o] = -pair_xi2[o];
+            }
             ++o;
         }
         pairs.resize(o);
-        std::sort(pairs.begin(), pairs.end(), [](const auto& p, const auto& q) { return p.i < q.i || (p.i == q.i && p.j < q.j); });
+        auto less = [](const auto& p, const auto& q) { return p.i < q.i || (p.i == q.i && p.j < q.j); };
+        if (two) {
+            pair_xi2.resize(o);
+            sort_with_xi2(less);
+        } else {
+            std::sort(pairs.begin(), pairs.end(), less);
+        }
         o = 0;
         for (const auto& w : wall_contacts)
             if (new_index[w.sphere] >= 0) wall_contacts[o++] = {new_index[w.sphere], w.wall, w.xi, w.xi2};
@@ -136,8 +152,8 @@ class NeighborList {
     // before a 16-byte aligned vector) and must not make equal states differ.
     template <class Out>
     void save(Out& out) const {
-        save_lists(out, pairs, wall_contacts);
-        save_lists(out, extra_pairs, extra_walls);
+        save_lists(out, pairs, pair_xi2, wall_contacts);
+        save_lists(out, extra_pairs, extra_xi2, extra_walls);
         out.put(n_built_spheres_);
         out.put(built_x_);
         out.put(built_a_);
@@ -152,12 +168,13 @@ class NeighborList {
     /// `with_skins`: with the per-body half skins (format 4; before, every one was skin / 2).
     template <class In>
     void load(In& in, bool with_extras, bool with_skins) {
-        load_lists(in, pairs, wall_contacts);
+        load_lists(in, pairs, pair_xi2, wall_contacts);
         pair_first_valid_ = false;
-        extra_pairs.clear(), extra_walls.clear();
+        extra_pairs.clear(), extra_xi2.clear(), extra_walls.clear();
         n_built_spheres_ = -1;
         if (with_extras) {
-            load_lists(in, extra_pairs, extra_walls);
+            load_lists(in, extra_pairs, extra_xi2, extra_walls);
+            extra_xi2.resize(extra_pairs.size(), Vec::Zero());
             in.get(n_built_spheres_);
         }
         grid_valid_ = false;  // the cell grid is not state: additions scan linearly until the next build
@@ -244,7 +261,7 @@ class NeighborList {
                 if (bj == k || (b.fixed[k] && b.fixed[bj])) return;
                 const double cut = bound_s + b.sphere_r[j] + b.sphere_half_length[j] + (2.0 * half_skin_[bj] + sigma_k);
                 if ((b.sphere_x[j] - x).squaredNorm() < cut * cut)
-                    extra_pairs.push_back({j, s, Vec::Zero(), Vec::Zero(), bj, k, 0, -1});
+                    extra_pairs.push_back({j, s, Vec::Zero(), bj, k, 0, -1}), extra_xi2.push_back(Vec::Zero());
             };
             if (grid_valid_) {
                 // Spheres of the last build, from the cells around x, in increasing index like
@@ -349,6 +366,19 @@ class NeighborList {
     double bound_max_ = 0.0;
     std::vector<int> found_;
     std::vector<PairContact<Dim>> merged_;
+    struct WithXi2 {
+        PairContact<Dim> p;
+        Vec xi2;
+    };
+    std::vector<WithXi2> with_xi2_;
+    /// Sorts the pairs and their second springs together (pair_xi2 the size of pairs).
+    template <class Less>
+    void sort_with_xi2(Less less) {
+        with_xi2_.resize(pairs.size());
+        for (std::size_t m = 0; m < pairs.size(); ++m) with_xi2_[m] = {pairs[m], pair_xi2[m]};
+        std::sort(with_xi2_.begin(), with_xi2_.end(), [&](const WithXi2& a, const WithXi2& b) { return less(a.p, b.p); });
+        for (std::size_t m = 0; m < pairs.size(); ++m) pairs[m] = with_xi2_[m].p, pair_xi2[m] = with_xi2_[m].xi2;
+    }
 
     /// Per-body half skins sigma_k for the build about to run: a pair is listed when its gap is
     /// below sigma_i + sigma_j, and the lists hold until some body has moved its own sigma. With
@@ -448,11 +478,28 @@ class NeighborList {
     void fold_extras() {
         if (!extra_pairs.empty()) {
             auto less = [](const auto& p, const auto& q) { return p.i < q.i || (p.i == q.i && p.j < q.j); };
-            std::stable_sort(extra_pairs.begin(), extra_pairs.end(), less);
-            merged_.resize(pairs.size() + extra_pairs.size());
-            std::merge(pairs.begin(), pairs.end(), extra_pairs.begin(), extra_pairs.end(), merged_.begin(), less);
-            pairs.swap(merged_);
+            const bool two = !pair_xi2.empty() || std::any_of(extra_xi2.begin(), extra_xi2.end(),
+                                                              [](const Vec& x) { return x.squaredNorm() != 0.0; });
+            if (two) {
+                // (Rare: capsules poured in. The second springs travel with their pairs.)
+                pair_xi2.resize(pairs.size(), Vec::Zero());
+                const std::size_t n0 = pairs.size();
+                pairs.insert(pairs.end(), extra_pairs.begin(), extra_pairs.end());
+                pair_xi2.insert(pair_xi2.end(), extra_xi2.begin(), extra_xi2.end());
+                with_xi2_.resize(pairs.size());
+                for (std::size_t m = 0; m < pairs.size(); ++m) with_xi2_[m] = {pairs[m], pair_xi2[m]};
+                auto lw = [&](const WithXi2& a, const WithXi2& b) { return less(a.p, b.p); };
+                std::stable_sort(with_xi2_.begin() + static_cast<long>(n0), with_xi2_.end(), lw);
+                std::inplace_merge(with_xi2_.begin(), with_xi2_.begin() + static_cast<long>(n0), with_xi2_.end(), lw);
+                for (std::size_t m = 0; m < pairs.size(); ++m) pairs[m] = with_xi2_[m].p, pair_xi2[m] = with_xi2_[m].xi2;
+            } else {
+                std::stable_sort(extra_pairs.begin(), extra_pairs.end(), less);
+                merged_.resize(pairs.size() + extra_pairs.size());
+                std::merge(pairs.begin(), pairs.end(), extra_pairs.begin(), extra_pairs.end(), merged_.begin(), less);
+                pairs.swap(merged_);
+            }
             extra_pairs.clear();
+            extra_xi2.clear();
             pair_first_valid_ = false;
         }
         wall_contacts.insert(wall_contacts.end(), extra_walls.begin(), extra_walls.end());
@@ -461,23 +508,34 @@ class NeighborList {
     }
 
     template <class Out>
-    static void save_lists(Out& out, const std::vector<PairContact<Dim>>& ps, const std::vector<WallContact<Dim>>& ws) {
+    static void save_lists(Out& out, const std::vector<PairContact<Dim>>& ps, const std::vector<Vec>& xi2,
+                           const std::vector<WallContact<Dim>>& ws) {
+        // (The format keeps a second spring per pair, zero where none is held.)
         out.put(static_cast<std::uint64_t>(ps.size()));
-        for (const auto& p : ps)
-            out.put(p.i), out.put(p.j), out.put(p.xi), out.put(p.xi2), out.put(p.bi), out.put(p.bj), out.put(p.image),
-                out.put(p.slot);
+        for (std::size_t m = 0; m < ps.size(); ++m) {
+            const auto& p = ps[m];
+            out.put(p.i), out.put(p.j), out.put(p.xi), out.put(xi2.empty() ? Vec(Vec::Zero()) : xi2[m]), out.put(p.bi),
+                out.put(p.bj), out.put(p.image), out.put(p.slot);
+        }
         out.put(static_cast<std::uint64_t>(ws.size()));
         for (const auto& w : ws) out.put(w.sphere), out.put(w.wall), out.put(w.xi), out.put(w.xi2);
     }
     template <class In>
-    static void load_lists(In& in, std::vector<PairContact<Dim>>& ps, std::vector<WallContact<Dim>>& ws) {
+    static void load_lists(In& in, std::vector<PairContact<Dim>>& ps, std::vector<Vec>& xi2,
+                           std::vector<WallContact<Dim>>& ws) {
         std::uint64_t n = 0;
         in.get(n);
         in.need(n * (6 * sizeof(int) + 2 * sizeof(Vec)));
         ps.resize(n);
-        for (auto& p : ps)
-            in.get(p.i), in.get(p.j), in.get(p.xi), in.get(p.xi2), in.get(p.bi), in.get(p.bj), in.get(p.image),
+        xi2.resize(n);
+        bool any = false;
+        for (std::size_t m = 0; m < n; ++m) {
+            auto& p = ps[m];
+            in.get(p.i), in.get(p.j), in.get(p.xi), in.get(xi2[m]), in.get(p.bi), in.get(p.bj), in.get(p.image),
                 in.get(p.slot);
+            any = any || xi2[m].squaredNorm() != 0.0;
+        }
+        if (!any) xi2.clear();
         in.get(n);
         in.need(n * (2 * sizeof(int) + 2 * sizeof(Vec)));
         ws.resize(n);
@@ -503,6 +561,7 @@ class NeighborList {
     };
     std::vector<Cell> cells_;  ///< the spheres in cell order
     std::vector<PairContact<Dim>> old_pairs_;
+    std::vector<Vec> old_xi2_;
     /// A pair found by the search, before it becomes a PairContact (12 bytes: cheap to sort).
     struct Found {
         int i, j, image;
@@ -659,6 +718,8 @@ class NeighborList {
         // pairs keeps the size of the list before last: the join below resizes it, and only
         // the elements beyond that are constructed (each element is then written whole).
         old_pairs_.swap(pairs);
+        old_xi2_.swap(pair_xi2);
+        pair_xi2.clear();
         const int n_threads = team_size(n);
         // Where each first sphere's pairs begin in the old list: kept from the build that wrote
         // it, else counted (a pass over the whole old list).
@@ -871,7 +932,10 @@ class NeighborList {
         out.resize(n_out);
 #pragma omp barrier
 #pragma omp single
+        {
         pairs.resize(join_offsets(thread_found_, thread_offset_));
+        pair_xi2.resize(any_capsule_ ? pairs.size() : 0);
+        }
         // Each thread writes its part of the list in place. Springs are carried from the old
         // list, whose pairs of each i are in increasing j too: a merge.
         // And where each first sphere's pairs begin, for the next build's merge.
@@ -884,8 +948,8 @@ class NeighborList {
             }
             while (m < m_end && old_pairs_[m].j < f.j) ++m;
             const bool kept = m < m_end && old_pairs_[m].j == f.j;
-            pairs[o] = {f.i, f.j, kept ? old_pairs_[m].xi : Vec::Zero(), kept ? old_pairs_[m].xi2 : Vec::Zero(),
-                        b.sphere_body[f.i], b.sphere_body[f.j], f.image, -1};
+            pairs[o] = {f.i, f.j, kept ? old_pairs_[m].xi : Vec::Zero(), b.sphere_body[f.i], b.sphere_body[f.j], f.image, -1};
+            if (any_capsule_) pair_xi2[o] = kept && !old_xi2_.empty() ? old_xi2_[m] : Vec(Vec::Zero());
             ++o;
         }
         while (next_first < i_end) pair_first_[next_first++] = static_cast<int>(o);
