@@ -643,7 +643,9 @@ void Solver<Dim>::begin_pass(bool kick) {
     kicked_ = false;
     blocks_taken_ = 0;
     const int n_blocks = neighbors_.n_blocks();
+    // The boundary slots start from zero: a pair that does not touch leaves its slot so.
     slots_.resize(neighbors_.slot_body.size());
+    std::fill(slots_.begin(), slots_.end(), Slot{Vec::Zero(), S::zero_angvel()});
     candidates_.resize(neighbors_.pairs.size());
     // Second springs of capsule pairs: the lists keep none when they were built (or loaded)
     // without a non-zero one; all zero then.
@@ -826,12 +828,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     };
 
     auto one_pair_at = [&](PairContact<Dim>& p, Vec* xi2, Tally& g) __attribute__((always_inline)) {
-        Slot* slot = nullptr;
-        if (p.slot >= 0) {
-            slot = &slots_[p.slot];
-            slot->f = Vec::Zero();
-            slot->tq = S::zero_angvel();
-        }
+        Slot* const slot = p.slot >= 0 ? &slots_[p.slot] : nullptr;  // (zeroed by begin_pass)
         const Vec& sh = shift[p.image];
         if constexpr (Capsules) {
             const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
@@ -902,13 +899,13 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
             const bool near = d.squaredNorm() < reach * reach;
             cand[nc] = static_cast<int>(m);
             nc += near;
-            if (!near) {
-                if constexpr (Frictional) {
-                    if (p.xi.squaredNorm() != 0.0) p.xi = Vec::Zero();
-                    if constexpr (Capsules)
-                        if (cores > 0.0 && pair_xi2[m].squaredNorm() != 0.0) pair_xi2[m] = Vec::Zero();
-                }
-                if (p.slot >= 0) slots_[p.slot] = {Vec::Zero(), S::zero_angvel()};
+            // A spring left by a contact that ended is forgotten. One branch, rarely taken (most
+            // pairs are neither near nor hold a spring): branching on `near` itself was
+            // mispredicted for about every tenth pair.
+            if constexpr (Frictional) {
+                if (static_cast<int>(!near) & static_cast<int>(p.xi.squaredNorm() != 0.0)) p.xi = Vec::Zero();
+                if constexpr (Capsules)
+                    if (!near && cores > 0.0 && pair_xi2[m].squaredNorm() != 0.0) pair_xi2[m] = Vec::Zero();
             }
         }
         for (long c = 0; c < nc; ++c) one_pair(cand[c], g);
