@@ -154,6 +154,7 @@ class Solver {
         AngVel tq;
     };
     std::vector<Slot> slots_;
+    long slots_builds_ = -1;  ///< the list build that slots_ belongs to
     /// Largest overlap (guard) and pushing contacts, per block, merged in block order.
     struct Guard {
         double ratio = 0.0;

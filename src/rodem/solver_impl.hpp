@@ -643,9 +643,12 @@ void Solver<Dim>::begin_pass(bool kick) {
     kicked_ = false;
     blocks_taken_ = 0;
     const int n_blocks = neighbors_.n_blocks();
-    // The boundary slots start from zero: a pair that does not touch leaves its slot so.
-    slots_.resize(neighbors_.slot_body.size());
-    std::fill(slots_.begin(), slots_.end(), Slot{Vec::Zero(), S::zero_angvel()});
+    // The boundary slots start each pass at zero: the pass that reads a slot zeroes it (see
+    // received), and new lists get new zeroed slots.
+    if (neighbors_.n_builds != slots_builds_ || slots_.size() != neighbors_.slot_body.size()) {
+        slots_.assign(neighbors_.slot_body.size(), Slot{Vec::Zero(), S::zero_angvel()});
+        slots_builds_ = neighbors_.n_builds;
+    }
     candidates_.resize(neighbors_.pairs.size());
     // Second springs of capsule pairs: the lists keep none when they were built (or loaded)
     // without a non-zero one; all zero then.
@@ -828,7 +831,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     };
 
     auto one_pair_at = [&](PairContact<Dim>& p, Vec* xi2, Tally& g) __attribute__((always_inline)) {
-        Slot* const slot = p.slot >= 0 ? &slots_[p.slot] : nullptr;  // (zeroed by begin_pass)
+        Slot* const slot = p.slot >= 0 ? &slots_[p.slot] : nullptr;  // (zero at the start of the pass)
         const Vec& sh = shift[p.image];
         if constexpr (Capsules) {
             const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
@@ -913,11 +916,16 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         block_guard_[k] = g;
     };
     auto received = [&](int k) {
+        // Each slot is zeroed once read, by the thread that reads it: ready for the next pass
+        // (zeroed by another thread, e.g. before the pass, its cache line would cross between
+        // the cores once more per step; zeroed in the candidate sweep, a branch per pair).
         for (int e = bs[k]; e < bs[k + 1]; ++e) {
             const int b = slot_body[e];
-            if (B.fixed[b]) continue;
-            B.force[b] += slots_[e].f;
-            B.torque[b] += slots_[e].tq;
+            if (!B.fixed[b]) {
+                B.force[b] += slots_[e].f;
+                B.torque[b] += slots_[e].tq;
+            }
+            slots_[e] = {Vec::Zero(), S::zero_angvel()};
         }
         if (kick) {  // the block's bodies now have all their forces
             const auto& bbf = neighbors_.block_body_first;
@@ -988,6 +996,7 @@ template <int Dim>
 void Solver<Dim>::load_state(std::string_view bytes) {
     // Format 3 adds the lists of bodies added since the last build, format 4 the per-body half
     // skins; formats 2 and 3 are still read (their skins were all skin / 2).
+    slots_builds_ = -1;  // (the slots belong to the lists being replaced)
     const std::string_view magic = bytes.substr(0, 8);
     const bool v4 = magic == "RODEMST4", v3 = v4 || magic == "RODEMST3";
     if (!v3 && magic != "RODEMST2") throw std::runtime_error("not a rodem state (bad magic)");
