@@ -195,6 +195,7 @@ class Solver {
     std::vector<double> block_bad_;
     /// Blocks taken so far in the running pass (two threads take them from the two ends).
     int blocks_taken_ = 0;
+    int received_taken_ = 0;  ///< the same for their slots and kicks
     /// Wraps the bodies into the periodic box and rebuilds the neighbour lists, when needed.
     void update_neighbors();
     /// Whether the contact pass runs on a thread team (more than one block and thread).

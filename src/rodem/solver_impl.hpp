@@ -642,6 +642,7 @@ void Solver<Dim>::begin_pass(bool kick) {
                     neighbors_.extra_pairs.empty() && neighbors_.extra_walls.empty();
     kicked_ = false;
     blocks_taken_ = 0;
+    received_taken_ = 0;
     const int n_blocks = neighbors_.n_blocks();
     // The boundary slots start each pass at zero: the pass that reads a slot zeroes it (see
     // received), and new lists get new zeroed slots.
@@ -946,8 +947,14 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
 #pragma omp for schedule(static)
         for (int k = 0; k < n_blocks; ++k) own(k);
     }
+    // The same for the slots and closing kicks: each thread takes up from its own end again,
+    // i.e. mostly the blocks it has just computed.
+    if (detail::two_ended(n_blocks, received_taken_, received)) {
+#pragma omp barrier
+    } else {
 #pragma omp for schedule(static)
-    for (int k = 0; k < n_blocks; ++k) received(k);
+        for (int k = 0; k < n_blocks; ++k) received(k);
+    }
 #pragma omp single nowait
     {
     // Contacts of bodies added since the last build, after the blocks, on one thread.
