@@ -120,6 +120,40 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_one_and_two_threads_agree_bit_for_bit, T,
     BOOST_TEST((one == two));
 }
 
+// Cutting the bodies into blocks (pairs between blocks leave a share in a boundary slot, zeroed
+// by the pass that reads it) against one block: the same motion up to round-off (the sums run in
+// another order). A slot that kept a share from an earlier pass would push bodies apart.
+BOOST_AUTO_TEST_CASE_TEMPLATE(blocks_change_only_round_off, T, Dims) {
+    constexpr int D = T::value;
+    auto one = capsule_pile<D>(), blocked = capsule_pile<D>();  // (in contact from the start)
+    for (auto* s : {&one, &blocked}) s->sort_threshold = 1L << 40;
+    one.block_contacts = 1L << 40;
+    blocked.block_contacts = 8;  // (the pile lists some 60 contacts)
+    blocked.parallel_threshold = 0;
+    // (The blocks are cut at a rebuild: the first one after the constructor's.)
+    std::size_t slots = 0;
+    const long builds0 = blocked.neighbors().n_builds;
+    for (int k = 0, after = 0; k < 60000 && after < 2000; ++k) {
+        one.step(), blocked.step();
+        slots = std::max(slots, blocked.neighbors().slot_body.size());
+        after += blocked.neighbors().n_builds > builds0;
+    }
+    BOOST_TEST(one.neighbors().n_blocks() == 1);
+    BOOST_TEST(blocked.neighbors().n_blocks() > 2);
+    BOOST_TEST(slots > 0);
+    BOOST_TEST(blocked.n_active_contacts() > 20);
+    const auto& a = one.bodies();
+    const auto& b = blocked.bodies();
+    double dx = 0.0, dv = 0.0, v = 0.0;
+    for (int i = 0; i < a.n_bodies(); ++i) {
+        dx = std::max(dx, (a.x[i] - b.x[i]).norm());
+        dv = std::max(dv, (a.v[i] - b.v[i]).norm());
+        v = std::max(v, a.v[i].norm());
+    }
+    BOOST_TEST(dx < 1e-10);
+    BOOST_TEST(dv < 1e-6 * std::max(v, 1e-3));
+}
+
 BOOST_DATA_TEST_CASE(renumbering_changes_only_round_off_2d, boost::unit_test::data::make({false, true}), capsules) {
     renumbering_check<2>(capsules);
 }
