@@ -41,8 +41,8 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(restore_continues_bit_for_bit, T, Dims) {
 }
 
 // Spherocylinders lying parallel hold a second spring per pair (NeighborList::pair_xi2); one
-// poured in while they do (its contacts listed on their own, then folded into the lists). A
-// restart from a state saved with both continues bit for bit.
+// poured in while they do has its contacts listed on their own (the extras, with their second
+// springs apart too). A restart from a state saved with both continues bit for bit.
 BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_restore_continues_bit_for_bit, T, Dims) {
     constexpr int D = T::value;
     // (Stacked, touching from the start, damped: e = 0.1, so they stay in contact.)
