@@ -18,6 +18,7 @@ option(RODEM_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
 option(RODEM_BUILD_VERIFICATION "Build the verification harness" ${PROJECT_IS_TOP_LEVEL})
 option(RODEM_BUILD_PERF "Build the benchmarks" OFF)
 option(RODEM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(RODEM_PASS_CYCLES "Measurement build: count the force blocks' cycles (one thread), bench/SOLVER_NOTES.md §11" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
@@ -32,6 +33,10 @@ target_compile_options(rodem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshado
 if(RODEM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(RODEM_PASS_CYCLES)
+  add_compile_definitions(RODEM_PASS_CYCLES)
 endif()
 
 add_subdirectory(src)

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Solver state: a saved and restored state continues bit for bit; bodies added and removed at
 // run time; the guards stop a run that goes wrong; a removed wall stops acting at remove_at.
+#include <map>
+
 #include <boost/test/unit_test.hpp>
 
 #include "helpers.hpp"
@@ -77,6 +79,33 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_restore_continues_bit_for_bit, T, Dims) {
     b.load_state(saved);
     for (int m = 0; m < 3000; ++m) b.step();
     BOOST_TEST(a.save_state() == b.save_state());
+    // Removing the poured capsule folds its extras into the lists and renumbers: every other
+    // pair keeps both its springs.
+    auto springs = [](const auto& s) {
+        std::map<std::pair<int, int>, std::pair<typename Space<D>::Vec, typename Space<D>::Vec>> m;
+        const auto& nl = s.neighbors();
+        for (std::size_t e = 0; e < nl.pairs.size(); ++e) {
+            const auto& p = nl.pairs[e];
+            m[{s.bodies().id[p.bi], s.bodies().id[p.bj]}] = {p.xi, nl.pair_xi2.empty() ? typename Space<D>::Vec(
+                                                                                           Space<D>::Vec::Zero())
+                                                                                     : nl.pair_xi2[e]};
+        }
+        return m;
+    };
+    BOOST_TEST_REQUIRE(a.neighbors().extra_pairs.size() > 0);
+    const auto before = springs(a);
+    a.remove_bodies({a.bodies().n_bodies() - 1});
+    BOOST_TEST(a.neighbors().extra_pairs.empty());
+    const auto after = springs(a);
+    int second = 0;
+    for (const auto& [key, xs] : before) {
+        if (key.first == 4 || key.second == 4) continue;  // the removed capsule's pairs
+        BOOST_TEST_REQUIRE(after.count(key) == 1);
+        BOOST_TEST((after.at(key).first == xs.first));
+        BOOST_TEST((after.at(key).second == xs.second));
+        second += xs.second.squaredNorm() != 0.0;
+    }
+    BOOST_TEST(second > 0);
 }
 
 BOOST_AUTO_TEST_CASE_TEMPLATE(add_and_remove_bodies, T, Dims) {

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 
@@ -452,6 +453,23 @@ void Solver<Dim>::set_inertia(int b, const typename S::Inertia& inertia) {
 
 // Per-body pieces of the step, shared by step() and compute_forces() so both give the same bits.
 namespace detail {
+#ifdef RODEM_PASS_CYCLES
+/// Measurement build only (cmake -DRODEM_PASS_CYCLES=ON, one thread): time-stamp counts of the
+/// force blocks' three parts, printed at exit, for the cycles per pair and per candidate quoted
+/// in bench/SOLVER_NOTES.md §11.
+struct PassCycles {
+    double sweep = 0, contacts = 0, walls = 0, pairs = 0, candidates = 0;
+    void add(double s, double c, double w, double p, double n) {
+        sweep += s, contacts += c, walls += w, pairs += p, candidates += n;
+    }
+    ~PassCycles() {
+        std::fprintf(stderr, "PASS_CYCLES sweep=%.3g contacts=%.3g walls=%.3g pairs=%.3g candidates=%.3g "
+                     "per_pair=%.1f per_candidate=%.1f\n", sweep, contacts, walls, pairs, candidates,
+                     sweep / std::max(pairs, 1.0), contacts / std::max(candidates, 1.0));
+    }
+};
+inline PassCycles pass_cycles;
+#endif
 /// Called by both threads of a team of two: runs f(i) once for every i in [0, n), the first
 /// thread from 0 up, the second from n - 1 down, until they meet, so that each keeps a
 /// contiguous run and where they meet follows the work actually done (the two cores of this
@@ -889,6 +907,9 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         Tally g;
         int* cand = candidates_.data() + bp[k];
         long nc = 0;
+#ifdef RODEM_PASS_CYCLES
+        const auto c0 = __builtin_ia32_rdtsc();
+#endif
         for (long m = bp[k]; m < bp[k + 1]; ++m) {
             auto& p = pairs[m];
             const Vec d = B.sphere_x[p.j] + shift[p.image] - B.sphere_x[p.i];
@@ -912,8 +933,17 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
                     if (!near && cores > 0.0 && pair_xi2[m].squaredNorm() != 0.0) pair_xi2[m] = Vec::Zero();
             }
         }
+#ifdef RODEM_PASS_CYCLES
+        const auto c1 = __builtin_ia32_rdtsc();
+#endif
         for (long c = 0; c < nc; ++c) one_pair(cand[c], g);
+#ifdef RODEM_PASS_CYCLES
+        const auto c2 = __builtin_ia32_rdtsc();
+#endif
         for (long m = bw[k]; m < bw[k + 1]; ++m) one_wall(m, g);
+#ifdef RODEM_PASS_CYCLES
+        detail::pass_cycles.add(c1 - c0, c2 - c1, __builtin_ia32_rdtsc() - c2, bp[k + 1] - bp[k], nc);
+#endif
         block_guard_[k] = g;
     };
     auto received = [&](int k) {

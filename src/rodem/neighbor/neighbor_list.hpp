@@ -481,17 +481,13 @@ class NeighborList {
             const bool two = !pair_xi2.empty() || std::any_of(extra_xi2.begin(), extra_xi2.end(),
                                                               [](const Vec& x) { return x.squaredNorm() != 0.0; });
             if (two) {
-                // (Rare: capsules poured in. The second springs travel with their pairs.)
+                // (Rare: capsules poured in.) The second springs travel with their pairs; every
+                // (i, j) is listed once (an extra pairs an added sphere), so one sort gives the
+                // order of the merge below.
                 pair_xi2.resize(pairs.size(), Vec::Zero());
-                const std::size_t n0 = pairs.size();
                 pairs.insert(pairs.end(), extra_pairs.begin(), extra_pairs.end());
                 pair_xi2.insert(pair_xi2.end(), extra_xi2.begin(), extra_xi2.end());
-                with_xi2_.resize(pairs.size());
-                for (std::size_t m = 0; m < pairs.size(); ++m) with_xi2_[m] = {pairs[m], pair_xi2[m]};
-                auto lw = [&](const WithXi2& a, const WithXi2& b) { return less(a.p, b.p); };
-                std::stable_sort(with_xi2_.begin() + static_cast<long>(n0), with_xi2_.end(), lw);
-                std::inplace_merge(with_xi2_.begin(), with_xi2_.begin() + static_cast<long>(n0), with_xi2_.end(), lw);
-                for (std::size_t m = 0; m < pairs.size(); ++m) pairs[m] = with_xi2_[m].p, pair_xi2[m] = with_xi2_[m].xi2;
+                sort_with_xi2(less);
             } else {
                 std::stable_sort(extra_pairs.begin(), extra_pairs.end(), less);
                 merged_.resize(pairs.size() + extra_pairs.size());
