@@ -4,8 +4,10 @@
 //
 // For each model and size: the hopper is packed with a jittered log pile (bench/hopper_scene.hpp)
 // and settles under gravity for `settle` simulated seconds (not timed; cached in state_dir when
-// given), then `repeats` timed blocks of `steps` steps alternate 1 and 2 threads in this process
-// (each block from the same saved state, so every block times the same work).
+// given), then `repeats` rounds each run one timed block of `steps` steps per bed and thread
+// count, beds and thread counts alternating in this process (each block from the bed's same
+// saved state, so every block times the same work; a slow spell of the shared host falls on
+// every size alike instead of on whichever size was running).
 // Reports sphere-steps/s, rod-steps/s, ns per sphere-step and per rod-step (medians of the
 // blocks), the 2T/1T speed-up (median of the per-repeat ratios) and the wall time per rod per
 // simulated second (ns per rod-step / dt: what a model's time step costs as well).
@@ -15,7 +17,7 @@
 // Keys: sizes (spheres; comma list), rods (> 0: this many rods whatever the model, overrides
 // sizes), models (comma list: superposed, superposed:ALPHA, bumpy, spherocylinder), length_d
 // (L/d; default the scene's), settle [s] (0.08: longest settle), settle_min [s] (0.01), settle_ke
-// (0.1: the settle ends once the mean KE per rod < settle_ke m g d), steps (0 = auto: a block
+// (0.01: the settle ends once the mean KE per rod < settle_ke m g d), steps (0 = auto: a block
 // of about block_s seconds, at least min_steps = 50), block_s (1.0), repeats (3), threads (2),
 // settle_threads (1), settle_spc (10: steps per contact while settling), open (1: the outlet opens when the timing
 // starts and rods below the sink are removed; default 0, closed hopper), seed (7), toml,
@@ -27,6 +29,7 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -97,10 +100,12 @@ int main(int argc, char** argv) try {
     const auto models = split(args.str("models", "superposed"), ',');
     // Settle: at least settle_min and at most settle simulated seconds, stopping once the mean
     // kinetic energy per rod is below settle_ke m g d (m, d of the first rod); bigger beds are
-    // taller and take longer to come to rest.
+    // taller and take longer to come to rest. At 0.1 m g d the 1e5 bed was timed still
+    // compacting (0.41 active contacts per sphere against 0.69 at rest, 0.76 in the 1e4 bed):
+    // cheaper per step, so its size comparison flattered it; at 0.01 every size is at rest.
     const double settle = args.num("settle", 0.08);
     const double settle_min = std::min(settle, args.num("settle_min", 0.01));
-    const double settle_ke = args.num("settle_ke", 0.1);
+    const double settle_ke = args.num("settle_ke", 0.01);
     const long min_steps = args.integer("min_steps", 50);
     const double settle_spc = args.num("settle_spc", 10.0);
     const long steps_arg = args.integer("steps", 0);
@@ -132,17 +137,68 @@ int main(int argc, char** argv) try {
     std::vector<Summary> summary;
     std::vector<std::string> failures;
 
+    // One bed (model x size), prepared once; its timed blocks alternate with the other beds'.
+    struct Case {
+        std::string model;
+        bench::HopperBed bed;
+        std::unique_ptr<Solver<3>> solver;
+        double dt = 0.0, settle_wall = 0.0;
+        long n_rods = 0, n_sph = 0;  ///< at the start (a discharge removes rods)
+        long steps = 0;
+        std::string timed_start;
+        std::vector<std::vector<Block>> blocks;
+        bool failed = false;
+    };
+    std::vector<Case> cases;
+    auto discharge = [&](Case& c) {
+        if (!open) return;
+        auto& b = c.solver->bodies();
+        std::vector<int> gone;
+        for (int i : b.mobile)
+            if (b.x[i][2] < c.bed.sink) gone.push_back(i);
+        if (!gone.empty()) c.solver->remove_bodies(gone);
+    };
+    auto run_block = [&](Case& c, long n) {
+        Solver<3>& solver = *c.solver;
+        Block blk;
+        const long b0 = solver.neighbors().n_builds;
+        if (open) {
+            for (long i = 0; i < n; ++i) {
+                blk.sphere_steps += solver.bodies().n_spheres();
+                blk.rod_steps += solver.bodies().n_bodies();
+                const double t0 = bench::now_s();
+                solver.step();
+                blk.wall += bench::now_s() - t0;
+                discharge(c);
+            }
+        } else {
+            const double t0 = bench::now_s();
+            for (long i = 0; i < n; ++i) solver.step();
+            blk.wall = bench::now_s() - t0;
+            blk.sphere_steps = static_cast<double>(n) * solver.bodies().n_spheres();
+            blk.rod_steps = static_cast<double>(n) * solver.bodies().n_bodies();
+        }
+        blk.steps = n;
+        blk.builds = solver.neighbors().n_builds - b0;
+        return blk;
+    };
+
+    // 1. Every bed built, settled (or loaded from the cache) and its block length chosen.
     for (const auto& model : models)
         for (long size : sizes) try {
             bench::HopperOptions opt = base;
             opt.model = model;
             opt.spheres = size;
             opt.rods = rods_fixed;
-            bench::HopperBed bed = bench::make_hopper_bed(opt);
-            Solver<3> solver(bed.scene);
-            const long n_rods = solver.bodies().n_bodies();
-            const long n_sph = solver.bodies().n_spheres();
-            const double dt = solver.dt();
+            Case c;
+            c.model = model;
+            c.bed = bench::make_hopper_bed(opt);
+            bench::HopperBed& bed = c.bed;
+            c.solver = std::make_unique<Solver<3>>(bed.scene);
+            const long n_rods = c.solver->bodies().n_bodies();
+            const long n_sph = c.solver->bodies().n_spheres();
+            const double dt = c.solver->dt();
+            c.dt = dt, c.n_rods = n_rods, c.n_sph = n_sph;
             fmt::print("hopper ({}, alpha {:.3f}, N = {}, L/d = {:.3g}): {} rods, {} spheres, --scale {:.4g}, dt = {:.4g} s, "
                        "settle {:.3g}-{:.3g} s{}\n",
                        model, bed.model.alpha, bed.model.spheres,
@@ -151,7 +207,6 @@ int main(int argc, char** argv) try {
                            bed.scene.rods.front().diameter,
                        n_rods, n_sph, bed.scale, dt, settle_min, settle, open ? ", outlet opens after it" : "");
             std::fflush(stdout);
-
             // Settle (cached: the scene is a pure function of the options, the state of the scene).
             std::string cache;
             if (!state_dir.empty()) {
@@ -163,16 +218,16 @@ int main(int argc, char** argv) try {
                 std::replace(safe.begin(), safe.end(), ':', '_');
                 cache = fmt::format("{}/hopper_{}_{}_{:016x}.state", state_dir, safe, n_sph, std::hash<std::string>{}(key));
             }
-            double settle_wall = 0.0;
+            double& settle_wall = c.settle_wall;
             bool loaded = false;
             if (!cache.empty() && std::filesystem::exists(cache)) {
                 try {
-                    solver.load_state(read_text(cache));
+                    c.solver->load_state(read_text(cache));
                     loaded = true;
                     fmt::print("  settled state loaded from {}\n", cache);
                 } catch (const std::exception& e) {
                     fmt::print("  cached state {} not usable ({}); settling again\n", cache, e.what());
-                    solver = Solver<3>(bed.scene);
+                    c.solver = std::make_unique<Solver<3>>(bed.scene);
                 }
             }
             if (!loaded) {
@@ -208,62 +263,32 @@ int main(int argc, char** argv) try {
                     fmt::print("  settled {} steps of {:.3g} s ({:.3g} s) in {:.1f} s wall: KE per rod {:.3g} m g d, {} "
                                "active contacts\n",
                                i, dt_s, settler.time(), settle_wall, ke_ratio(), settler.n_active_contacts());
-                    solver.load_state(settler.save_state());
+                    c.solver->load_state(settler.save_state());
                     break;
                 }
-                solver.set_time_step(dt);
+                c.solver->set_time_step(dt);
                 if (!cache.empty()) {
                     std::filesystem::create_directories(state_dir);
-                    write_atomic(cache, solver.save_state());
+                    write_atomic(cache, c.solver->save_state());
                 }
             }
             // Open: the same state in a solver whose outlet plate goes now.
             if (open && bed.plate >= 0) {
-                const std::string state = solver.save_state();
-                bed.scene.walls[bed.plate].remove_at = solver.time();
-                solver = Solver<3>(bed.scene);
-                solver.load_state(state);
+                const std::string state = c.solver->save_state();
+                bed.scene.walls[bed.plate].remove_at = c.solver->time();
+                c.solver = std::make_unique<Solver<3>>(bed.scene);
+                c.solver->load_state(state);
             }
-            auto discharge = [&] {
-                if (!open) return;
-                auto& b = solver.bodies();
-                std::vector<int> gone;
-                for (int i : b.mobile)
-                    if (b.x[i][2] < bed.sink) gone.push_back(i);
-                if (!gone.empty()) solver.remove_bodies(gone);
-            };
-            auto run_block = [&](long n) {
-                Block blk;
-                const long b0 = solver.neighbors().n_builds;
-                if (open) {
-                    for (long i = 0; i < n; ++i) {
-                        blk.sphere_steps += solver.bodies().n_spheres();
-                        blk.rod_steps += solver.bodies().n_bodies();
-                        const double t0 = bench::now_s();
-                        solver.step();
-                        blk.wall += bench::now_s() - t0;
-                        discharge();
-                    }
-                } else {
-                    const double t0 = bench::now_s();
-                    for (long i = 0; i < n; ++i) solver.step();
-                    blk.wall = bench::now_s() - t0;
-                    blk.sphere_steps = static_cast<double>(n) * solver.bodies().n_spheres();
-                    blk.rod_steps = static_cast<double>(n) * solver.bodies().n_bodies();
-                }
-                blk.steps = n;
-                blk.builds = solver.neighbors().n_builds - b0;
-                return blk;
-            };
             // Block length: explicit, or about block_s seconds at one thread (probe blocks of
             // 10 steps for at least 0.1 s estimate the step time).
-            long steps = steps_arg;
+            long& steps = c.steps;
+            steps = steps_arg;
             if (steps <= 0) {
                 set_threads(1);
                 double wall = 0.0;
                 long n = 0;
                 while (wall < 0.1 * block_s || n < 20) {
-                    wall += run_block(10).wall;
+                    wall += run_block(c, 10).wall;
                     n += 10;
                 }
                 steps = std::max(min_steps, static_cast<long>(block_s / (wall / static_cast<double>(n))));
@@ -271,14 +296,40 @@ int main(int argc, char** argv) try {
             // Every timed block starts from this state: successive blocks of a discharging or
             // settling hopper do not do the same work, and the later thread counts would always
             // get the later (here lighter or heavier) intervals.
-            const std::string timed_start = solver.save_state();
-            std::vector<std::vector<Block>> blocks(max_threads + 1);
-            for (int rep = 0; rep < repeats; ++rep)
-                for (int th = 1; th <= max_threads; ++th) {
-                    set_threads(th);
-                    solver.load_state(timed_start);
-                    blocks[th].push_back(run_block(steps));
-                }
+            c.timed_start = c.solver->save_state();
+            c.blocks.resize(max_threads + 1);
+            cases.push_back(std::move(c));
+        } catch (const SimulationError& e) {
+            // A model the scene's time step cannot carry: reported, no row, the others go on.
+            fmt::print("  {} ({} spheres): UNSTABLE at the scene's time step: {}\n", model, size, e.what());
+            failures.push_back(model);
+        }
+
+    // 2. The timed blocks: each repeat runs every bed at every thread count in turn, so that
+    // a slow spell of this shared host falls on all sizes (models) alike, not on one of them.
+    for (int rep = 0; rep < repeats; ++rep)
+        for (Case& c : cases)
+            for (int th = 1; th <= max_threads && !c.failed; ++th) try {
+                set_threads(th);
+                c.solver->load_state(c.timed_start);
+                c.blocks[th].push_back(run_block(c, c.steps));
+            } catch (const SimulationError& e) {
+                fmt::print("  {} ({} spheres): UNSTABLE at the scene's time step: {}\n", c.model,
+                           c.solver->bodies().n_spheres(), e.what());
+                c.failed = true;
+                failures.push_back(c.model);
+            }
+
+    // 3. Results per bed.
+    for (Case& c : cases) {
+        if (c.failed) continue;
+        Solver<3>& solver = *c.solver;
+        const bench::HopperBed& bed = c.bed;
+        const auto& blocks = c.blocks;
+        const long steps = c.steps;
+        const double dt = c.dt, settle_wall = c.settle_wall;
+        const std::string& model = c.model;
+        const long n_rods = c.n_rods, n_sph = c.n_sph;
             const long listed = static_cast<long>(solver.neighbors().pairs.size());
             const int active = solver.n_active_contacts();
             fmt::print("  after {} steps: {} rods, {} listed pairs ({:.2f} per sphere), {} active contacts, KE {:.3g} J\n",
@@ -318,12 +369,8 @@ int main(int argc, char** argv) try {
                 if (th == max_threads && th > 1) summary.back().speedup = sp;
             }
             std::fflush(stdout);
-            if (!csv.empty()) write_atomic(csv, header + "\n" + rows);  // rewritten after each size
-        } catch (const SimulationError& e) {
-            // A model the scene's time step cannot carry: reported, no row, the others go on.
-            fmt::print("  {} ({} spheres): UNSTABLE at the scene's time step: {}\n", model, size, e.what());
-            failures.push_back(model);
-        }
+    }
+    if (!csv.empty()) write_atomic(csv, header + "\n" + rows);
 
     // Flatness over sizes and the 2-thread speed-up, per model.
     for (const auto& model : models) {
