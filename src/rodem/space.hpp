@@ -25,13 +25,13 @@ struct Space<2> {
     static Orientation orientation_from_axis(const Vec& a) { return std::atan2(a.y(), a.x()); }
     static Vec axis(Orientation q) { return {std::cos(q), std::sin(q)}; }
     /// r x f, the out-of-plane component.
-    static AngVel cross(const Vec& r, const Vec& f) { return r.x() * f.y() - r.y() * f.x(); }
+    [[gnu::always_inline]] static AngVel cross(const Vec& r, const Vec& f) { return r.x() * f.y() - r.y() * f.x(); }
     /// w x r for an out-of-plane w.
     static Vec cross(AngVel w, const Vec& r) { return {-w * r.y(), w * r.x()}; }
     static InvInertiaWorld inv_inertia_world(Orientation, const Inertia& i) { return 1.0 / i; }
-    static AngVel apply(InvInertiaWorld inv_i, AngVel l) { return inv_i * l; }
+    [[gnu::always_inline]] static AngVel apply(InvInertiaWorld inv_i, AngVel l) { return inv_i * l; }
     /// (r x n)^T I^-1 (r x n): how much the inertia softens a contact at r along n.
-    static double rotational_compliance(InvInertiaWorld inv_i, const Vec& r, const Vec& n) {
+    [[gnu::always_inline]] static double rotational_compliance(InvInertiaWorld inv_i, const Vec& r, const Vec& n) {
         const double c = cross(r, n);
         return c * inv_i * c;
     }
@@ -57,13 +57,13 @@ struct Space<3> {
         return Eigen::Quaterniond::FromTwoVectors(Vec::UnitZ(), a.normalized());
     }
     static Vec axis(const Orientation& q) { return q * Vec::UnitZ(); }
-    static AngVel cross(const Vec& r, const Vec& f) { return r.cross(f); }
+    [[gnu::always_inline]] static AngVel cross(const Vec& r, const Vec& f) { return r.cross(f); }
     static InvInertiaWorld inv_inertia_world(const Orientation& q, const Inertia& i) {
         const Eigen::Matrix3d r = q.toRotationMatrix();
         return r * i.cwiseInverse().asDiagonal() * r.transpose();
     }
-    static AngVel apply(const InvInertiaWorld& inv_i, const AngVel& l) { return inv_i * l; }
-    static double rotational_compliance(const InvInertiaWorld& inv_i, const Vec& r, const Vec& n) {
+    [[gnu::always_inline]] static AngVel apply(const InvInertiaWorld& inv_i, const AngVel& l) { return inv_i * l; }
+    [[gnu::always_inline]] static double rotational_compliance(const InvInertiaWorld& inv_i, const Vec& r, const Vec& n) {
         const Vec c = r.cross(n);
         return c.dot(inv_i * c);
     }
