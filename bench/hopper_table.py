@@ -21,7 +21,7 @@ def main():
         md.append(f"`{command}`: the packed hopper of `data/hopper_3d.toml` ({model} rods, "
                   f"alpha {float(mine[0]['alpha']):.2f}, N = {mine[0]['spheres_per_rod']}, outlet "
                   f"{'open' if mine[0]['open'] == '1' else 'closed'}), dt = {float(mine[0]['dt_s']):.4g} s; "
-                  f"medians of {mine[0]['repeats']} timed blocks per thread count, alternating in one process.\n")
+                  f"medians of {mine[0]['repeats']} timed blocks per size and thread count, sizes and thread counts alternating in one process.\n")
         md.append("| spheres | rods | threads | steps per block | sphere-steps/s | rod-steps/s | ns per sphere-step | "
                   "2T/1T | active contacts | listed pairs / sphere | builds / 1000 steps |")
         md.append("|---|---|---|---|---|---|---|---|---|---|---|")
