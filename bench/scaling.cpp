@@ -9,6 +9,8 @@
 // Reports sphere-steps/s, rod-steps/s and ns per sphere-step (medians).
 //
 //   bench_scaling spheres=10000 steps=1000 warmup=400 repeats=3 csv=results/bench/scaling.csv
+//   (block_contacts=N: contacts per force block, Solver::block_contacts; 1024-8192 gave 2T/1T
+//   1.54-1.63x on the 1e4 bed, 2026-12-18, no trend)
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -120,6 +122,7 @@ int main(int argc, char** argv) try {
             }
     }
     Solver<3> solver(scene);
+    solver.block_contacts = args.integer("block_contacts", solver.block_contacts);  // (contacts per force block)
     const long n_spheres = solver.bodies().n_spheres();
 #ifdef _OPENMP
     omp_set_num_threads(max_threads);
