@@ -83,7 +83,7 @@ for s in "${sections[@]}"; do
       build bench_hopper
       models=$(tr ' ' ',' <<<"${MODELS:-bumpy superposed:0.5 superposed:0.75 spherocylinder}")
       "${nice_[@]}" "$BUILD/bench/bench_hopper" models="$models" rods="${MODELS_RODS:-1500}" \
-        length_d="${MODELS_LENGTH_D:-3}" repeats="$REPEATS" threads="$THREADS" ${HOPPER_SETTLE:+settle=$HOPPER_SETTLE} \
+        length_d="${MODELS_LENGTH_D:-3}" repeats="$REPEATS" threads="$THREADS" ${HOPPER_SETTLE:+settle=$HOPPER_SETTLE} ${HOPPER_SETTLE_KE:+settle_ke=$HOPPER_SETTLE_KE} \
         block_s="${HOPPER_BLOCK_S:-1.0}" state_dir="$STATE_DIR" csv="$OUT/models_cost.csv" ||
         echo "bench_hopper: some model failed (exit $?): the table below lacks it"
       python3 bench/models.py "$OUT/models_cost.csv" "${FRICTION_CSV:-results/friction_bumpiness.csv}" "$OUT" \
