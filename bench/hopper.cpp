@@ -330,45 +330,45 @@ int main(int argc, char** argv) try {
         const double dt = c.dt, settle_wall = c.settle_wall;
         const std::string& model = c.model;
         const long n_rods = c.n_rods, n_sph = c.n_sph;
-            const long listed = static_cast<long>(solver.neighbors().pairs.size());
-            const int active = solver.n_active_contacts();
-            fmt::print("  after {} steps: {} rods, {} listed pairs ({:.2f} per sphere), {} active contacts, KE {:.3g} J\n",
-                       solver.steps(), solver.bodies().n_bodies(), listed,
-                       static_cast<double>(listed) / std::max(1, solver.bodies().n_spheres()), active,
-                       solver.kinetic_energy());
-            fmt::print("  {:>7} {:>6} {:>9} {:>14} {:>13} {:>9} {:>9} {:>13} {:>8}\n", "threads", "steps", "median_s",
-                       "sphere-steps/s", "rod-steps/s", "ns/sph-st", "ns/rod-st", "s/rod/sim-s", "2T/1T");
-            for (int th = 1; th <= max_threads; ++th) {
-                std::vector<double> t, ss, rs, ratio;
-                long builds = 0, st = 0;
-                for (int rep = 0; rep < repeats; ++rep) {
-                    const Block& b = blocks[th][rep];
-                    t.push_back(b.wall);
-                    ss.push_back(b.sphere_steps / b.wall);
-                    rs.push_back(b.rod_steps / b.wall);
-                    ratio.push_back(blocks[1][rep].wall / b.wall *
-                                    (b.sphere_steps / blocks[1][rep].sphere_steps));  // rate ratio
-                    builds += b.builds, st += b.steps;
-                }
-                const double sps = median(ss), rps = median(rs), sp = median(ratio);
-                const double ns_s = 1e9 / sps, ns_r = 1e9 / rps;
-                const double per_sim = ns_r * 1e-9 / dt;
-                fmt::print("  {:>7} {:>6} {:>9.4f} {:>14.4g} {:>13.4g} {:>9.1f} {:>9.1f} {:>13.4g} {:>8.3f}\n", th, steps,
-                           median(t), sps, rps, ns_s, ns_r, per_sim, sp);
-                rows += fmt::format(
-                    "{},{:.4f},{},{:.4g},{},{},{:.6g},{},{},{},{},{:.6g},{:.6f},{:.6g},{:.6g},{:.4f},{:.4f},{:.6g},{:.4f},{},{:.4f},"
-                    "{:.4f},{:.3f}\n",
-                    model, bed.model.alpha, bed.model.spheres,
-                    (bed.model.model == RodModel::spherocylinder ? bed.model.length
-                                                                 : (bed.model.spheres - 1) * bed.model.spacing) /
-                        bed.scene.rods.front().diameter,
-                    n_rods, n_sph, bed.scale, open ? 1 : 0, th, steps, repeats, dt, median(t), sps, rps, ns_s, ns_r, per_sim, sp,
-                    active, static_cast<double>(listed) / std::max(1, solver.bodies().n_spheres()),
-                    1000.0 * static_cast<double>(builds) / static_cast<double>(st), settle_wall);
-                if (th == 1) summary.push_back({model, n_sph, ns_s, 1.0});
-                if (th == max_threads && th > 1) summary.back().speedup = sp;
+        const long listed = static_cast<long>(solver.neighbors().pairs.size());
+        const int active = solver.n_active_contacts();
+        fmt::print("  after {} steps: {} rods, {} listed pairs ({:.2f} per sphere), {} active contacts, KE {:.3g} J\n",
+                   solver.steps(), solver.bodies().n_bodies(), listed,
+                   static_cast<double>(listed) / std::max(1, solver.bodies().n_spheres()), active,
+                   solver.kinetic_energy());
+        fmt::print("  {:>7} {:>6} {:>9} {:>14} {:>13} {:>9} {:>9} {:>13} {:>8}\n", "threads", "steps", "median_s",
+                   "sphere-steps/s", "rod-steps/s", "ns/sph-st", "ns/rod-st", "s/rod/sim-s", "2T/1T");
+        for (int th = 1; th <= max_threads; ++th) {
+            std::vector<double> t, ss, rs, ratio;
+            long builds = 0, st = 0;
+            for (int rep = 0; rep < repeats; ++rep) {
+                const Block& b = blocks[th][rep];
+                t.push_back(b.wall);
+                ss.push_back(b.sphere_steps / b.wall);
+                rs.push_back(b.rod_steps / b.wall);
+                ratio.push_back(blocks[1][rep].wall / b.wall *
+                                (b.sphere_steps / blocks[1][rep].sphere_steps));  // rate ratio
+                builds += b.builds, st += b.steps;
             }
-            std::fflush(stdout);
+            const double sps = median(ss), rps = median(rs), sp = median(ratio);
+            const double ns_s = 1e9 / sps, ns_r = 1e9 / rps;
+            const double per_sim = ns_r * 1e-9 / dt;
+            fmt::print("  {:>7} {:>6} {:>9.4f} {:>14.4g} {:>13.4g} {:>9.1f} {:>9.1f} {:>13.4g} {:>8.3f}\n", th, steps,
+                       median(t), sps, rps, ns_s, ns_r, per_sim, sp);
+            rows += fmt::format(
+                "{},{:.4f},{},{:.4g},{},{},{:.6g},{},{},{},{},{:.6g},{:.6f},{:.6g},{:.6g},{:.4f},{:.4f},{:.6g},{:.4f},{},{:.4f},"
+                "{:.4f},{:.3f}\n",
+                model, bed.model.alpha, bed.model.spheres,
+                (bed.model.model == RodModel::spherocylinder ? bed.model.length
+                                                             : (bed.model.spheres - 1) * bed.model.spacing) /
+                    bed.scene.rods.front().diameter,
+                n_rods, n_sph, bed.scale, open ? 1 : 0, th, steps, repeats, dt, median(t), sps, rps, ns_s, ns_r, per_sim, sp,
+                active, static_cast<double>(listed) / std::max(1, solver.bodies().n_spheres()),
+                1000.0 * static_cast<double>(builds) / static_cast<double>(st), settle_wall);
+            if (th == 1) summary.push_back({model, n_sph, ns_s, 1.0});
+            if (th == max_threads && th > 1) summary.back().speedup = sp;
+        }
+        std::fflush(stdout);
     }
     if (!csv.empty()) write_atomic(csv, header + "\n" + rows);
 
