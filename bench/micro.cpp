@@ -19,6 +19,7 @@
 #include <cstdlib>
 #include <memory>
 #include <random>
+#include <string>
 
 #include "hopper_scene.hpp"
 #include "rodem/contact/hertz.hpp"
@@ -171,8 +172,18 @@ void BM_NeighborList_build(benchmark::State& state) {
 }
 BENCHMARK(BM_NeighborList_build)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
+/// The settled bed's state: every run of BM_Solver_step (each thread count, each repetition)
+/// starts from it and times the same number of steps, so all of them time the same work (the
+/// bed goes on settling: run after run on the live bed, the 2-thread runs timed a later, denser
+/// stretch than the 1-thread ones, 7 352 active contacts against 3 528).
+const std::string& settled_state() {
+    static const std::string st = bed().save_state();
+    return st;
+}
+
 void BM_Solver_step(benchmark::State& state) {
     Solver<3>& s = bed();
+    s.load_state(settled_state());
 #ifdef _OPENMP
     omp_set_num_threads(static_cast<int>(state.range(0)));
 #endif
@@ -186,7 +197,12 @@ void BM_Solver_step(benchmark::State& state) {
              static_cast<double>(s.neighbors().n_builds - builds0) /
                  static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations())));
 }
-BENCHMARK(BM_Solver_step)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Solver_step)
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(env_long("RODEM_MICRO_STEPS", 400))
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 
