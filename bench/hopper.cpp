@@ -142,7 +142,7 @@ int main(int argc, char** argv) try {
         std::string model;
         bench::HopperBed bed;
         std::unique_ptr<Solver<3>> solver;
-        double dt = 0.0, settle_wall = 0.0;
+        double settle_wall = 0.0;
         long n_rods = 0, n_sph = 0;  ///< at the start (a discharge removes rods)
         long steps = 0;
         std::string timed_start;
@@ -198,7 +198,7 @@ int main(int argc, char** argv) try {
             const long n_rods = c.solver->bodies().n_bodies();
             const long n_sph = c.solver->bodies().n_spheres();
             const double dt = c.solver->dt();
-            c.dt = dt, c.n_rods = n_rods, c.n_sph = n_sph;
+            c.n_rods = n_rods, c.n_sph = n_sph;
             fmt::print("hopper ({}, alpha {:.3f}, N = {}, L/d = {:.3g}): {} rods, {} spheres, --scale {:.4g}, dt = {:.4g} s, "
                        "settle {:.3g}-{:.3g} s{}\n",
                        model, bed.model.alpha, bed.model.spheres,
@@ -327,7 +327,7 @@ int main(int argc, char** argv) try {
         const bench::HopperBed& bed = c.bed;
         const auto& blocks = c.blocks;
         const long steps = c.steps;
-        const double dt = c.dt, settle_wall = c.settle_wall;
+        const double dt = solver.dt(), settle_wall = c.settle_wall;
         const std::string& model = c.model;
         const long n_rods = c.n_rods, n_sph = c.n_sph;
         const long listed = static_cast<long>(solver.neighbors().pairs.size());
