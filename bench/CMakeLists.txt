@@ -3,6 +3,10 @@
 add_executable(bench_chute chute.cpp)
 target_link_libraries(bench_chute PRIVATE rodem::core rodem_warnings)
 
+# A lower bound of the chute's cost with rodem's contact laws on single spheres (not the solver).
+add_executable(bench_chute_kernel chute_kernel.cpp)
+target_link_libraries(bench_chute_kernel PRIVATE rodem::core rodem_warnings)
+
 add_executable(bench_scaling scaling.cpp)
 target_link_libraries(bench_scaling PRIVATE rodem::core rodem_warnings)
 
@@ -15,7 +19,7 @@ target_compile_definitions(bench_hopper PRIVATE RODEM_SOURCE_DIR="${PROJECT_SOUR
 add_executable(bench_wait_cost wait_cost.cpp)
 target_link_libraries(bench_wait_cost PRIVATE rodem::core rodem_warnings)
 
-set(rodem_bench_targets bench_chute bench_scaling bench_hopper bench_wait_cost)
+set(rodem_bench_targets bench_chute bench_chute_kernel bench_scaling bench_hopper bench_wait_cost)
 
 # Google Benchmark micro-benchmarks (Debian: libbenchmark-dev); skipped when it is missing.
 find_package(benchmark QUIET)

@@ -14,68 +14,20 @@
 
 #include <fmt/format.h>
 
+#include "chute_data.hpp"
 #include "common.hpp"
 #include "rodem/contact/linear_dashpot.hpp"
 #include "rodem/solver.hpp"
 
 using namespace rodem;
 
-namespace {
-
-struct Atom {
-    int type = 1;
-    double d = 1, rho = 1;
-    Vec3 x{}, v{}, w{};
-};
-
-struct Data {
-    std::vector<Atom> atoms;
-    Vec3 lo{}, hi{};
-};
-
-Data read_data(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error("cannot open " + path);
-    Data d;
-    std::string line, section;
-    std::map<long, int> index;
-    while (std::getline(in, line)) {
-        const auto hash = line.find('#');
-        const std::string body = hash == std::string::npos ? line : line.substr(0, hash);
-        std::istringstream ls(body);
-        std::vector<std::string> tok;
-        for (std::string t; ls >> t;) tok.push_back(t);
-        if (tok.empty()) continue;
-        if (tok.size() == 4 && tok[2] == "xlo") d.lo[0] = std::stod(tok[0]), d.hi[0] = std::stod(tok[1]);
-        else if (tok.size() == 4 && tok[2] == "ylo") d.lo[1] = std::stod(tok[0]), d.hi[1] = std::stod(tok[1]);
-        else if (tok.size() == 4 && tok[2] == "zlo") d.lo[2] = std::stod(tok[0]), d.hi[2] = std::stod(tok[1]);
-        else if (tok.size() == 1 && std::isalpha(static_cast<unsigned char>(tok[0][0]))) section = tok[0];
-        else if (section == "Atoms" && tok.size() >= 7) {
-            // atom_style sphere: id type diameter density x y z [ix iy iz]
-            Atom a;
-            a.type = std::stoi(tok[1]);
-            a.d = std::stod(tok[2]);
-            a.rho = std::stod(tok[3]);
-            a.x = {std::stod(tok[4]), std::stod(tok[5]), std::stod(tok[6])};
-            index[std::stol(tok[0])] = static_cast<int>(d.atoms.size());
-            d.atoms.push_back(a);
-        } else if (section == "Velocities" && tok.size() >= 7) {
-            Atom& a = d.atoms.at(index.at(std::stol(tok[0])));
-            a.v = {std::stod(tok[1]), std::stod(tok[2]), std::stod(tok[3])};
-            a.w = {std::stod(tok[4]), std::stod(tok[5]), std::stod(tok[6])};
-        }
-    }
-    return d;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) try {
     const bench::Args args(argc, argv);
     const std::string path = args.str("data", "/work/shared/bench/lammps_chute/data.chute");
     const long steps = args.integer("steps", 1000);
     const long ke_every = args.integer("ke_every", 100);
-    const Data data = read_data(path);
+    const bench::Data data = bench::read_data(path);
 
     // LAMMPS: k_n = 2e5, damping force m_eff gamma_n v_n with gamma_n = 50, m_eff = m_i m_j /
     // (m_i + m_j) (m_i against a frozen sphere). rodem: gamma = 2 zeta sqrt(k_n m_eff), zeta from
