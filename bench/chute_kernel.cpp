@@ -8,7 +8,8 @@
 // the same law value types: LinearDashpot's window-averaged normal force with the pair's damping
 // for the body masses, CundallStrack's spring, velocities predicted at the force time, velocity
 // Verlet; pairs are kept for the law only where the window can reach an overlap (within
-// 2 v_max dt, then within dt/2 of the pair's relative speed), as the solver does. window=0: the
+// 2 v_max dt and within dt/2 of the pair's relative speed; the solver's own bounds are per body
+// in its first sweep, per pair after it). window=0: the
 // force sampled at the step's midpoint and only for overlapping pairs, as LAMMPS's
 // gran/hooke/history does (cheaper, first order at a contact's start and end).
 // Left out, as only a rigid-body code of any shape or a guarded solver needs them: bodies made
@@ -16,7 +17,8 @@
 // finiteness), grown skins, thread-independent sums and their slots, the state format. One
 // thread; a half list rebuilt once a sphere has moved half the skin (LAMMPS's criterion),
 // springs carried over by merging the sorted old and new lists, spheres sorted along the bins
-// once at the start.
+// once at the start; what a pair reads of its second sphere (position, radius, predicted
+// velocity, spin speed) in one 64-byte record.
 //
 //   bench_chute_kernel data=/path/data.chute steps=1000 [ke_every=100] [window=0]
 // Prints the kinetic energies every ke_every steps (to compare with bench_chute and LAMMPS's log)
@@ -50,8 +52,17 @@ struct Pair {
 struct Probe {
     // Spheres [0, n_mobile) move, [n_mobile, n) are the frozen base.
     int n = 0, n_mobile = 0;
-    std::vector<V3> x, v, w, f, t, vp, wp, x_built;
-    std::vector<double> r, inv_m, inv_i, m, spin;
+    // What a pair reads of its second sphere, in one cache line: position, radius, predicted
+    // velocity, and the spin's share of its surface speed.
+    struct alignas(64) Hot {
+        V3 x;
+        double r;
+        V3 vp;
+        double spin;
+    };
+    std::vector<Hot> hot;
+    std::vector<V3> v, w, f, t, wp, x_built;
+    std::vector<double> inv_m, inv_i, m;
     V3 lo, hi, g;
     double dt = 1e-4, skin = 0.1;
     double k_n = 2e5, mu = 0.5, kt_ratio = 2.0 / 7.0;
@@ -82,10 +93,11 @@ struct Probe {
         for (int i = 0; i < n_mobile; ++i)
             for (int a = 0; a < 2; ++a) {
                 const double l = hi[a] - lo[a];
-                x[i][a] -= l * std::floor((x[i][a] - lo[a]) / l);
-                if (x[i][a] >= hi[a]) x[i][a] = lo[a];
+                hot[i].x[a] -= l * std::floor((hot[i].x[a] - lo[a]) / l);
+                if (hot[i].x[a] >= hi[a]) hot[i].x[a] = lo[a];
             }
-        const double r_max = *std::max_element(r.begin(), r.end());
+        double r_max = 0.0;
+        for (const Hot& h : hot) r_max = std::max(r_max, h.r);
         const double cut = 2 * r_max + skin;
         nb[0] = std::max(3, static_cast<int>((hi[0] - lo[0]) / cut));
         nb[1] = std::max(3, static_cast<int>((hi[1] - lo[1]) / cut));
@@ -93,13 +105,13 @@ struct Probe {
         bin = std::max(bin, cut);
         zlo = 1e300;
         double zhi = -1e300;
-        for (int i = 0; i < n; ++i) zlo = std::min(zlo, x[i][2]), zhi = std::max(zhi, x[i][2]);
+        for (int i = 0; i < n; ++i) zlo = std::min(zlo, hot[i].x[2]), zhi = std::max(zhi, hot[i].x[2]);
         nb[2] = static_cast<int>((zhi - zlo) / bin) + 1;
         const int n_bins = nb[0] * nb[1] * nb[2];
         bin_first.assign(n_bins + 1, 0);
         atom_bin.resize(n);
         int c[3];
-        for (int i = 0; i < n; ++i) ++bin_first[(atom_bin[i] = bin_of(x[i], c)) + 1];
+        for (int i = 0; i < n; ++i) ++bin_first[(atom_bin[i] = bin_of(hot[i].x, c)) + 1];
         for (int b = 0; b < n_bins; ++b) bin_first[b + 1] += bin_first[b];
         bin_atoms.resize(n);
         {
@@ -114,7 +126,7 @@ struct Probe {
         std::size_t o = 0;  // merge cursor into old_pairs (both sorted by (i, j))
         int js[512], imgs[512];
         for (int i = 0; i < n; ++i) {
-            bin_of(x[i], c);
+            bin_of(hot[i].x, c);
             int cnt = 0;
             for (int dz = -1; dz <= 1; ++dz) {
                 const int cz = c[2] + dz;
@@ -132,7 +144,7 @@ struct Probe {
                         for (int q = bin_first[b]; q < bin_first[b + 1]; ++q) {
                             const int j = bin_atoms[q];
                             if (j <= i || (i >= n_mobile && j >= n_mobile)) continue;
-                            const V3 d = x[j] + shift[img] - x[i];
+                            const V3 d = hot[j].x + shift[img] - hot[i].x;
                             if (d.squaredNorm() >= cut2) continue;
                             if (cnt == 512) throw std::runtime_error("more than 512 neighbours of one sphere");
                             js[cnt] = j, imgs[cnt] = img, ++cnt;
@@ -155,7 +167,8 @@ struct Probe {
                 xi.push_back(s);
             }
         }
-        x_built.assign(x.begin(), x.end());
+        x_built.resize(n);
+        for (int i = 0; i < n; ++i) x_built[i] = hot[i].x;
     }
 
     /// Renumbers the spheres in bin order (mobile first, then the base), once.
@@ -171,7 +184,7 @@ struct Probe {
             auto copy = vec;
             for (int k = 0; k < n; ++k) vec[k] = copy[order[k]];
         };
-        perm(x), perm(v), perm(w), perm(f), perm(t), perm(vp), perm(wp), perm(r), perm(inv_m), perm(inv_i), perm(m);
+        perm(hot), perm(v), perm(w), perm(f), perm(t), perm(wp), perm(inv_m), perm(inv_i), perm(m);
         pairs.clear(), xi.clear(), old_pairs.clear(), old_xi.clear();
         builds = 0;
         build();
@@ -189,8 +202,8 @@ struct Probe {
         // The window reaches a positive overlap only within 2 v_max dt of touching.
         double v_max = 0.0;
         for (int i = 0; i < n_mobile; ++i) {
-            spin[i] = wp[i].norm() * r[i];
-            v_max = std::max(v_max, vp[i].norm() + spin[i]);
+            hot[i].spin = wp[i].norm() * hot[i].r;
+            v_max = std::max(v_max, hot[i].vp.norm() + hot[i].spin);
         }
         v_max_sum += v_max;
         const double margin = Window ? 2.0 * v_max * dt : 0.0;
@@ -201,8 +214,10 @@ struct Probe {
         std::size_t nc = 0;
         for (std::size_t k = 0; k < np; ++k) {
             Pair& p = pairs[k];
-            const V3 d = x[p.j] + shift[p.image] - x[p.i];
-            const double reach = r[p.i] + r[p.j] + margin;
+            const V3 d = hot[p.j].x + shift[p.image] - hot[p.i].x;
+            const Hot &a = hot[p.i], &b = hot[p.j];
+            double reach = a.r + b.r;
+            if constexpr (Window) reach += std::min(margin, 0.505 * dt * ((b.vp - a.vp).norm() + a.spin + b.spin));
             const bool near = d.squaredNorm() < reach * reach;
             cand[nc] = static_cast<int>(k);
             nc += near;
@@ -212,14 +227,14 @@ struct Probe {
             const std::size_t k = static_cast<std::size_t>(cand[c]);
             Pair& p = pairs[k];
             const int i = p.i, j = p.j;
-            const V3 d = x[j] + shift[p.image] - x[i];
-            const double rs = r[i] + r[j];
+            const V3 d = hot[j].x + shift[p.image] - hot[i].x;
+            const double rs = hot[i].r + hot[j].r;
             const double d2 = d.squaredNorm();
             const double dist = std::sqrt(d2);
             if constexpr (Window) {
                 // Apart: the window reaches an overlap only if the gap closes within dt/2 at the
                 // pair's relative speed (levers at most r + gap/2: the 1 % slack covers them).
-                if (dist > rs && dist - rs >= 0.505 * dt * ((vp[j] - vp[i]).norm() + spin[i] + spin[j])) {
+                if (dist > rs && dist - rs >= 0.505 * dt * ((hot[j].vp - hot[i].vp).norm() + hot[i].spin + hot[j].spin)) {
                     if (p.touch) xi[k].setZero(), p.touch = 0;
                     continue;
                 }
@@ -227,9 +242,9 @@ struct Probe {
             ++n_law;
             const V3 nrm = d * (1.0 / dist);
             const double delta = rs - dist;
-            const V3 ra = (r[i] - 0.5 * delta) * nrm;
+            const V3 ra = (hot[i].r - 0.5 * delta) * nrm;
             const V3 rb = ra - d;
-            const V3 v_rel = vp[j] + wp[j].cross(rb) - vp[i] - wp[i].cross(ra);
+            const V3 v_rel = hot[j].vp + wp[j].cross(rb) - hot[i].vp - wp[i].cross(ra);
             const double delta_dot = -v_rel.dot(nrm);
             const double inv = inv_m[i] + inv_m[j];
             const bool base = j >= n_mobile;
@@ -263,10 +278,10 @@ struct Probe {
         for (int i = 0; i < n_mobile; ++i) {
             v[i] += (h * inv_m[i]) * f[i];
             w[i] += (h * inv_i[i]) * t[i];
-            x[i] += dt * v[i];
-            vp[i] = v[i] + (h * inv_m[i]) * f[i];
+            hot[i].x += dt * v[i];
+            hot[i].vp = v[i] + (h * inv_m[i]) * f[i];
             wp[i] = w[i] + (h * inv_i[i]) * t[i];
-            rebuild |= (x[i] - x_built[i]).squaredNorm() > lim2;
+            rebuild |= (hot[i].x - x_built[i]).squaredNorm() > lim2;
         }
         if (rebuild) build();
         window ? forces<true>() : forces<false>();
@@ -316,18 +331,16 @@ int main(int argc, char** argv) try {
         const auto& a = *order[k];
         const bool frozen = k >= P.n_mobile;
         const double rad = 0.5 * a.d, mk = a.rho * std::numbers::pi / 6.0 * a.d * a.d * a.d;
-        P.x.emplace_back(a.x[0], a.x[1], a.x[2]);
+        P.hot.push_back({V3(a.x[0], a.x[1], a.x[2]), rad, V3::Zero(), 0.0});
         P.v.push_back(frozen ? V3::Zero() : V3(a.v[0], a.v[1], a.v[2]));
         P.w.push_back(frozen ? V3::Zero() : V3(a.w[0], a.w[1], a.w[2]));
-        P.r.push_back(rad);
         P.m.push_back(mk);
         P.inv_m.push_back(frozen ? 0.0 : 1.0 / mk);
         P.inv_i.push_back(frozen ? 0.0 : 1.0 / (0.4 * mk * rad * rad));
     }
     P.f.assign(P.n, V3::Zero());
-    P.spin.assign(P.n, 0.0);
     P.t.assign(P.n, V3::Zero());
-    P.vp = P.v;
+    for (int k = 0; k < P.n; ++k) P.hot[k].vp = P.v[k];
     P.wp = P.w;
     P.window = args.integer("window", 1) != 0;
     P.sort_spheres();
