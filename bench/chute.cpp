@@ -5,7 +5,7 @@
 // kinetic energy every 100 steps (translational and rotational, as LAMMPS's thermo `ke` and
 // `c_1` with `norm no`) for the physics check against LAMMPS's log.
 //
-//   bench_chute data=/path/data.chute steps=1000 csv=results/bench/chute_rodem.csv [skin_growth=16]
+//   bench_chute data=/path/data.chute steps=1000 csv=results/bench/chute_rodem.csv [skin_growth=16] [block_contacts=4096]
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -79,6 +79,7 @@ int main(int argc, char** argv) try {
     }
     const double t_setup = bench::now_s();
     Solver<3> solver(scene);
+    solver.block_contacts = args.integer("block_contacts", solver.block_contacts);  // (contacts per force block)
     using V = Solver<3>::Vec;
     solver.set_periodic({true, true, false}, V(data.lo[0], data.lo[1], data.lo[2]), V(data.hi[0], data.hi[1], data.hi[2]));
     const double setup_s = bench::now_s() - t_setup;
