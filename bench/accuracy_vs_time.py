@@ -6,22 +6,29 @@ with the wall time of each run, against a fine-time-step reference.
 
 Each setting runs `rodem run data/hopper_3d.toml --set ...` (pour, settle, open, discharge) for each
 seed of the source (the pour differs, the hopper and the rods do not) and reads discharge.csv. The
-default "small" variant halves the scene (--scale 0.5: 250 rods, outlet 12.7 mm) and pours twice as
-fast, opening the outlet 0.4 s earlier (0.6 s), and ends 0.35 s after it opens: about a third of
-the full scene's cost; `--variant full` runs the scene as it is (to 1.35 s). The
-discharge is chaotic: two runs that differ in the last bit give different rods' paths, so a single
-run's rate is one sample. The rate is the least-squares slope of the discharged mass while the
-discharged count goes from 15 % to 70 % of the rods the hopper held (as verification/hopper/
+"small" variant halves the scene (--scale 0.5: 250 rods, outlet 12.7 mm, 2.4 rod lengths) and pours
+twice as fast, opening the outlet 0.4 s earlier (0.6 s), and ends 0.35 s after it opens: about a
+third of the full scene's cost. Through that outlet the flow arches and stalls for tens of ms, and
+one run's rate scatters by ~25 % from seed to seed: no time-step error of a few % is resolved with
+an affordable number of seeds. The "wide" variant (the default) is the small one with the outlet
+`--outlet-factor` (1.5) times wider (19 mm, 3.6 rod lengths; the hopper's upper edge and the plate
+as needed), so that it flows without arching: the single-run scatter is a few %, and the run ends
+0.12 s after the outlet opens. `--variant full` runs the scene as it is (to 1.35 s).
+The discharge is chaotic: two runs that differ in the last bit give different rods' paths, so a
+single run's rate is one sample. The rate is the least-squares slope of the discharged mass while
+the discharged count goes from 15 % to 70 % of the rods the hopper held (as verification/hopper/
 beverloo.py), averaged over the seeds; the noise floor is the spread of the seeds at the reference.
 
 Errors: `err_dt` against the reference of the same stiffness (time-step error only) and `err` against
 the global reference (the stiffest stiffness at the reference steps per contact: time step plus
 contact softness). Costs are the CPU seconds of each run (rodem on one thread), which the machine's
-other load does not inflate as it does wall time (both are in the CSV). The cheapest setting whose `err` is within 1 % and 5 % is reported, with a warning
-when that is below the noise floor (the difference is then not resolved by these seeds).
+other load does not inflate as it does wall time (both are in the CSV). Reported for 1 % and 5 %:
+the cheapest setting whose error is within the tolerance (point estimate, flagged when 2 sigma
+exceeds it) and the cheapest whose error is within it at 2 sigma (|err| + 2 sigma <= tolerance).
 
-    bench/accuracy_vs_time.py                         # default grid: 40 runs, ~25 CPU min (2 jobs at once)
+    bench/accuracy_vs_time.py                         # default grid: 60 runs, ~30 CPU min (2 jobs at once)
     bench/accuracy_vs_time.py --spc 5 10 20 40 --stiffness 2e3 2e4 --ref-spc 80 --seeds 2024 2025 2026
+    bench/accuracy_vs_time.py --variant small         # the outlet as in the scene (intermittent flow)
 Runs are kept in --work (one folder per run, with the parameters): a rerun reuses the finished ones
 (--force reruns). Writes OUT/accuracy_vs_time.csv and OUT/accuracy_vs_time.md (temporary + rename).
 """
@@ -74,12 +81,16 @@ def main():
     ap.add_argument("--spc", type=float, nargs="+", default=[5, 10, 20, 40], help="steps per contact of the grid")
     ap.add_argument("--stiffness", type=float, nargs="+", default=[2e3, 2e4], help="k_n [N/m] (linear law)")
     ap.add_argument("--ref-spc", type=float, default=80, help="steps per contact of the references")
-    ap.add_argument("--seeds", type=int, nargs="+", default=[2024, 2025], help="source seeds (every setting)")
-    ap.add_argument("--variant", choices=["small", "full"], default="small",
-                    help="small (default): --scale 0.5 and the pour twice as fast (half the time), the outlet "
-                         "opening and the end moved earlier by the time saved; full: the scene as it is")
+    ap.add_argument("--seeds", type=int, nargs="+", default=None,
+                    help="source seeds (every setting; default 2024-2029 for wide, 2024 2025 otherwise)")
+    ap.add_argument("--variant", choices=["wide", "small", "full"], default="wide",
+                    help="small: --scale 0.5 and the pour twice as fast (half the time), the outlet opening and "
+                         "the end moved earlier by the time saved; wide (default): small with the outlet "
+                         "--outlet-factor times wider; full: the scene as it is")
+    ap.add_argument("--outlet-factor", type=float, default=1.5,
+                    help="wide variant: the outlet's width (and the closing plate's) times this")
     ap.add_argument("--duration", type=float, default=None,
-                    help="simulated time [s] (default: 0.35 s after the outlet opens)")
+                    help="simulated time [s] (default: 0.35 s after the outlet opens, 0.12 s for wide)")
     ap.add_argument("--scale", type=float, default=None, help="as rodem run --scale (default: 0.5 small, 1 full)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--jobs", type=int, default=2,
@@ -97,7 +108,9 @@ def main():
     plate = next((i for i, w in enumerate(scene.get("wall", [])) if "remove_at" in w), None)
     opens = scene["wall"][plate]["remove_at"] if plate is not None else 0.0
     variant_sets = []
-    if a.variant == "small":
+    if a.seeds is None:
+        a.seeds = list(range(2024, 2030)) if a.variant == "wide" else [2024, 2025]
+    if a.variant in ("small", "wide"):
         if a.scale is None:
             a.scale = 0.5
         start, stop = src.get("start", 0.0), src["stop"]
@@ -108,26 +121,49 @@ def main():
             variant_sets.append(f"wall.{plate}.remove_at={opens!r}")
     elif a.scale is None:
         a.scale = 1.0
+    if a.variant == "wide":
+        if plate is None:
+            print("accuracy_vs_time: the wide variant needs the scene's closing plate (a wall with remove_at)",
+                  file=sys.stderr)
+            return 2
+        # The outlet is the walls' vertices at its height (the plate's top); they move outwards,
+        # and so does the plate, which must still close it. (Geometry in the scene's own units:
+        # rodem applies --scale to the overridden vertices as to the others.)
+        z_out = max(v[2] for v in scene["wall"][plate]["vertices"])
+        z_out = min((v[2] for w in scene["wall"] for v in w["vertices"] if v[2] > z_out), default=0.0)
+        for i, w in enumerate(scene["wall"]):
+            vs = w["vertices"]
+            if i == plate:
+                moved = [[a.outlet_factor * v[0], a.outlet_factor * v[1], v[2]] for v in vs]
+            elif any(abs(v[2] - z_out) < 1e-12 for v in vs):
+                moved = [[a.outlet_factor * v[0], a.outlet_factor * v[1], v[2]] if abs(v[2] - z_out) < 1e-12 else v
+                         for v in vs]
+            else:
+                continue
+            variant_sets.append(f"wall.{i}.vertices=" + "[" + ",".join(f"[{x!r},{y!r},{z!r}]" for x, y, z in moved) + "]")
     if a.duration is None:
-        a.duration = opens + 0.35
+        a.duration = opens + (0.12 if a.variant == "wide" else 0.35)
     a.set = variant_sets + a.set
     ks = sorted(a.stiffness)
     settings = [(k, s) for k in ks for s in sorted(set(a.spc) | {a.ref_spc})]
     runs = [(k, s, seed) for (k, s) in settings for seed in a.seeds]
     work = Path(a.work)
 
+    # Rows of discharge.csv: enough points in the steady window (the wide outlet empties in ~40 ms).
+    stats_every = 0.0005 if a.variant == "wide" else 0.002
+
     def run_dir(k, s, seed):
         return work / f"{a.variant}_k{fmt_k(k)}_spc{s:g}_seed{seed}_scale{a.scale:g}"
 
     def params(k, s, seed):
         return {"scene": str(a.scene), "stiffness": k, "steps_per_contact": s, "seed": seed, "duration": a.duration,
-                "scale": a.scale, "threads": a.threads, "set": a.set, "variant": a.variant}
+                "scale": a.scale, "threads": a.threads, "set": a.set, "variant": a.variant, "stats_every": stats_every}
 
     def command(k, s, seed, d):
         cmd = [a.rodem, "run", a.scene, "--out", str(d), "--quiet", "--threads", str(a.threads)]
         sets = [f"simulation.steps_per_contact={s:g}", f"material.0.stiffness={k:g}", f"source.0.seed={seed}",
                 f"simulation.duration={a.duration:g}", "output.vtk_every=0", "output.checkpoint_every=0",
-                "output.snapshots=[]", "output.stats_every=0.002"] + a.set
+                "output.snapshots=[]", f"output.stats_every={stats_every:g}"] + a.set
         for x in sets:
             cmd += ["--set", x]
         if a.scale != 1.0:
@@ -266,7 +302,8 @@ def main():
     write_atomic(Path(a.out) / "accuracy_vs_time.csv", "\n".join(lines) + "\n")
 
     md = ["### accuracy_vs_time: 3D hopper discharge rate vs time step and stiffness", "",
-          f"`{a.scene}` ({a.variant} variant: scale {a.scale:g}{', pour twice as fast' if a.variant == 'small' else ''}, "
+          f"`{a.scene}` ({a.variant} variant: scale {a.scale:g}{', pour twice as fast' if a.variant != 'full' else ''}"
+          f"{f', outlet {a.outlet_factor:g}x wider' if a.variant == 'wide' else ''}, "
           f"{a.duration:g} s simulated, outlet opens at {opens:g} s; {a.threads} thread(s) per run); rate = slope of the "
           f"discharged mass while {100 * a.window[0]:.0f}-{100 * a.window[1]:.0f} % of the rods leave, mean of "
           f"{len(a.seeds)} pour seeds ({', '.join(map(str, a.seeds))}). Reference: k_n = {fmt_k(k_ref)} N/m at "
@@ -308,6 +345,17 @@ def main():
                     "the point estimate only)")
         md.append(f"- cheapest within {100 * tol:g} %: k_n = {fmt_k(best['k'])} N/m, {best['spc']:g} steps per contact "
                   f"({best['cpu']:.1f} CPU s per run, err {100 * best['err']:+.1f} %){warn}")
+    for tol in (0.01, 0.05):
+        sure = [r for r in ok_rows if r is not glob and not r["failed"] and abs(r["err"]) + 2 * r["sigma"] <= tol]
+        if sure:
+            best = min(sure, key=lambda r: r["cpu"])
+            md.append(f"- cheapest within {100 * tol:g} % at 2 sigma (|err| + 2 sigma <= {100 * tol:g} %): "
+                      f"k_n = {fmt_k(best['k'])} N/m, {best['spc']:g} steps per contact ({best['cpu']:.1f} CPU s per "
+                      f"run, {100 * best['cpu'] / glob['cpu']:.0f} % of the reference's; err {100 * best['err']:+.1f} "
+                      f"+- {100 * best['sigma']:.1f} %)")
+        else:
+            md.append(f"- within {100 * tol:g} % at 2 sigma: no setting of the grid besides the reference "
+                      f"({len(a.seeds)} seeds)")
     write_atomic(Path(a.out) / "accuracy_vs_time.md", "\n".join(md) + "\n")
     print("\n".join(md))
     return 0

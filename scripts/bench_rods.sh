@@ -19,7 +19,7 @@
 #   models:   MODELS ("bumpy superposed:0.5 superposed:0.75 spherocylinder"), MODELS_RODS (1500),
 #             MODELS_LENGTH_D (3: L = 3 d, so that the bumpy rod has whole spheres), MODELS_MU (0.5),
 #             FRICTION_CSV (results/friction_bumpiness.csv, from the main job)
-#   accuracy: ACC_ARGS (extra arguments of bench/accuracy_vs_time.py, e.g. "--seeds 2024 2025 2026")
+#   accuracy: ACC_ARGS (extra arguments of bench/accuracy_vs_time.py, e.g. "--seeds 2024 2025 2026" or "--variant small")
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
