@@ -25,8 +25,10 @@ contact softness). Costs are the CPU seconds of each run (rodem on one thread), 
 other load does not inflate as it does wall time (both are in the CSV). Reported for 1 % and 5 %:
 the cheapest setting whose error is within the tolerance (point estimate, flagged when 2 sigma
 exceeds it) and the cheapest whose error is within it at 2 sigma (|err| + 2 sigma <= tolerance).
+Every setting runs the same --seeds; the wide variant's cheapest setting runs 30 and its reference
+10 (--seeds-for), where the extra seeds buy the most resolution for their cost.
 
-    bench/accuracy_vs_time.py                         # default grid: 60 runs, ~30 CPU min (2 jobs at once)
+    bench/accuracy_vs_time.py                         # default grid: 88 runs, ~39 CPU min (2 jobs at once)
     bench/accuracy_vs_time.py --spc 5 10 20 40 --stiffness 2e3 2e4 --ref-spc 80 --seeds 2024 2025 2026
     bench/accuracy_vs_time.py --variant small         # the outlet as in the scene (intermittent flow)
 Runs are kept in --work (one folder per run, with the parameters): a rerun reuses the finished ones
@@ -83,6 +85,10 @@ def main():
     ap.add_argument("--ref-spc", type=float, default=80, help="steps per contact of the references")
     ap.add_argument("--seeds", type=int, nargs="+", default=None,
                     help="source seeds (every setting; default 2024-2029 for wide, 2024 2025 otherwise)")
+    ap.add_argument("--seeds-for", action="append", default=[], metavar="K:SPC:N",
+                    help="run setting (k_n K, SPC steps per contact) with N seeds: --seeds, then the next "
+                         "integers (repeatable; default for the wide variant: 30 for the cheapest setting, 10 "
+                         "for the reference, where a seed costs the most)")
     ap.add_argument("--variant", choices=["wide", "small", "full"], default="wide",
                     help="small: --scale 0.5 and the pour twice as fast (half the time), the outlet opening and "
                          "the end moved earlier by the time saved; wide (default): small with the outlet "
@@ -146,7 +152,28 @@ def main():
     a.set = variant_sets + a.set
     ks = sorted(a.stiffness)
     settings = [(k, s) for k in ks for s in sorted(set(a.spc) | {a.ref_spc})]
-    runs = [(k, s, seed) for (k, s) in settings for seed in a.seeds]
+    n_for = {}
+    if not a.seeds_for and a.variant == "wide":
+        # Seeds are cheapest where a run is: many for the cheapest setting, a few more for the
+        # reference, so that the cheapest setting's error is resolved to about 2 % (1 sigma).
+        a.seeds_for = [f"{ks[0]!r}:{min(a.spc)!r}:30", f"{ks[-1]!r}:{a.ref_spc!r}:10"]
+    for spec in a.seeds_for:
+        try:
+            k_, s_, n_ = spec.split(":")
+            n_for[(float(k_), float(s_))] = int(n_)
+        except ValueError:
+            print(f"accuracy_vs_time: --seeds-for {spec!r}: expected K:SPC:N", file=sys.stderr)
+            return 2
+    unknown = [ks_ for ks_ in n_for if ks_ not in settings]
+    if unknown:
+        print(f"accuracy_vs_time: --seeds-for names a setting not in the grid: {unknown[0]}", file=sys.stderr)
+        return 2
+
+    def seeds_of(k, s):
+        n = max(n_for.get((k, s), len(a.seeds)), len(a.seeds))
+        return list(a.seeds) + [max(a.seeds) + 1 + i for i in range(n - len(a.seeds))]
+
+    runs = [(k, s, seed) for (k, s) in settings for seed in seeds_of(k, s)]
     work = Path(a.work)
 
     # Rows of discharge.csv: enough points in the steady window (the wide outlet empties in ~40 ms).
@@ -179,7 +206,7 @@ def main():
             return False
 
     todo = [r for r in runs if a.force or not done(*r)]
-    print(f"accuracy_vs_time: {len(settings)} settings x {len(a.seeds)} seeds = {len(runs)} runs, {len(todo)} to run "
+    print(f"accuracy_vs_time: {len(settings)} settings x {len(a.seeds)}+ seeds = {len(runs)} runs, {len(todo)} to run "
           f"(stiffness {', '.join(fmt_k(k) for k in ks)} N/m; steps per contact {', '.join(f'{s:g}' for s in sorted(set(a.spc)))}; "
           f"reference {a.ref_spc:g}; scale {a.scale:g}; {a.duration:g} s simulated)", flush=True)
     if a.dry_run:
@@ -244,12 +271,12 @@ def main():
                              "dt": summ["time_step"], "steps": summ["steps"], "t0": t0, "t1": t1}
     rows = []
     for (k, s) in settings:
-        rs = [res[(k, s, seed)] for seed in a.seeds if (k, s, seed) in res]
-        nf = sum((k, s, seed) in failed for seed in a.seeds)
+        rs = [res[(k, s, seed)] for seed in seeds_of(k, s) if (k, s, seed) in res]
+        nf = sum((k, s, seed) in failed for seed in seeds_of(k, s))
         if not rs:
             if nf:
                 rows.append({"k": k, "spc": s, "n": 0, "failed": nf, "ref": s == a.ref_spc,
-                             "why": next(failed[(k, s, seed)] for seed in a.seeds if (k, s, seed) in failed)})
+                             "why": next(failed[(k, s, seed)] for seed in seeds_of(k, s) if (k, s, seed) in failed)})
             continue
         rates = [r["rate"] for r in rs]
         rows.append({"k": k, "spc": s, "n": len(rs), "rates": rates, "rate": statistics.mean(rates),
@@ -276,7 +303,7 @@ def main():
         if len(r["rates"]) >= 2 and r["rate"] > 0:
             sd = statistics.stdev(r["rates"]) / r["rate"]
             noise[k] = {"spread": (max(r["rates"]) - min(r["rates"])) / r["rate"], "sd": sd,
-                        "sem": sd / len(r["rates"]) ** 0.5}
+                        "sem": sd / len(r["rates"]) ** 0.5, "n": len(r["rates"])}
     floor = noise.get(k_ref)
     # Pooled single-run scatter (relative sd) over every setting run with several seeds: the
     # discharge of a few hundred rods through an outlet 2-3 rod lengths wide is intermittent, and
@@ -301,12 +328,19 @@ def main():
                                str(r["discharged"]), "1" if r["ref"] else "0", str(r["failed"])]))
     write_atomic(Path(a.out) / "accuracy_vs_time.csv", "\n".join(lines) + "\n")
 
+    def per_seed(r):
+        if len(r["rates"]) <= 8:
+            return ", ".join(f"{1e3 * x:.4g}" for x in r["rates"])
+        return f"{len(r['rates'])} seeds, sd {100 * statistics.stdev(r['rates']) / r['rate']:.1f} %"
+
+    more_seeds = "".join(f"; {n} at k_n = {fmt_k(k)}, {s:g} steps per contact" for (k, s), n in sorted(n_for.items())
+                         if n > len(a.seeds))
     md = ["### accuracy_vs_time: 3D hopper discharge rate vs time step and stiffness", "",
           f"`{a.scene}` ({a.variant} variant: scale {a.scale:g}{', pour twice as fast' if a.variant != 'full' else ''}"
           f"{f', outlet {a.outlet_factor:g}x wider' if a.variant == 'wide' else ''}, "
           f"{a.duration:g} s simulated, outlet opens at {opens:g} s; {a.threads} thread(s) per run); rate = slope of the "
           f"discharged mass while {100 * a.window[0]:.0f}-{100 * a.window[1]:.0f} % of the rods leave, mean of "
-          f"{len(a.seeds)} pour seeds ({', '.join(map(str, a.seeds))}). Reference: k_n = {fmt_k(k_ref)} N/m at "
+          f"{len(a.seeds)} pour seeds ({', '.join(map(str, a.seeds))}{more_seeds}). Reference: k_n = {fmt_k(k_ref)} N/m at "
           f"{a.ref_spc:g} steps per contact, W = {1e3 * glob['rate']:.4g} g/s.", "",
           "| k_n [N/m] | steps/contact | dt [s] | W [g/s] (per seed) | err vs same-k ref | err vs ref (+- 1 sigma) | CPU s/run |",
           "|---|---|---|---|---|---|---|"]
@@ -316,13 +350,13 @@ def main():
             continue
         err = f"{100 * r['err']:+.1f} +- {100 * r['sigma']:.1f} %" if r is not glob else "reference"
         md.append(f"| {fmt_k(r['k'])} | {r['spc']:g}{' (ref)' if r['ref'] else ''} | {r['dt']:.3g} | {1e3 * r['rate']:.4g} "
-                  f"({', '.join(f'{1e3 * x:.4g}' for x in r['rates'])}) | {100 * r['err_dt']:+.1f} % | "
+                  f"({per_seed(r)}) | {100 * r['err_dt']:+.1f} % | "
                   f"{err} | {r['cpu']:.1f} |")
     md.append("")
     for k, nz in sorted(noise.items()):
         md.append(f"- noise floor at k_n = {fmt_k(k)}, {a.ref_spc:g} steps/contact: seeds differ by "
                   f"{100 * nz['spread']:.1f} % (single-run sd {100 * nz['sd']:.1f} %, standard error of the "
-                  f"{len(a.seeds)}-seed mean {100 * nz['sem']:.1f} %)")
+                  f"{nz['n']}-seed mean {100 * nz['sem']:.1f} %)")
     if floor is None:
         md.append("- noise floor unknown (one seed): errors below a few % are not resolved")
     if var:
@@ -341,7 +375,7 @@ def main():
             continue
         warn = ""
         if best["sigma"] > 0 and 2 * best["sigma"] > tol:
-            warn = (f" (NOT resolved: 2 sigma = {200 * best['sigma']:.1f} % > {100 * tol:g} % with {len(a.seeds)} seeds; "
+            warn = (f" (NOT resolved: 2 sigma = {200 * best['sigma']:.1f} % > {100 * tol:g} % with {best['n']} seeds; "
                     "the point estimate only)")
         md.append(f"- cheapest within {100 * tol:g} %: k_n = {fmt_k(best['k'])} N/m, {best['spc']:g} steps per contact "
                   f"({best['cpu']:.1f} CPU s per run, err {100 * best['err']:+.1f} %){warn}")
