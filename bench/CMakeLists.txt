@@ -3,7 +3,8 @@
 add_executable(bench_chute chute.cpp)
 target_link_libraries(bench_chute PRIVATE rodem::core rodem_warnings)
 
-# A lower bound of the chute's cost with rodem's contact laws on single spheres (not the solver).
+# A probe of the chute target: the chute stepped by a kernel for single spheres only, with
+# rodem's contact laws (not the solver; bench/README.md).
 add_executable(bench_chute_kernel chute_kernel.cpp)
 target_link_libraries(bench_chute_kernel PRIVATE rodem::core rodem_warnings)
 

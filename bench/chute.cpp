@@ -21,7 +21,6 @@
 
 using namespace rodem;
 
-
 int main(int argc, char** argv) try {
     const bench::Args args(argc, argv);
     const std::string path = args.str("data", "/work/shared/bench/lammps_chute/data.chute");
@@ -79,7 +78,8 @@ int main(int argc, char** argv) try {
     }
     const double t_setup = bench::now_s();
     Solver<3> solver(scene);
-    solver.block_contacts = args.integer("block_contacts", solver.block_contacts);  // (contacts per force block)
+    // Contacts per force block (from the next neighbour build on; it changes the order of the sums).
+    solver.block_contacts = args.integer("block_contacts", solver.block_contacts);
     using V = Solver<3>::Vec;
     solver.set_periodic({true, true, false}, V(data.lo[0], data.lo[1], data.lo[2]), V(data.hi[0], data.hi[1], data.hi[2]));
     const double setup_s = bench::now_s() - t_setup;

@@ -214,8 +214,8 @@ struct Probe {
         std::size_t nc = 0;
         for (std::size_t k = 0; k < np; ++k) {
             Pair& p = pairs[k];
-            const V3 d = hot[p.j].x + shift[p.image] - hot[p.i].x;
             const Hot &a = hot[p.i], &b = hot[p.j];
+            const V3 d = b.x + shift[p.image] - a.x;
             double reach = a.r + b.r;
             if constexpr (Window) reach += std::min(margin, 0.505 * dt * ((b.vp - a.vp).norm() + a.spin + b.spin));
             const bool near = d.squaredNorm() < reach * reach;
@@ -234,7 +234,8 @@ struct Probe {
             if constexpr (Window) {
                 // Apart: the window reaches an overlap only if the gap closes within dt/2 at the
                 // pair's relative speed (levers at most r + gap/2: the 1 % slack covers them).
-                if (dist > rs && dist - rs >= 0.505 * dt * ((hot[j].vp - hot[i].vp).norm() + hot[i].spin + hot[j].spin)) {
+                if (dist > rs &&
+                dist - rs >= 0.505 * dt * ((hot[j].vp - hot[i].vp).norm() + hot[i].spin + hot[j].spin)) {
                     if (p.touch) xi[k].setZero(), p.touch = 0;
                     continue;
                 }
