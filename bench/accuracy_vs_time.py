@@ -11,8 +11,8 @@ twice as fast, opening the outlet 0.4 s earlier (0.6 s), and ends 0.35 s after i
 third of the full scene's cost. Through that outlet the flow arches and stalls for tens of ms, and
 one run's rate scatters by ~25 % from seed to seed: no time-step error of a few % is resolved with
 an affordable number of seeds. The "wide" variant (the default) is the small one with the outlet
-`--outlet-factor` (1.5) times wider (19 mm, 3.6 rod lengths; the hopper's upper edge and the plate
-as needed), so that it flows without arching: the single-run scatter is a few %, and the run ends
+`--outlet-factor` (1.5) times wider (19 mm, 3.6 rod lengths: the hopper walls' lower edges and the
+closing plate moved outwards), so that it flows without arching: the single-run scatter is a few %, and the run ends
 0.12 s after the outlet opens. `--variant full` runs the scene as it is (to 1.35 s).
 The discharge is chaotic: two runs that differ in the last bit give different rods' paths, so a
 single run's rate is one sample. The rate is the least-squares slope of the discharged mass while
