@@ -9,14 +9,10 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
-#include <numbers>
-#include <sstream>
 
 #include <fmt/format.h>
 
-#include "chute_data.hpp"
-#include "common.hpp"
-#include "rodem/contact/linear_dashpot.hpp"
+#include "chute_common.hpp"
 #include "rodem/solver.hpp"
 
 using namespace rodem;
@@ -28,17 +24,7 @@ int main(int argc, char** argv) try {
     const long ke_every = args.integer("ke_every", 100);
     const bench::Data data = bench::read_data(path);
 
-    // LAMMPS: k_n = 2e5, damping force m_eff gamma_n v_n with gamma_n = 50, m_eff = m_i m_j /
-    // (m_i + m_j) (m_i against a frozen sphere). rodem: gamma = 2 zeta sqrt(k_n m_eff), zeta from
-    // the pair's restitution; so zeta = gamma_n sqrt(m_eff) / (2 sqrt(k_n)) per pair type, and the
-    // two materials' e are chosen so that the geometric means give these pairs.
-    const double k_n = 2.0e5, gamma_n = 50.0, mu = 0.5;
-    const double m = std::numbers::pi / 6.0;  // d = 1, rho = 1
-    const double zeta_mm = gamma_n * std::sqrt(0.5 * m) / (2.0 * std::sqrt(k_n));
-    const double zeta_mb = gamma_n * std::sqrt(m) / (2.0 * std::sqrt(k_n));
-    const double e_mm = LinearDashpot::restitution_for_zeta(zeta_mm);
-    const double e_mb = LinearDashpot::restitution_for_zeta(zeta_mb);
-    const double e_base = e_mb * e_mb / e_mm;
+    const bench::ChuteMaterials cm;  // (the mapping: bench/README.md)
 
     Scene scene;
     scene.path = path;
@@ -46,18 +32,17 @@ int main(int argc, char** argv) try {
     scene.simulation.time_step = 1e-4;
     scene.simulation.skin = 0.1;
     scene.simulation.skin_growth = args.num("skin_growth", scene.simulation.skin_growth);  // (1: LAMMPS's uniform skin)
-    const double deg = 26.0 * std::numbers::pi / 180.0;
-    scene.simulation.gravity = {std::sin(deg), 0.0, -std::cos(deg)};
+    scene.simulation.gravity = bench::chute_gravity();
     for (int k = 0; k < 2; ++k) {
         MaterialSpec mat;
         mat.name = k == 0 ? "mobile" : "base";
         mat.density = 1.0;
         mat.contact = NormalLawKind::linear;
-        mat.stiffness = k_n;
-        mat.restitution = k == 0 ? e_mm : e_base;
-        mat.friction = mu;
+        mat.stiffness = cm.k_n;
+        mat.restitution = k == 0 ? cm.e_mobile : cm.e_base;
+        mat.friction = cm.mu;
         mat.damping_mass = DampingMassKind::body;
-        mat.tangential_stiffness_ratio = 2.0 / 7.0;
+        mat.tangential_stiffness_ratio = cm.kt_ratio;
         scene.materials.push_back(mat);
     }
     long n_base = 0;
@@ -96,26 +81,11 @@ int main(int argc, char** argv) try {
     };
     fmt::print("rodem chute: {} spheres ({} frozen), dt = {:g}, steps = {}, threads = {}\n", n, n_base, solver.dt(),
                steps, bench::threads());
-    fmt::print("  restitution mobile-mobile {:.6f} (zeta {:.5f}), mobile-base {:.6f} (zeta {:.5f})\n", e_mm, zeta_mm,
-               e_mb, zeta_mb);
-    fmt::print("  {:>6} {:>14} {:>14}\n", "step", "ke", "erot");
-    {
-        const auto [ke, er] = energies();
-        fmt::print("  {:>6} {:>14.6g} {:>14.6g}\n", 0, ke, er);
-    }
+    fmt::print("  restitution mobile-mobile {:.6f} (zeta {:.5f}), mobile-base {:.6f} (zeta {:.5f})\n", cm.e_mm,
+               cm.zeta_mm, cm.e_mb, cm.zeta_mb);
     std::string ke_rows;
     const long builds0 = solver.neighbors().n_builds;
-    double loop_s = 0.0;
-    for (long s = 1; s <= steps; ++s) {
-        const double t0 = bench::now_s();
-        solver.step();
-        loop_s += bench::now_s() - t0;
-        if (ke_every > 0 && s % ke_every == 0) {
-            const auto [ke, er] = energies();
-            fmt::print("  {:>6} {:>14.6g} {:>14.6g}\n", s, ke, er);
-            ke_rows += fmt::format("{},{:.9g},{:.9g}\n", s, ke, er);
-        }
-    }
+    const double loop_s = bench::timed_steps(steps, ke_every, [&] { solver.step(); }, energies, &ke_rows);
     const double rate = static_cast<double>(n) * static_cast<double>(steps) / loop_s;
     const long builds = solver.neighbors().n_builds - builds0;
     fmt::print("  setup {:.3f} s, loop {:.3f} s, {} neighbour builds, {} listed pairs, {} active contacts at the end\n",

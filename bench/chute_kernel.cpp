@@ -33,9 +33,7 @@
 #include <Eigen/Dense>
 #include <fmt/format.h>
 
-#include "chute_data.hpp"
-#include "common.hpp"
-#include "rodem/contact/linear_dashpot.hpp"
+#include "chute_common.hpp"
 #include "rodem/contact/tangential.hpp"
 
 using namespace rodem;
@@ -65,7 +63,7 @@ struct Probe {
     std::vector<double> inv_m, inv_i, m;
     V3 lo, hi, g;
     double dt = 1e-4, skin = 0.1;
-    double k_n = 2e5, mu = 0.5, kt_ratio = 2.0 / 7.0;
+    double k_n = 0, mu = 0, kt_ratio = 0;  // (from bench::ChuteMaterials)
     LinearDashpot law_mm, law_mb;
     std::vector<Pair> pairs, old_pairs;
     std::vector<int> cand;
@@ -302,18 +300,15 @@ int main(int argc, char** argv) try {
     const long ke_every = args.integer("ke_every", 100);
     const bench::Data data = bench::read_data(path);
 
-    // The materials of bench_chute: restitutions from LAMMPS's damping rate (see bench/README.md).
+    // The materials of bench_chute, the pairs' restitutions as rodem's solver forms them (the
+    // geometric mean of the two materials').
     Probe P;
-    const double gamma_n = 50.0, mass = std::numbers::pi / 6.0;
-    const double zeta_mm = gamma_n * std::sqrt(0.5 * mass) / (2.0 * std::sqrt(P.k_n));
-    const double zeta_mb = gamma_n * std::sqrt(mass) / (2.0 * std::sqrt(P.k_n));
-    const double e_mm = LinearDashpot::restitution_for_zeta(zeta_mm);
-    const double e_mb = LinearDashpot::restitution_for_zeta(zeta_mb);
-    const double e_base = e_mb * e_mb / e_mm;
-    P.law_mm = LinearDashpot::from_restitution(P.k_n, std::sqrt(e_mm * e_mm));
-    P.law_mb = LinearDashpot::from_restitution(P.k_n, std::sqrt(e_mm * e_base));
-    const double deg = 26.0 * std::numbers::pi / 180.0;
-    P.g = V3(std::sin(deg), 0.0, -std::cos(deg));
+    const bench::ChuteMaterials cm;
+    P.k_n = cm.k_n, P.mu = cm.mu, P.kt_ratio = cm.kt_ratio;
+    P.law_mm = LinearDashpot::from_restitution(P.k_n, std::sqrt(cm.e_mobile * cm.e_mobile));
+    P.law_mb = LinearDashpot::from_restitution(P.k_n, std::sqrt(cm.e_mobile * cm.e_base));
+    const Vec3 g = bench::chute_gravity();
+    P.g = V3(g[0], g[1], g[2]);
     P.lo = V3(data.lo[0], data.lo[1], data.lo[2]);
     P.hi = V3(data.hi[0], data.hi[1], data.hi[2]);
     const double lx = P.hi[0] - P.lo[0], ly = P.hi[1] - P.lo[1];
@@ -357,22 +352,8 @@ int main(int argc, char** argv) try {
     };
     fmt::print("chute single-sphere kernel ({}): {} spheres ({} frozen), dt = {:g}, steps = {}, 1 thread\n",
                P.window ? "window-averaged law" : "midpoint force", P.n, P.n - P.n_mobile, P.dt, steps);
-    fmt::print("  {:>6} {:>14} {:>14}\n", "step", "ke", "erot");
-    {
-        const auto [ke, er] = energies();
-        fmt::print("  {:>6} {:>14.6g} {:>14.6g}\n", 0, ke, er);
-    }
     const long builds0 = P.builds;
-    double loop_s = 0.0;
-    for (long s = 1; s <= steps; ++s) {
-        const double t0 = bench::now_s();
-        P.step();
-        loop_s += bench::now_s() - t0;
-        if (ke_every > 0 && s % ke_every == 0) {
-            const auto [ke, er] = energies();
-            fmt::print("  {:>6} {:>14.6g} {:>14.6g}\n", s, ke, er);
-        }
-    }
+    const double loop_s = bench::timed_steps(steps, ke_every, [&] { P.step(); }, energies);
     const double rate = static_cast<double>(P.n) * static_cast<double>(steps) / loop_s;
     fmt::print("  loop {:.3f} s, {} neighbour builds, {} listed pairs; per step {:.0f} pairs given to the law, {:.0f} pushing, "
                "v_max {:.3g}\n", loop_s, P.builds - builds0, P.pairs.size(), double(P.n_law) / (steps + 1),

@@ -42,10 +42,8 @@ make -C "$BUILD" -j2 bench_chute bench_scaling >/dev/null
 bin="$BUILD/bench"
 
 # 3. Chute: rodem (1 thread), LAMMPS (1 rank), rodem (2 threads), alternating, REPEATS times.
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cp -r "$CHUTE_SRC"/. "$tmp/"
-sed -i "s/^run.*/run ${CHUTE_STEPS}/" "$tmp/in.chute"
+source scripts/chute_common.sh
+chute_workdir
 chute_csv="$out/chute.csv"
 echo "repeat,code,threads,steps,loop_s,sphere_steps_per_s" > "$chute_csv"
 for rep in $(seq 1 "$REPEATS"); do
@@ -55,15 +53,11 @@ for rep in $(seq 1 "$REPEATS"); do
         th=${who#rodem}
         OMP_NUM_THREADS=$th "$bin/bench_chute" data="$tmp/data.chute" steps="$CHUTE_STEPS" \
           ke_csv="$out/chute_ke_rodem.csv" > "$tmp/rodem.log"
-        line=$(grep '^RESULT' "$tmp/rodem.log")
-        loop=$(sed 's/.*loop_s=\([^ ]*\).*/\1/' <<<"$line")
-        rate=$(sed 's/.*sphere_steps_per_s=\([^ ]*\).*/\1/' <<<"$line")
+        loop=$(result_field "$tmp/rodem.log" loop_s)
+        rate=$(result_field "$tmp/rodem.log" sphere_steps_per_s)
         echo "$rep,rodem,$th,$CHUTE_STEPS,$loop,$rate" >> "$chute_csv" ;;
       lammps)
-        (cd "$tmp" && OMP_NUM_THREADS=1 lmp -in in.chute -log lammps.log -screen none)
-        loop=$(awk '/^Loop time of/ {print $4}' "$tmp/lammps.log")
-        natoms=$(awk '/^Loop time of/ {print $12}' "$tmp/lammps.log")
-        rate=$(python3 -c "print(f'{$natoms*$CHUTE_STEPS/$loop:.6g}')")
+        lammps_chute
         # thermo rows: step atoms ke c_1 vol
         awk 'BEGIN{print "step,ke,erot"} /^ *Step/{t=1; next} /^Loop time/{t=0} t && NF==5 {print $1","$3","$4}' \
           "$tmp/lammps.log" > "$out/chute_ke_lammps.csv"

@@ -27,10 +27,8 @@ cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null
 make -C "$BUILD" -j2 bench_chute bench_chute_kernel >/dev/null
 bin="$BUILD/bench"
 
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-cp -r "$CHUTE_SRC"/. "$tmp/"
-sed -i "s/^run.*/run ${CHUTE_STEPS}/" "$tmp/in.chute"
+source scripts/chute_common.sh
+chute_workdir
 rows="$tmp/rows.csv"
 echo "repeat,code,steps,loop_s,sphere_steps_per_s,ke,erot" > "$rows"
 last_ke() {  # the kinetic energies printed at the last step: "ke,erot"
@@ -44,15 +42,11 @@ for rep in $(seq 1 "$REPEATS"); do
       kernel_midpoint) "$bin/bench_chute_kernel" data="$tmp/data.chute" steps="$CHUTE_STEPS" window=0 > "$tmp/log" ;;
     esac
     if [ "$who" = lammps ]; then
-      (cd "$tmp" && OMP_NUM_THREADS=1 lmp -in in.chute -log lammps.log -screen none)
-      loop=$(awk '/^Loop time of/ {print $4}' "$tmp/lammps.log")
-      natoms=$(awk '/^Loop time of/ {print $12}' "$tmp/lammps.log")
-      rate=$(python3 -c "print(f'{$natoms*$CHUTE_STEPS/$loop:.6g}')")
+      lammps_chute
       ke=$(awk -v s="$CHUTE_STEPS" '/^ *Step/{t=1; next} /^Loop time/{t=0} t && NF==5 && $1==s {print $3 "," $4}' "$tmp/lammps.log")
     else
-      line=$(grep '^RESULT' "$tmp/log")
-      loop=$(sed 's/.*loop_s=\([^ ]*\).*/\1/' <<<"$line")
-      rate=$(sed 's/.*sphere_steps_per_s=\([^ ]*\).*/\1/' <<<"$line")
+      loop=$(result_field "$tmp/log" loop_s)
+      rate=$(result_field "$tmp/log" sphere_steps_per_s)
       ke=$(last_ke "$tmp/log")
     fi
     echo "$rep,$who,$CHUTE_STEPS,$loop,$rate,$ke" >> "$rows"
