@@ -1,13 +1,16 @@
 // SPDX-License-Identifier: MIT
 // rodem command line: `rodem run SCENE.toml [--out DIR] [--set key=value]... [--quiet] [--scale S]
-// [--restart CHECKPOINT]`, `rodem check SCENE.toml`, `rodem keys [--markdown]`.
+// [--restart CHECKPOINT] [--threads N] [--fixed-threads]`, `rodem check SCENE.toml`, `rodem keys [--markdown]`.
 #include <fmt/format.h>
 
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 
+#include <sched.h>
+
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -15,6 +18,7 @@
 
 #include "rodem/run.hpp"
 #include "rodem/scene_toml.hpp"
+#include "rodem/team.hpp"
 
 namespace {
 
@@ -34,6 +38,14 @@ struct FinitePositive : CLI::Validator {
         };
     }
 };
+
+/// The cores this process may run on (its affinity mask: a cluster job's share, taskset).
+int usable_cores() {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (sched_getaffinity(0, sizeof(set), &set) != 0) return 1;
+    return std::max(1, CPU_COUNT(&set));
+}
 
 }  // namespace
 
@@ -56,10 +68,13 @@ int main(int argc, char** argv) {
                                       "scale^(1/dim) times wider (sets simulation.scale)")
         ->check(FinitePositive(false));
     run->add_flag("--allow-unstable", allow_unstable, "accept a time step above the stability limit");
+    bool fixed_threads = false;
     run->add_option("--threads", threads,
-                    "OpenMP threads for the force pass (default: OMP_NUM_THREADS if set, else 1; results are "
-                    "bit-identical for any count)")
+                    "most OpenMP threads (default: OMP_NUM_THREADS if set, else the cores this process may use; "
+                    "results are bit-identical for any count)")
         ->check(FinitePositive(true));
+    run->add_flag("--fixed-threads", fixed_threads,
+                  "always run the full thread count (default: fewer while fewer run faster, as on a busy machine)");
     run->add_flag("--force", force, "run past the limits on steps, bodies, output size and memory");
     run->add_flag("--overwrite", overwrite, "remove the outputs of an earlier run in the output directory first");
     auto* check = app.add_subcommand("check", "validate a scene as run does before step 1 and print its time step, "
@@ -89,13 +104,14 @@ int main(int argc, char** argv) {
         return 0;
     }
 #ifdef _OPENMP
-    // One thread unless asked: on a shared machine a thread team that waits at barriers for a core
-    // another process holds is much slower than one thread.
+    // The solver's team shrinks while fewer threads run faster (rodem/team.hpp), so using every
+    // core the process may run on is safe on a shared machine too.
     if (threads > 0)
         omp_set_num_threads(threads);
     else if (!std::getenv("OMP_NUM_THREADS"))
-        omp_set_num_threads(1);
+        omp_set_num_threads(usable_cores());
 #endif
+    rodem::TeamGovernor::adaptive_by_default = !fixed_threads;
     try {
         if (scale > 0.0) overrides.push_back(fmt::format("simulation.scale={:.17g}", scale));
         if (out_opt->count() > 0 && out_dir.empty()) throw rodem::SceneError("--out: the output directory must not be empty");

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Determinism: the same scene gives bit-identical states run to run and with 1 or 2 threads
 // (contact forces are summed per body in an order fixed by the blocks, see neighbor_list.hpp);
-// renumbering the bodies in cell order changes only round-off. Both for rods of spheres and for
+// renumbering the bodies in cell order changes only round-off. The team may change size from
+// step to step (the governor on a busy machine) without changing a bit. Both for rods of spheres and for
 // spherocylinders, whose parallel contacts hold a second spring (NeighborList::pair_xi2, which
 // must follow its pair through the renumbering).
 #include <omp.h>
@@ -53,6 +54,8 @@ int second_springs(const Solver<D>& s) {
     return n;
 }
 
+/// threads = 0: the team changes between 1 and 2 threads every few steps, as the governor
+/// changes it on a busy machine (rodem/team.hpp).
 template <int D>
 std::string run_pile(int threads, bool capsules = false, int* held = nullptr) {
     auto s = pile<D>(capsules);
@@ -60,9 +63,13 @@ std::string run_pile(int threads, bool capsules = false, int* held = nullptr) {
     s.block_contacts = 64;     // and several blocks, some pairs crossing between them
     s.sort_threshold = 0;      // renumbered in cell order too
     s.sort_every = 3;
-    omp_set_num_threads(threads);
+    s.team.adaptive = false;   // exactly the threads asked for
+    omp_set_num_threads(std::max(threads, 1));
     int most = 0;
-    for (int k = 0; k < 1500; ++k) s.step(), most = std::max(most, second_springs(s));
+    for (int k = 0; k < 1500; ++k) {
+        if (threads == 0) omp_set_num_threads(k % 7 < 3 ? 2 : 1);
+        s.step(), most = std::max(most, second_springs(s));
+    }
     if (held) *held = most;
     omp_set_num_threads(2);
     return s.save_state();
@@ -111,6 +118,12 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(one_and_two_threads_agree_bit_for_bit, T, Dims) {
     BOOST_TEST(one.size() == two.size());
     BOOST_TEST((one == two));
     BOOST_TEST((two == again));
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(a_team_changing_size_agrees_bit_for_bit, T, Dims) {
+    constexpr int D = T::value;
+    BOOST_TEST((run_pile<D>(1) == run_pile<D>(0)));
+    BOOST_TEST((run_pile<D>(1, true) == run_pile<D>(0, true)));
 }
 
 BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_one_and_two_threads_agree_bit_for_bit, T, Dims) {

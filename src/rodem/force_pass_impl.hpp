@@ -41,6 +41,13 @@ inline std::uint64_t wall_key(int b, int floor) {
 }  // namespace detail
 
 template <int Dim>
+bool Solver<Dim>::parallel_sweeps() const {
+    const auto& B = bodies_;
+    const bool big = static_cast<long>(B.mobile.size()) > parallel_threshold || B.n_spheres() > parallel_threshold;
+    return big && detail::max_threads() > 1;
+}
+
+template <int Dim>
 bool Solver<Dim>::pass_parallel() const {
 #ifdef _OPENMP
     return neighbors_.n_blocks() > 1 && omp_get_max_threads() > 1;

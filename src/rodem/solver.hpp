@@ -18,6 +18,7 @@
 #include "rodem/neighbor/neighbor_list.hpp"
 #include "rodem/periodic.hpp"
 #include "rodem/scene.hpp"
+#include "rodem/team.hpp"
 #include "rodem/walls.hpp"
 
 namespace rodem {
@@ -110,9 +111,10 @@ class Solver {
     /// (false: the lists are rebuilt, as for a removal).
     bool incremental_insertion = true;
     /// Whether the body sweeps run on the thread team (see parallel_threshold).
-    bool parallel_sweeps() const {
-        return static_cast<long>(bodies_.mobile.size()) > parallel_threshold || bodies_.n_spheres() > parallel_threshold;
-    }
+    bool parallel_sweeps() const;
+    /// The size of the thread team, step by step: at most the caller's thread count, fewer while
+    /// fewer run faster (a shared machine; rodem/team.hpp). adaptive = false keeps the count.
+    TeamGovernor team;
     double speed_limit = 1e300;
     /// Scenes of at least sort_threshold spheres renumber their bodies in cell order at every
     /// sort_every-th neighbour rebuild, so that spheres close in space are close in memory.

@@ -499,6 +499,7 @@ template <int Dim, class B_, class V_, class W_, class E_, class T_>
 
 template <int Dim>
 void Solver<Dim>::step() {
+    const TeamGovernor::Step team_of_step(team);
     auto& B = bodies_;
     const double h = 0.5 * dt_;
     const long n_mobile = static_cast<long>(B.mobile.size());

@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: MIT
+// The team size choice (rodem/team.hpp), fed with made-up window timings: it leaves a team that
+// runs slower than fewer threads, tries the larger team less and less often while it keeps
+// losing, returns when it wins again, and gives the caller's thread count back after each step.
+#include <omp.h>
+
+#include <boost/test/unit_test.hpp>
+
+#include "helpers.hpp"
+#include "rodem/team.hpp"
+
+using namespace rodem;
+
+namespace {
+/// Feeds windows of 100 steps at rate(team) steps/s until `windows` have passed; returns how
+/// many of them ran with each team size (index 1, 2).
+template <class Rate>
+std::array<int, 3> feed(TeamChoice& c, int windows, Rate rate) {
+    std::array<int, 3> n{};
+    for (int w = 0; w < windows; ++w) {
+        ++n[c.team()];
+        c.record(100, 100.0 / rate(c.team()));
+    }
+    return n;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(team)
+
+BOOST_AUTO_TEST_CASE(a_slower_team_is_left_and_tried_less_often) {
+    TeamChoice c(2);
+    BOOST_TEST(c.team() == 2);
+    // Busy machine: two threads run at a fifth of one thread's speed.
+    auto n = feed(c, 1000, [](int t) { return t == 2 ? 200.0 : 1000.0; });
+    BOOST_TEST(c.settled() == 1);
+    // The first windows at 2 threads (the start, before the first trial), then trials that lose
+    // at 4, 8, ..., 256 windows apart: few windows at the slow size.
+    BOOST_TEST(n[2] <= 12);
+    BOOST_TEST(n[1] + n[2] == 1000);
+}
+
+BOOST_AUTO_TEST_CASE(the_team_returns_when_it_wins_again) {
+    TeamChoice c(2);
+    feed(c, 300, [](int t) { return t == 2 ? 200.0 : 1000.0; });
+    BOOST_TEST(c.settled() == 1);
+    // The other process ends: two threads now run 1.9 times as fast as one. The next trial
+    // (at most max_interval windows away) wins, and two threads stay.
+    auto n = feed(c, TeamChoice::max_interval + 2, [](int t) { return t == 2 ? 1900.0 : 1000.0; });
+    BOOST_TEST(c.settled() == 2);
+    n = feed(c, 400, [](int t) { return t == 2 ? 1900.0 : 1000.0; });
+    BOOST_TEST(c.settled() == 2);
+    BOOST_TEST(n[1] <= 10);  // trials of one thread lose, ever further apart
+}
+
+BOOST_AUTO_TEST_CASE(a_small_gain_does_not_switch) {
+    TeamChoice c(2);
+    feed(c, 500, [](int t) { return t == 2 ? 1000.0 : 1050.0; });  // 5 %: below the margin
+    BOOST_TEST(c.settled() == 2);
+}
+
+BOOST_AUTO_TEST_CASE(larger_teams_halve_and_double) {
+    TeamChoice c(8);
+    // Four threads are best (the machine has four free cores).
+    feed(c, 2000, [](int t) { return t == 4 ? 4000.0 : t == 8 ? 1500.0 : 1000.0 * t; });
+    BOOST_TEST(c.settled() == 4);
+}
+
+BOOST_AUTO_TEST_CASE(one_thread_never_changes) {
+    TeamChoice c(1);
+    auto n = feed(c, 100, [](int) { return 1000.0; });
+    BOOST_TEST(n[1] == 100);
+    BOOST_TEST(c.team() == 1);
+}
+
+BOOST_AUTO_TEST_CASE(a_step_gives_the_callers_thread_count_back) {
+    TeamGovernor g;
+    omp_set_num_threads(2);
+    {
+        const TeamGovernor::Step s(g);
+        BOOST_TEST(omp_get_max_threads() == g.choice().team());
+    }
+    BOOST_TEST(omp_get_max_threads() == 2);
+    BOOST_TEST(g.choice().max_threads() == 2);
+    omp_set_num_threads(3);  // the caller changes its count: the governor starts afresh with it
+    { const TeamGovernor::Step s(g); }
+    BOOST_TEST(g.choice().max_threads() == 3);
+    BOOST_TEST(omp_get_max_threads() == 3);
+    omp_set_num_threads(2);
+}
+
+BOOST_AUTO_TEST_SUITE_END()
