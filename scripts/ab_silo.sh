@@ -15,12 +15,10 @@ cd "$root"
 THREADS=${THREADS:-1}
 REPEATS=${REPEATS:-3}
 SPINCOUNT=${SPINCOUNT:-30000}
-ckpt=$(ls results/bench/silo_fill/*-r3000-f24000-e0.5/rodem/checkpoints/t_0000.120000.ckpt 2>/dev/null | head -1)
-[ -n "$ckpt" ] || { echo "ab_silo: no cached fill; run scripts/bench_silo.sh first" >&2; exit 2; }
-# The discharge settings of scripts/bench_silo.sh (3000 rods, 24 000 fill steps, 2000 timed).
-sets=(--set source.0.rate=60000.0 --set source.0.stop=0.05
-      --set "source.0.region_min=[-0.0145, -0.0145, 0.0285]" --set "source.0.region_max=[0.0145, 0.0145, 0.0915]"
-      --set wall.8.remove_at=0.12 --set simulation.duration=0.13 --set output.checkpoint_every=0)
+source scripts/silo_common.sh
+ckpt=$(ls results/bench/silo_fill/*-r3000-f24000-e0.5/rodem/checkpoints/t_0000.120000.ckpt 2>/dev/null | head -1 || true)
+[ -n "$ckpt" ] || { echo "ab_silo: no cached fill; run scripts/bench_silo.sh or scripts/bench_threads.sh first" >&2; exit 2; }
+sets=("${SILO_SETS[@]}" --set simulation.duration=0.13)  # 2000 timed steps
 # (The checkpoint carries the fill's build count; the rebuilds printed are the discharge's.)
 fill_builds=$(python3 -c "import json; print(json.load(open('$(dirname "$(dirname "$ckpt")")/summary.json'))['neighbor_builds'])")
 tmp=$(mktemp -d)
@@ -34,7 +32,7 @@ for r in $(seq "$REPEATS"); do
     d="$tmp/run"; rm -rf "$d"
     # --allow-unstable: LIGGGHTS's dt (5e-6 s) is 0.084 of the stiffest compound contact's
     # duration, just above rodem's Hertz limit of 0.08 (docs/model.md, Compound contacts).
-    env -u OMP_WAIT_POLICY GOMP_SPINCOUNT="$SPINCOUNT" "$b" run bench/silo/silo.toml --out "$d" --quiet --threads "$THREADS" --restart "$ckpt" --allow-unstable "${sets[@]}" "${extra[@]}"
+    env -u OMP_WAIT_POLICY GOMP_SPINCOUNT="$SPINCOUNT" "$b" run bench/silo/silo.toml --out "$d" --quiet --threads "$THREADS" --fixed-threads --restart "$ckpt" --allow-unstable "${sets[@]}" "${extra[@]}"
     read -r s builds < <(python3 -c "import json; j = json.load(open('$d/summary.json')); print(j['wall_seconds'], j['neighbor_builds'] - $fill_builds)")
     echo "round $r $arg loop_s=$s neighbor_builds=$builds final_state_md5=$(md5sum < "$d/final_state.csv" | cut -c1-12)"
   done

@@ -19,6 +19,9 @@
 # --mca mpi_yield_when_idle 1; SPINCOUNT=0 makes rodem's threads sleep at once, which costs
 # 40-80 us of CPU per wait on this VM, several per step),
 # FILL_THREADS (1: rodem's threads for the untimed fill; 2 is faster on an idle machine only).
+# rodem runs with --allow-unstable (LIGGGHTS's dt, 5e-6 s, is 0.084 of the stiffest compound
+# contact's duration, just above rodem's Hertz limit of 0.08) and --fixed-threads (the counts
+# compared are the ones named; scripts/bench_threads.sh times the run-time team sizing).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -100,7 +103,7 @@ ckpt="$fill/rodem/checkpoints/$(python3 -c "print(f't_{$fill_t:011.6f}.ckpt')")"
 rodem_fill() {
   echo "bench_silo: rodem fill, $FILL_STEPS steps ($RODS rods)"
   rm -rf "$fill/rodem"
-  env "${rodem_env[@]}" nice -n "$NICE" "$rodem" run "$scene" --out "$fill/rodem" --quiet --threads "$FILL_THREADS" "${sets[@]}" \
+  env "${rodem_env[@]}" nice -n "$NICE" "$rodem" run "$scene" --out "$fill/rodem" --quiet --threads "$FILL_THREADS" --allow-unstable "${sets[@]}" \
     --set "simulation.duration=$fill_t" --set "output.checkpoint_every=$fill_t"
   echo "$FILL_THREADS" > "$fill/rodem/fill_threads"  # (the fill's timing below names it)
 }
@@ -130,7 +133,7 @@ note_cpu() {  # code n
 run_rodem() {  # threads -> appends a row
   local th=$1 d="$tmp/rodem$1"
   rm -rf "$d"
-  if ! env "${rodem_env[@]}" nice -n "$NICE" "${timed[@]}" "$rodem" run "$scene" --out "$d" --quiet --threads "$th" --restart "$ckpt" "${sets[@]}" \
+  if ! env "${rodem_env[@]}" nice -n "$NICE" "${timed[@]}" "$rodem" run "$scene" --out "$d" --quiet --threads "$th" --fixed-threads --restart "$ckpt" --allow-unstable "${sets[@]}" \
       --set "simulation.duration=$end_t" --set "output.checkpoint_every=0" 2> "$tmp/rodem.err"; then
     cat "$tmp/rodem.err"; return 1
   fi

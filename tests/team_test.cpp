@@ -33,9 +33,9 @@ BOOST_AUTO_TEST_CASE(a_slower_team_is_left_and_tried_less_often) {
     // Busy machine: two threads run at a fifth of one thread's speed.
     auto n = feed(c, 1000, [](int t) { return t == 2 ? 200.0 : 1000.0; });
     BOOST_TEST(c.settled() == 1);
-    // The first windows at 2 threads (the start, before the first trial), then trials that lose
-    // at 4, 8, ..., 256 windows apart: few windows at the slow size.
-    BOOST_TEST(n[2] <= 12);
+    // The first window at 2 threads (before the first trial), then trials that lose, ever
+    // further apart (4, 16, 64, ... windows): few windows at the slow size.
+    BOOST_TEST(n[2] <= 7);
     BOOST_TEST(n[1] + n[2] == 1000);
 }
 

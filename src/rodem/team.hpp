@@ -21,8 +21,10 @@ class TeamChoice {
   public:
     /// A trial must beat the settled team by this factor to replace it (noise margin).
     static constexpr double gain = 1.1;
-    /// Windows between trials: at first, and at most (doubling after each lost trial).
-    static constexpr int first_interval = 4, max_interval = 256;
+    /// Windows between trials: at first (the first trial follows the first window: the machine's
+    /// state is unknown at the start), and at most (four times longer after each lost trial, so
+    /// that lost trials cost little even when the trial team is many times slower).
+    static constexpr int first_interval = 1, backoff = 4, max_interval = 1024;
 
     explicit TeamChoice(int max_threads = 1) { reset(max_threads); }
     void reset(int max_threads) {
@@ -49,7 +51,7 @@ class TeamChoice {
             if (rate > gain * rate_) {
                 settled_ = team_, interval_ = first_interval, rate_ = rate;
             } else {
-                team_ = settled_, interval_ = std::min(2 * interval_, max_interval);
+                team_ = settled_, interval_ = std::min(backoff * interval_, max_interval);
             }
             wait_ = interval_;
             return;
