@@ -7,7 +7,7 @@ find_package(Boost 1.74 REQUIRED)
 find_package(GSL REQUIRED)  # the rotation test's Jacobi elliptic functions; rodem_core needs no GSL
 file(GLOB_RECURSE test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(rodem_tests test_main.cpp ${test_sources})
-target_link_libraries(rodem_tests PRIVATE rodem::core Boost::headers GSL::gsl rodem_warnings)
+target_link_libraries(rodem_tests PRIVATE rodem::core Boost::headers GSL::gsl ZLIB::ZLIB rodem_warnings)
 target_compile_definitions(rodem_tests PRIVATE RODEM_EXE="$<TARGET_FILE:rodem>"
                            RODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(rodem_tests rodem)

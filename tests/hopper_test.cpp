@@ -13,7 +13,10 @@
 
 #include "helpers.hpp"
 #include "rodem/insert.hpp"
+#include "rodem/io/vtk.hpp"
 #include "rodem/run.hpp"
+#include "rodem/solver.hpp"
+#include "vtk_reader.hpp"
 
 using namespace rodem;
 using namespace rodem::test;
@@ -259,35 +262,41 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(vtk_files_parse, T, Dims) {
     for (auto it = std::sregex_iterator(pvd.begin(), pvd.end(), ds); it != std::sregex_iterator(); ++it, ++frames)
         BOOST_TEST(fs::exists(out / (*it)[2].str()));
     BOOST_TEST(frames == 4);
-    // A small reader of the last frame: the declared counts match the arrays.
-    const std::string vtp = slurp(out / "vtk/frame_000003.vtp");
-    // Plain searches, not std::regex over the whole frame: libstdc++'s regex recurses per
-    // character and overflows the stack on long arrays (found under AddressSanitizer).
-    const auto piece = vtp.find("NumberOfPoints=");
-    BOOST_REQUIRE(piece != std::string::npos);
-    const std::string head = vtp.substr(piece, 200);
-    std::smatch m;
-    BOOST_REQUIRE(std::regex_search(head, m, std::regex("NumberOfPoints=\"(\\d+)\" NumberOfVerts=\"(\\d+)\" NumberOfLines=\"(\\d+)\"")));
-    const int n_points = std::stoi(m[1]), n_lines = std::stoi(m[3]);
+    // The last frame: the declared counts match the decoded arrays.
+    const VtpFile vtp{slurp(out / "vtk/frame_000003.vtp")};
+    const long n_points = vtp.count("NumberOfPoints"), n_lines = vtp.count("NumberOfLines");
     BOOST_TEST(n_points == 4 * n_lines);  // rods of 4 spheres
     BOOST_TEST(n_lines <= rep.n_bodies);   // the frame is at most a few steps before the end
     BOOST_TEST(n_lines >= rep.n_bodies - 3);
-    auto array = [&](const std::string& name) {
-        const auto at = vtp.find("Name=\"" + name + "\"");
-        BOOST_REQUIRE(at != std::string::npos);
-        const auto open = vtp.find('>', at), close = vtp.find("</DataArray>", at);
-        BOOST_REQUIRE((open != std::string::npos && close != std::string::npos && open < close));
-        std::istringstream ss(vtp.substr(open + 1, close - open - 1));
-        std::vector<double> v;
-        for (double x; ss >> x;) v.push_back(x);
-        return v;
-    };
-    const auto radius = array("radius");
+    const auto radius = vtp.array("radius");
     BOOST_TEST(radius.size() == static_cast<std::size_t>(n_points));
-    for (double r : radius) BOOST_TEST(r == 0.5e-3);
-    BOOST_TEST(array("body_id").size() == static_cast<std::size_t>(n_points));
-    BOOST_TEST(array("axis").size() == static_cast<std::size_t>(3 * n_points));
-    BOOST_TEST(vtp.find("</VTKFile>") != std::string::npos);
+    for (double r : radius) BOOST_TEST(r == 0.5e-3f);
+    BOOST_TEST(vtp.array("body_id").size() == static_cast<std::size_t>(n_points));
+    BOOST_TEST(vtp.array("body_id", "<CellData").size() == static_cast<std::size_t>(n_points + n_lines));
+    for (const char* v : {"axis", "velocity", "angular_velocity", "Points"})
+        BOOST_TEST(vtp.array(v).size() == static_cast<std::size_t>(3 * n_points));
+    const auto axis = vtp.array("axis");
+    for (std::size_t k = 0; k < axis.size(); k += 3)
+        BOOST_TEST(std::hypot(axis[k], axis[k + 1], axis[k + 2]) == 1.0, boost::test_tools::tolerance(1e-6));
+    BOOST_TEST(vtp.array("connectivity", "<Lines").size() == static_cast<std::size_t>(2 * n_lines));
+    BOOST_TEST(vtp.text.find("</VTKFile>") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(walls_frames_hold_the_acting_walls, T, Dims) {
+    constexpr int D = T::value;
+    const Scene scene = load_scene_from_string(funnel<D>(0.03, 1.0, "vtk_every = 0.01"), "f.toml");
+    Solver<D> solver(scene);
+    const auto& walls = solver.walls();
+    const VtpFile all{walls_vtp_text(walls, 0.0, 0.1)};
+    const long cells = all.count("NumberOfLines") + all.count("NumberOfPolys");
+    BOOST_TEST(cells == static_cast<long>(walls.size()));
+    BOOST_TEST(all.array("wall_id").size() == walls.size());
+    // Past every wall's removal time only the walls that stay are drawn.
+    long staying = 0;
+    for (const auto& w : walls) staying += w.active(1e9);
+    const VtpFile late{walls_vtp_text(walls, 1e9, 0.1)};
+    BOOST_TEST(late.count("NumberOfLines") + late.count("NumberOfPolys") == staying);
+    BOOST_TEST(walls_frame_name("vtk/frame_000003.vtp") == "vtk/walls_000003.vtp");
 }
 
 BOOST_AUTO_TEST_CASE(bad_source_keys) {

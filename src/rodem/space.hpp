@@ -2,6 +2,8 @@
 // Space<Dim>: every type and operation that differs between 2D and 3D (docs/design.md). Physics code is
 // written once against this traits type and never asks which dimension it is in at run time.
 #pragma once
+#include <vector>
+
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <cmath>
@@ -52,6 +54,14 @@ struct Space<2> {
     static Vec wall_normal(const Vertices& v) {
         const Vec ab = v[1] - v[0];
         return Vec(-ab.y(), ab.x()).normalized();
+    }
+    /// Three components for the outputs (z = 0; the angular velocity about z).
+    static Eigen::Vector3d xyz(const Vec& v) { return {v.x(), v.y(), 0.0}; }
+    static Eigen::Vector3d angvel_xyz(AngVel w) { return {0.0, 0.0, w}; }
+    /// A stretch of the wall line through p with normal n, half long each way (for drawing).
+    static std::vector<Vec> plane_patch(const Vec& p, const Vec& n, double half) {
+        const Vec t(-n.y(), n.x());
+        return {p - half * t, p + half * t};
     }
 };
 
@@ -131,6 +141,13 @@ struct Space<3> {
         Vec n = Vec::Zero();
         for (std::size_t k = 0; k < v.size(); ++k) n += v[k].cross(v[(k + 1) % v.size()]);
         return n.normalized();
+    }
+    static Eigen::Vector3d xyz(const Vec& v) { return v; }
+    static Eigen::Vector3d angvel_xyz(const AngVel& w) { return w; }
+    /// A square of the plane through p with normal n, half wide each way (for drawing).
+    static std::vector<Vec> plane_patch(const Vec& p, const Vec& n, double half) {
+        const Vec a = n.unitOrthogonal(), b = n.cross(a);
+        return {p - half * (a + b), p + half * (a - b), p + half * (a + b), p - half * (a - b)};
     }
 };
 

@@ -1,22 +1,35 @@
 // SPDX-License-Identifier: MIT
-// ParaView time series: one VTK XML PolyData file (.vtp) per frame plus a .pvd index. Each sphere
-// is a point (vertex cell) with point data `radius`, `body_id`, `velocity` and `axis` (its rod's
-// unit axis), so ParaView's Glyph filter (scale by radius) draws the spheres; each rod is also a
-// line cell from its first to its last sphere centre, with cell data `body_id`.
+// ParaView time series: one VTK XML PolyData file (.vtp) per frame for the rods and one for the
+// walls, plus a .pvd index naming both parts of each frame. The arrays are binary: appended,
+// zlib-compressed in 32 KiB blocks (VTK's vtkZLibDataCompressor layout), Float32 except ids.
+// Each sphere is a point (vertex cell) with point data `radius`, `body_id`, `velocity`,
+// `angular_velocity` and `axis` (its body's), so ParaView's Glyph filter (scale by radius) draws
+// the spheres; each rod is also a line cell from its first to its last sphere centre. The walls
+// file holds the walls acting at the frame's time: polygons (3D) or segments (2D) as they are,
+// planes as a square (segment) of side `plane_size` around their point.
 #pragma once
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "rodem/bodies.hpp"
+#include "rodem/walls.hpp"
 
 namespace rodem {
 
-/// The text of one .vtp frame (ASCII, exact to 9 significant digits).
+/// One rods frame (.vtp).
 template <int Dim>
 std::string vtp_text(const Bodies<Dim>& b);
 
-/// The text of a .pvd index: (time [s], file relative to the .pvd) per frame.
-std::string pvd_text(const std::vector<std::pair<double, std::string>>& frames);
+/// One walls frame (.vtp): the walls active at time t [s].
+template <int Dim>
+std::string walls_vtp_text(const std::vector<Wall<Dim>>& walls, double t, double plane_size);
+
+/// The walls file of a rods frame: vtk/frame_000003.vtp -> vtk/walls_000003.vtp.
+std::string walls_frame_name(const std::string& rods_frame);
+
+/// The .pvd index: (time [s], rods file relative to the .pvd) per frame; with_walls adds each
+/// frame's walls file (walls_frame_name) as part 1.
+std::string pvd_text(const std::vector<std::pair<double, std::string>>& frames, bool with_walls = false);
 
 }  // namespace rodem
