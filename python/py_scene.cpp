@@ -1,0 +1,113 @@
+// SPDX-License-Identifier: MIT
+#include "py_scene.hpp"
+
+#include <fmt/format.h>
+
+#include <fstream>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "rodem/scene_toml.hpp"
+
+namespace py = pybind11;
+
+namespace rodem::py {
+namespace {
+
+toml::table to_table(const py::dict& d, const std::string& where);
+
+/// One Python value as a TOML node: bool, int, float (also NumPy scalars), str, dict (table), or
+/// a sequence (array; of tables when it holds dicts).
+std::unique_ptr<toml::node> to_node(const py::handle& v, const std::string& where) {
+    if (py::isinstance<py::bool_>(v)) return std::make_unique<toml::value<bool>>(v.cast<bool>());
+    if (py::isinstance<py::int_>(v)) return std::make_unique<toml::value<int64_t>>(v.cast<int64_t>());
+    if (py::isinstance<py::float_>(v)) return std::make_unique<toml::value<double>>(v.cast<double>());
+    if (py::isinstance<py::str>(v)) return std::make_unique<toml::value<std::string>>(v.cast<std::string>());
+    if (py::isinstance<py::dict>(v)) return std::make_unique<toml::table>(to_table(v.cast<py::dict>(), where));
+    if (py::hasattr(v, "dtype") && py::hasattr(v, "item") && py::len(v.attr("shape")) == 0)
+        return to_node(v.attr("item")(), where);  // a NumPy scalar
+    if (py::isinstance<py::sequence>(v) || py::hasattr(v, "tolist")) {
+        const py::object seq = py::hasattr(v, "tolist") ? v.attr("tolist")() : py::reinterpret_borrow<py::object>(v);
+        auto a = std::make_unique<toml::array>();
+        std::size_t k = 0;
+        for (const auto& item : seq) a->push_back(std::move(*to_node(item, fmt::format("{}[{}]", where, k++))));
+        return a;
+    }
+    throw SceneError(fmt::format("<python>: {}: a {} is not a TOML value", where,
+                                 py::str(py::type::handle_of(v).attr("__name__")).cast<std::string>()));
+}
+
+toml::table to_table(const py::dict& d, const std::string& where) {
+    toml::table t;
+    for (const auto& [k, v] : d) {
+        if (!py::isinstance<py::str>(k)) throw SceneError(fmt::format("<python>: {}: keys must be strings", where));
+        const std::string key = k.cast<std::string>();
+        auto node = to_node(v, where.empty() ? key : where + "." + key);
+        t.insert(key, std::move(*node));
+    }
+    return t;
+}
+
+std::string value_text(const py::handle& v, const std::string& key) {
+    toml::table t;
+    t.insert("v", std::move(*to_node(v, key)));
+    std::ostringstream os;
+    os << toml::toml_formatter(t, toml::toml_formatter::default_flags & ~toml::format_flags::indentation);
+    std::string s = os.str();
+    // "v = value" (an inline value), or an array of tables / table written as sections: refuse.
+    if (s.rfind("v = ", 0) != 0) throw SceneError(fmt::format("<python>: {}: an override value must be a TOML value", key));
+    s = s.substr(4);
+    while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+    return s;
+}
+
+}  // namespace
+
+PyScene PyScene::load(std::string text, std::string file, std::vector<std::string> overrides) {
+    PyScene s;
+    try {
+        s.scene = load_scene_from_string(text, file, overrides);
+    } catch (const SceneError& e) {
+        throw SceneError(override_message(e.what(), file, overrides));
+    }
+    s.text = std::move(text), s.file = std::move(file), s.overrides = std::move(overrides);
+    return s;
+}
+
+std::string toml_text(const py::dict& tables) {
+    std::ostringstream os;
+    os << toml::toml_formatter(to_table(tables, ""));
+    return os.str() + "\n";
+}
+
+std::vector<std::string> override_list(const py::object& overrides) {
+    std::vector<std::string> o;
+    if (overrides.is_none()) return o;
+    for (const auto& [k, v] : overrides.cast<py::dict>()) {
+        const std::string key = py::str(k).cast<std::string>();
+        o.push_back(key + "=" + value_text(v, key));
+    }
+    return o;
+}
+
+PyScene to_scene(const py::object& scene, const py::object& overrides) {
+    if (py::isinstance<PyScene>(scene)) {
+        const auto& s = scene.cast<const PyScene&>();
+        if (overrides.is_none() || py::len(overrides) == 0) return s;
+        auto ov = s.overrides;
+        for (auto& x : override_list(overrides)) ov.push_back(std::move(x));
+        return PyScene::load(s.text, s.file, std::move(ov));
+    }
+    if (py::isinstance<py::dict>(scene)) return PyScene::load(toml_text(scene.cast<py::dict>()), "<python>", override_list(overrides));
+    const std::string path = py::str(py::module_::import("os").attr("fspath")(scene)).cast<std::string>();
+    // The file read as the command line reads it (size limit, messages), then kept as text.
+    const std::vector<std::string> ov = override_list(overrides);
+    Scene checked = load_scene(path, ov);
+    std::ifstream in(path, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    PyScene s;
+    s.scene = std::move(checked), s.text = std::move(text), s.file = path, s.overrides = ov;
+    return s;
+}
+
+}  // namespace rodem::py

@@ -1,0 +1,176 @@
+// SPDX-License-Identifier: MIT
+#include "rodem/run_outputs.hpp"
+
+#include <fmt/format.h>
+
+#include "rodem/io/out_dir.hpp"
+#include "rodem/io/vtk.hpp"
+
+namespace rodem {
+namespace {
+
+constexpr const char* discharge_header = "t,discharged_mass,discharged_count,in_hopper_count,flow_rate\n";
+constexpr const char* orientation_header =
+    "t,n_rods,order_parameter,director_x,director_y,director_z,mean_angle_to_vertical_deg\n";
+
+template <int Dim>
+std::string summary_json(const Solver<Dim>& solver, double wall_seconds, const std::string& extra) {
+    const auto& b = solver.bodies();
+    std::string s = fmt::format(
+        "{{\n  \"dimension\": {},\n  \"steps\": {},\n  \"time\": {:.17g},\n  \"time_step\": {:.17g},\n"
+        "  \"contact_time_min\": {:.17g},\n  \"stability_limit\": {:.17g},\n  \"wall_seconds\": {:.6f},\n"
+        "  \"n_bodies\": {},\n  \"n_spheres\": {},\n  \"neighbor_builds\": {},\n{}  \"bodies\": [\n",
+        Dim, solver.steps(), solver.time(), solver.dt(), solver.contact_time_min(), solver.stability_limit(),
+        wall_seconds, b.n_bodies(), b.n_spheres(), solver.neighbors().n_builds, extra);
+    const std::vector<int> order = b.by_id();
+    for (std::size_t k = 0; k < order.size(); ++k) {
+        const int i = order[k];
+        double perp, axial;
+        if constexpr (Dim == 3)
+            perp = b.inertia[i][0], axial = b.inertia[i][2];
+        else
+            perp = b.inertia[i], axial = 0.0;
+        s += fmt::format("    {{\"id\": {}, \"mass\": {:.17g}, \"inertia_perp\": {:.17g}, \"inertia_axial\": {:.17g}, "
+                         "\"spheres\": {}, \"fixed\": {}}}{}\n",
+                         b.id[i], b.mass[i], perp, axial, b.n_spheres_of(i), b.fixed[i] ? "true" : "false",
+                         k + 1 < order.size() ? "," : "");
+    }
+    s += "  ]\n}\n";
+    return s;
+}
+
+template <int Dim>
+std::string walls_csv(const Solver<Dim>& solver) {
+    std::string o = "wall,type,vertex,x,y,z,remove_at\n";
+    for (const auto& w : solver.walls()) {
+        auto row = [&](const char* type, int k, const typename Space<Dim>::Vec& p) {
+            o += fmt::format("{},{},{},{:.9g},{:.9g},{:.9g},{:.9g}\n", w.id, type, k, p[0], p[1], Dim == 3 ? p[Dim - 1] : 0.0,
+                             w.remove_at);
+        };
+        if (w.kind == Wall<Dim>::plane) {
+            row("plane_point", 0, w.point);
+            row("plane_normal", 1, w.normal);
+        } else {
+            for (std::size_t k = 0; k < w.vertices.size(); ++k) row(Dim == 3 ? "polygon" : "segment", static_cast<int>(k), w.vertices[k]);
+        }
+    }
+    return o;
+}
+
+/// Rods as segments between their end sphere centres, for the PNG snapshots.
+template <int Dim>
+std::string snapshot_csv(const Bodies<Dim>& b) {
+    std::string o = "id,x0,y0,z0,x1,y1,z1,diameter\n";
+    for (int i : b.by_id()) {
+        const auto& p = b.sphere_x[b.first_sphere[i]];
+        const auto& q = b.sphere_x[b.first_sphere[i + 1] - 1];
+        const double pz = Dim == 3 ? p[Dim - 1] : 0.0, qz = Dim == 3 ? q[Dim - 1] : 0.0;
+        o += fmt::format("{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n", b.id[i], p[0], p[1], pz, q[0], q[1], qz,
+                         b.shape[i].d);
+    }
+    return o;
+}
+
+/// Where a restart finds the bodies.csv it continues: in the output directory, else in the
+/// directory of the run that wrote the checkpoint (DIR/checkpoints/t_*.ckpt).
+std::vector<std::filesystem::path> series_sources(const std::filesystem::path& dir, const std::string& restart) {
+    const auto run_dir = std::filesystem::path(restart).parent_path().parent_path();
+    std::vector<std::filesystem::path> v;
+    for (const auto& d : {dir, run_dir}) v.push_back(d / "bodies.csv.partial"), v.push_back(d / "bodies.csv");
+    return v;
+}
+
+}  // namespace
+
+template <int Dim>
+RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& dir, const std::string& restart,
+                            bool overwrite)
+    : dir_(dir), restart_(restart), st_(&sim.state()) {
+    const bool restarted = sim.restarted();
+    const auto& out = sim.scene().output;
+    LoopState& st = sim.state();
+    check_out_dir(dir_, !restarted, overwrite);
+    every_ = out.every;
+    make_out_dir(dir_, !restarted);
+    if (every_ > 0) {
+        series_ = std::make_unique<SeriesFile>(dir_ / "bodies.csv");
+        if (restarted && st.series_every == every_) {
+            if (!series_->resume(series_sources(dir_, restart), st.series_bytes, st.series_crc))
+                throw SceneError(fmt::format("{}: does not hold the rows up to the checkpoint's time ({} bytes), nor "
+                                             "does the checkpoint's run directory: cannot continue bodies.csv",
+                                             (dir_ / "bodies.csv").string(), st.series_bytes));
+        } else {  // a new series (also a restart that turns it on or changes its stride)
+            series_->create();
+            series_->write(std::string("t,") + body_columns + "\n");
+            series_->write(body_rows(sim.solver().bodies(), fmt::format("{:.17g},", sim.solver().time())));
+        }
+    }
+    st.series_every = static_cast<int>(every_);
+    vtk_stride_ = sim.stride(out.vtk_every), ck_stride_ = sim.stride(out.checkpoint_every);
+    stats_stride_ = sim.stride(out.stats_every);
+    for (double t : out.snapshots) snapshot_steps_.push_back(std::lround(t / sim.solver().dt()));
+    if (vtk_stride_ > 0) std::filesystem::create_directories(dir_ / "vtk");
+    if (ck_stride_ > 0) std::filesystem::create_directories(dir_ / "checkpoints");
+    if (!snapshot_steps_.empty()) std::filesystem::create_directories(dir_ / "snapshots");
+    write_file_atomic(dir_ / "walls.csv", walls_csv(sim.solver()));
+}
+
+template <int Dim>
+void RunOutputs<Dim>::write_series() const {
+    if (stats_stride_ > 0) {
+        write_file_atomic(dir_ / "discharge.csv", discharge_header + st_->discharge_rows);
+        write_file_atomic(dir_ / "orientation.csv", orientation_header + st_->orientation_rows);
+    }
+}
+
+template <int Dim>
+void RunOutputs<Dim>::save(Simulation<Dim>& sim, const std::filesystem::path& path) {
+    LoopState& st = sim.state();
+    if (series_) series_->sync(), st.series_bytes = series_->bytes(), st.series_crc = series_->crc();
+    write_file_atomic(path, sim.checkpoint());
+}
+
+template <int Dim>
+void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
+    const auto& solver = sim.solver();
+    const auto& out = sim.scene().output;
+    LoopState& st = sim.state();
+    const long s = solver.steps();
+    const double t = solver.time();
+    if (vtk_stride_ > 0 && s % vtk_stride_ == 0) {
+        const std::string name = fmt::format("vtk/frame_{:06d}.vtp", st.frames.size());
+        write_file_atomic(dir_ / name, vtp_text(solver.bodies()));
+        st.frames.emplace_back(t, name);
+        write_file_atomic(dir_ / "rods.pvd", pvd_text(st.frames));
+    }
+    for (std::size_t k = 0; k < snapshot_steps_.size(); ++k)
+        if (s == snapshot_steps_[k])
+            write_file_atomic(dir_ / fmt::format("snapshots/rods_t{:.3f}.csv", out.snapshots[k]),
+                              snapshot_csv(solver.bodies()));
+    if (series_ && !first && s % every_ == 0) series_->write(body_rows(solver.bodies(), fmt::format("{:.17g},", t)));
+    if (ck_stride_ > 0 && s % ck_stride_ == 0 && !first) {
+        save(sim, dir_ / fmt::format("checkpoints/t_{:011.6f}.ckpt", t));
+        write_series();
+    }
+}
+
+template <int Dim>
+void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
+    const auto& solver = sim.solver();
+    const LoopState& st = sim.state();
+    long inserted = 0, dropped = 0;
+    for (const auto& s : st.sources) inserted += s.inserted, dropped += s.dropped;
+    const std::string extra = fmt::format(
+        "  \"restarted_from\": \"{}\",\n  \"inserted\": {},\n  \"dropped\": {},\n  \"discharged_count\": {},\n"
+        "  \"discharged_mass\": {:.17g},\n  \"in_hopper_count\": {},\n",
+        restart_, inserted, dropped, st.discharged_count, st.discharged_mass, sim.in_hopper());
+    write_file_atomic(dir_ / "final_state.csv", std::string(body_columns) + "\n" + body_rows(solver.bodies(), ""));
+    write_file_atomic(dir_ / "summary.json", summary_json(solver, wall_seconds, extra));
+    write_series();
+    if (series_) series_->commit();
+}
+
+template class RunOutputs<2>;
+template class RunOutputs<3>;
+
+}  // namespace rodem
