@@ -13,8 +13,8 @@
 #include "rodem/solver.hpp"
 
 namespace py = pybind11;
-using rodem::py::PyScene;
-using rodem::py::SimBase;
+using rodem::python::PyScene;
+using rodem::python::SimBase;
 
 namespace {
 
@@ -43,7 +43,7 @@ void bind_scene(py::module_& m) {
                  py::dict d;
                  if (!tables.is_none()) d = tables.cast<py::dict>();
                  for (const auto& [k, v] : kw) d[k] = v;
-                 return rodem::py::to_scene(d, overrides);
+                 return rodem::python::to_scene(d, overrides);
              }),
              py::arg("tables") = py::none(), py::kw_only(), py::arg("overrides") = py::none(),
              "Scene({'simulation': {...}, 'material': [...], 'rod': [...]}) or Scene(simulation={...}, ...): "
@@ -53,13 +53,13 @@ void bind_scene(py::module_& m) {
         .def_property_readonly("toml", [](const PyScene& s) { return s.text; }, "the TOML text it was loaded from")
         .def_property_readonly("file", [](const PyScene& s) { return s.file; })
         .def_property_readonly("overrides", [](const PyScene& s) { return s.overrides; })
-        .def("with_overrides", [](const PyScene& s, const py::dict& ov) { return rodem::py::to_scene(py::cast(s), ov); },
+        .def("with_overrides", [](const PyScene& s, const py::dict& ov) { return rodem::python::to_scene(py::cast(s), ov); },
              "the same scene with more overrides")
         .def("__repr__", [](const PyScene& s) {
             return "<rodem.Scene " + s.file + ", " + std::to_string(s.scene.simulation.dimension) + "D, " +
                    std::to_string(s.scene.rods.size()) + " rods>";
         });
-    m.def("load_scene", [](const py::object& path, const py::object& overrides) { return rodem::py::to_scene(path, overrides); },
+    m.def("load_scene", [](const py::object& path, const py::object& overrides) { return rodem::python::to_scene(path, overrides); },
           py::arg("path"), py::arg("overrides") = py::none(),
           "reads a TOML scene; overrides {'simulation.duration': 0.1} as `rodem run --set`");
 }
@@ -81,8 +81,8 @@ void bind_views(py::class_<SimBase>& c) {
 void bind_simulation(py::module_& m) {
     py::class_<SimBase> c(m, "Simulation", "A scene's solver and run loop, 2D or 3D by the scene.");
     c.def(py::init([](const py::object& scene, bool force, const py::object& out_dir, bool overwrite) {
-              PyScene s = rodem::py::to_scene(scene, py::none());
-              return rodem::py::make_simulation(std::move(s), force, "", out_dir.is_none() ? "" : path_of(out_dir),
+              PyScene s = rodem::python::to_scene(scene, py::none());
+              return rodem::python::make_simulation(std::move(s), force, "", out_dir.is_none() ? "" : path_of(out_dir),
                                                 overwrite);
           }),
           py::arg("scene"), py::kw_only(), py::arg("force") = false, py::arg("out_dir") = py::none(),
@@ -90,8 +90,8 @@ void bind_simulation(py::module_& m) {
         .def_static(
             "load",
             [](const py::object& path, const py::object& scene, const py::object& out_dir) {
-                PyScene s = rodem::py::to_scene(scene, py::none());
-                return rodem::py::make_simulation(std::move(s), true, path_of(path),
+                PyScene s = rodem::python::to_scene(scene, py::none());
+                return rodem::python::make_simulation(std::move(s), true, path_of(path),
                                                   out_dir.is_none() ? "" : path_of(out_dir), false);
             },
             py::arg("path"), py::arg("scene"), py::kw_only(), py::arg("out_dir") = py::none(),

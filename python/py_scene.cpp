@@ -11,7 +11,7 @@
 
 namespace py = pybind11;
 
-namespace rodem::py {
+namespace rodem::python {
 namespace {
 
 toml::table to_table(const py::dict& d, const std::string& where);
@@ -102,7 +102,12 @@ PyScene to_scene(const py::object& scene, const py::object& overrides) {
     const std::string path = py::str(py::module_::import("os").attr("fspath")(scene)).cast<std::string>();
     // The file read as the command line reads it (size limit, messages), then kept as text.
     const std::vector<std::string> ov = override_list(overrides);
-    Scene checked = load_scene(path, ov);
+    Scene checked;
+    try {
+        checked = load_scene(path, ov);
+    } catch (const SceneError& e) {
+        throw SceneError(override_message(e.what(), path, ov));
+    }
     std::ifstream in(path, std::ios::binary);
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     PyScene s;
@@ -110,4 +115,4 @@ PyScene to_scene(const py::object& scene, const py::object& overrides) {
     return s;
 }
 
-}  // namespace rodem::py
+}  // namespace rodem::python

@@ -11,7 +11,7 @@
 
 #include "rodem/scene.hpp"
 
-namespace rodem::py {
+namespace rodem::python {
 
 struct PyScene {
     Scene scene;
@@ -32,4 +32,4 @@ std::vector<std::string> override_list(const pybind11::object& overrides);
 /// A scene from a path (str or os.PathLike), a dict of tables, or a PyScene, with overrides.
 PyScene to_scene(const pybind11::object& scene, const pybind11::object& overrides);
 
-}  // namespace rodem::py
+}  // namespace rodem::python

@@ -17,7 +17,7 @@
 
 namespace py = pybind11;
 
-namespace rodem::py {
+namespace rodem::python {
 namespace {
 
 template <class T>
@@ -303,4 +303,4 @@ std::unique_ptr<SimBase> make_simulation(PyScene scene, bool force, const std::s
     return std::make_unique<SimImpl<3>>(std::move(scene), force, checkpoint, out_dir, overwrite);
 }
 
-}  // namespace rodem::py
+}  // namespace rodem::python

@@ -21,7 +21,7 @@
 
 #include "py_scene.hpp"
 
-namespace rodem::py {
+namespace rodem::python {
 
 /// A field behind live views (see above).
 struct Pin {
@@ -75,4 +75,4 @@ class SimBase {
 std::unique_ptr<SimBase> make_simulation(PyScene scene, bool force, const std::string& checkpoint,
                                          const std::string& out_dir, bool overwrite);
 
-}  // namespace rodem::py
+}  // namespace rodem::python
