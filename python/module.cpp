@@ -7,6 +7,11 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <cstdlib>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "py_scene.hpp"
 #include "py_sim.hpp"
@@ -101,6 +106,7 @@ void bind_simulation(py::module_& m) {
         .def_property_readonly("dt", &SimBase::dt)
         .def_property_readonly("steps", &SimBase::steps)
         .def_property_readonly("n_bodies", &SimBase::n_bodies)
+        .def("steps_at", &SimBase::steps_at, py::arg("t"), "the step of time t [s], as rodem run counts them")
         .def_property_readonly("scene", &SimBase::scene)
         .def("step", [](SimBase& s, long n) { s.advance(s.steps() + std::max(0L, n)); }, py::arg("n") = 1)
         .def("run", &run, py::arg("until") = py::none(), py::arg("every") = py::none(), py::arg("callback") = py::none())
@@ -129,4 +135,17 @@ PYBIND11_MODULE(rodem, m) {
     py::register_exception<rodem::SimulationError>(m, "SimulationError", PyExc_RuntimeError);
     bind_scene(m);
     bind_simulation(m);
+#ifdef _OPENMP
+    // One thread unless asked, as rodem run (results are bit-identical for any count).
+    if (!std::getenv("OMP_NUM_THREADS")) omp_set_num_threads(1);
+#endif
+    m.def(
+        "set_threads",
+        [](int n) {
+            if (n < 1) throw py::value_error("set_threads: n must be >= 1");
+#ifdef _OPENMP
+            omp_set_num_threads(n);
+#endif
+        },
+        py::arg("n"), "OpenMP threads of the force pass (default: OMP_NUM_THREADS if set, else 1)");
 }
