@@ -46,3 +46,30 @@ add_test(NAME install.consumer
                  -DBUILD_TYPE=${CMAKE_BUILD_TYPE} "-DEXTRA_FLAGS=${consumer_flags}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.cmake)
 set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 900)
+
+# The Python module (python/): the pytest suites of tests/python, one CTest entry per file, and
+# the examples of examples/python in their quick form, with the interpreter the module was built for.
+if(TARGET rodem_python)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import pytest" RESULT_VARIABLE rodem_no_pytest OUTPUT_QUIET ERROR_QUIET)
+  set(rodem_py_env "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "RODEM_EXE=$<TARGET_FILE:rodem>" "MPLBACKEND=Agg")
+  if(rodem_no_pytest)
+    message(STATUS "rodem: no pytest for ${Python3_EXECUTABLE}: the Python tests are not registered")
+  else()
+    file(GLOB rodem_py_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+    foreach(src ${rodem_py_tests})
+      get_filename_component(name ${src} NAME_WE)
+      string(REGEX REPLACE "^test_" "" name ${name})
+      add_test(NAME python.${name}
+               COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${src}
+               WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+      set_tests_properties(python.${name} PROPERTIES LABELS python ENVIRONMENT "${rodem_py_env}" TIMEOUT 300)
+    endforeach()
+  endif()
+  file(GLOB rodem_py_examples CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/python/*.py)
+  foreach(src ${rodem_py_examples})
+    get_filename_component(name ${src} NAME_WE)
+    add_test(NAME python.example.${name}
+             COMMAND ${Python3_EXECUTABLE} ${src} --quick --out ${CMAKE_CURRENT_BINARY_DIR}/python_examples/${name})
+    set_tests_properties(python.example.${name} PROPERTIES LABELS python ENVIRONMENT "${rodem_py_env}" TIMEOUT 300)
+  endforeach()
+endif()
