@@ -31,7 +31,8 @@ find_package(ZLIB REQUIRED)  # the checkpoints' CRC-32
 
 # The Python module needs an interpreter with NumPy: Debian's (/usr/bin/python3, where
 # python3-numpy and python3-pybind11 install) unless Python3_EXECUTABLE names another.
-if(RODEM_BUILD_PYTHON)
+# (Not under the sanitizers: an instrumented module cannot load into an uninstrumented python3.)
+if(RODEM_BUILD_PYTHON AND NOT RODEM_SANITIZE)
   if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
     set(Python3_EXECUTABLE /usr/bin/python3)
   endif()
@@ -57,7 +58,7 @@ endif()
 
 include(GNUInstallDirs)
 add_subdirectory(src)
-if(RODEM_BUILD_PYTHON AND pybind11_FOUND)
+if(RODEM_BUILD_PYTHON AND NOT RODEM_SANITIZE AND pybind11_FOUND)
   add_subdirectory(python)
 endif()
 if(RODEM_BUILD_TESTS)

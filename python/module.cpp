@@ -85,21 +85,25 @@ void bind_views(py::class_<SimBase>& c) {
 
 void bind_simulation(py::module_& m) {
     py::class_<SimBase> c(m, "Simulation", "A scene's solver and run loop, 2D or 3D by the scene.");
-    c.def(py::init([](const py::object& scene, bool force, const py::object& out_dir, bool overwrite) {
+    c.def(py::init([](const py::object& scene, bool force, const py::object& out_dir, bool overwrite,
+                      bool allow_unstable) {
               PyScene s = rodem::python::to_scene(scene, py::none());
+              s.scene.allow_unstable = allow_unstable;
               return rodem::python::make_simulation(std::move(s), force, "", out_dir.is_none() ? "" : path_of(out_dir),
                                                 overwrite);
           }),
           py::arg("scene"), py::kw_only(), py::arg("force") = false, py::arg("out_dir") = py::none(),
-          py::arg("overwrite") = false)
+          py::arg("overwrite") = false, py::arg("allow_unstable") = false)
         .def_static(
             "load",
-            [](const py::object& path, const py::object& scene, const py::object& out_dir) {
+            [](const py::object& path, const py::object& scene, const py::object& out_dir, bool allow_unstable) {
                 PyScene s = rodem::python::to_scene(scene, py::none());
+                s.scene.allow_unstable = allow_unstable;
                 return rodem::python::make_simulation(std::move(s), true, path_of(path),
                                                   out_dir.is_none() ? "" : path_of(out_dir), false);
             },
             py::arg("path"), py::arg("scene"), py::kw_only(), py::arg("out_dir") = py::none(),
+            py::arg("allow_unstable") = false,
             "continues from a checkpoint (sim.save or rodem run's checkpoints/) of this scene")
         .def_property_readonly("dimension", &SimBase::dimension)
         .def_property_readonly("time", &SimBase::time)

@@ -22,7 +22,7 @@ target_include_directories(rodem_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_S
 # The warning flags are for this tree only (BUILD_INTERFACE: not part of the installed package).
 target_link_libraries(rodem_core PUBLIC Eigen3::Eigen fmt::fmt PkgConfig::TOMLPP
                       PRIVATE ZLIB::ZLIB $<BUILD_INTERFACE:rodem_warnings>)
-if(RODEM_BUILD_PYTHON AND pybind11_FOUND)
+if(TARGET pybind11::module)
   # Linked into the Python module too. Without semantic interposition the compiler may inline
   # and call directly as in code that is not position-independent.
   set_target_properties(rodem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

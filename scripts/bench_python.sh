@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# Stepping from Python against `rodem run` on the rod silo discharge (bench/silo/README.md):
+# from the same settled fill (3000 rods of 11 spheres), STEPS steps as `rodem run --restart` and
+# as `sim.step(STEPS)` of the Python module, alternating, REPEATS times, one thread, both final
+# states compared byte for byte. Then step(1) called STEP1 times against one step(STEP1), and a
+# view of 1e5 bodies. Writes results/bench/python.csv and results/bench/python.md.
+#
+#   scripts/bench_python.sh                       # REPEATS=3 STEPS=8000 STEP1=2000; ~15 min + the fill (~6 min, reused)
+# Environment: REPEATS, STEPS, STEP1, BUILD (build), NICE (5).
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+REPEATS=${REPEATS:-3}
+STEPS=${STEPS:-8000}
+STEP1=${STEP1:-2000}
+BUILD=${BUILD:-build}
+NICE=${NICE:-5}
+PY=/usr/bin/python3
+[ -x "$PY" ] || PY=python3
+cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null
+nice -n "$NICE" cmake --build "$BUILD" -j2 --target rodem rodem_python >/dev/null
+rodem="$root/$BUILD/rodem"
+export PYTHONPATH="$root/$BUILD/python" OMP_NUM_THREADS=1
+out=results/bench
+mkdir -p "$out"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+# The fill of scripts/bench_silo.sh (3000 rods poured at 60 000 rods/s, settled to 0.12 s, the
+# outlet plate removed then), kept in results/bench/python_fill/KEY.
+DT=5e-6 FILL_STEPS=24000
+fill_t=$("$PY" -c "print(repr($FILL_STEPS * $DT))")
+end_t=$("$PY" -c "print(repr(($FILL_STEPS + $STEPS) * $DT))")
+scene="$root/bench/silo/silo.toml"
+sets=(--set "source.0.rate=60000.0" --set "source.0.stop=0.05"
+      --set "source.0.region_min=[-0.0145, -0.0145, 0.0285]" --set "source.0.region_max=[0.0145, 0.0145, 0.0915]"
+      --set "wall.8.remove_at=$fill_t")
+key=$(cat bench/silo/silo.toml | sha1sum | cut -c1-10)-f$FILL_STEPS
+fill="$out/python_fill/$key"
+ckpt="$fill/checkpoints/$("$PY" -c "print(f't_{$fill_t:011.6f}.ckpt')")"
+if [ ! -f "$ckpt" ]; then
+  echo "bench_python: rodem fill, $FILL_STEPS steps"
+  rm -rf "$fill"
+  nice -n "$NICE" "$rodem" run "$scene" --out "$fill" --quiet --threads 1 --allow-unstable "${sets[@]}" \
+    --set "simulation.duration=$fill_t" --set "output.checkpoint_every=$fill_t"
+fi
+
+csv="$tmp/python.csv"
+echo "repeat,what,steps,seconds" > "$csv"
+for rep in $(seq 1 "$REPEATS"); do
+  rm -rf "$tmp/cli"
+  nice -n "$NICE" "$rodem" run "$scene" --out "$tmp/cli" --quiet --threads 1 --allow-unstable --restart "$ckpt" "${sets[@]}" \
+    --set "simulation.duration=$end_t" --set "output.checkpoint_every=0"
+  cli_s=$("$PY" -c "import json; print(json.load(open('$tmp/cli/summary.json'))['wall_seconds'])")
+  echo "$rep,rodem_run,$STEPS,$cli_s" >> "$csv"
+  line=$(nice -n "$NICE" "$PY" bench/python_step.py silo "$scene" "$ckpt" "$end_t" "$STEPS" "$tmp/py.csv" "${sets[@]}")
+  py_s=$(sed 's/.*step_s=\([^ ]*\).*/\1/' <<< "$line")
+  echo "$rep,python_step,$STEPS,$py_s" >> "$csv"
+  cmp -s "$tmp/py.csv" "$tmp/cli/final_state.csv" || { echo "bench_python: final states differ"; exit 1; }
+  echo "bench_python: repeat $rep: rodem run $cli_s s, sim.step($STEPS) $py_s s (final states identical)"
+  line=$(nice -n "$NICE" "$PY" bench/python_step.py step1 "$scene" "$ckpt" "$end_t" "$STEP1" "${sets[@]}")
+  echo "bench_python: repeat $rep: $line"
+  grep -q "same_state=True" <<< "$line" || { echo "bench_python: step(1) loop differs from step(n)"; exit 1; }
+  for k in chunk loop; do
+    echo "$rep,step_${k},$STEP1,$(sed "s/.*${k}_s=\([^ ]*\).*/\1/" <<< "$line")" >> "$csv"
+  done
+done
+views=$(nice -n "$NICE" "$PY" bench/python_step.py views 100000)
+echo "bench_python: $views"
+mv "$csv" "$out/python.csv.tmp" && mv "$out/python.csv.tmp" "$out/python.csv"
+"$PY" - "$out/python.csv" "$views" <<'PY' > "$out/python.md.tmp"
+import csv, statistics, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+def med(what):
+    return statistics.median(float(r["seconds"]) for r in rows if r["what"] == what)
+def ratios(a, b):
+    by = {}
+    for r in rows:
+        by.setdefault(r["repeat"], {})[r["what"]] = float(r["seconds"])
+    return [v[a] / v[b] for v in by.values()]
+steps = next(r["steps"] for r in rows if r["what"] == "python_step")
+n1 = next(r["steps"] for r in rows if r["what"] == "step_loop")
+rs = ratios("python_step", "rodem_run")
+ls = ratios("step_loop", "step_chunk")
+print(f"| silo discharge, {steps} steps, 1 thread | median [s] |\n|---|---|")
+print(f"| `rodem run --restart` (loop time) | {med('rodem_run'):.2f} |\n| `sim.step({steps})` | {med('python_step'):.2f} |")
+print(f"\nPython / CLI per repeat: {', '.join(f'{r:.3f}' for r in rs)}; median {statistics.median(rs):.3f}.")
+print(f"step(1) x {n1} / step({n1}) per repeat: {', '.join(f'{r:.3f}' for r in ls)}; median {statistics.median(ls):.3f} "
+      f"({1e6 * (med('step_loop') - med('step_chunk')) / int(n1):.1f} us more per call).")
+print(f"\nViews: {sys.argv[2]}")
+PY
+mv "$out/python.md.tmp" "$out/python.md"
+cat "$out/python.md"
