@@ -6,8 +6,10 @@
 # states compared byte for byte. Then step(1) called STEP1 times against one step(STEP1), and a
 # view of 1e5 bodies. Writes results/bench/python.csv and results/bench/python.md.
 #
-#   scripts/bench_python.sh                       # REPEATS=3 STEPS=8000 STEP1=2000; ~15 min + the fill (~6 min, reused)
-# Environment: REPEATS, STEPS, STEP1, BUILD (build), NICE (5).
+#   scripts/bench_python.sh                       # REPEATS=3 STEPS=8000 STEP1=2000; ~5 min + the fill (~4 min, reused)
+#   BASELINE=other/rodem scripts/bench_python.sh  # also times another rodem binary in each repeat
+# Environment: REPEATS, STEPS, STEP1, BUILD (build), NICE (5), BASELINE (none). The runs of a
+# repeat alternate their order (command line first in odd repeats, Python first in even ones).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -48,17 +50,25 @@ fi
 
 csv="$tmp/python.csv"
 echo "repeat,what,steps,seconds" > "$csv"
-for rep in $(seq 1 "$REPEATS"); do
+cli() {  # binary what: one `rodem run --restart`, its loop time appended
   rm -rf "$tmp/cli"
-  nice -n "$NICE" "$rodem" run "$scene" --out "$tmp/cli" --quiet --threads 1 --allow-unstable --restart "$ckpt" "${sets[@]}" \
+  nice -n "$NICE" "$1" run "$scene" --out "$tmp/cli" --quiet --threads 1 --allow-unstable --restart "$ckpt" "${sets[@]}" \
     --set "simulation.duration=$end_t" --set "output.checkpoint_every=0"
   cli_s=$("$PY" -c "import json; print(json.load(open('$tmp/cli/summary.json'))['wall_seconds'])")
-  echo "$rep,rodem_run,$STEPS,$cli_s" >> "$csv"
+  echo "$rep,$2,$STEPS,$cli_s" >> "$csv"
+  echo "bench_python: repeat $rep: $2 $cli_s s"
+}
+py() {
   line=$(nice -n "$NICE" "$PY" bench/python_step.py silo "$scene" "$ckpt" "$end_t" "$STEPS" "$tmp/py.csv" "${sets[@]}")
   py_s=$(sed 's/.*step_s=\([^ ]*\).*/\1/' <<< "$line")
   echo "$rep,python_step,$STEPS,$py_s" >> "$csv"
-  cmp -s "$tmp/py.csv" "$tmp/cli/final_state.csv" || { echo "bench_python: final states differ"; exit 1; }
-  echo "bench_python: repeat $rep: rodem run $cli_s s, sim.step($STEPS) $py_s s (final states identical)"
+  echo "bench_python: repeat $rep: sim.step($STEPS) $py_s s"
+}
+same() { cmp -s "$tmp/py.csv" "$tmp/cli/final_state.csv" || { echo "bench_python: final states differ ($1)"; exit 1; }; }
+for rep in $(seq 1 "$REPEATS"); do
+  if ((rep % 2)); then cli "$rodem" rodem_run; py; else py; cli "$rodem" rodem_run; fi
+  same rodem_run
+  if [ -n "${BASELINE:-}" ]; then cli "$BASELINE" baseline_run; same baseline_run; fi
   line=$(nice -n "$NICE" "$PY" bench/python_step.py step1 "$scene" "$ckpt" "$end_t" "$STEP1" "${sets[@]}")
   echo "bench_python: repeat $rep: $line"
   grep -q "same_state=True" <<< "$line" || { echo "bench_python: step(1) loop differs from step(n)"; exit 1; }
@@ -74,11 +84,13 @@ import csv, statistics, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 def med(what):
     return statistics.median(float(r["seconds"]) for r in rows if r["what"] == what)
-def ratios(a, b):
+def by_repeat():
     by = {}
     for r in rows:
         by.setdefault(r["repeat"], {})[r["what"]] = float(r["seconds"])
-    return [v[a] / v[b] for v in by.values()]
+    return by
+def ratios(a, b):
+    return [v[a] / v[b] for v in by_repeat().values()]
 steps = next(r["steps"] for r in rows if r["what"] == "python_step")
 n1 = next(r["steps"] for r in rows if r["what"] == "step_loop")
 rs = ratios("python_step", "rodem_run")
@@ -86,8 +98,13 @@ ls = ratios("step_loop", "step_chunk")
 print(f"| silo discharge, {steps} steps, 1 thread | median [s] |\n|---|---|")
 print(f"| `rodem run --restart` (loop time) | {med('rodem_run'):.2f} |\n| `sim.step({steps})` | {med('python_step'):.2f} |")
 print(f"\nPython / CLI per repeat: {', '.join(f'{r:.3f}' for r in rs)}; median {statistics.median(rs):.3f}.")
+extra = [1e6 * (v["step_loop"] - v["step_chunk"]) / int(n1) for v in by_repeat().values()]
 print(f"step(1) x {n1} / step({n1}) per repeat: {', '.join(f'{r:.3f}' for r in ls)}; median {statistics.median(ls):.3f} "
-      f"({1e6 * (med('step_loop') - med('step_chunk')) / int(n1):.1f} us more per call).")
+      f"(per call: {', '.join(f'{x:.0f}' for x in extra)} us more; median {statistics.median(extra):.0f} us).")
+if any(r["what"] == "baseline_run" for r in rows):
+    bs = ratios("rodem_run", "baseline_run")
+    print(f"\nThis rodem / BASELINE per repeat: {', '.join(f'{r:.3f}' for r in bs)}; median {statistics.median(bs):.3f} "
+          f"(BASELINE median {med('baseline_run'):.2f} s).")
 print(f"\nViews: {sys.argv[2]}")
 PY
 mv "$out/python.md.tmp" "$out/python.md"
