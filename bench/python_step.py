@@ -40,16 +40,16 @@ def silo(scene, ckpt, end_t, steps, out, *sets):
 def step1(scene, ckpt, end_t, steps, *sets):
     n = int(steps)
     a, b = load(scene, ckpt, end_t, sets), load(scene, ckpt, end_t, sets)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     a.step(n)
-    chunk = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    chunk, chunk_cpu = time.perf_counter() - t0, time.process_time() - c0
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(n):
         b.step(1)
-    loop = time.perf_counter() - t0
+    loop, loop_cpu = time.perf_counter() - t0, time.process_time() - c0
     same = np.array_equal(a.positions, b.positions) and np.array_equal(a.ids, b.ids)
-    print(f"chunk_s={chunk:.6f} loop_s={loop:.6f} steps={n} per_call_extra_us={1e6 * (loop - chunk) / n:.2f} "
-          f"same_state={same}")
+    print(f"chunk_s={chunk:.6f} loop_s={loop:.6f} chunk_cpu={chunk_cpu:.6f} loop_cpu={loop_cpu:.6f} steps={n} "
+          f"per_call_extra_us={1e6 * (loop - chunk) / n:.2f} same_state={same}")
 
 
 def views(n):

@@ -96,14 +96,15 @@ void bind_simulation(py::module_& m) {
           py::arg("overwrite") = false, py::arg("allow_unstable") = false)
         .def_static(
             "load",
-            [](const py::object& path, const py::object& scene, const py::object& out_dir, bool allow_unstable) {
+            [](const py::object& path, const py::object& scene, const py::object& out_dir, bool allow_unstable,
+               bool force) {
                 PyScene s = rodem::python::to_scene(scene, py::none());
                 s.scene.allow_unstable = allow_unstable;
-                return rodem::python::make_simulation(std::move(s), true, path_of(path),
+                return rodem::python::make_simulation(std::move(s), force, path_of(path),
                                                   out_dir.is_none() ? "" : path_of(out_dir), false);
             },
             py::arg("path"), py::arg("scene"), py::kw_only(), py::arg("out_dir") = py::none(),
-            py::arg("allow_unstable") = false,
+            py::arg("allow_unstable") = false, py::arg("force") = false,
             "continues from a checkpoint (sim.save or rodem run's checkpoints/) of this scene")
         .def_property_readonly("dimension", &SimBase::dimension)
         .def_property_readonly("time", &SimBase::time)

@@ -48,20 +48,26 @@ if [ ! -f "$ckpt" ]; then
     --set "simulation.duration=$fill_t" --set "output.checkpoint_every=$fill_t"
 fi
 
+# seconds: the stepping's wall time (rodem run's loop time, the step call's); cpu_s: the CPU time of
+# the whole process (/usr/bin/time; Python's includes starting the interpreter and NumPy), less
+# sensitive to other jobs taking the cores; for the step(1) rows, the step calls' own CPU time.
 csv="$tmp/python.csv"
-echo "repeat,what,steps,seconds" > "$csv"
+echo "repeat,what,steps,seconds,cpu_s" > "$csv"
+timed=()
+[ -x /usr/bin/time ] && timed=(/usr/bin/time -f "%U %S" -o "$tmp/time.txt")
+cpu() { [ -s "$tmp/time.txt" ] && "$PY" -c "u, s = map(float, open('$tmp/time.txt').read().split()[-2:]); print(round(u + s, 3))" || echo nan; rm -f "$tmp/time.txt"; }
 cli() {  # binary what: one `rodem run --restart`, its loop time appended
   rm -rf "$tmp/cli"
-  nice -n "$NICE" "$1" run "$scene" --out "$tmp/cli" --quiet --threads 1 --allow-unstable --restart "$ckpt" "${sets[@]}" \
-    --set "simulation.duration=$end_t" --set "output.checkpoint_every=0"
+  nice -n "$NICE" "${timed[@]}" "$1" run "$scene" --out "$tmp/cli" --quiet --threads 1 --allow-unstable --restart "$ckpt" \
+    "${sets[@]}" --set "simulation.duration=$end_t" --set "output.checkpoint_every=0"
   cli_s=$("$PY" -c "import json; print(json.load(open('$tmp/cli/summary.json'))['wall_seconds'])")
-  echo "$rep,$2,$STEPS,$cli_s" >> "$csv"
+  echo "$rep,$2,$STEPS,$cli_s,$(cpu)" >> "$csv"
   echo "bench_python: repeat $rep: $2 $cli_s s"
 }
 py() {
-  line=$(nice -n "$NICE" "$PY" bench/python_step.py silo "$scene" "$ckpt" "$end_t" "$STEPS" "$tmp/py.csv" "${sets[@]}")
+  line=$(nice -n "$NICE" "${timed[@]}" "$PY" bench/python_step.py silo "$scene" "$ckpt" "$end_t" "$STEPS" "$tmp/py.csv" "${sets[@]}")
   py_s=$(sed 's/.*step_s=\([^ ]*\).*/\1/' <<< "$line")
-  echo "$rep,python_step,$STEPS,$py_s" >> "$csv"
+  echo "$rep,python_step,$STEPS,$py_s,$(cpu)" >> "$csv"
   echo "bench_python: repeat $rep: sim.step($STEPS) $py_s s"
 }
 same() { cmp -s "$tmp/py.csv" "$tmp/cli/final_state.csv" || { echo "bench_python: final states differ ($1)"; exit 1; }; }
@@ -73,7 +79,7 @@ for rep in $(seq 1 "$REPEATS"); do
   echo "bench_python: repeat $rep: $line"
   grep -q "same_state=True" <<< "$line" || { echo "bench_python: step(1) loop differs from step(n)"; exit 1; }
   for k in chunk loop; do
-    echo "$rep,step_${k},$STEP1,$(sed "s/.*${k}_s=\([^ ]*\).*/\1/" <<< "$line")" >> "$csv"
+    echo "$rep,step_${k},$STEP1,$(sed "s/.*${k}_s=\([^ ]*\).*/\1/" <<< "$line"),$(sed "s/.*${k}_cpu=\([^ ]*\).*/\1/" <<< "$line")" >> "$csv"
   done
 done
 views=$(nice -n "$NICE" "$PY" bench/python_step.py views 100000)
@@ -82,29 +88,32 @@ mv "$csv" "$out/python.csv.tmp" && mv "$out/python.csv.tmp" "$out/python.csv"
 "$PY" - "$out/python.csv" "$views" <<'PY' > "$out/python.md.tmp"
 import csv, statistics, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
-def med(what):
-    return statistics.median(float(r["seconds"]) for r in rows if r["what"] == what)
-def by_repeat():
+def med(what, col="seconds"):
+    return statistics.median(float(r[col]) for r in rows if r["what"] == what)
+def by_repeat(col="seconds"):
     by = {}
     for r in rows:
-        by.setdefault(r["repeat"], {})[r["what"]] = float(r["seconds"])
+        by.setdefault(r["repeat"], {})[r["what"]] = float(r[col])
     return by
-def ratios(a, b):
-    return [v[a] / v[b] for v in by_repeat().values()]
+def ratios(a, b, col="seconds"):
+    return [v[a] / v[b] for v in by_repeat(col).values()]
+def line(label, rs):
+    return f"{label} per repeat: {', '.join(f'{r:.3f}' for r in rs)}; median {statistics.median(rs):.3f}."
 steps = next(r["steps"] for r in rows if r["what"] == "python_step")
 n1 = next(r["steps"] for r in rows if r["what"] == "step_loop")
 rs = ratios("python_step", "rodem_run")
 ls = ratios("step_loop", "step_chunk")
-print(f"| silo discharge, {steps} steps, 1 thread | median [s] |\n|---|---|")
-print(f"| `rodem run --restart` (loop time) | {med('rodem_run'):.2f} |\n| `sim.step({steps})` | {med('python_step'):.2f} |")
-print(f"\nPython / CLI per repeat: {', '.join(f'{r:.3f}' for r in rs)}; median {statistics.median(rs):.3f}.")
-extra = [1e6 * (v["step_loop"] - v["step_chunk"]) / int(n1) for v in by_repeat().values()]
-print(f"step(1) x {n1} / step({n1}) per repeat: {', '.join(f'{r:.3f}' for r in ls)}; median {statistics.median(ls):.3f} "
-      f"(per call: {', '.join(f'{x:.0f}' for x in extra)} us more; median {statistics.median(extra):.0f} us).")
+print(f"| silo discharge, {steps} steps, 1 thread | median wall [s] | median process CPU [s] |\n|---|---|---|")
+print(f"| `rodem run --restart` (loop time) | {med('rodem_run'):.2f} | {med('rodem_run', 'cpu_s'):.2f} |")
+print(f"| `sim.step({steps})` | {med('python_step'):.2f} | {med('python_step', 'cpu_s'):.2f} |")
+print("\n" + line("Python / CLI, wall", rs) + " " + line("Python / CLI, CPU", ratios("python_step", "rodem_run", "cpu_s")))
+extra = [1e6 * (v["step_loop"] - v["step_chunk"]) / int(n1) for v in by_repeat("cpu_s").values()]
+print(line(f"step(1) x {n1} / step({n1}), wall", ls) + " " +
+      line("CPU", ratios("step_loop", "step_chunk", "cpu_s")) +
+      f" CPU per call: {', '.join(f'{x:.0f}' for x in extra)} us more; median {statistics.median(extra):.0f} us.")
 if any(r["what"] == "baseline_run" for r in rows):
-    bs = ratios("rodem_run", "baseline_run")
-    print(f"\nThis rodem / BASELINE per repeat: {', '.join(f'{r:.3f}' for r in bs)}; median {statistics.median(bs):.3f} "
-          f"(BASELINE median {med('baseline_run'):.2f} s).")
+    print("\n" + line("This rodem / BASELINE, wall", ratios("rodem_run", "baseline_run")) + " " +
+          line("CPU", ratios("rodem_run", "baseline_run", "cpu_s")) + f" (BASELINE median {med('baseline_run'):.2f} s wall).")
 print(f"\nViews: {sys.argv[2]}")
 PY
 mv "$out/python.md.tmp" "$out/python.md"
