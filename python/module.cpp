@@ -64,6 +64,8 @@ void bind_scene(py::module_& m) {
             return "<rodem.Scene " + s.file + ", " + std::to_string(s.scene.simulation.dimension) + "D, " +
                    std::to_string(s.scene.rods.size()) + " rods>";
         });
+    m.def("to_toml", [](const py::dict& tables) { return rodem::python::toml_text(tables); }, py::arg("tables"),
+          "the TOML text that Scene(tables) loads (the lines its messages refer to)");
     m.def("load_scene", [](const py::object& path, const py::object& overrides) { return rodem::python::to_scene(path, overrides); },
           py::arg("path"), py::arg("overrides") = py::none(),
           "reads a TOML scene; overrides {'simulation.duration': 0.1} as `rodem run --set`");

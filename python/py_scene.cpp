@@ -33,8 +33,9 @@ std::unique_ptr<toml::node> to_node(const py::handle& v, const std::string& wher
         for (const auto& item : seq) a->push_back(std::move(*to_node(item, fmt::format("{}[{}]", where, k++))));
         return a;
     }
-    throw SceneError(fmt::format("<python>: {}: a {} is not a TOML value", where,
-                                 py::str(py::type::handle_of(v).attr("__name__")).cast<std::string>()));
+    throw SceneError(fmt::format("<python>: {}: a value of type {} is not a TOML value (bool, int, float, str, "
+                                 "list or dict)",
+                                 where, py::str(py::type::handle_of(v).attr("__name__")).cast<std::string>()));
 }
 
 toml::table to_table(const py::dict& d, const std::string& where) {

@@ -69,20 +69,14 @@ def test_dict_errors_name_python_and_the_key(root):
         rodem.Scene(tables)
     del tables["simulation"]["no_such_key"]
     tables["rod"][0]["position"] = object()
-    with pytest.raises(rodem.SceneError, match=r"^<python>: rod\.position\[?.*not a TOML value|^<python>: rod"):
+    with pytest.raises(rodem.SceneError, match=r"^<python>: rod\[0\]\.position: a value of type object is not"):
         rodem.Scene(tables)
-    # The line in the message is the line of Scene.toml.
+    # The line in the message is the line of the TOML text the tables became (rodem.to_toml).
     tables["rod"][0]["position"] = [0.0, 0.0]
-    with pytest.raises(rodem.SceneError) as e:
+    with pytest.raises(rodem.SceneError, match=r"^<python>:\d+: rod\[0\]\.position: ") as e:
         rodem.Scene(tables)
     line = int(str(e.value).split(":")[1])
-    assert "position" in rodem_toml_line(tables, line)
-
-
-def rodem_toml_line(tables, line):
-    good = dict(tables)
-    good["rod"] = [dict(tables["rod"][0], position=[0.0, 0.0, 0.0040455])]
-    return rodem.Scene(good).toml.splitlines()[line - 1]
+    assert rodem.to_toml(tables).splitlines()[line - 1].strip().startswith("position")
 
 
 def test_refusals_before_step_one(root):
