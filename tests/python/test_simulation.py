@@ -100,3 +100,18 @@ def test_energy_and_momentum(root):
     sim.run(until=3e-5)  # during the contact
     c = sim.contacts()
     assert len(c["overlap"]) == 0 or (c["overlap"] > 0).all()
+
+
+def test_write_vtk_is_the_cli_frame(root, tmp_path, rodem_exe):
+    scene_path = root / "data" / "drop_bounce_3d.toml"
+    sets = {"output.vtk_every": 5e-5}
+    assert run_cli(rodem_exe, scene_path, tmp_path / "cli", sets).returncode == 0
+    sim = rodem.Simulation(rodem.load_scene(scene_path, overrides=sets))
+    sim.write_vtk(tmp_path / "py")
+    sim.run(until=5e-5)
+    sim.write_vtk(tmp_path / "py")
+    for k in range(2):
+        name = f"frame_{k:06d}.vtp"
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / "vtk" / name).read_bytes(), name
+    pvd = (tmp_path / "py" / "rods.pvd").read_text()
+    assert pvd.count("<DataSet") == 2 and 'file="frame_000001.vtp"' in pvd
