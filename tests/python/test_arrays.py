@@ -69,3 +69,22 @@ def test_setters(drop):
     assert drop.positions[0, 0] == x[0, 0] and drop.positions[0, 2] == pytest.approx(x[0, 2] - drop.dt)
     with pytest.raises(ValueError, match="shape"):
         drop.set_velocities(np.zeros((2, 3)))
+
+
+def test_views_track_across_renumbering():
+    # 448 rods of 11 spheres (4928 spheres: renumbered in cell order every tenth neighbour build),
+    # listed in shuffled order and moving apart at random: storage order changes while they fly.
+    rng = np.random.default_rng(5)
+    cells = [(i, j, k) for i in range(8) for j in range(8) for k in range(7)]
+    rods = [{"material": "m", "diameter": 1e-3, "spheres": 11, "spacing": 0.5e-3, "axis": [1.0, 0.0, 0.0],
+             "position": [12e-3 * i, 6e-3 * j, 6e-3 * k], "velocity": rng.uniform(-0.5, 0.5, 3).tolist()}
+            for i, j, k in (cells[n] for n in rng.permutation(len(cells)))]
+    sim = rodem.Simulation({"simulation": {"dimension": 3, "duration": 2e-3, "gravity": [0.0, 0.0, 0.0]},
+                            "material": [{"name": "m", "density": 2500.0, "contact": "linear", "stiffness": 1e3,
+                                          "restitution": 0.5}], "rod": rods})
+    ids, x = sim.ids, sim.positions
+    before = ids.copy()
+    sim.run()
+    assert not np.array_equal(ids, before)  # renumbered ...
+    assert np.array_equal(ids, sim.ids) and np.array_equal(x, sim.positions)  # ... and the views followed
+    assert sorted(ids) == list(range(len(rods)))
