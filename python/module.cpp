@@ -15,6 +15,7 @@
 
 #include "py_scene.hpp"
 #include "py_sim.hpp"
+#include "rodem/io/output.hpp"
 #include "rodem/solver.hpp"
 
 namespace py = pybind11;
@@ -40,6 +41,29 @@ void run(const py::object& self, const py::object& until, const py::object& ever
             if (py::isinstance<py::bool_>(r) && !r.cast<bool>()) break;
         }
     }
+}
+
+/// sim.save(): the checkpoint, and beside it PATH.scene.json, the scene it belongs to (its TOML
+/// text, file name and overrides), which Simulation.load(PATH) reads when no scene is given.
+void save(const SimBase& s, const py::object& path) {
+    const std::string p = path_of(path);
+    s.save(p);
+    py::dict d;
+    d["file"] = s.scene().file, d["toml"] = s.scene().text, d["overrides"] = s.scene().overrides;
+    const std::string json = py::str(py::module_::import("json").attr("dumps")(d));
+    rodem::write_file_atomic(p + ".scene.json", json + "\n");
+}
+
+PyScene saved_scene(const std::string& path) {
+    const std::string side = path + ".scene.json";
+    const py::object os_path = py::module_::import("os").attr("path");
+    if (!os_path.attr("isfile")(side).cast<bool>())
+        throw rodem::SceneError(path + ": no scene given and no " + side +
+                                " (Simulation.save writes it): pass the checkpoint's scene");
+    const py::object d = py::module_::import("json").attr("loads")(
+        py::module_::import("pathlib").attr("Path")(side).attr("read_text")());
+    return PyScene::load(d["toml"].cast<std::string>(), d["file"].cast<std::string>(),
+                         d["overrides"].cast<std::vector<std::string>>());
 }
 
 void bind_scene(py::module_& m) {
@@ -100,14 +124,14 @@ void bind_simulation(py::module_& m) {
             "load",
             [](const py::object& path, const py::object& scene, const py::object& out_dir, bool allow_unstable,
                bool force) {
-                PyScene s = rodem::python::to_scene(scene, py::none());
+                PyScene s = scene.is_none() ? saved_scene(path_of(path)) : rodem::python::to_scene(scene, py::none());
                 s.scene.allow_unstable = allow_unstable;
                 return rodem::python::make_simulation(std::move(s), force, path_of(path),
                                                   out_dir.is_none() ? "" : path_of(out_dir), false);
             },
-            py::arg("path"), py::arg("scene"), py::kw_only(), py::arg("out_dir") = py::none(),
+            py::arg("path"), py::arg("scene") = py::none(), py::kw_only(), py::arg("out_dir") = py::none(),
             py::arg("allow_unstable") = false, py::arg("force") = false,
-            "continues from a checkpoint (sim.save or rodem run's checkpoints/) of this scene")
+            "continues from a checkpoint (sim.save, or rodem run's checkpoints/ with the scene given)")
         .def_property_readonly("dimension", &SimBase::dimension)
         .def_property_readonly("time", &SimBase::time)
         .def_property_readonly("dt", &SimBase::dt)
@@ -117,7 +141,7 @@ void bind_simulation(py::module_& m) {
         .def_property_readonly("scene", &SimBase::scene)
         .def("step", [](SimBase& s, long n) { s.advance(s.steps() + std::max(0L, n)); }, py::arg("n") = 1)
         .def("run", &run, py::arg("until") = py::none(), py::arg("every") = py::none(), py::arg("callback") = py::none())
-        .def("save", [](const SimBase& s, const py::object& p) { s.save(path_of(p)); }, py::arg("path"))
+        .def("save", &save, py::arg("path"), "the checkpoint, and its scene in PATH.scene.json")
         .def("add_rod", [](SimBase& s, const py::kwargs& kw) { return s.add_rod(kw); },
              "adds a rod (keys of a [[rod]] table); returns its id")
         .def("remove_bodies", &SimBase::remove_bodies, py::arg("ids"))

@@ -49,11 +49,14 @@ def test_checkpoint_round_trip(root, tmp_path):
     a.save(tmp_path / "a.ckpt")
     a.run(until=0.04)
     b = rodem.Simulation.load(tmp_path / "a.ckpt", scene)
-    assert b.time == pytest.approx(0.02, abs=b.dt)
+    c = rodem.Simulation.load(tmp_path / "a.ckpt")  # the scene from a.ckpt.scene.json
+    assert b.time == pytest.approx(0.02, abs=b.dt) and c.time == b.time and c.scene.overrides == scene.overrides
     b.run(until=0.04)
+    c.run(until=0.04)
     for field in ("ids", "positions", "velocities", "angular_velocities"):
         assert np.array_equal(getattr(a, field), getattr(b, field)), field
-    assert a.counters == b.counters
+        assert np.array_equal(getattr(a, field), getattr(c, field)), field
+    assert a.counters == b.counters == c.counters
     # A scene that differs in what a checkpoint fixes is refused, as rodem run --restart does.
     with pytest.raises(rodem.SceneError, match="differs"):
         rodem.Simulation.load(tmp_path / "a.ckpt", scene.with_overrides({"source.0.seed": 7}))
@@ -64,6 +67,8 @@ def test_cli_checkpoint_continues_in_python(root, tmp_path, rodem_exe):
     sets = dict(CKPT_SETS, **{"output.checkpoint_every": 0.02})
     assert run_cli(rodem_exe, scene_path, tmp_path / "cli", sets).returncode == 0
     ckpt = sorted((tmp_path / "cli" / "checkpoints").glob("t_*.ckpt"))[0]
+    with pytest.raises(rodem.SceneError, match="pass the checkpoint's scene"):
+        rodem.Simulation.load(ckpt)
     sim = rodem.Simulation.load(ckpt, rodem.load_scene(scene_path, overrides=sets))
     sim.run()
     sim.write_state(tmp_path / "py.csv")
