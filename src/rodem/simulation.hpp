@@ -40,6 +40,9 @@ class Simulation {
     /// Builds the solver of a validated scene and runs every check `rodem run` makes before
     /// step 1 (SceneError; `force` lifts the forceable limits).
     Simulation(Scene scene, bool force);
+    // Observers keep references to it (RunOutputs its state): it stays where it was built.
+    Simulation(const Simulation&) = delete;
+    Simulation& operator=(const Simulation&) = delete;
 
     /// Continues from a checkpoint of this scene instead of step 0 (SceneError when it is not
     /// one, see restore_checkpoint); `n_steps`: the step the run ends at. Before start().
