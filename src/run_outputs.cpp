@@ -3,6 +3,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "rodem/io/out_dir.hpp"
 #include "rodem/io/vtk.hpp"
 
@@ -80,6 +83,22 @@ std::vector<std::filesystem::path> series_sources(const std::filesystem::path& d
     return v;
 }
 
+/// The side of the square a plane wall is drawn as: the largest extent of the finite walls,
+/// the rods and the source regions (0.1 m when there are none).
+double drawing_size(const Scene& scene) {
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    auto add = [&](const Vec3& p) {
+        for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+    };
+    for (const auto& w : scene.walls)
+        for (const auto& v : w.vertices) add(v);
+    for (const auto& r : scene.rods) add(r.position);
+    for (const auto& src : scene.sources) add(src.region_min), add(src.region_max);
+    double size = 0.0;
+    for (int a = 0; a < 3; ++a) size = std::max(size, hi[a] - lo[a]);
+    return size > 0.0 ? 1.2 * size : 0.1;
+}
+
 }  // namespace
 
 template <int Dim>
@@ -109,7 +128,7 @@ RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& d
     vtk_stride_ = sim.stride(out.vtk_every), ck_stride_ = sim.stride(out.checkpoint_every);
     stats_stride_ = sim.stride(out.stats_every);
     for (double t : out.snapshots) snapshot_steps_.push_back(std::lround(t / sim.solver().dt()));
-    if (vtk_stride_ > 0) std::filesystem::create_directories(dir_ / "vtk");
+    if (vtk_stride_ > 0) std::filesystem::create_directories(dir_ / "vtk"), plane_size_ = drawing_size(sim.scene());
     if (ck_stride_ > 0) std::filesystem::create_directories(dir_ / "checkpoints");
     if (!snapshot_steps_.empty()) std::filesystem::create_directories(dir_ / "snapshots");
     write_file_atomic(dir_ / "walls.csv", walls_csv(sim.solver()));
@@ -131,18 +150,26 @@ void RunOutputs<Dim>::save(Simulation<Dim>& sim, const std::filesystem::path& pa
 }
 
 template <int Dim>
+void RunOutputs<Dim>::write_frame(Simulation<Dim>& sim) {
+    const auto& solver = sim.solver();
+    LoopState& st = sim.state();
+    const std::string name = fmt::format("vtk/frame_{:06d}.vtp", st.frames.size());
+    write_file_atomic(dir_ / name, vtp_text(solver.bodies()));
+    write_file_atomic(dir_ / walls_frame_name(name), walls_vtp_text(solver.walls(), solver.time(), plane_size_));
+    st.frames.emplace_back(solver.time(), name);
+    write_file_atomic(dir_ / "rods.pvd", pvd_text(st.frames, true));
+}
+
+template <int Dim>
 void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
     const auto& solver = sim.solver();
     const auto& out = sim.scene().output;
     LoopState& st = sim.state();
     const long s = solver.steps();
     const double t = solver.time();
-    if (vtk_stride_ > 0 && s % vtk_stride_ == 0) {
-        const std::string name = fmt::format("vtk/frame_{:06d}.vtp", st.frames.size());
-        write_file_atomic(dir_ / name, vtp_text(solver.bodies()));
-        st.frames.emplace_back(t, name);
-        write_file_atomic(dir_ / "rods.pvd", pvd_text(st.frames));
-    }
+    // Frame k at the step nearest k vtk_every (no drift from a rounded stride).
+    if (vtk_stride_ > 0 && s >= std::lround(static_cast<double>(st.frames.size()) * out.vtk_every / solver.dt()))
+        write_frame(sim);
     for (std::size_t k = 0; k < snapshot_steps_.size(); ++k)
         if (s == snapshot_steps_[k])
             write_file_atomic(dir_ / fmt::format("snapshots/rods_t{:.3f}.csv", out.snapshots[k]),
@@ -164,6 +191,8 @@ void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
         "  \"restarted_from\": \"{}\",\n  \"inserted\": {},\n  \"dropped\": {},\n  \"discharged_count\": {},\n"
         "  \"discharged_mass\": {:.17g},\n  \"in_hopper_count\": {},\n",
         restart_, inserted, dropped, st.discharged_count, st.discharged_mass, sim.in_hopper());
+    // A frame at the end too (unless the last one is of this time).
+    if (vtk_stride_ > 0 && (st.frames.empty() || st.frames.back().first != solver.time())) write_frame(sim);
     write_file_atomic(dir_ / "final_state.csv", std::string(body_columns) + "\n" + body_rows(solver.bodies(), ""));
     write_file_atomic(dir_ / "summary.json", summary_json(solver, wall_seconds, extra));
     write_series();

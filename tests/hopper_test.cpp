@@ -214,7 +214,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(sink_counts_mass, T, Dims) {
 BOOST_AUTO_TEST_CASE_TEMPLATE(restart_equals_uninterrupted, T, Dims) {
     constexpr int D = T::value;
     const Scene scene = load_scene_from_string(
-        funnel<D>(0.1, 0.045, "checkpoint_every = 0.04\nvtk_every = 0.02\nsnapshots = [0.02, 0.07]"), "f.toml");
+        funnel<D>(0.1, 0.045, "checkpoint_every = 0.02\nvtk_every = 0.02\nsnapshots = [0.02, 0.07]"), "f.toml");
     const fs::path a = fs::temp_directory_path() / ("rodem_hopper_a_" + std::to_string(D));
     const fs::path b = fs::temp_directory_path() / ("rodem_hopper_b_" + std::to_string(D));
     fs::remove_all(a), fs::remove_all(b);
@@ -222,9 +222,11 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(restart_equals_uninterrupted, T, Dims) {
     std::vector<fs::path> cks;
     for (const auto& e : fs::directory_iterator(a / "checkpoints")) cks.push_back(e.path());
     std::sort(cks.begin(), cks.end());
-    BOOST_REQUIRE(cks.size() == 2u);  // t = 0.04 and 0.08: names sort by time
+    BOOST_REQUIRE(cks.size() >= 4u);  // t = 0.02, 0.04, ...: names sort by time
     BOOST_TEST(cks[0].filename().string() < cks[1].filename().string());
-    const RunReport rep = run(scene, {b.string(), true, cks[0].string()});  // resume at 0.04, before the outlet opens
+    // Resume at 0.02, while the source pours (bodies added since the last neighbour build are
+    // in no block yet) and before the outlet opens.
+    const RunReport rep = run(scene, {b.string(), true, cks[0].string()});
     BOOST_TEST(rep.discharged_count > 0);
     for (const char* f : {"final_state.csv", "discharge.csv", "orientation.csv", "rods.pvd"})
         BOOST_TEST(slurp(a / f) == slurp(b / f), f);
@@ -261,7 +263,8 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(vtk_files_parse, T, Dims) {
     int frames = 0;
     for (auto it = std::sregex_iterator(pvd.begin(), pvd.end(), ds); it != std::sregex_iterator(); ++it, ++frames)
         BOOST_TEST(fs::exists(out / (*it)[2].str()));
-    BOOST_TEST(frames == 4);
+    BOOST_TEST(frames == 8);  // t = 0, 0.01, 0.02 and the end (0.03), each rods and walls
+    BOOST_TEST(pvd.find("part=\"1\" file=\"vtk/walls_000003.vtp\"") != std::string::npos);
     // The last frame: the declared counts match the decoded arrays.
     const VtpFile vtp{slurp(out / "vtk/frame_000003.vtp")};
     const long n_points = vtp.count("NumberOfPoints"), n_lines = vtp.count("NumberOfLines");

@@ -154,10 +154,12 @@ void expect_finite(const std::vector<V>& v, const char* what) {
 }
 
 /// A block boundary array: starts at 0, never decreases, ends at `end`.
-void expect_bounds(const std::vector<int>& f, std::size_t blocks, long end, const char* what) {
+/// Block bounds: from 0 up to `end` (up to at most `end` when `or_less`: bodies added since the
+/// build are in no block yet).
+void expect_bounds(const std::vector<int>& f, std::size_t blocks, long end, const char* what, bool or_less = false) {
     expect_size(f, blocks, what);
     if (f.empty()) return;
-    if (f.front() != 0 || f.back() != end) fail(fmt::format("solver state: bad {}", what));
+    if (f.front() != 0 || f.back() > end || (!or_less && f.back() != end)) fail(fmt::format("solver state: bad {}", what));
     for (std::size_t k = 1; k < f.size(); ++k)
         if (f[k] < f[k - 1]) fail(fmt::format("solver state: bad {}", what));
 }
@@ -384,7 +386,7 @@ std::string check_state(std::string_view bytes, int n_materials, int n_walls, St
         check_pairs<Dim>(extras, sphere_body, stale, true, n_slots);
         if (!stale) {
             const std::size_t blocks = bb.size();
-            expect_bounds(bb, blocks, n, "neighbour blocks");
+            expect_bounds(bb, blocks, n, "neighbour blocks", true);
             expect_bounds(bp, blocks, static_cast<long>(pairs.size()), "neighbour blocks");
             expect_bounds(bw, blocks, n_wall, "neighbour blocks");
             expect_bounds(bs, blocks, n_slots, "neighbour blocks");

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // RunOutputs<Dim>: the output files of `rodem run` (docs/outputs.md) as a step observer of a
-// Simulation: walls.csv at the start; after each step the ParaView frames (vtk/, rods.pvd), the
+// Simulation: walls.csv at the start; after each step the ParaView frames (vtk/: rods and walls,
+// rods.pvd; frame k at the step nearest k vtk_every, and one at the end), the
 // snapshots, the bodies.csv rows and the checkpoints their [output] periods call for; at the end
 // final_state.csv, summary.json, discharge.csv and orientation.csv. Every file is written whole
 // (atomic), bodies.csv grows as bodies.csv.partial and is renamed at the end.
@@ -32,12 +33,14 @@ class RunOutputs : public StepObserver<Dim> {
 
   private:
     void write_series() const;
+    void write_frame(Simulation<Dim>& sim);
 
     std::filesystem::path dir_;
     std::string restart_;
     const LoopState* st_;
     std::unique_ptr<SeriesFile> series_;
     long every_ = 0, vtk_stride_ = 0, ck_stride_ = 0, stats_stride_ = 0;
+    double plane_size_ = 0.1;  ///< [m] side of the square a plane wall is drawn as
     std::vector<long> snapshot_steps_;
 };
 
