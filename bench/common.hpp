@@ -14,6 +14,8 @@
 #include <omp.h>
 #endif
 
+#include "rodem/team.hpp"
+
 namespace rodem::bench {
 
 inline double now_s() {
@@ -33,6 +35,8 @@ inline int threads() {
 struct Args {
     std::map<std::string, std::string> kv;
     Args(int argc, char** argv) {
+        // The benchmarks time the thread counts they name: no run-time team sizing.
+        TeamGovernor::adaptive_by_default = false;
         for (int i = 1; i < argc; ++i) {
             std::string a = argv[i];
             const auto eq = a.find('=');

@@ -16,6 +16,8 @@
 // Environment: RODEM_MICRO_SPHERES (10000), RODEM_MICRO_SETTLE_STEPS (2000), RODEM_HOPPER_TOML.
 #include <benchmark/benchmark.h>
 
+#include "rodem/team.hpp"
+
 #include <cstdlib>
 #include <memory>
 #include <random>
@@ -206,4 +208,12 @@ BENCHMARK(BM_Solver_step)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// The benchmarks time the thread counts they name: no run-time team sizing.
+int main(int argc, char** argv) {
+    rodem::TeamGovernor::adaptive_by_default = false;
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}
