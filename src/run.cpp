@@ -20,6 +20,7 @@
 #include "rodem/run_checks.hpp"
 #include "rodem/run_state.hpp"
 #include "rodem/solver.hpp"
+#include "rodem/stress.hpp"
 
 namespace rodem {
 namespace {
@@ -144,6 +145,12 @@ RunReport run_dim(const Scene& scene, const RunOptions& opt) {
     check_out_dir(dir, !restarted, opt.overwrite);
     const int every = out.every;
     make_out_dir(dir, !restarted);
+    // A periodic box writes wrapped centres, and bodies.csv the unwrapped ones too.
+    const bool periodic = solver.periodic().any;
+    auto rows = [&](const std::string& prefix, bool unwrapped) {
+        return periodic ? body_rows(solver.bodies(), prefix, solver.periodic(), solver.unwrap_shift(), unwrapped)
+                        : body_rows(solver.bodies(), prefix);
+    };
     std::unique_ptr<SeriesFile> series;
     if (every > 0) {
         series = std::make_unique<SeriesFile>(dir / "bodies.csv");
@@ -154,11 +161,12 @@ RunReport run_dim(const Scene& scene, const RunOptions& opt) {
                                              (dir / "bodies.csv").string(), st.series_bytes));
         } else {  // a new series (also a restart that turns it on or changes its stride)
             series->create();
-            series->write(std::string("t,") + body_columns + "\n");
-            series->write(body_rows(solver.bodies(), fmt::format("{:.17g},", solver.time())));
+            series->write(std::string("t,") + body_columns + (periodic ? unwrapped_columns : "") + "\n");
+            series->write(rows(fmt::format("{:.17g},", solver.time()), true));
         }
     }
     st.series_every = every;
+    StressSeries stress(dir / "stress.csv", out.stress_every, restarted, solver.time());
     if (!opt.quiet)
         fmt::print("rodem: {}D, {} bodies ({} spheres), {} steps of dt = {:.4g} s to t = {:.6g} s{}; writing {}\n", Dim,
                    solver.bodies().n_bodies(), solver.bodies().n_spheres(), n_steps - solver.steps(), solver.dt(),
@@ -183,6 +191,7 @@ RunReport run_dim(const Scene& scene, const RunOptions& opt) {
             write_file_atomic(dir / "discharge.csv", discharge_header + st.discharge_rows);
             write_file_atomic(dir / "orientation.csv", orientation_header + st.orientation_rows);
         }
+        stress.write();
     };
     auto in_hopper = [&] {
         int n = 0;
@@ -235,7 +244,8 @@ RunReport run_dim(const Scene& scene, const RunOptions& opt) {
                 write_file_atomic(dir / fmt::format("snapshots/rods_t{:.3f}.csv", out.snapshots[k]),
                                   snapshot_csv(solver.bodies()));
         if (series && !first && s % every == 0)
-            series->write(body_rows(solver.bodies(), fmt::format("{:.17g},", t)));
+            series->write(rows(fmt::format("{:.17g},", t), true));
+        if (stress.due(s)) stress.sample(solver);
         if (ck_stride > 0 && s % ck_stride == 0 && !first) {
             save(dir / fmt::format("checkpoints/t_{:011.6f}.ckpt", t));
             write_series();
@@ -274,7 +284,7 @@ RunReport run_dim(const Scene& scene, const RunOptions& opt) {
         "  \"restarted_from\": \"{}\",\n  \"inserted\": {},\n  \"dropped\": {},\n  \"discharged_count\": {},\n"
         "  \"discharged_mass\": {:.17g},\n  \"in_hopper_count\": {},\n",
         opt.restart, rep.inserted, rep.dropped, rep.discharged_count, rep.discharged_mass, in_hopper());
-    write_file_atomic(dir / "final_state.csv", std::string(body_columns) + "\n" + body_rows(solver.bodies(), ""));
+    write_file_atomic(dir / "final_state.csv", std::string(body_columns) + "\n" + rows("", false));
     write_file_atomic(dir / "summary.json", summary_json(solver, rep.wall_seconds, extra));
     write_series();
     if (series) series->commit();

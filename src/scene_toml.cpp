@@ -14,6 +14,8 @@
 #include <string_view>
 #include <toml++/toml.h>
 
+#include "rodem/scene_box.hpp"
+
 namespace rodem {
 namespace {
 
@@ -44,6 +46,22 @@ const std::vector<SceneKey> key_table = [] {
         {"simulation", "scale", "number", "", "> 0", "1",
          "Size factor (`rodem run --scale`): source rates times scale; walls, source regions, `sink` and "
          "`outlet_height` stretched about the origin by scale^(1/dimension)."},
+        {"simulation", "periodic", "array of dimension booleans", "", "", "all false",
+         "Periodic axes of the box [`box_min`, `box_max`) (e.g. [true, true, false]): a body leaving through a face "
+         "re-enters through the opposite one, contacts across use the nearest image. Rod centres must start inside; "
+         "each periodic length at least 2 x (the longest rod + skin). Outputs hold wrapped positions and, in "
+         "`bodies.csv`, the unwrapped ones (`xu, yu, zu`)."},
+        {"simulation", "box_min", dim_vec, "m", "< box_max", "required with periodic", "Lower corner of the periodic box."},
+        {"simulation", "box_max", dim_vec, "m", "> box_min", "required with periodic", "Upper corner of the periodic box."},
+        {"simulation", "shear_rate", "number", "1/s", "", "no shear",
+         "Lees-Edwards simple shear gamma_dot: flow along x, gradient along the vertical (y in 2D, z in 3D), both "
+         "periodic. The images across the vertical faces move by gamma_dot L t; bodies start with the shear profile "
+         "(zero at mid-height) added to their velocity."},
+        {"simulation", "pressure", "number", "Pa", "> 0", "constant volume",
+         "With `shear_rate`: constant pressure by a control of the box height (strain rate (p - pressure) / "
+         "(pressure x `pressure_time`)); the bodies' heights follow affinely."},
+        {"simulation", "pressure_time", "number", "s", "> 0", "20 d sqrt(rho / pressure)",
+         "Time of the pressure control (d: the thinnest rod, rho: the first material's density)."},
 
         {"output", "directory", "string", "", "not empty", "\"out\"", "Output folder (`rodem run --out` overrides it)."},
         {"output", "every", "integer", "steps", ">= 0", "0", "Steps between rows of `bodies.csv`; 0 = no `bodies.csv`."},
@@ -55,6 +73,10 @@ const std::vector<SceneKey> key_table = [] {
          "Simulated time between rows of `discharge.csv` and `orientation.csv`; 0 = none."},
         {"output", "outlet_height", "number", "m", "", "the `sink` height",
          "Rods whose centre is above this height count as in the hopper (`in_hopper_count`)."},
+        {"output", "stress_every", "integer", "steps", ">= 0", "0",
+         "Steps between rows of `stress.csv` (a periodic box): `t, sxx, syy, szz, sxy, sxz, syz, pressure, mu, I, "
+         "packing_fraction`, the Love-Weber stress (contacts and velocity fluctuations) [Pa], compression positive; "
+         "mu = -sxz / pressure (sxy in 2D), I = gamma_dot d / sqrt(pressure / rho); 0 = none."},
         {"output", "snapshots", "array of numbers", "s", "each >= 0", "none",
          "Times of rod snapshots (`snapshots/rods_t*.csv`)."},
 
@@ -275,6 +297,47 @@ class Reader {
     std::set<std::string> used_;
 };
 
+/// The periodic box keys of [simulation] (checked against the bodies by check_box).
+void read_box(Reader& r, SimulationSpec& sim) {
+    const int dim = sim.dimension;
+    sim.line_periodic = r.line("periodic"), sim.line_box_min = r.line("box_min"), sim.line_box_max = r.line("box_max");
+    sim.line_shear_rate = r.line("shear_rate"), sim.line_pressure = r.line("pressure");
+    if (const toml::node* n = r.node("periodic")) {
+        const toml::array* a = n->as_array();
+        if (!a || static_cast<int>(a->size()) != dim)
+            r.fail("periodic", fmt::format("expected an array of {} booleans (one per axis)", dim));
+        for (int i = 0; i < dim; ++i) {
+            if (!a->get(i)->is_boolean()) r.fail("periodic", "components must be true or false");
+            sim.periodic[i] = a->get(i)->value<bool>().value();
+        }
+    }
+    const bool any = sim.any_periodic();
+    for (const char* k : {"box_min", "box_max"})
+        if (r.has(k) && !any) r.fail(k, "only with a periodic axis (simulation.periodic)");
+    if (any) {
+        sim.box_min = r.vector("box_min", dim);
+        sim.box_max = r.vector("box_max", dim);
+        for (int a = 0; a < dim; ++a)
+            if (!(sim.box_max[a] > sim.box_min[a]))
+                r.fail("box_max", fmt::format("must exceed box_min along every axis (axis {}: {} <= {})", a,
+                                              sim.box_max[a], sim.box_min[a]));
+    }
+    if (r.has("shear_rate")) {
+        sim.shear_rate = r.number("shear_rate");
+        sim.shear = true;
+        if (!sim.periodic[0] || !sim.periodic[dim - 1])
+            r.fail("shear_rate", fmt::format("needs periodic x and {} axes (flow and gradient)", dim == 3 ? "z" : "y"));
+    }
+    if (r.has("pressure")) {
+        sim.pressure = r.positive("pressure");
+        if (!sim.shear) r.fail("pressure", "only with shear_rate (the control moves the sheared box's height)");
+    }
+    if (r.has("pressure_time")) {
+        sim.pressure_time = r.positive("pressure_time");
+        if (!(sim.pressure > 0.0)) r.fail("pressure_time", "only with pressure");
+    }
+}
+
 double norm(const Vec3& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec3 cross(const Vec3& a, const Vec3& b) {
@@ -365,6 +428,7 @@ Scene parse(const toml::table& root, const std::string& path) {
         if (r.has("impact_velocity")) sim.impact_velocity = r.positive("impact_velocity");
         if (r.has("sink")) sim.sink = r.number("sink");
         sim.scale = r.positive("scale", 1.0);
+        read_box(r, sim);
         r.finish();
     }
     const int dim = s.simulation.dimension;
@@ -381,6 +445,10 @@ Scene parse(const toml::table& root, const std::string& path) {
         s.output.vtk_every = r.non_negative("vtk_every", 0.0);
         s.output.checkpoint_every = r.non_negative("checkpoint_every", 0.0);
         s.output.stats_every = r.non_negative("stats_every", 0.0);
+        const long stress_every = r.integer("stress_every", 0);
+        if (stress_every < 0) r.fail("stress_every", "must be >= 0");
+        s.output.stress_every = static_cast<int>(stress_every);
+        s.output.line_stress_every = r.line("stress_every");
         if (r.has("outlet_height")) s.output.outlet_height = r.number("outlet_height");
         if (const toml::node* n = r.node("snapshots")) {
             const toml::array* a = n->as_array();
@@ -594,6 +662,7 @@ Scene parse(const toml::table& root, const std::string& path) {
     }
     if (s.rods.empty() && s.sources.empty()) s.fail(1, "rod", "the scene has no [[rod]] and no [[source]]");
     if (std::isinf(s.output.outlet_height)) s.output.outlet_height = s.simulation.sink;
+    check_box(s);
 
     // --scale: more rods, same shapes. Lengths of the container grow by scale^(1/dim) about the
     // origin (put the outlet there), so the fill height stays alike.

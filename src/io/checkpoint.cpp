@@ -326,7 +326,7 @@ std::string check_state(std::string_view bytes, int n_materials, int n_walls, St
     using S = Space<Dim>;
     using Vec = typename S::Vec;
     try {
-        if (bytes.substr(0, 8) != "RODEMST4") fail("solver state of an unknown format");
+        if (bytes.substr(0, 8) != "RODEMST5") fail("solver state of an unknown format");
         Walk w{bytes, 8};
         if (w.get<int>() != Dim) fail("solver state of the other dimension");
         facts.time = w.get<double>(), facts.dt = w.get<double>(), facts.steps = w.get<long>();
@@ -363,6 +363,16 @@ std::string check_state(std::string_view bytes, int n_materials, int n_walls, St
                 fail("solver state: a body moves more than a thousand diameters per step");
         }
         expect_size(w.array<typename S::AngVel>(), n, "external torques");
+        {  // the periodic box (Solver::save_state): bounds, Lees-Edwards offsets, unwrap shifts
+            const Vec lo = w.get<Vec>(), hi = w.get<Vec>();
+            const double offset = w.get<double>(), built_offset = w.get<double>(), built_height = w.get<double>();
+            if (!lo.allFinite() || !hi.allFinite() || !std::isfinite(offset) || !std::isfinite(built_offset) ||
+                !std::isfinite(built_height))
+                fail("solver state: bad periodic box");
+            const auto unwrap = w.array<Vec>();
+            expect_size(unwrap, n, "unwrap shifts");
+            expect_finite(unwrap, "unwrap shift");
+        }
         long n_wall = 0, n_extra_wall = 0;
         const auto pairs = read_lists<Dim>(w, facts.n_spheres, n_walls, n_wall);
         const auto extras = read_lists<Dim>(w, facts.n_spheres, n_walls, n_extra_wall);

@@ -118,7 +118,33 @@ std::string body_rows(const Bodies<Dim>& b, const std::string& prefix) {
     return out;
 }
 
+template <int Dim>
+std::string body_rows(const Bodies<Dim>& b, const std::string& prefix, const Periodic<Dim>& box,
+                      const std::vector<typename Space<Dim>::Vec>& unwrap, bool unwrapped) {
+    Bodies<Dim> w;  // (a copy with the wrapped centres: the row format stays in one place)
+    w.id = b.id, w.x = b.x, w.v = b.v, w.w = b.w, w.q = b.q, w.shape = b.shape;
+    w.first_sphere = b.first_sphere, w.sphere_x = b.sphere_x;
+    for (auto& x : w.x) box.wrap(x);
+    const std::string rows = body_rows(w, prefix);
+    if (!unwrapped) return rows;
+    // Each row gets its body's unwrapped centre appended (rows are in id order).
+    std::string out;
+    std::size_t at = 0;
+    for (int i : b.by_id()) {
+        const std::size_t end = rows.find('\n', at);
+        const auto u = (b.x[i] + unwrap[i]).eval();
+        out.append(rows, at, end - at);
+        fmt::format_to(std::back_inserter(out), ",{:.17g},{:.17g},{:.17g}\n", u[0], u[1], Dim == 3 ? u[Dim - 1] : 0.0);
+        at = end + 1;
+    }
+    return out;
+}
+
 template std::string body_rows<2>(const Bodies<2>&, const std::string&);
 template std::string body_rows<3>(const Bodies<3>&, const std::string&);
+template std::string body_rows<2>(const Bodies<2>&, const std::string&, const Periodic<2>&,
+                                  const std::vector<Space<2>::Vec>&, bool);
+template std::string body_rows<3>(const Bodies<3>&, const std::string&, const Periodic<3>&,
+                                  const std::vector<Space<3>::Vec>&, bool);
 
 }  // namespace rodem

@@ -71,6 +71,7 @@ void Solver<Dim>::begin_pass(bool kick) {
     if (has_capsules_ && neighbors_.pair_xi2.size() != neighbors_.pairs.size())
         neighbors_.pair_xi2.assign(neighbors_.pairs.size(), Vec::Zero());
     block_guard_.assign(n_blocks, Guard{});
+    if (virial_on_) block_virial_.assign(n_blocks, VirialMat::Zero());
     if (kick_in_pass_) block_bad_.assign(n_blocks, 0.0);
     // One staging area per thread; they keep their capacity from pass to pass.
     if (static_cast<int>(staging_.size()) < detail::max_threads()) staging_.resize(detail::max_threads());
@@ -126,6 +127,12 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     Vec* const pair_xi2 = neighbors_.pair_xi2.data();  // (sized when Capsules, see begin_pass)
     auto& walls = neighbors_.wall_contacts;
     const auto& shift = neighbors_.shift;
+    // Lees-Edwards: an image across the sheared faces moves relative to the box (vshift); the
+    // bounds on the relative speeds grow by that speed (zero without shear: the same bits).
+    const auto& vshift = neighbors_.vshift;
+    const auto& vshift_norm = neighbors_.vshift_norm;
+    const bool sheared = periodic_.shear;
+    const bool virial = virial_on_;  // sum the pair forces' moments for the stress (stress.hpp)
     const int n_blocks = neighbors_.n_blocks();
     const bool kick = kick_in_pass_;
     constexpr int n_images = NeighborList<Dim>::n_images;
@@ -157,6 +164,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         double inv_m = 0.0, r_star = 0.0;
         typename Normal::Coeffs cf{};
         double ri = -1.0, rj = -1.0, r_star_ij = 0.0;
+        VirialMat virial = VirialMat::Zero();  ///< sum of f (x_j - x_i)^T over its pair contacts [N m]
     };
 
     // The force of one contact (see Touch for the arguments), with the inverse mass [1/kg] its
@@ -185,6 +193,8 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
             }
         }
         apply(bi, bj, ra, rb, f, slot);
+        // The branch vector x_j - x_i (j's image) is ra - rb: the contact point cancels.
+        if (virial && bj >= 0) g.virial.noalias() += f * (ra - rb).transpose();
     };
     auto resolve = [&](Touch& t, double inv_m, Tally& g) __attribute__((always_inline)) {
         force(t.pair, t.r_star, t.delta, t.delta_dot, t.n, t.v_rel, t.bi, t.bj, t.ra, t.rb, *t.xi, t.slot, inv_m, g);
@@ -195,9 +205,9 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     // law gives no force: its spring is forgotten at once). Without compound contacts (body or
     // isolated damping mass) the force follows at once. xj_body is the second
     // body's centre in the image of the contact (unused for a wall).
-    auto stage = [&](Staging& st, int bi, int bj, const Vec& xj_body, const Vec& c, const Vec& n, double delta,
-                     double r_star, double r_guard, int pair, std::uint64_t key, Vec& xi, Slot* slot, Tally& g)
-                     __attribute__((always_inline)) {
+    auto stage = [&](Staging& st, int bi, int bj, const Vec& xj_body, const Vec& vj_image, const Vec& c, const Vec& n,
+                     double delta, double r_star, double r_guard, int pair, std::uint64_t key, Vec& xi, Slot* slot,
+                     Tally& g) __attribute__((always_inline)) {
         const Vec ra = c - B.x[bi];
         // Fixed bodies keep zero predicted velocities and inverse inertia: no branch needed.
         const Vec va = v_pred_[bi] + S::cross(w_pred_[bi], ra);
@@ -205,6 +215,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         if (bj >= 0) {
             rb = c - xj_body;
             vb = v_pred_[bj] + S::cross(w_pred_[bj], rb);
+            if (sheared) vb += vj_image;
         }
         const Vec v_rel = vb - va;
         const double delta_dot = -v_rel.dot(n);
@@ -249,7 +260,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         const Vec d = xb - xa;
         const double ri = B.sphere_r[p.i], rj = B.sphere_r[p.j];
         const double rs = ri + rj;
-        const double reach = rs + reject_margin;
+        const double reach = rs + reject_margin + dt * vshift_norm[p.image];
         const double dist2 = d.squaredNorm();
         if (dist2 >= reach * reach) {
             // Not touching: the spring is forgotten (written only when it holds something, so
@@ -260,7 +271,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         }
         const double dist = std::sqrt(dist2);
         if (dist > rs) {
-            const double rel = (v_pred_[p.bj] - v_pred_[p.bi]).norm() + spin_bound[p.bi] + spin_bound[p.bj];
+            const double rel = (v_pred_[p.bj] + vshift[p.image] - v_pred_[p.bi]).norm() + spin_bound[p.bi] + spin_bound[p.bj];
             if (dist - rs >= rs * 1e-12 + bound_scale * rel) {
                 if constexpr (Frictional) xi = Vec::Zero();
                 return;
@@ -271,7 +282,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         const Vec c = xa + (ri - 0.5 * delta) * n;
         if (ri != g.ri || rj != g.rj) g.ri = ri, g.rj = rj, g.r_star_ij = ri * rj / rs;
         const double r_star = g.r_star_ij;
-        stage(st, p.bi, p.bj, Vec(B.x[p.bj] + sh), c, n, delta, r_star, std::min(ri, rj),
+        stage(st, p.bi, p.bj, Vec(B.x[p.bj] + sh), vshift[p.image], c, n, delta, r_star, std::min(ri, rj),
               B.material[p.bi] * nm + B.material[p.bj], detail::pair_key(p.bi, p.bj, p.image, n_images), xi, slot,
               g);
     };
@@ -290,7 +301,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         const Vec c = x - (r - 0.5 * delta) * n;
         // The sphere's body is the first body and the wall (-1) the second, so the normal passed
         // points from the sphere into the wall.
-        stage(st, b, -1, Vec::Zero(), c, Vec(-n), delta, r, r, B.material[b] * nm + w.material,
+        stage(st, b, -1, Vec::Zero(), Vec::Zero(), c, Vec(-n), delta, r, r, B.material[b] * nm + w.material,
               detail::wall_key(b, w.floor_id()), xi, nullptr, g);
     };
 
@@ -356,8 +367,9 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
             auto& p = pairs[m];
             const Vec d = B.sphere_x[p.j] + shift[p.image] - B.sphere_x[p.i];
             const double rs = B.sphere_r[p.i] + B.sphere_r[p.j];
-            double reach = std::min(rs + reject_margin,
-                                    rs * (1.0 + 1e-12) + bound_scale * (speed_bound[p.bi] + speed_bound[p.bj]));
+            const double vs = vshift_norm[p.image];
+            double reach = std::min(rs + reject_margin + dt * vs,
+                                    rs * (1.0 + 1e-12) + bound_scale * (speed_bound[p.bi] + speed_bound[p.bj] + vs));
             double cores = 0.0;
             if constexpr (Capsules) {
                 cores = B.sphere_half_length[p.i] + B.sphere_half_length[p.j];
@@ -401,6 +413,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         detail::pass_cycles.add(c1 - c0, c2 - c1, __builtin_ia32_rdtsc() - c2, bp[k + 1] - bp[k], nc);
 #endif
         block_guard_[k] = g;
+        if (virial) block_virial_[k] = g.virial;
     };
     auto received = [&](int k) {
         // Each slot is zeroed once read, by the thread that reads it: ready for the next pass
@@ -461,6 +474,11 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     total.active += extra.active;
     if (extra.ratio > total.ratio) total.ratio = extra.ratio, total.body = extra.body;
     n_active_ = total.active;
+    if (virial) {
+        pair_virial_ = VirialMat::Zero();
+        for (const auto& v : block_virial_) pair_virial_ += v;  // block order, as above
+        pair_virial_ += extra.virial;
+    }
     max_overlap_ratio_ = total.ratio;
     max_overlap_body_ = total.body;
     if (kick) {

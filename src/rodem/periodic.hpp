@@ -1,6 +1,12 @@
 // SPDX-License-Identifier: MIT
 // Periodic<Dim>: a box periodic along chosen axes (chute flows, shear studies). Bodies'
 // centres are wrapped into the box; distances between spheres use the minimum image.
+//
+// Lees-Edwards simple shear (Allen & Tildesley, Computer Simulation of Liquids, sec. 11.3):
+// flow along x (axis 0), gradient along the vertical axis g = Dim - 1, both periodic. The image
+// one box up (+L_g) is displaced along x by `offset` = gamma_dot L_g t and moves gamma_dot L_g
+// faster along x; a body crossing the upper face re-enters at the lower face shifted by -offset
+// and with gamma_dot L_g less x velocity (and the reverse at the lower face).
 #pragma once
 #include <array>
 #include <cmath>
@@ -12,16 +18,34 @@ namespace rodem {
 template <int Dim>
 struct Periodic {
     using Vec = typename Space<Dim>::Vec;
+    static constexpr int flow = 0;           ///< axis of the shear velocity
+    static constexpr int gradient = Dim - 1;  ///< axis of the velocity gradient (the vertical)
     std::array<bool, Dim> axis{};  ///< periodic along this axis
     Vec lo = Vec::Zero(), hi = Vec::Zero();  ///< box bounds [m] (only periodic axes matter)
     bool any = false;
+    bool shear = false;       ///< Lees-Edwards boundaries across the gradient axis
+    double shear_rate = 0.0;  ///< gamma_dot [1/s]
+    /// x displacement of the image one box up [m]; reduced into [-L_x/2, L_x/2] only at
+    /// neighbour builds, so a listed pair's image keeps its meaning between builds.
+    double offset = 0.0;
 
     double length(int a) const { return hi[a] - lo[a]; }
+    /// x velocity of the image one box up relative to the box [m/s].
+    double image_speed() const { return shear ? shear_rate * length(gradient) : 0.0; }
+    /// The shear profile's x velocity at height z [m/s]: zero at the box's mid-height.
+    double profile(double z) const { return shear_rate * (z - 0.5 * (lo[gradient] + hi[gradient])); }
     /// d is a difference of two positions inside (or within a rod length of) the box, so one
     /// conditional shift suffices (no division in the pair loop).
     void min_image(Vec& d) const {
+        if (shear) {
+            const double l = length(gradient);
+            if (d[gradient] > 0.5 * l)
+                d[gradient] -= l, d[flow] -= offset;
+            else if (d[gradient] < -0.5 * l)
+                d[gradient] += l, d[flow] += offset;
+        }
         for (int a = 0; a < Dim; ++a)
-            if (axis[a]) {
+            if (axis[a] && !(shear && a == gradient)) {
                 const double l = length(a);
                 if (d[a] > 0.5 * l)
                     d[a] -= l;
@@ -34,11 +58,49 @@ struct Periodic {
         return d;
     }
     void wrap(Vec& x) const {
+        if (shear) {
+            Vec ignored = Vec::Zero(), moved = Vec::Zero();
+            wrap_body(x, ignored, moved);
+            return;
+        }
         for (int a = 0; a < Dim; ++a)
             if (axis[a]) {
                 x[a] -= length(a) * std::floor((x[a] - lo[a]) / length(a));
                 if (x[a] >= hi[a]) x[a] = lo[a];  // round-off at the upper face
             }
+    }
+    /// Wraps a body's centre x with its velocity v into the box, adding the shift it was moved
+    /// by to `moved` (so x + moved stays the unwrapped position). Returns the x velocity change.
+    double wrap_body(Vec& x, Vec& v, Vec& moved) const {
+        double dv = 0.0;
+        auto along = [&](int a) {
+            const double l = length(a);
+            const double n = std::floor((x[a] - lo[a]) / l);
+            if (n == 0.0) return 0.0;
+            const double x0 = x[a];
+            x[a] -= n * l;
+            if (x[a] >= hi[a]) x[a] = lo[a];  // round-off at the upper face
+            moved[a] += x0 - x[a];
+            return n;
+        };
+        if (shear) {
+            const double n = along(gradient);
+            if (n != 0.0) {
+                x[flow] -= n * offset, moved[flow] += n * offset;
+                dv = -n * image_speed();
+                v[flow] += dv;
+            }
+        }
+        for (int a = 0; a < Dim; ++a)
+            if (axis[a] && !(shear && a == gradient)) along(a);
+        return dv;
+    }
+    /// At a neighbour build: the offset reduced into [-L_x/2, L_x/2] (images one box along x
+    /// apart are the same image).
+    void reduce_offset() {
+        if (!shear) return;
+        const double l = length(flow);
+        offset -= l * std::round(offset / l);
     }
 };
 

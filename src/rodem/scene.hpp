@@ -89,6 +89,17 @@ struct SimulationSpec {
     /// Size factor (CLI --scale): multiplies every source's rate and stretches walls, source
     /// regions, the sink and the outlet height about the origin by scale^(1/dimension).
     double scale = 1.0;
+    /// Periodic axes of the box [box_min, box_max) [m]; bodies' centres are kept inside it.
+    std::array<bool, 3> periodic{};
+    Vec3 box_min{}, box_max{};
+    /// Lees-Edwards simple shear: gamma_dot [1/s], flow along x, gradient along the vertical.
+    bool shear = false;
+    double shear_rate = 0.0;
+    /// Constant pressure [Pa] by a control of the box height (0: constant volume), and the
+    /// control's time [s] (0: 20 d sqrt(rho / p) of the thinnest rod).
+    double pressure = 0.0, pressure_time = 0.0;
+    int line_periodic = 0, line_box_min = 0, line_box_max = 0, line_shear_rate = 0, line_pressure = 0;
+    bool any_periodic() const { return periodic[0] || periodic[1] || periodic[2]; }
 };
 
 /// A `[[source]]`: pours rods of one shape ("layering") into a box at a given rate during
@@ -118,6 +129,8 @@ struct OutputSpec {
     std::vector<double> snapshots;  ///< [s] times of the rod snapshots (snapshots/*.csv, drawn as PNG)
     /// Rods above this vertical coordinate count as in the hopper [m]; -inf = the sink height.
     double outlet_height = -std::numeric_limits<double>::infinity();
+    int stress_every = 0;  ///< steps between rows of stress.csv (periodic boxes); 0 = none
+    int line_stress_every = 0;
     int line = 0, line_every = 0, line_vtk_every = 0, line_checkpoint_every = 0, line_stats_every = 0;  ///< for messages
 };
 

@@ -41,6 +41,7 @@ class Solver {
     using S = Space<Dim>;
     using Vec = typename S::Vec;
     using AngVel = typename S::AngVel;
+    using VirialMat = Eigen::Matrix<double, Dim, Dim>;
 
     /// Builds the state from a validated scene; throws SceneError for what only the physics can
     /// check (a time step above the stability limit).
@@ -91,6 +92,22 @@ class Solver {
     /// rebuild, so between rebuilds one may be up to its half skin outside the box.
     void set_periodic(const std::array<bool, Dim>& periodic, const Vec& lo, const Vec& hi);
     const Periodic<Dim>& periodic() const { return periodic_; }
+    /// Lees-Edwards shear at gamma_dot [1/s] (flow x, gradient along the vertical axis, both
+    /// periodic): mobile bodies get the shear profile's velocity added to theirs.
+    void set_shear(double shear_rate);
+    /// Constant pressure: the box height follows (p - target) / (target time) as a strain rate
+    /// [1/s] (a Berendsen control), the bodies' heights scaled with it; target 0 = constant volume.
+    void set_pressure_control(double target, double time);
+    /// Per body, the shift its periodic wraps added up to [m]: x + unwrap_shift = unwrapped position.
+    const std::vector<Vec>& unwrap_shift() const { return unwrap_; }
+    /// Sum over the pair contacts of f (x_j - x_i)^T at the last force pass that summed it [N m]
+    /// (stress.hpp): every virial_every steps (and every step under a pressure control).
+    const VirialMat& pair_virial() const { return pair_virial_; }
+    long virial_every = 0;
+    /// Body b's solid volume [m^3] (2D: area times the thickness its mass was taken with).
+    double body_volume(int b) const { return bodies_.mass[b] / materials_[bodies_.material[b]].density; }
+    /// The scene's 2D thickness [m] (0: each rod its own diameter).
+    double thickness() const { return thickness_; }
 
     /// Changes dt [s] from now on (stability studies); no limit is checked here.
     void set_time_step(double dt) { dt_ = dt; }
@@ -198,17 +215,27 @@ class Solver {
     std::vector<MaterialSpec> materials_;
     double thickness_ = 0.0;
     Periodic<Dim> periodic_;
+    std::vector<Vec> unwrap_;  ///< per body, see unwrap_shift()
+    bool virial_on_ = true;    ///< this force pass sums the pair moments
+    VirialMat pair_virial_ = VirialMat::Zero();
+    std::vector<VirialMat> block_virial_;
+    double target_pressure_ = 0.0, pressure_time_ = 0.0;  ///< [Pa], [s]
+    /// Wraps the mobile bodies into the box (with their Lees-Edwards velocity jumps).
+    void wrap_bodies();
+    /// Lees-Edwards and the pressure control: the box of the step about to run.
+    void advance_box();
+    void control_pressure();
     bool has_capsules_ = false;  ///< some primitive is a swept sphere: segment geometry needed
     Vec lo_hint_, hi_hint_;
 
     /// The solver's own per-body fields, listed once (reorder, save, load), as Bodies' are.
     template <class F>
     void each_solver_body_field(F&& f) {
-        f(v_pred_), f(w_pred_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_);
+        f(v_pred_), f(w_pred_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_), f(unwrap_);
     }
     template <class F>
     void each_solver_body_field(F&& f) const {
-        f(v_pred_), f(w_pred_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_);
+        f(v_pred_), f(w_pred_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_), f(unwrap_);
     }
     void check_guards();
     /// Keeps the bodies order[0], order[1], ... (old indices) as the new 0, 1, ...

@@ -15,6 +15,7 @@
 #include "rodem/geometry/segment.hpp"
 #include "rodem/io/state_bytes.hpp"
 #include "rodem/solver.hpp"
+#include "rodem/stress.hpp"
 
 namespace rodem {
 
@@ -134,7 +135,83 @@ Solver<Dim>::Solver(const Scene& scene) {
     for (int b = n_scene; b < bodies_.n_bodies(); ++b) expected.push_back(b);
     remove_bodies(expected);
     next_id_ = n_scene;
+    if (sim.any_periodic()) {
+        std::array<bool, Dim> axes{};
+        for (int a = 0; a < Dim; ++a) axes[a] = sim.periodic[a];
+        periodic_.axis = axes;
+        periodic_.lo = detail::to_vec<Dim>(sim.box_min);
+        periodic_.hi = detail::to_vec<Dim>(sim.box_max);
+        periodic_.any = true;
+        wrap_bodies();
+        neighbors_.set_periodic(periodic_);
+        if (sim.shear) set_shear(sim.shear_rate);
+        if (sim.pressure > 0.0) {
+            // Default time of the control: 20 inertial times d sqrt(rho / p) of the thinnest rod.
+            const double rho = mats.front().density;
+            set_pressure_control(sim.pressure, sim.pressure_time > 0.0 ? sim.pressure_time
+                                                                       : 20.0 * d_min * std::sqrt(rho / sim.pressure));
+        }
+    }
+    virial_every = scene.output.stress_every;
     compute_forces();
+}
+
+template <int Dim>
+void Solver<Dim>::set_shear(double shear_rate) {
+    periodic_.shear = true;
+    periodic_.shear_rate = shear_rate;
+    constexpr int f = Periodic<Dim>::flow, g = Periodic<Dim>::gradient;
+    for (int b : bodies_.mobile) {
+        const double u = periodic_.profile(bodies_.x[b][g]);
+        bodies_.v[b][f] += u;
+        v_pred_[b][f] += u;
+    }
+    neighbors_.shear_margin = neighbors_.skin;
+    neighbors_.set_periodic(periodic_);
+}
+
+template <int Dim>
+void Solver<Dim>::set_pressure_control(double target, double time) {
+    target_pressure_ = target;
+    pressure_time_ = time;
+}
+
+template <int Dim>
+void Solver<Dim>::wrap_bodies() {
+    auto& B = bodies_;
+    for (int b : B.mobile) {
+        const Vec x0 = B.x[b];
+        const double dv = periodic_.wrap_body(B.x[b], B.v[b], unwrap_[b]);
+        if (B.x[b] == x0) continue;
+        if (dv != 0.0) {  // (the force pass about to run uses the predicted velocity)
+            v_pred_[b][Periodic<Dim>::flow] += dv;
+            speed_bound_[b] += std::abs(dv);
+        }
+        if (B.shape[b].is_sphere())
+            B.sphere_x[B.first_sphere[b]] = B.x[b];
+        else
+            B.update_spheres(b);
+    }
+}
+
+template <int Dim>
+void Solver<Dim>::advance_box() {
+    if (!periodic_.shear) return;
+    periodic_.offset += periodic_.image_speed() * dt_;
+    neighbors_.set_box(periodic_);
+    if (neighbors_.offset_expired()) neighbors_.invalidate();
+}
+
+template <int Dim>
+void Solver<Dim>::control_pressure() {
+    // Berendsen: strain rate (p - target) / (target time), at most 1e-3 per step.
+    const double p = box_stress(*this).pressure;
+    const double e = std::clamp((p - target_pressure_) / (target_pressure_ * pressure_time_) * dt_, -1e-3, 1e-3);
+    constexpr int g = Periodic<Dim>::gradient;
+    const double lo = periodic_.lo[g];
+    periodic_.hi[g] = lo + periodic_.length(g) * (1.0 + e);
+    // The bodies' heights follow affinely; their spheres follow in the next step's drift.
+    for (int b : bodies_.mobile) bodies_.x[b][g] = lo + (bodies_.x[b][g] - lo) * (1.0 + e);
 }
 
 template <int Dim>
@@ -190,6 +267,7 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     spin_bound_.push_back(0.0);
     ext_force_.push_back(Vec::Zero());
     ext_torque_.push_back(S::zero_angvel());
+    unwrap_.push_back(Vec::Zero());
     if (incremental_insertion)
         neighbors_.add_body(B, b, walls_, t_);
     else
@@ -503,6 +581,8 @@ void Solver<Dim>::step() {
     const double h = 0.5 * dt_;
     const long n_mobile = static_cast<long>(B.mobile.size());
     const bool parallel = parallel_sweeps();
+    advance_box();
+    virial_on_ = target_pressure_ > 0.0 || (virial_every > 0 && (steps_ + 1) % virial_every == 0);
     const bool stale = neighbors_.stale(B);
     // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
     // finds the fastest body (reject margin) and the furthest moved beyond its half skin
@@ -563,6 +643,7 @@ void Solver<Dim>::step() {
         kicked ? kick_bad_ : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
     ++steps_;
     if (bad > 0.0 || max_overlap_ratio_ > overlap_limit) check_guards();
+    if (target_pressure_ > 0.0) control_pressure();
 }
 
 template <int Dim>
@@ -599,16 +680,11 @@ void Solver<Dim>::update_neighbors() {
                                               B.id[B.sphere_body[k]], t_, steps_));
     // Neighbours close in memory: renumber the bodies in cell order now and then (large scenes).
     if (B.n_spheres() >= sort_threshold && neighbors_.n_builds % sort_every == 0) sort_bodies();
-    if (periodic_.any)
-        for (int b : B.mobile) {
-            const Vec x0 = B.x[b];
-            periodic_.wrap(B.x[b]);
-            if (B.x[b] == x0) continue;
-            if (B.shape[b].is_sphere())
-                B.sphere_x[B.first_sphere[b]] = B.x[b];
-            else
-                B.update_spheres(b);
-        }
+    if (periodic_.any) {
+        periodic_.reduce_offset();  // (the lists about to be built fix the images' meaning)
+        neighbors_.set_box(periodic_);
+        wrap_bodies();
+    }
     neighbors_.block_contacts = block_contacts;
     neighbors_.rod_search = rod_search;
     neighbors_.build(B, walls_, t_);
@@ -616,7 +692,10 @@ void Solver<Dim>::update_neighbors() {
 
 template <int Dim>
 bool Solver<Dim>::contact_forces(double v_max, double spin_max, bool rebuild, bool kick) {
-    if (rebuild) update_neighbors();
+    if (rebuild) {
+        update_neighbors();
+        v_max += periodic_.image_speed();  // (a body wrapped across the sheared faces changed speed)
+    }
     begin_pass(kick);
     if (pass_parallel()) {
 #pragma omp parallel
@@ -648,7 +727,7 @@ std::string Solver<Dim>::save_state() const {
     // The layout is read back by load_state and checked field by field by src/io/checkpoint.cpp.
     ByteWriter w;
     const auto& B = bodies_;
-    w.bytes = "RODEMST4";
+    w.bytes = "RODEMST5";
     w.put(Dim);
     w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
     w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
@@ -658,6 +737,10 @@ std::string Solver<Dim>::save_state() const {
     Bodies<Dim>::each_sphere_field(B, [&](const auto& field) { w.put(field); });
     w.put(has_capsules_);
     w.put(v_pred_), w.put(w_pred_), w.put(ext_force_), w.put(ext_torque_);
+    // The box: its bounds (a pressure control moves them), the Lees-Edwards offset now and at
+    // the last build, and the bodies' unwrap shifts.
+    w.put(periodic_.lo), w.put(periodic_.hi), w.put(periodic_.offset), w.put(neighbors_.built_offset);
+    w.put(neighbors_.built_height), w.put(unwrap_);
     neighbors_.save(w);
     return w.bytes;
 }
@@ -666,9 +749,9 @@ template <int Dim>
 void Solver<Dim>::load_state(std::string_view bytes) {
     slots_builds_ = -1;  // (the slots belong to the lists being replaced)
     const std::string_view magic = bytes.substr(0, 8);
-    if (magic.substr(0, 7) == "RODEMST" && magic != "RODEMST4")
+    if (magic.substr(0, 7) == "RODEMST" && magic != "RODEMST5")
         throw std::runtime_error("a rodem state of an older format: rerun from the start");
-    if (magic != "RODEMST4") throw std::runtime_error("not a rodem state (bad magic)");
+    if (magic != "RODEMST5") throw std::runtime_error("not a rodem state (bad magic)");
     ByteReader r{bytes, 8};
     int dim = 0;
     r.get(dim);
@@ -682,6 +765,20 @@ void Solver<Dim>::load_state(std::string_view bytes) {
     Bodies<Dim>::each_sphere_field(B, [&](auto& field) { r.get(field); });
     r.get(has_capsules_);
     r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
+    Vec lo = Vec::Zero(), hi = Vec::Zero();
+    double offset = 0.0;
+    r.get(lo), r.get(hi), r.get(offset), r.get(neighbors_.built_offset), r.get(neighbors_.built_height), r.get(unwrap_);
+    if (periodic_.any) {
+        // The axes and the fixed bounds are the scene's; a pressure control moves the top.
+        constexpr int g = Periodic<Dim>::gradient;
+        for (int a = 0; a < Dim; ++a)
+            if (lo[a] != periodic_.lo[a] || (hi[a] != periodic_.hi[a] && !(target_pressure_ > 0.0 && a == g)) ||
+                !(hi[a] > lo[a]))
+                throw std::runtime_error("state has another periodic box than the scene");
+        if (!std::isfinite(offset)) throw std::runtime_error("state has a bad shear offset");
+        periodic_.hi = hi, periodic_.offset = offset;
+        neighbors_.set_box(periodic_);
+    }
     speed_bound_.assign(B.x.size(), 0.0);  // (set by every force pass for a mobile body)
     spin_bound_.assign(B.x.size(), 0.0);
     bool sizes = B.consistent();

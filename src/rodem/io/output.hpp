@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rodem/bodies.hpp"
+#include "rodem/periodic.hpp"
 
 namespace rodem {
 
@@ -66,5 +67,14 @@ inline constexpr const char* body_columns = "id,x,y,z,vx,vy,vz,wx,wy,wz,ax,ay,az
 /// last bit (17 significant digits).
 template <int Dim>
 std::string body_rows(const Bodies<Dim>& b, const std::string& prefix);
+
+/// The columns a periodic box adds to bodies.csv: the unwrapped centre (x plus the shifts its
+/// wraps added up to).
+inline constexpr const char* unwrapped_columns = ",xu,yu,zu";
+/// Rows of a periodic box: centres wrapped into the box (between neighbour builds a body may
+/// be up to its half skin out), and with `unwrapped` the unwrapped centre after them.
+template <int Dim>
+std::string body_rows(const Bodies<Dim>& b, const std::string& prefix, const Periodic<Dim>& box,
+                      const std::vector<typename Space<Dim>::Vec>& unwrap, bool unwrapped);
 
 }  // namespace rodem

@@ -94,6 +94,34 @@ class NeighborList {
     long n_builds = 0;
     /// Image shifts [m]: shift[0] is zero; a pair adds shift[image] to its second sphere.
     std::array<Vec, n_images> shift{};
+    /// Lees-Edwards: the velocity of each image relative to the box [m/s] and its norm (zero
+    /// without shear); a pair adds vshift[image] to its second body's velocity.
+    std::array<Vec, n_images> vshift{};
+    std::array<double, n_images> vshift_norm{};
+    /// Lees-Edwards: pairs across the sheared faces are listed within this much more [m], and
+    /// the lists hold until the image offset has moved this far since the build.
+    double shear_margin = 0.0;
+    /// The image offset and the box height at the last build [m] (see Periodic::offset).
+    double built_offset = 0.0, built_height = 0.0;
+    /// Whether image `image` lies across the sheared (gradient) faces.
+    bool crosses(int image) const {
+        int place = 1;
+        for (int a = 0; a < Periodic<Dim>::gradient; ++a) place *= 3;
+        return periodic_.shear && (image / place) % 3 != 0;
+    }
+    /// The box changed (a Lees-Edwards offset or a box height, every step): the image shifts
+    /// follow; the lists stay (a build reads the box as it is then).
+    void set_box(const Periodic<Dim>& p) {
+        periodic_ = p;
+        set_shifts();
+    }
+    /// Whether the images across the sheared faces have moved by more than the margin since
+    /// the last build (the offset, and the box height under a pressure control).
+    bool offset_expired() const {
+        constexpr int g = Periodic<Dim>::gradient;
+        return periodic_.shear &&
+               std::abs(periodic_.offset - built_offset) + std::abs(periodic_.length(g) - built_height) > shear_margin;
+    }
 
     /// Blocks (see the header): bodies [block_body_first[k], block_body_first[k+1]), their pairs
     /// [block_pair_first[k], ...) and wall contacts [block_wall_first[k], ...), and the boundary
@@ -345,6 +373,7 @@ class NeighborList {
         ++n_builds;
         stale_ = 0;
         set_shifts();
+        built_offset = periodic_.offset, built_height = periodic_.length(Periodic<Dim>::gradient);
         built_x_ = b.x;
         built_a_ = b.a;
         reach_.assign(b.n_bodies(), 0.0);
@@ -618,12 +647,20 @@ class NeighborList {
     void set_shifts() {
         for (int c = 0; c < n_images; ++c) {
             int code = c;
-            Vec s = Vec::Zero();
+            Vec s = Vec::Zero(), u = Vec::Zero();
             for (int a = 0; a < Dim; ++a, code /= 3) {
                 const int o = code % 3;  // 0: none, 1: +L, 2: -L
                 if (o && periodic_.axis[a]) s[a] = o == 1 ? periodic_.length(a) : -periodic_.length(a);
+                if (o && periodic_.shear && a == Periodic<Dim>::gradient) {
+                    // The image one box up is displaced by the offset and moves with the shear.
+                    const double up = o == 1 ? 1.0 : -1.0;
+                    s[Periodic<Dim>::flow] += up * periodic_.offset;
+                    u[Periodic<Dim>::flow] = up * periodic_.image_speed();
+                }
             }
             shift[c] = s;
+            vshift[c] = u;
+            vshift_norm[c] = u.norm();
         }
     }
     /// Whether listed pair p's spheres (their bounding spheres, for capsules) are now closer than
@@ -635,12 +672,31 @@ class NeighborList {
     /// The image of x_j nearest x_i: its code in shift[].
     int image_of(const Vec& xi, const Vec& xj) const {
         if (!periodic_.any) return 0;
+        if (periodic_.shear) return sheared_image_of(xi, xj);
         int code = 0, place = 1;
         for (int a = 0; a < Dim; ++a, place *= 3) {
             if (!periodic_.axis[a]) continue;
             const double d = xj[a] - xi[a], l = periodic_.length(a);
             if (d > 0.5 * l) code += 2 * place;        // j is one box up: shift it down
             else if (d < -0.5 * l) code += 1 * place;  // one box down: shift it up
+        }
+        return code;
+    }
+    /// Lees-Edwards: the gradient axis first, whose image shifts x by the offset.
+    int sheared_image_of(const Vec& xi, const Vec& xj) const {
+        constexpr int g = Periodic<Dim>::gradient, f = Periodic<Dim>::flow;
+        int code = 0, place = 1;
+        double dx = 0.0;
+        for (int a = 0; a < g; ++a) place *= 3;
+        const double dg = xj[g] - xi[g], lg = periodic_.length(g);
+        if (dg > 0.5 * lg) code += 2 * place, dx = -periodic_.offset;
+        else if (dg < -0.5 * lg) code += place, dx = periodic_.offset;
+        place = 1;
+        for (int a = 0; a < g; ++a, place *= 3) {
+            if (!periodic_.axis[a]) continue;
+            const double d = xj[a] - xi[a] + (a == f ? dx : 0.0), l = periodic_.length(a);
+            if (d > 0.5 * l) code += 2 * place;
+            else if (d < -0.5 * l) code += 1 * place;
         }
         return code;
     }
@@ -867,12 +923,15 @@ class NeighborList {
             // sphere (wrapped, or -1 off the grid). Cells hold one or two spheres: a loop per
             // cell ended in a mispredicted branch per cell, which cost more than the tests.
             std::array<std::array<long, 3>, Dim> nb{};
+            std::array<bool, 3> across{};  // the row lies across the sheared faces
             for (int a = 1; a < Dim; ++a)
                 for (int e = 0; e < 3; ++e) {
                     long ca = c[a] + e - 1;
+                    const bool out_of_box = ca < 0 || ca >= dims[a];
                     if (ca < 0) ca = periodic_.axis[a] ? ca + dims[a] : -1;
                     else if (ca >= dims[a]) ca = periodic_.axis[a] ? ca - dims[a] : -1;
                     nb[a][e] = ca;
+                    if (a == Periodic<Dim>::gradient) across[e] = periodic_.shear && out_of_box;
                 }
             long x_from[2], x_to[2];  // inclusive cell ranges along x
             int n_runs = 1;
@@ -895,9 +954,16 @@ class NeighborList {
                     ok = ok && ca >= 0;
                     row = (row + ca) * dims[a - 1];
                 }
+                // Across the sheared faces the image row is displaced by the offset: its whole
+                // length is searched, with the margin the offset may move before a rebuild.
+                const bool row_across = across[o[Periodic<Dim>::gradient]];
+                const double margin = row_across ? shear_margin : 0.0;
+                const long whole_from[1] = {0}, whole_to[1] = {dims[0] - 1};
+                const long* from = row_across ? whole_from : x_from;
+                const long* to = row_across ? whole_to : x_to;
                 if (ok)
-                    for (int r = 0; r < n_runs; ++r) {
-                        const int m0 = cell_start_[row + x_from[r]], m1 = cell_start_[row + x_to[r] + 1];
+                    for (int r = 0; r < (row_across ? 1 : n_runs); ++r) {
+                        const int m0 = cell_start_[row + from[r]], m1 = cell_start_[row + to[r] + 1];
                         if (out.size() < n_out + (m1 - m0)) out.resize(2 * (n_out + (m1 - m0)) + 64);
                         Found* dst = out.data();
                         // Branch-free: every candidate is tested and written, and kept (the count
@@ -906,7 +972,7 @@ class NeighborList {
                         for (int m = m0; m < m1; ++m) {
                             const Cell& cj = cells_[m];
                             const int j = cj.sphere;
-                            const double cut = bound_i + cj.bound + (sigma_i + cj.sigma);
+                            const double cut = bound_i + cj.bound + (sigma_i + cj.sigma) + margin;
                             const int image = image_of(x_i, cj.x);
                             const Vec xj = cj.x + shift[image];
                             bool near = (xj - x_i).squaredNorm() < cut * cut;
@@ -977,7 +1043,8 @@ class NeighborList {
             const Vec p0 = b.sphere_x[i] - 0.5 * u, q0 = xj - 0.5 * v;
             double sa = 0.0, tb = 0.0;
             geometry::closest_parameters(p0, u, q0, v, sa, tb);
-            const double reach = b.sphere_r[i] + b.sphere_r[f.j] + (half_skin_[bi] + half_skin_[bj]);
+            const double reach = b.sphere_r[i] + b.sphere_r[f.j] + (half_skin_[bi] + half_skin_[bj]) +
+                                 (crosses(f.image) ? shear_margin : 0.0);
             if (!((q0 + tb * v - p0 - sa * u).squaredNorm() < reach * reach)) out[e].j = -1, dropped = true;
         }
         if (dropped) {
