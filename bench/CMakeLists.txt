@@ -23,7 +23,12 @@ target_compile_definitions(bench_hopper PRIVATE RODEM_SOURCE_DIR="${PROJECT_SOUR
 add_executable(bench_wait_cost wait_cost.cpp)
 target_link_libraries(bench_wait_cost PRIVATE rodem::core rodem_warnings)
 
-set(rodem_bench_targets bench_chute bench_chute_kernel bench_scaling bench_hopper bench_wait_cost)
+# A Lees-Edwards shear box of spheres against the packed hopper bed, cost per sphere-step.
+add_executable(bench_shear shear.cpp)
+target_link_libraries(bench_shear PRIVATE rodem::core rodem_warnings)
+target_compile_definitions(bench_shear PRIVATE RODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+set(rodem_bench_targets bench_chute bench_chute_kernel bench_scaling bench_hopper bench_wait_cost bench_shear)
 
 # Google Benchmark micro-benchmarks (Debian: libbenchmark-dev); skipped when it is missing.
 find_package(benchmark QUIET)

@@ -363,15 +363,17 @@ std::string check_state(std::string_view bytes, int n_materials, int n_walls, St
                 fail("solver state: a body moves more than a thousand diameters per step");
         }
         expect_size(w.array<typename S::AngVel>(), n, "external torques");
-        {  // the periodic box (Solver::save_state): bounds, Lees-Edwards offsets, unwrap shifts
+        {  // the periodic box (Solver::save_state): bounds, Lees-Edwards offsets, wrap counts
             const Vec lo = w.get<Vec>(), hi = w.get<Vec>();
-            const double offset = w.get<double>(), built_offset = w.get<double>(), built_height = w.get<double>();
-            if (!lo.allFinite() || !hi.allFinite() || !std::isfinite(offset) || !std::isfinite(built_offset) ||
+            const double offset = w.get<double>(), turns = w.get<double>(), built_offset = w.get<double>(),
+                         built_height = w.get<double>();
+            if (!lo.allFinite() || !hi.allFinite() || !std::isfinite(offset) || !std::isfinite(turns) ||
+                !std::isfinite(built_offset) ||
                 !std::isfinite(built_height))
                 fail("solver state: bad periodic box");
             const auto unwrap = w.array<Vec>();
-            expect_size(unwrap, n, "unwrap shifts");
-            expect_finite(unwrap, "unwrap shift");
+            expect_size(unwrap, n, "wrap counts");
+            expect_finite(unwrap, "wrap count");
         }
         long n_wall = 0, n_extra_wall = 0;
         const auto pairs = read_lists<Dim>(w, facts.n_spheres, n_walls, n_wall);

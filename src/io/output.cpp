@@ -132,7 +132,7 @@ std::string body_rows(const Bodies<Dim>& b, const std::string& prefix, const Per
     std::size_t at = 0;
     for (int i : b.by_id()) {
         const std::size_t end = rows.find('\n', at);
-        const auto u = (b.x[i] + unwrap[i]).eval();
+        const auto u = box.unwrapped(b.x[i], unwrap[i]);
         out.append(rows, at, end - at);
         fmt::format_to(std::back_inserter(out), ",{:.17g},{:.17g},{:.17g}\n", u[0], u[1], Dim == 3 ? u[Dim - 1] : 0.0);
         at = end + 1;

@@ -28,6 +28,9 @@ struct Periodic {
     /// x displacement of the image one box up [m]; reduced into [-L_x/2, L_x/2] only at
     /// neighbour builds, so a listed pair's image keeps its meaning between builds.
     double offset = 0.0;
+    /// Box lengths along x taken off the offset by those reductions: offset + turns L_x is the
+    /// whole displacement, the integral of gamma_dot L_g over time.
+    double turns = 0.0;
 
     double length(int a) const { return hi[a] - lo[a]; }
     /// x velocity of the image one box up relative to the box [m/s].
@@ -59,8 +62,8 @@ struct Periodic {
     }
     void wrap(Vec& x) const {
         if (shear) {
-            Vec ignored = Vec::Zero(), moved = Vec::Zero();
-            wrap_body(x, ignored, moved);
+            Vec ignored = Vec::Zero(), count = Vec::Zero();
+            wrap_body(x, ignored, count);
             return;
         }
         for (int a = 0; a < Dim; ++a)
@@ -69,24 +72,24 @@ struct Periodic {
                 if (x[a] >= hi[a]) x[a] = lo[a];  // round-off at the upper face
             }
     }
-    /// Wraps a body's centre x with its velocity v into the box, adding the shift it was moved
-    /// by to `moved` (so x + moved stays the unwrapped position). Returns the x velocity change.
-    double wrap_body(Vec& x, Vec& v, Vec& moved) const {
+    /// Wraps a body's centre x with its velocity v into the box, adding the boxes it was moved
+    /// down by along each axis to `count` (see unwrapped). Returns the x velocity change.
+    double wrap_body(Vec& x, Vec& v, Vec& count) const {
         double dv = 0.0;
         auto along = [&](int a) {
             const double l = length(a);
             const double n = std::floor((x[a] - lo[a]) / l);
             if (n == 0.0) return 0.0;
-            const double x0 = x[a];
             x[a] -= n * l;
             if (x[a] >= hi[a]) x[a] = lo[a];  // round-off at the upper face
-            moved[a] += x0 - x[a];
+            count[a] += n;
             return n;
         };
         if (shear) {
             const double n = along(gradient);
             if (n != 0.0) {
-                x[flow] -= n * offset, moved[flow] += n * offset;
+                // (the reduced offset keeps x exact; the turns it lacks go into the x count)
+                x[flow] -= n * offset, count[flow] -= n * turns;
                 dv = -n * image_speed();
                 v[flow] += dv;
             }
@@ -95,12 +98,22 @@ struct Periodic {
             if (axis[a] && !(shear && a == gradient)) along(a);
         return dv;
     }
+    /// The unwrapped centre of a body at x with wrap counts `count`: the image in the box column
+    /// it started in (with shear, that image moves with the upper boxes' offset).
+    Vec unwrapped(const Vec& x, const Vec& count) const {
+        Vec u = x;
+        for (int a = 0; a < Dim; ++a)
+            if (axis[a]) u[a] += count[a] * length(a);
+        if (shear) u[flow] += count[gradient] * (offset + turns * length(flow));
+        return u;
+    }
     /// At a neighbour build: the offset reduced into [-L_x/2, L_x/2] (images one box along x
     /// apart are the same image).
     void reduce_offset() {
         if (!shear) return;
-        const double l = length(flow);
-        offset -= l * std::round(offset / l);
+        const double l = length(flow), k = std::round(offset / l);
+        offset -= l * k;
+        turns += k;
     }
 };
 

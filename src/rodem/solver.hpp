@@ -98,7 +98,7 @@ class Solver {
     /// Constant pressure: the box height follows (p - target) / (target time) as a strain rate
     /// [1/s] (a Berendsen control), the bodies' heights scaled with it; target 0 = constant volume.
     void set_pressure_control(double target, double time);
-    /// Per body, the shift its periodic wraps added up to [m]: x + unwrap_shift = unwrapped position.
+    /// Per body, its periodic wraps counted per axis (Periodic::unwrapped gives the unwrapped centre).
     const std::vector<Vec>& unwrap_shift() const { return unwrap_; }
     /// Sum over the pair contacts of f (x_j - x_i)^T at the last force pass that summed it [N m]
     /// (stress.hpp): every virial_every steps (and every step under a pressure control).
@@ -220,6 +220,7 @@ class Solver {
     VirialMat pair_virial_ = VirialMat::Zero();
     std::vector<VirialMat> block_virial_;
     double target_pressure_ = 0.0, pressure_time_ = 0.0;  ///< [Pa], [s]
+    double min_height_ = 0.0;  ///< the pressure control keeps the box at least this high [m]
     /// Wraps the mobile bodies into the box (with their Lees-Edwards velocity jumps).
     void wrap_bodies();
     /// Lees-Edwards and the pressure control: the box of the step about to run.

@@ -174,6 +174,16 @@ template <int Dim>
 void Solver<Dim>::set_pressure_control(double target, double time) {
     target_pressure_ = target;
     pressure_time_ = time;
+    // The lowest box the images stay meaningful in (as the scene's check): 2 x (the longest
+    // body + skin), and 3 neighbour cells of 2 bounds + skin.
+    const auto& B = bodies_;
+    double longest = 0.0, bound = 0.0;
+    for (int k = 0; k < B.n_spheres(); ++k) {
+        const double b = B.sphere_r[k] + B.sphere_half_length[k];
+        longest = std::max(longest, 2.0 * (std::abs(B.sphere_offset[k]) + b));
+        bound = std::max(bound, b);
+    }
+    min_height_ = std::max(2.0 * (longest + neighbors_.skin), 3.0 * (2.0 * bound + neighbors_.skin)) * (1.0 + 1e-9);
 }
 
 template <int Dim>
@@ -206,10 +216,12 @@ template <int Dim>
 void Solver<Dim>::control_pressure() {
     // Berendsen: strain rate (p - target) / (target time), at most 1e-3 per step.
     const double p = box_stress(*this).pressure;
-    const double e = std::clamp((p - target_pressure_) / (target_pressure_ * pressure_time_) * dt_, -1e-3, 1e-3);
+    double e = std::clamp((p - target_pressure_) / (target_pressure_ * pressure_time_) * dt_, -1e-3, 1e-3);
     constexpr int g = Periodic<Dim>::gradient;
     const double lo = periodic_.lo[g];
-    periodic_.hi[g] = lo + periodic_.length(g) * (1.0 + e);
+    const double l = std::max(periodic_.length(g) * (1.0 + e), min_height_);  // (the pressure is then not reached)
+    e = l / periodic_.length(g) - 1.0;
+    periodic_.hi[g] = lo + l;
     // The bodies' heights follow affinely; their spheres follow in the next step's drift.
     for (int b : bodies_.mobile) bodies_.x[b][g] = lo + (bodies_.x[b][g] - lo) * (1.0 + e);
 }
@@ -739,7 +751,7 @@ std::string Solver<Dim>::save_state() const {
     w.put(v_pred_), w.put(w_pred_), w.put(ext_force_), w.put(ext_torque_);
     // The box: its bounds (a pressure control moves them), the Lees-Edwards offset now and at
     // the last build, and the bodies' unwrap shifts.
-    w.put(periodic_.lo), w.put(periodic_.hi), w.put(periodic_.offset), w.put(neighbors_.built_offset);
+    w.put(periodic_.lo), w.put(periodic_.hi), w.put(periodic_.offset), w.put(periodic_.turns), w.put(neighbors_.built_offset);
     w.put(neighbors_.built_height), w.put(unwrap_);
     neighbors_.save(w);
     return w.bytes;
@@ -766,8 +778,8 @@ void Solver<Dim>::load_state(std::string_view bytes) {
     r.get(has_capsules_);
     r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
     Vec lo = Vec::Zero(), hi = Vec::Zero();
-    double offset = 0.0;
-    r.get(lo), r.get(hi), r.get(offset), r.get(neighbors_.built_offset), r.get(neighbors_.built_height), r.get(unwrap_);
+    double offset = 0.0, turns = 0.0;
+    r.get(lo), r.get(hi), r.get(offset), r.get(turns), r.get(neighbors_.built_offset), r.get(neighbors_.built_height), r.get(unwrap_);
     if (periodic_.any) {
         // The axes and the fixed bounds are the scene's; a pressure control moves the top.
         constexpr int g = Periodic<Dim>::gradient;
@@ -775,8 +787,8 @@ void Solver<Dim>::load_state(std::string_view bytes) {
             if (lo[a] != periodic_.lo[a] || (hi[a] != periodic_.hi[a] && !(target_pressure_ > 0.0 && a == g)) ||
                 !(hi[a] > lo[a]))
                 throw std::runtime_error("state has another periodic box than the scene");
-        if (!std::isfinite(offset)) throw std::runtime_error("state has a bad shear offset");
-        periodic_.hi = hi, periodic_.offset = offset;
+        if (!std::isfinite(offset) || !std::isfinite(turns)) throw std::runtime_error("state has a bad shear offset");
+        periodic_.hi = hi, periodic_.offset = offset, periodic_.turns = turns;
         neighbors_.set_box(periodic_);
     }
     speed_bound_.assign(B.x.size(), 0.0);  // (set by every force pass for a mobile body)

@@ -68,8 +68,8 @@ inline constexpr const char* body_columns = "id,x,y,z,vx,vy,vz,wx,wy,wz,ax,ay,az
 template <int Dim>
 std::string body_rows(const Bodies<Dim>& b, const std::string& prefix);
 
-/// The columns a periodic box adds to bodies.csv: the unwrapped centre (x plus the shifts its
-/// wraps added up to).
+/// The columns a periodic box adds to bodies.csv: the unwrapped centre (Periodic::unwrapped of
+/// the wrap counts).
 inline constexpr const char* unwrapped_columns = ",xu,yu,zu";
 /// Rows of a periodic box: centres wrapped into the box (between neighbour builds a body may
 /// be up to its half skin out), and with `unwrapped` the unwrapped centre after them.

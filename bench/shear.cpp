@@ -1,0 +1,167 @@
+// SPDX-License-Identifier: MIT
+// shear: the cost per sphere-step of a periodic Lees-Edwards shear box of spheres against the
+// packed 3D hopper bed of bench_hopper (bench/hopper_scene.hpp), the same number of spheres,
+// the hopper's material and diameter, timed blocks alternating in this process.
+//
+// The hopper bed settles under gravity (untimed, as bench_hopper: coarse steps, until the mean
+// KE per rod < settle_ke m g d). The shear box: spheres on a cubic lattice (pitch 1.05 d) in a
+// periodic box, sheared at constant pressure `pressure` [Pa] at the inertial number `inertial`
+// for `warm` inertial times (untimed), then timed. Every timed block starts from its case's
+// saved state; `repeats` rounds of (hopper, shear) x (1..threads threads).
+// Reports ns per sphere-step (medians of the blocks) and the ratio shear / hopper per thread count.
+//
+//   bench_shear spheres=10000 repeats=3 threads=2 csv=results/bench/shear.csv
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "common.hpp"
+#include "hopper_scene.hpp"
+#include "rodem/stress.hpp"
+
+using namespace rodem;
+
+namespace {
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+void set_threads(int n) {
+#ifdef _OPENMP
+    omp_set_num_threads(n);
+#else
+    (void)n;
+#endif
+}
+
+/// The scene of the shear box: n^3 spheres of the hopper's first material and rod diameter.
+Scene shear_scene(const Scene& hopper, double d, long spheres, double pressure, double inertial) {
+    const int n = std::max(3, static_cast<int>(std::lround(std::cbrt(static_cast<double>(spheres)))));
+    const double pitch = 1.05 * d, L = n * pitch;
+    const auto& m = hopper.materials.front();
+    const double gamma = inertial / (d * std::sqrt(m.density / pressure));
+    std::string t = fmt::format(
+        "[simulation]\ndimension = 3\nduration = 1.0\nsteps_per_contact = {}\nperiodic = [true, true, true]\n"
+        "box_min = [0.0, 0.0, 0.0]\nbox_max = [{L:.17g}, {L:.17g}, {L:.17g}]\nshear_rate = {:.17g}\npressure = {:.17g}\n"
+        "[[material]]\nname = \"m\"\ndensity = {:.17g}\nstiffness = {:.17g}\nrestitution = {:.17g}\nfriction = {:.17g}\n",
+        hopper.simulation.steps_per_contact, gamma, pressure, m.density, m.stiffness, m.restitution, m.friction,
+        fmt::arg("L", L));
+    Rng rng(11);
+    for (int k = 0; k < n * n * n; ++k) {
+        const double x = (k % n + 0.5) * pitch, y = ((k / n) % n + 0.5) * pitch, z = (k / (n * n) + 0.5) * pitch;
+        t += fmt::format("[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = {:.17g}\nposition = [{:.17g}, "
+                         "{:.17g}, {:.17g}]\nvelocity = [{:.6g}, {:.6g}, {:.6g}]\n",
+                         d, x, y, z, 0.01 * (rng.uniform() - 0.5), 0.01 * (rng.uniform() - 0.5),
+                         0.01 * (rng.uniform() - 0.5));
+    }
+    return load_scene_from_string(t, "shear_box.toml");
+}
+
+struct Case {
+    std::string name;
+    std::unique_ptr<Solver<3>> solver;
+    std::string start;
+    std::vector<std::vector<double>> ns;  ///< per thread count: ns per sphere-step of each block
+    long steps = 0;
+};
+}  // namespace
+
+int main(int argc, char** argv) try {
+    const bench::Args args(argc, argv);
+    const long spheres = args.integer("spheres", 10000);
+    const int repeats = static_cast<int>(args.integer("repeats", 3));
+    const int max_threads = static_cast<int>(args.integer("threads", 2));
+    const double block_s = args.num("block_s", 1.0);
+    const double settle = args.num("settle", 0.08), settle_ke = args.num("settle_ke", 0.01);
+    const double pressure = args.num("pressure", 200.0), inertial = args.num("inertial", 0.01);
+    const double warm = args.num("warm", 10.0);
+    const std::string csv = args.str("csv", "");
+
+    bench::HopperOptions opt;
+    opt.spheres = spheres;
+    bench::HopperBed bed = bench::make_hopper_bed(opt);
+    const double d = bed.scene.expected_rods.front().diameter;
+    std::vector<Case> cases(2);
+    cases[0].name = "hopper";
+    cases[0].solver = std::make_unique<Solver<3>>(bed.scene);
+    {
+        // Settle on coarser steps (as bench_hopper), then carry on at the scene's dt.
+        Scene coarse = bed.scene;
+        coarse.simulation.time_step = 0.0;
+        coarse.simulation.steps_per_contact = std::min(10.0, bed.scene.simulation.steps_per_contact);
+        Solver<3> settler(coarse);
+        const auto& B = settler.bodies();
+        const double mgd = B.mass[0] * 9.81 * d;
+        const double t0 = bench::now_s();
+        for (long i = 0; settler.time() < settle; ++i) {
+            if (settler.time() > 0.01 && i % 50 == 0 && settler.kinetic_energy() / (B.n_bodies() * mgd) < settle_ke) break;
+            settler.step();
+        }
+        const double dt = cases[0].solver->dt();
+        cases[0].solver->load_state(settler.save_state());
+        cases[0].solver->set_time_step(dt);
+        fmt::print("hopper: {} rods, {} spheres, settled {:.3g} s in {:.1f} s wall, dt = {:.4g} s\n", B.n_bodies(),
+                   B.n_spheres(), settler.time(), bench::now_s() - t0, dt);
+    }
+    cases[1].name = "shear";
+    cases[1].solver = std::make_unique<Solver<3>>(shear_scene(bed.scene, d, spheres, pressure, inertial));
+    {
+        Solver<3>& s = *cases[1].solver;
+        const double t_i = d * std::sqrt(bed.scene.materials.front().density / pressure);
+        const double t0 = bench::now_s();
+        set_threads(max_threads);
+        while (s.time() < warm * t_i) s.step();
+        s.virial_every = 1;
+        s.step();
+        const auto st = box_stress(s);
+        fmt::print("shear: {} spheres, warmed {:.3g} s ({:g} inertial times) in {:.1f} s wall, dt = {:.4g} s: p = {:.4g} "
+                   "Pa, mu = {:.3f}, I = {:.3g}, phi = {:.3f}, {:.3g} active contacts per sphere\n",
+                   s.bodies().n_spheres(), s.time(), warm, bench::now_s() - t0, s.dt(), st.pressure, st.mu,
+                   st.inertial_number, st.packing_fraction, double(s.n_active_contacts()) / s.bodies().n_spheres());
+        s.virial_every = 0;
+    }
+    for (auto& c : cases) {
+        c.start = c.solver->save_state();
+        c.ns.resize(max_threads + 1);
+        set_threads(1);
+        const double t0 = bench::now_s();
+        long n = 0;
+        while (bench::now_s() - t0 < 0.1 * block_s || n < 20) c.solver->step(), ++n;
+        c.steps = std::max(20L, static_cast<long>(block_s * n / (bench::now_s() - t0)));
+    }
+    for (int r = 0; r < repeats; ++r)
+        for (int th = 1; th <= max_threads; ++th)
+            for (auto& c : cases) {
+                c.solver->load_state(c.start);
+                set_threads(th);
+                const double t0 = bench::now_s();
+                for (long i = 0; i < c.steps; ++i) c.solver->step();
+                const double wall = bench::now_s() - t0;
+                c.ns[th].push_back(1e9 * wall / (static_cast<double>(c.steps) * c.solver->bodies().n_spheres()));
+            }
+    std::string rows = "case,threads,spheres,steps,repeats,ns_per_sphere_step,active_contacts_per_sphere,ratio_to_hopper\n";
+    for (int th = 1; th <= max_threads; ++th) {
+        const double hop = median(cases[0].ns[th]);
+        for (auto& c : cases) {
+            const double ns = median(c.ns[th]);
+            const auto& B = c.solver->bodies();
+            rows += fmt::format("{},{},{},{},{},{:.4g},{:.3f},{:.3f}\n", c.name, th, B.n_spheres(), c.steps, repeats, ns,
+                                double(c.solver->n_active_contacts()) / B.n_spheres(), ns / hop);
+            fmt::print("RESULT case={} threads={} ns_per_sphere_step={:.4g} ratio_to_hopper={:.3f}\n", c.name, th, ns,
+                       ns / hop);
+        }
+    }
+    if (!csv.empty()) {
+        const std::filesystem::path p(csv);
+        if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+        std::ofstream(csv + ".tmp") << rows;
+        std::filesystem::rename(csv + ".tmp", csv);
+    }
+    return 0;
+} catch (const std::exception& e) {
+    fmt::print(stderr, "bench_shear: {}\n", e.what());
+    return 1;
+}

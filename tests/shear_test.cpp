@@ -1,0 +1,231 @@
+// SPDX-License-Identifier: MIT
+// Lees-Edwards shear: an elastic, frictionless gas heated by the sheared boundaries (the work
+// -sigma_xz gamma_dot V it does equals the gain of fluctuating plus elastic energy; the
+// frictionless contact stress is symmetric; the momentum relative to the shear profile is
+// conserved across the boundary), a sphere crossing the boundary (velocity jump, unwrapped
+// path), restart bit for bit (with the pressure control's box height), 1 vs 2 threads.
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <boost/test/unit_test.hpp>
+
+#include "helpers.hpp"
+#include "rodem/stress.hpp"
+
+using namespace rodem;
+using namespace rodem::test;
+
+namespace {
+constexpr double L = 10e-3;  // box side [m]
+constexpr double d = 1e-3;   // sphere diameter [m]
+
+std::string vec_exact(int dim, double x, double y, double z) {
+    return dim == 3 ? fmt::format("[{:.17g}, {:.17g}, {:.17g}]", x, y, z) : fmt::format("[{:.17g}, {:.17g}]", x, z);
+}
+
+std::string box_keys(int dim, double shear_rate, const std::string& extra = "") {
+    const std::string p = dim == 3 ? "[true, true, true]" : "[true, true]";
+    return fmt::format("periodic = {}\nbox_min = {}\nbox_max = {}\nshear_rate = {:.17g}\n{}", p,
+                       vec_exact(dim, 0, 0, 0), vec_exact(dim, L, L, L), shear_rate, extra);
+}
+
+/// n^dim spheres on a lattice (2D: the y coordinate of vec_exact is unused), velocities of
+/// +-v0 in pairs: zero total momentum exactly.
+std::string gas(int dim, int n, double shear_rate, double e, double friction, const std::string& sim_extra = "") {
+    std::string t = simulation(dim, 1.0, box_keys(dim, shear_rate, sim_extra)) +
+                    "[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 200.0\n" +
+                    fmt::format("restitution = {}\nfriction = {}\n", e, friction);
+    const double h = L / n;
+    const int total = dim == 3 ? n * n * n : n * n;
+    unsigned state = 12345;
+    auto uniform = [&] {
+        state = state * 1664525u + 1013904223u;
+        return (state >> 8) / 16777216.0 - 0.5;
+    };
+    std::vector<std::array<double, 3>> v(total);
+    for (int k = 0; k < total / 2; ++k) {
+        v[k] = {0.2 * uniform(), 0.2 * uniform(), 0.2 * uniform()};
+        v[total - 1 - k] = {-v[k][0], -v[k][1], -v[k][2]};
+    }
+    for (int k = 0; k < total; ++k) {
+        const int i = k % n, j = (k / n) % n, l = dim == 3 ? k / (n * n) : j;
+        const double x = (i + 0.5) * h, y = dim == 3 ? (j + 0.5) * h : 0.0, z = (l + 0.5) * h;
+        t += "[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = 1e-3\nposition = " + vec_exact(dim, x, y, z) +
+             "\nvelocity = " + vec_exact(dim, v[k][0], v[k][1], v[k][2]) + "\n";
+    }
+    return t;
+}
+
+/// Momentum relative to the shear profile, and its scale sum m |v'|.
+template <int D>
+std::pair<typename Space<D>::Vec, double> peculiar_momentum(const Solver<D>& s) {
+    typename Space<D>::Vec p = Space<D>::Vec::Zero();
+    double scale = 0.0;
+    const auto& B = s.bodies();
+    for (int b : B.mobile) {
+        auto v = B.v[b];
+        v[0] -= s.periodic().profile(B.x[b][D - 1]);
+        p += B.mass[b] * v, scale += B.mass[b] * v.norm();
+    }
+    return {p, scale};
+}
+
+/// Fluctuating kinetic energy plus the springs' energy (every sphere pair, nearest image).
+template <int D>
+double fluctuating_energy(const Solver<D>& s, double k) {
+    const auto& B = s.bodies();
+    double e = 0.0;
+    for (int b : B.mobile) {
+        auto v = B.v[b];
+        v[0] -= s.periodic().profile(B.x[b][D - 1]);
+        e += 0.5 * B.mass[b] * v.squaredNorm();
+    }
+    for (int i = 0; i < B.n_spheres(); ++i)
+        for (int j = i + 1; j < B.n_spheres(); ++j) {
+            const double delta = d - s.periodic().min_image_of(B.sphere_x[j] - B.sphere_x[i]).norm();
+            if (delta > 0.0) e += 0.5 * k * delta * delta;
+        }
+    return e;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(shear)
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(elastic_gas_heating_matches_boundary_work, T, Dims) {
+    constexpr int D = T::value;
+    const double gamma = 60.0;  // [1/s]: gamma L = 0.6 m/s across the box, thermal speeds ~0.1 m/s
+    auto s = make_solver<D>(gas(D, 5, gamma, 1.0, 0.0));
+    s.virial_every = 1;
+    const double k = 200.0;
+    const double e0 = fluctuating_energy(s, k);
+    const auto [p0, scale] = peculiar_momentum(s);
+    double work = 0.0, power_prev = -gamma * box_stress(s).total()(0, D - 1) * box_volume(s.periodic(), d);
+    double asym = 0.0, size = 0.0;
+    int crossings = 0;
+    while (s.time() < 0.03) {
+        s.step();
+        const auto st = box_stress(s);
+        const double power = -gamma * st.total()(0, D - 1) * box_volume(s.periodic(), d);
+        work += 0.5 * s.dt() * (power + power_prev);
+        power_prev = power;
+        const auto& w = s.pair_virial();
+        asym = std::max(asym, (w - w.transpose()).cwiseAbs().maxCoeff());
+        size = std::max(size, w.cwiseAbs().maxCoeff());
+    }
+    for (const auto& c : s.unwrap_shift()) crossings += c[D - 1] != 0.0;
+    BOOST_TEST_MESSAGE(D << "D: work " << work << " J, energy gain " << fluctuating_energy(s, k) - e0 << " J, "
+                         << crossings << " bodies crossed the sheared faces");
+    BOOST_TEST(crossings > 3);
+    BOOST_TEST(work > 0.5 * e0);  // a strong heating, so the balance below means something
+    BOOST_TEST(fluctuating_energy(s, k) - e0 == work, boost::test_tools::tolerance(0.01));
+    BOOST_TEST(size > 0.0);
+    BOOST_TEST(asym <= 1e-12 * size);
+    const auto [p1, scale1] = peculiar_momentum(s);
+    BOOST_TEST((p1 - p0).norm() <= 1e-12 * std::max(scale, scale1));
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(sphere_crossing_the_sheared_face, T, Dims) {
+    constexpr int D = T::value;
+    const double gamma = 10.0;
+    std::string t = simulation(D, 1.0, box_keys(D, gamma)) + material("", 1.0) +
+                    "[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = 1e-3\nposition = " +
+                    vec_exact(D, 5e-3, 5e-3, 9.5e-3) + "\nvelocity = " + vec_exact(D, 0.01, 0.0, 1.0) + "\n" +
+                    "[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = 1e-3\nfixed = true\nposition = " +
+                    vec_exact(D, 1e-3, 1e-3, 5e-3) + "\n";
+    auto s = make_solver<D>(t);
+    const int b = s.bodies().id[0] == 0 ? 0 : 1;
+    const double vx0 = s.bodies().v[b][0];
+    BOOST_TEST(vx0 == 0.01 + gamma * (9.5e-3 - 5e-3), boost::test_tools::tolerance(1e-12));
+    while (s.time() < 2e-3) s.step();  // crosses z = 10 mm at t = 0.5 ms
+    const auto& x = s.bodies().x[b];
+    BOOST_TEST(s.unwrap_shift()[b][D - 1] == 1.0);
+    BOOST_TEST(s.bodies().v[b][0] == vx0 - gamma * L, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(x[D - 1] < 2e-3);
+    // Unwrapped, it moved on a straight line at its starting velocity.
+    const auto u = s.periodic().unwrapped(x, s.unwrap_shift()[b]);
+    BOOST_TEST(u[D - 1] == 9.5e-3 + 1.0 * s.time(), boost::test_tools::tolerance(1e-9));
+    BOOST_TEST(u[0] == 5e-3 + vx0 * s.time(), boost::test_tools::tolerance(1e-9));
+    // Wrapped, it is where the image offset put it.
+    const double offset_total = gamma * L * s.time();
+    double expect_x = 5e-3 + vx0 * s.time() - offset_total;
+    expect_x -= L * std::floor(expect_x / L);
+    BOOST_TEST(x[0] == expect_x, boost::test_tools::tolerance(1e-9));
+}
+
+namespace {
+/// Frictional bumpy rods at constant pressure: the control moves the box height.
+template <int D>
+std::string rod_box() {
+    std::string t = simulation(D, 1.0, box_keys(D, 20.0, "pressure = 5.0\npressure_time = 2e-3\nsteps_per_contact = 25")) +
+                    "[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 200.0\nrestitution = 0.5\nfriction = 0.5\n";
+    for (int k = 0; k < 24; ++k) {
+        const double x = 1.2e-3 + 2.5e-3 * (k % 4), z = 1.2e-3 + 1.5e-3 * (k / 4);
+        t += "[[rod]]\nmaterial = \"m\"\nmodel = \"bumpy\"\ndiameter = 1e-3\nspheres = 4\nspacing = 0.5e-3\nposition = " +
+             vec_exact(D, x, D == 3 ? 2.5e-3 + 5e-3 * (k % 2) : 0.0, z) + "\naxis = " + vec_exact(D, 1.0, 0.2, 0.1 * (k % 3)) +
+             "\n";
+    }
+    return t;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(restart_is_bit_for_bit, T, Dims) {
+    constexpr int D = T::value;
+    auto a = make_solver<D>(rod_box<D>());
+    for (int n = 0; n < 3000; ++n) a.step();
+    const std::string mid = a.save_state();
+    for (int n = 0; n < 3000; ++n) a.step();
+    auto b = make_solver<D>(rod_box<D>());
+    b.load_state(mid);
+    for (int n = 0; n < 3000; ++n) b.step();
+    BOOST_TEST(a.periodic().hi[D - 1] != L);  // the pressure control moved the box
+    BOOST_TEST(a.neighbors().n_builds > 5);
+    BOOST_TEST((a.save_state() == b.save_state()));
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(one_and_two_threads_agree, T, Dims) {
+    constexpr int D = T::value;
+    auto run = [](int threads) {
+        omp_set_num_threads(threads);
+        auto s = make_solver<D>(rod_box<D>());
+        s.parallel_threshold = 0;
+        s.block_contacts = 16;
+        for (int n = 0; n < 3000; ++n) s.step();
+        omp_set_num_threads(2);
+        return s.save_state();
+    };
+    BOOST_TEST((run(1) == run(2)));
+}
+
+BOOST_AUTO_TEST_CASE(scene_errors_name_the_key_and_line) {
+    auto error_of = [](const std::string& text) -> std::string {
+        try {
+            load_scene_from_string(text, "s.toml");
+        } catch (const SceneError& e) {
+            return e.what();
+        }
+        return "";
+    };
+    const std::string mat = material("", 1.0);
+    auto sphere = [](double x) {
+        return fmt::format("[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = 1e-3\nposition = [{}, 5e-3, 5e-3]\n", x);
+    };
+    auto sim = [](const std::string& keys) { return "[simulation]\ndimension = 3\nduration = 0.1\n" + keys + "\n"; };
+    const std::string box = "periodic = [true, true, true]\nbox_min = [0.0, 0.0, 0.0]\n";
+    // line 6: box_max; a box shorter than 2 x (rod + skin) along x
+    BOOST_TEST(error_of(sim(box + "box_max = [2e-3, 10e-3, 10e-3]") + mat + sphere(1e-3)).find(
+                   "s.toml:6: simulation.box_max: the periodic length along x") == 0u);
+    BOOST_TEST(error_of(sim(box + "box_max = [10e-3, 10e-3, 10e-3]") + mat + sphere(12e-3)).find(
+                   "rod[0].position: x = 0.012 m is outside the periodic box") != std::string::npos);
+    BOOST_TEST(error_of(sim("periodic = [true, true, false]\nbox_min = [0.0, 0.0, 0.0]\nbox_max = [1e-2, 1e-2, 1e-2]\n"
+                            "shear_rate = 1.0") + mat + sphere(1e-3))
+                   .find("s.toml:7: simulation.shear_rate: needs periodic x and z axes") == 0u);
+    BOOST_TEST(error_of(sim("box_min = [0.0, 0.0, 0.0]") + mat + sphere(1e-3))
+                   .find("s.toml:4: simulation.box_min: only with a periodic axis") == 0u);
+    BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\npressure = 5.0") + mat + sphere(1e-3))
+                   .find("simulation.pressure: only with shear_rate") != std::string::npos);
+    BOOST_TEST(error_of(sim("") + "[output]\nstress_every = 10\n" + mat + sphere(1e-3))
+                   .find("s.toml:6: output.stress_every: needs a periodic box") == 0u);
+    BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\nshear_rate = 1.0") + mat + sphere(1e-3)) == "");
+}
+
+BOOST_AUTO_TEST_SUITE_END()

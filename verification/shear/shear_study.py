@@ -1,0 +1,279 @@
+#!/usr/bin/python3
+# SPDX-License-Identifier: MIT
+"""Bulk friction of sheared rods (docs/shear.md): dense Lees-Edwards shear at constant pressure of
+bumpy, superposed and spherocylinder rods of the same length and diameter, in 3D, with `rodem run`.
+
+For each model, particle friction and inertial number I the scene is written (a log pile of rods in
+a periodic box, compressed to the pressure by the box-height control while sheared), run, and its
+stress.csv and bodies.csv reduced over the steady part (strain >= the transient): mu = -s_xz / p,
+phi, the nematic order S (largest eigenvalue of <(3 u u - 1) / 2>) and the angle of the director to
+the flow in the flow-gradient plane, each with the standard error of 5 block means. The friction
+error in flow is mu(model) / mu(spherocylinder) - 1 at the same I and particle friction; the
+single-rod tilt and drag errors of results/friction_bumpiness.csv (3D) are put beside it.
+
+  verification/shear/shear_study.py --preset short --out results     # main job (~1-2 min)
+  verification/shear/shear_study.py --preset full --out results      # the whole study (days of CPU)
+Writes OUT/shear_flow.csv, OUT/shear_flow.md, OUT/shear_flow.png and OUT/shear_runs/<case>/.
+"""
+import argparse
+import csv
+import math
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+
+PRESETS = {
+    # length_d: tip-to-tip length / d; layers etc. follow from min_rods.
+    "short": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1],
+                  mu=[0.5], min_rods=100, strain=3.0, transient=1.5),
+    "medium": dict(length_d=5, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.03],
+                   mu=[0.5], min_rods=300, strain=5.0, transient=2.0),
+    "full": dict(length_d=5, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
+                                     "superposed:0.9", "spherocylinder"],
+                 inertial=[0.1, 0.03, 0.01, 0.001], mu=[0.5, 0.1], min_rods=500, strain=10.0, transient=4.0),
+}
+
+D = 1e-3          # rod diameter [m]
+RHO = 1000.0      # density [kg/m^3]
+PRESSURE = 100.0  # [Pa]; stiffness k = 1000 p d: overlaps about 1e-3 d
+STIFFNESS = 1000.0 * PRESSURE * D
+
+
+def geometry(model, length_d):
+    """spheres, spacing, core length, actual alpha for a rod of tip-to-tip length length_d * d."""
+    core = (length_d - 1.0) * D
+    if model == "spherocylinder":
+        return dict(kind="spherocylinder", spheres=1, spacing=D, length=core, alpha=1.0)
+    if model == "bumpy":
+        n = int(round(core / D)) + 1
+        return dict(kind="bumpy", spheres=n, spacing=D, length=0.0, alpha=0.0)
+    alpha = float(model.split(":")[1])
+    intervals = max(1, round(core / (D * (1.0 - alpha))))
+    s = core / intervals
+    return dict(kind="superposed", spheres=intervals + 1, spacing=s, length=0.0, alpha=1.0 - s / D)
+
+
+def scene(model, length_d, inertial, mu, min_rods, strain, seed=1):
+    g = geometry(model, length_d)
+    tip = length_d * D
+    # Two rods along each horizontal side: the box just above the smallest periodic length the
+    # scene check allows, 2 (tip + skin), skin = 0.2 d; at least 1.5 times that high, as the
+    # pressure control compresses the pile by up to a third.
+    l_min = 2.0 * (tip + 0.2 * D) * 1.01
+    along = 0.5 * l_min
+    pitch = 1.1 * D
+    n_along = 2
+    side = n_along * along
+    n_across = int(side / pitch)
+    per_layer = n_along * n_across
+    layers = max(math.ceil(min_rods / per_layer), math.ceil(1.5 * l_min / pitch))
+    height = layers * pitch
+    t_i = D * math.sqrt(RHO / PRESSURE)
+    gamma = inertial / t_i
+    duration = strain / gamma
+    rng = np.random.default_rng(seed)
+    lines = [
+        "[simulation]", "dimension = 3", f"duration = {duration:.9g}", "steps_per_contact = 25",
+        "periodic = [true, true, true]", "box_min = [0.0, 0.0, 0.0]",
+        f"box_max = [{side:.9g}, {side:.9g}, {height:.9g}]", f"shear_rate = {gamma:.9g}", f"pressure = {PRESSURE:.9g}",
+        f"pressure_time = {5.0 * t_i:.9g}", "",
+        "[[material]]", 'name = "rod"', f"density = {RHO}", f"stiffness = {STIFFNESS:.9g}", "restitution = 0.5",
+        f"friction = {mu}", "",
+    ]
+    for layer in range(layers):
+        along_x = layer % 2 == 0
+        for a in range(n_along):
+            for b in range(n_across):
+                u = (a + 0.5) * along
+                v = (b + 0.5) * pitch
+                x, y = (u, v) if along_x else (v, u)
+                z = (layer + 0.5) * pitch
+                tilt = rng.uniform(-0.02, 0.02, 3)
+                axis = [1.0, tilt[1], tilt[2]] if along_x else [tilt[0], 1.0, tilt[2]]
+                lines += ["[[rod]]", 'material = "rod"', f'model = "{g["kind"]}"', f"diameter = {D}",
+                          f"position = [{x:.9g}, {y:.9g}, {z:.9g}]", f"axis = [{axis[0]:.6g}, {axis[1]:.6g}, {axis[2]:.6g}]"]
+                if g["kind"] == "spherocylinder":
+                    lines.append(f"length = {g['length']:.9g}")
+                else:
+                    lines += [f"spheres = {g['spheres']}", f"spacing = {g['spacing']:.9g}"]
+                lines.append("")
+    return "\n".join(lines), g, gamma, layers * per_layer
+
+
+def block_mean(values, blocks=5):
+    v = np.asarray(values, dtype=float)
+    if len(v) < blocks:
+        return float(np.mean(v)) if len(v) else float("nan"), float("nan")
+    means = [np.mean(b) for b in np.array_split(v, blocks)]
+    return float(np.mean(means)), float(np.std(means, ddof=1) / math.sqrt(blocks))
+
+
+def orientation(rows):
+    """Nematic order S and the director's angle to the flow (x) in the x-z plane [deg]."""
+    u = np.array([[r["ax"], r["ay"], r["az"]] for r in rows], dtype=float)
+    q = (3.0 * np.einsum("ni,nj->ij", u, u) / len(u) - np.eye(3)) / 2.0
+    w, v = np.linalg.eigh(q)
+    n = v[:, -1]
+    if n[0] < 0:
+        n = -n
+    return float(w[-1]), math.degrees(math.atan2(n[2], n[0]))
+
+
+def run_case(args, preset, model, inertial, mu):
+    name = f"{model.replace(':', '_')}_I{inertial:g}_mu{mu:g}"
+    case_dir = os.path.join(args.out, "shear_runs", name)
+    os.makedirs(case_dir, exist_ok=True)
+    text, g, gamma, n_rods = scene(model, preset["length_d"], inertial, mu, preset["min_rods"], preset["strain"])
+    # stress.csv: 400 rows over the run; bodies.csv (orientations): 40
+    path = os.path.join(case_dir, "scene.toml")
+    with open(path, "w") as f:
+        f.write(text)
+    check = subprocess.run([args.rodem, "check", path], capture_output=True, text=True)
+    steps = None
+    for line in check.stdout.splitlines():  # "  N steps to t = ... s"
+        words = line.split()
+        if len(words) > 1 and words[1] == "steps" and words[0].isdigit():
+            steps = int(words[0])
+    if check.returncode != 0 or steps is None:
+        return dict(model=model, inertial=inertial, mu_p=mu, error=(check.stderr or check.stdout).strip()[-300:])
+    stress_every = max(1, steps // 400)
+    every = max(1, steps // 40)
+    cmd = [args.rodem, "run", path, "--out", os.path.join(case_dir, "out"), "--overwrite", "--quiet", "--force",
+           "--threads", str(args.threads), "--set", f"output.stress_every={stress_every}", "--set", f"output.every={every}"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        return dict(model=model, inertial=inertial, mu_p=mu, error=(r.stderr or r.stdout).strip()[-300:])
+    out = os.path.join(case_dir, "out")
+    with open(os.path.join(out, "stress.csv")) as f:
+        st = list(csv.DictReader(f))
+    t_steady = preset["transient"] / gamma
+    steady = [s for s in st if float(s["t"]) >= t_steady]
+    mu_m, mu_e = block_mean([float(s["mu"]) for s in steady])
+    phi_m, phi_e = block_mean([float(s["packing_fraction"]) for s in steady])
+    i_m, _ = block_mean([float(s["I"]) for s in steady])
+    p_m, _ = block_mean([float(s["pressure"]) for s in steady])
+    with open(os.path.join(out, "bodies.csv")) as f:
+        rows = [dict((k, float(v)) for k, v in r_.items()) for r_ in csv.DictReader(f)]
+    times = sorted({r_["t"] for r_ in rows if r_["t"] >= t_steady})
+    s_list, a_list = [], []
+    for t in times:
+        s_, a_ = orientation([r_ for r_ in rows if r_["t"] == t])
+        s_list.append(s_)
+        a_list.append(a_)
+    s_m, s_e = block_mean(s_list)
+    a_m, a_e = block_mean(a_list)
+    return dict(model=model, alpha=g["alpha"], spheres=g["spheres"], rods=n_rods, inertial=inertial, mu_p=mu,
+                I_measured=i_m, pressure=p_m, mu=mu_m, mu_err=mu_e, phi=phi_m, phi_err=phi_e, S=s_m, S_err=s_e,
+                angle_deg=a_m, angle_err=a_e, steady_rows=len(steady), error="")
+
+
+def single_rod_errors(path):
+    """(test, alpha-model key, mu) -> friction error, from friction_bumpiness.csv (3D)."""
+    out = {}
+    if not os.path.exists(path):
+        return out
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            if r["dim"] != "3":
+                continue
+            out[(r["test"], r["model"], round(float(r["alpha"]), 2), float(r["mu"]))] = float(r["friction_error"])
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--preset", choices=sorted(PRESETS), default="short")
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--rodem", default=os.path.join(ROOT, "build", "rodem"))
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--friction-csv", default=None, help="single-rod errors (default OUT/friction_bumpiness.csv)")
+    args = ap.parse_args()
+    preset = PRESETS[args.preset]
+    cases = [(m, i, mu) for mu in preset["mu"] for i in preset["inertial"] for m in preset["models"]]
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        res = list(pool.map(lambda c: run_case(args, preset, *c), cases))
+    ref = {(r["inertial"], r["mu_p"]): r for r in res if r["model"] == "spherocylinder" and not r["error"]}
+    for r in res:
+        c = ref.get((r["inertial"], r["mu_p"]))
+        r["flow_error"] = r["mu"] / c["mu"] - 1.0 if c and not r["error"] else float("nan")
+        r["flow_error_err"] = (abs(r["mu"] / c["mu"]) * math.hypot(r["mu_err"] / r["mu"], c["mu_err"] / c["mu"])
+                               if c and not r["error"] and r["model"] != "spherocylinder" else 0.0)
+    single = single_rod_errors(args.friction_csv or os.path.join(args.out, "friction_bumpiness.csv"))
+
+    def single_err(test, r):
+        if r["error"]:
+            return float("nan")
+        kind = "capsule" if r["model"] == "spherocylinder" else ("bumpy" if r["model"] == "bumpy" else "superposed")
+        for (t, m, a, mu), v in single.items():
+            if t == test and mu == r["mu_p"] and (m == kind or (kind == "superposed" and m == "superposed")) and (
+                    kind != "superposed" or abs(a - round(r["alpha"], 2)) < 0.06):
+                return v
+        return float("nan")
+
+    cols = ["model", "alpha", "spheres", "rods", "inertial", "mu_p", "I_measured", "pressure", "mu", "mu_err", "phi",
+            "phi_err", "S", "S_err", "angle_deg", "angle_err", "flow_error", "flow_error_err", "tilt_error",
+            "drag_error", "steady_rows", "error"]
+    for r in res:
+        r["tilt_error"] = single_err("tilt", r)
+        r["drag_error"] = single_err("drag", r)
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "shear_flow.csv.tmp"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        for r in res:
+            w.writerow(r)
+    os.replace(os.path.join(args.out, "shear_flow.csv.tmp"), os.path.join(args.out, "shear_flow.csv"))
+    fmt = lambda v, e, d=3: "n/a" if not np.isfinite(v) else (f"{v:.{d}f} ± {e:.{d}f}" if np.isfinite(e) else f"{v:.{d}f}")
+    pct = lambda v: "n/a" if not np.isfinite(v) else f"{100 * v:+.1f} %"
+    md = [f"Preset `{args.preset}`: rods of {preset['length_d']} d tip to tip, p = {PRESSURE:g} Pa, "
+          f"k_n = {STIFFNESS:g} N/m (k_n / (p d) = 1000), e = 0.5, strain {preset['strain']:g}, steady from strain "
+          f"{preset['transient']:g}; ± = standard error of 5 block means. "
+          f"`verification/shear/shear_study.py --preset {args.preset}`.", "",
+          "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | friction error in flow | single-rod tilt error | single-rod drag error |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in res:
+        if r["error"]:
+            md.append(f"| {r['model']} | | | {r['mu_p']} | {r['inertial']:g} | failed: {r['error'][:80]} | | | | | | |")
+            continue
+        md.append(f"| {r['model']} | {r['alpha']:.2f} | {r['rods']} | {r['mu_p']} | {r['inertial']:g} / {r['I_measured']:.3g} | "
+                  f"{fmt(r['mu'], r['mu_err'])} | {fmt(r['phi'], r['phi_err'])} | {fmt(r['S'], r['S_err'], 2)} | "
+                  f"{fmt(r['angle_deg'], r['angle_err'], 1)}° | "
+                  f"{pct(r['flow_error']) if r['model'] != 'spherocylinder' else '(reference)'} | "
+                  f"{pct(r['tilt_error'])} | {pct(r['drag_error'])} |")
+    with open(os.path.join(args.out, "shear_flow.md"), "w") as f:
+        f.write("\n".join(md) + "\n")
+    print("\n".join(md))
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+        for m in preset["models"]:
+            pts = [r for r in res if r["model"] == m and not r["error"] and r["mu_p"] == preset["mu"][0]]
+            if pts:
+                ax[0].errorbar([r["I_measured"] for r in pts], [r["mu"] for r in pts], yerr=[r["mu_err"] for r in pts],
+                               marker="o", label=m, capsize=3)
+        ax[0].set_xscale("log"), ax[0].set_xlabel("I"), ax[0].set_ylabel("mu = tau / p"), ax[0].legend(fontsize=8)
+        ax[0].set_title(f"mu(I), mu_p = {preset['mu'][0]}")
+        pts = [r for r in res if r["model"] != "spherocylinder" and not r["error"]]
+        for key, lab, mk in (("flow_error", "flow (this study)", "o"), ("tilt_error", "single rod: tilt", "s"),
+                             ("drag_error", "single rod: drag", "^")):
+            ax[1].plot([r["alpha"] for r in pts], [100 * r[key] for r in pts], mk, label=lab)
+        ax[1].axhline(0, color="k", lw=0.5)
+        ax[1].set_xlabel("alpha (0 = bumpy)"), ax[1].set_ylabel("friction error vs capsule [%]"), ax[1].legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(os.path.join(args.out, "shear_flow.png"), dpi=120)
+    except ImportError:
+        pass
+    return 1 if any(r["error"] for r in res) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
