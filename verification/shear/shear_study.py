@@ -62,17 +62,18 @@ def geometry(model, length_d):
 def scene(model, length_d, inertial, mu, min_rods, strain, seed=1):
     g = geometry(model, length_d)
     tip = length_d * D
-    # Two rods along each horizontal side: the box just above the smallest periodic length the
-    # scene check allows, 2 (tip + skin), skin = 0.2 d; at least 1.5 times that high, as the
-    # pressure control compresses the pile by up to a third.
-    l_min = 2.0 * (tip + 0.2 * D) * 1.01
-    along = 0.5 * l_min
+    # Three rods along each horizontal side: the box just above the smallest periodic length the
+    # scene check allows a spherocylinder, 3 neighbour cells of (tip + skin), skin = 0.2 d (the
+    # same box for every model); at least 1.4 times that high, as the pressure control
+    # compresses the pile by up to a quarter.
+    l_min = 3.0 * (tip + 0.2 * D) * 1.01
+    n_along = 3
+    along = l_min / n_along
     pitch = 1.1 * D
-    n_along = 2
     side = n_along * along
     n_across = int(side / pitch)
     per_layer = n_along * n_across
-    layers = max(math.ceil(min_rods / per_layer), math.ceil(1.5 * l_min / pitch))
+    layers = max(math.ceil(min_rods / per_layer), math.ceil(1.4 * l_min / pitch))
     height = layers * pitch
     t_i = D * math.sqrt(RHO / PRESSURE)
     gamma = inertial / t_i
