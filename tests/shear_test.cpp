@@ -158,11 +158,13 @@ template <int D>
 std::string rod_box() {
     std::string t = simulation(D, 1.0, box_keys(D, 20.0, "pressure = 5.0\npressure_time = 2e-3\nsteps_per_contact = 25")) +
                     "[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 200.0\nrestitution = 0.5\nfriction = 0.5\n";
+    // Rods of 3 d along x, three to a row (3.3 mm apart), rows 1.2 mm apart (2D), 2 x 4 rows (3D).
     for (int k = 0; k < 24; ++k) {
-        const double x = 1.2e-3 + 2.5e-3 * (k % 4), z = 1.2e-3 + 1.5e-3 * (k / 4);
-        t += "[[rod]]\nmaterial = \"m\"\nmodel = \"bumpy\"\ndiameter = 1e-3\nspheres = 4\nspacing = 0.5e-3\nposition = " +
-             vec_exact(D, x, D == 3 ? 2.5e-3 + 5e-3 * (k % 2) : 0.0, z) + "\naxis = " + vec_exact(D, 1.0, 0.2, 0.1 * (k % 3)) +
-             "\n";
+        const int row = D == 3 ? k / 6 : k / 3;
+        const double x = 1.7e-3 + 3.3e-3 * (k % 3), z = 0.7e-3 + (D == 3 ? 2.4e-3 : 1.2e-3) * row;
+        t += "[[rod]]\nmaterial = \"m\"\nmodel = \"bumpy\"\ndiameter = 1e-3\nspheres = 3\nspacing = 1e-3\nposition = " +
+             vec_exact(D, x, D == 3 ? 2.5e-3 + 5e-3 * ((k / 3) % 2) : 0.0, z) + "\naxis = " +
+             vec_exact(D, 1.0, 0.05, 0.05 * (k % 3)) + "\n";
     }
     return t;
 }

@@ -116,14 +116,13 @@ def block_mean(values, blocks=5):
 
 
 def orientation(rows):
-    """Nematic order S and the director's angle to the flow (x) in the x-z plane [deg]."""
+    """Nematic order S (largest eigenvalue of Q = <(3 u u - 1) / 2>) and the mean orientation angle
+    to the flow in the flow-gradient (x-z) plane [deg]: the angle of the principal axis of Q's x-z
+    block, 0.5 atan2(2 Q_xz, Q_xx - Q_zz), positive toward the extension axis of u_x = gamma_dot z."""
     u = np.array([[r["ax"], r["ay"], r["az"]] for r in rows], dtype=float)
     q = (3.0 * np.einsum("ni,nj->ij", u, u) / len(u) - np.eye(3)) / 2.0
-    w, v = np.linalg.eigh(q)
-    n = v[:, -1]
-    if n[0] < 0:
-        n = -n
-    return float(w[-1]), math.degrees(math.atan2(n[2], n[0]))
+    w = np.linalg.eigvalsh(q)
+    return float(w[-1]), math.degrees(0.5 * math.atan2(2.0 * q[0, 2], q[0, 0] - q[2, 2]))
 
 
 def run_case(args, preset, model, inertial, mu):
@@ -244,7 +243,7 @@ def main():
             md.append(f"| {r['model']} | | | {r['mu_p']} | {r['inertial']:g} | failed: {r['error'][:80]} | | | | | | |")
             continue
         md.append(f"| {r['model']} | {r['alpha']:.2f} | {r['rods']} | {r['mu_p']} | {r['inertial']:g} / {r['I_measured']:.3g} | "
-                  f"{fmt(r['mu'], r['mu_err'])} | {fmt(r['phi'], r['phi_err'])} | {fmt(r['S'], r['S_err'], 2)} | "
+                  f"{fmt(r['mu'], r['mu_err'])} | {fmt(r['phi'], r['phi_err'])} | {fmt(r['S'], r['S_err'], 3)} | "
                   f"{fmt(r['angle_deg'], r['angle_err'], 1)}° | "
                   f"{pct(r['flow_error']) if r['model'] != 'spherocylinder' else '(reference)'} | "
                   f"{pct(r['tilt_error'])} | {pct(r['drag_error'])} |")
