@@ -49,7 +49,8 @@ const std::vector<SceneKey> key_table = [] {
         {"simulation", "periodic", "array of dimension booleans", "", "", "all false",
          "Periodic axes of the box [`box_min`, `box_max`) (e.g. [true, true, false]): a body leaving through a face "
          "re-enters through the opposite one, contacts across use the nearest image. Rod centres must start inside; "
-         "each periodic length at least 2 x (the longest rod + skin). Outputs hold wrapped positions and, in "
+         "each periodic length at least 2 x (the longest rod + skin) and 3 neighbour cells (2 x the largest sphere "
+         "or capsule bound + skin). Outputs hold wrapped positions and, in "
          "`bodies.csv`, the unwrapped ones (`xu, yu, zu`)."},
         {"simulation", "box_min", dim_vec, "m", "< box_max", "required with periodic", "Lower corner of the periodic box."},
         {"simulation", "box_max", dim_vec, "m", "> box_min", "required with periodic", "Upper corner of the periodic box."},

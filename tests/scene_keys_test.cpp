@@ -111,6 +111,15 @@ const std::string scene_2d = R"([simulation]
 dimension = 2
 duration = 1e-3
 thickness = 1e-3
+periodic = [true, true]
+box_min = [-0.02, -0.02]
+box_max = [0.02, 0.02]
+shear_rate = 1.0
+pressure = 10.0
+pressure_time = 1e-3
+
+[output]
+stress_every = 5
 
 [[material]]
 name = "steel"
