@@ -7,7 +7,9 @@
 // KE per rod < settle_ke m g d). The shear box: spheres on a cubic lattice (pitch 1.05 d) in a
 // periodic box, sheared at constant pressure `pressure` [Pa] at the inertial number `inertial`
 // for `warm` inertial times (untimed), then timed. Every timed block starts from its case's
-// saved state; `repeats` rounds of (hopper, shear) x (1..threads threads).
+// saved state; `repeats` rounds of (hopper, shear, shear at constant volume) x (1..threads
+// threads). The constant-volume case is the warmed box without the pressure control (which
+// sums the contact stress and rescales the box every step).
 // Reports ns per sphere-step (medians of the blocks) and the ratio shear / hopper per thread count.
 //
 //   bench_shear spheres=10000 repeats=3 threads=2 csv=results/bench/shear.csv
@@ -66,6 +68,7 @@ struct Case {
     std::string start;
     std::vector<std::vector<double>> ns;  ///< per thread count: ns per sphere-step of each block
     long steps = 0;
+    double builds = 0.0;  ///< neighbour builds per 1000 steps in the last block
 };
 }  // namespace
 
@@ -84,7 +87,7 @@ int main(int argc, char** argv) try {
     opt.spheres = spheres;
     bench::HopperBed bed = bench::make_hopper_bed(opt);
     const double d = bed.scene.expected_rods.front().diameter;
-    std::vector<Case> cases(2);
+    std::vector<Case> cases(3);
     cases[0].name = "hopper";
     cases[0].solver = std::make_unique<Solver<3>>(bed.scene);
     {
@@ -123,6 +126,16 @@ int main(int argc, char** argv) try {
                    st.inertial_number, st.packing_fraction, double(s.n_active_contacts()) / s.bodies().n_spheres());
         s.virial_every = 0;
     }
+    cases[2].name = "shear_constant_volume";
+    {
+        // The warmed state, with the box the control left: a scene of that box loads it.
+        Scene cv = shear_scene(bed.scene, d, spheres, pressure, inertial);
+        cv.simulation.box_max[2] = cases[1].solver->periodic().hi[2];
+        cv.simulation.pressure = 0.0;
+        for (auto& r : cv.rods) r.position[2] = std::min(r.position[2], 0.999 * cv.simulation.box_max[2]);
+        cases[2].solver = std::make_unique<Solver<3>>(cv);
+        cases[2].solver->load_state(cases[1].solver->save_state());
+    }
     for (auto& c : cases) {
         c.start = c.solver->save_state();
         c.ns.resize(max_threads + 1);
@@ -137,19 +150,24 @@ int main(int argc, char** argv) try {
             for (auto& c : cases) {
                 c.solver->load_state(c.start);
                 set_threads(th);
+                const long b0 = c.solver->neighbors().n_builds;
                 const double t0 = bench::now_s();
                 for (long i = 0; i < c.steps; ++i) c.solver->step();
                 const double wall = bench::now_s() - t0;
                 c.ns[th].push_back(1e9 * wall / (static_cast<double>(c.steps) * c.solver->bodies().n_spheres()));
+                c.builds = 1000.0 * static_cast<double>(c.solver->neighbors().n_builds - b0) / static_cast<double>(c.steps);
             }
-    std::string rows = "case,threads,spheres,steps,repeats,ns_per_sphere_step,active_contacts_per_sphere,ratio_to_hopper\n";
+    std::string rows =
+        "case,threads,spheres,steps,repeats,ns_per_sphere_step,active_contacts_per_sphere,ns_per_contact_step,"
+        "builds_per_1000_steps,ratio_to_hopper\n";
     for (int th = 1; th <= max_threads; ++th) {
         const double hop = median(cases[0].ns[th]);
         for (auto& c : cases) {
             const double ns = median(c.ns[th]);
             const auto& B = c.solver->bodies();
-            rows += fmt::format("{},{},{},{},{},{:.4g},{:.3f},{:.3f}\n", c.name, th, B.n_spheres(), c.steps, repeats, ns,
-                                double(c.solver->n_active_contacts()) / B.n_spheres(), ns / hop);
+            const double contacts = double(c.solver->n_active_contacts()) / B.n_spheres();
+            rows += fmt::format("{},{},{},{},{},{:.4g},{:.3f},{:.4g},{:.3g},{:.3f}\n", c.name, th, B.n_spheres(), c.steps,
+                                repeats, ns, contacts, ns / contacts, c.builds, ns / hop);
             fmt::print("RESULT case={} threads={} ns_per_sphere_step={:.4g} ratio_to_hopper={:.3f}\n", c.name, th, ns,
                        ns / hop);
         }
