@@ -157,6 +157,15 @@ int main(int argc, char** argv) try {
                 c.ns[th].push_back(1e9 * wall / (static_cast<double>(c.steps) * c.solver->bodies().n_spheres()));
                 c.builds = 1000.0 * static_cast<double>(c.solver->neighbors().n_builds - b0) / static_cast<double>(c.steps);
             }
+    for (auto& c : cases) {  // the state each case's last block left: its pressure and contacts
+        c.solver->virial_every = 1;
+        c.solver->step();
+        const auto st = box_stress(*c.solver);
+        if (c.name != "hopper")
+            fmt::print("{} after its last block: p = {:.4g} Pa, mu = {:.3f}, phi = {:.3f}, {:.3g} active contacts per sphere\n",
+                       c.name, st.pressure, st.mu, st.packing_fraction,
+                       double(c.solver->n_active_contacts()) / c.solver->bodies().n_spheres());
+    }
     std::string rows =
         "case,threads,spheres,steps,repeats,ns_per_sphere_step,active_contacts_per_sphere,ns_per_contact_step,"
         "builds_per_1000_steps,ratio_to_hopper\n";

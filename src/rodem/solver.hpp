@@ -101,9 +101,12 @@ class Solver {
     /// Per body, its periodic wraps counted per axis (Periodic::unwrapped gives the unwrapped centre).
     const std::vector<Vec>& unwrap_shift() const { return unwrap_; }
     /// Sum over the pair contacts of f (x_j - x_i)^T at the last force pass that summed it [N m]
-    /// (stress.hpp): every virial_every steps (and every step under a pressure control).
+    /// (stress.hpp): every virial_every steps (and every pressure_every under a pressure control).
     const VirialMat& pair_virial() const { return pair_virial_; }
     long virial_every = 0;
+    /// Steps between the pressure control's corrections (each sums the contact stress, a
+    /// serial sweep of the bodies: every step would cost a tenth more per step at 1e4 spheres).
+    long pressure_every = 10;
     /// Body b's solid volume [m^3] (2D: area times the thickness its mass was taken with).
     double body_volume(int b) const { return bodies_.mass[b] / materials_[bodies_.material[b]].density; }
     /// The scene's 2D thickness [m] (0: each rod its own diameter).

@@ -214,9 +214,11 @@ void Solver<Dim>::advance_box() {
 
 template <int Dim>
 void Solver<Dim>::control_pressure() {
-    // Berendsen: strain rate (p - target) / (target time), at most 1e-3 per step.
+    // Berendsen: strain rate (p - target) / (target time) over the pressure_every steps since the
+    // last correction, at most 1e-3 at once.
     const double p = box_stress(*this).pressure;
-    double e = std::clamp((p - target_pressure_) / (target_pressure_ * pressure_time_) * dt_, -1e-3, 1e-3);
+    const double span = dt_ * static_cast<double>(pressure_every);
+    double e = std::clamp((p - target_pressure_) / (target_pressure_ * pressure_time_) * span, -1e-3, 1e-3);
     constexpr int g = Periodic<Dim>::gradient;
     const double lo = periodic_.lo[g];
     const double l = std::max(periodic_.length(g) * (1.0 + e), min_height_);  // (the pressure is then not reached)
@@ -594,7 +596,8 @@ void Solver<Dim>::step() {
     const long n_mobile = static_cast<long>(B.mobile.size());
     const bool parallel = parallel_sweeps();
     advance_box();
-    virial_on_ = target_pressure_ > 0.0 || (virial_every > 0 && (steps_ + 1) % virial_every == 0);
+    const bool control = target_pressure_ > 0.0 && (steps_ + 1) % pressure_every == 0;
+    virial_on_ = control || (virial_every > 0 && (steps_ + 1) % virial_every == 0);
     const bool stale = neighbors_.stale(B);
     // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
     // finds the fastest body (reject margin) and the furthest moved beyond its half skin
@@ -655,7 +658,7 @@ void Solver<Dim>::step() {
         kicked ? kick_bad_ : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
     ++steps_;
     if (bad > 0.0 || max_overlap_ratio_ > overlap_limit) check_guards();
-    if (target_pressure_ > 0.0) control_pressure();
+    if (control) control_pressure();
 }
 
 template <int Dim>
