@@ -6,7 +6,7 @@
 // The hopper bed settles under gravity (untimed, as bench_hopper: coarse steps, until the mean
 // KE per rod < settle_ke m g d). The shear box: spheres on a cubic lattice (pitch 1.05 d) in a
 // periodic box, sheared at constant pressure `pressure` [Pa] at the inertial number `inertial`
-// for `warm` inertial times (untimed), then timed. Every timed block starts from its case's
+// for `warm` inertial times (untimed; 20: a strain of 2 at I = 0.1, past the start-up), then timed. Every timed block starts from its case's
 // saved state; `repeats` rounds of (hopper, shear, shear at constant volume) x (1..threads
 // threads). The constant-volume case is the warmed box without the pressure control (which
 // sums the contact stress and rescales the box every step).
@@ -79,8 +79,8 @@ int main(int argc, char** argv) try {
     const int max_threads = static_cast<int>(args.integer("threads", 2));
     const double block_s = args.num("block_s", 1.0);
     const double settle = args.num("settle", 0.08), settle_ke = args.num("settle_ke", 0.01);
-    const double pressure = args.num("pressure", 200.0), inertial = args.num("inertial", 0.01);
-    const double warm = args.num("warm", 10.0);
+    const double pressure = args.num("pressure", 200.0), inertial = args.num("inertial", 0.1);
+    const double warm = args.num("warm", 20.0);  // inertial times: a strain of 2 at I = 0.1
     const std::string csv = args.str("csv", "");
 
     bench::HopperOptions opt;
