@@ -146,10 +146,11 @@ def run_case(args, preset, model, inertial, mu):
     every = max(1, steps // 40)
     cmd = [args.rodem, "run", path, "--out", os.path.join(case_dir, "out"), "--overwrite", "--quiet", "--force",
            "--threads", str(args.threads), "--set", f"output.stress_every={stress_every}", "--set", f"output.every={every}"]
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        return dict(model=model, inertial=inertial, mu_p=mu, error=(r.stderr or r.stdout).strip()[-300:])
     out = os.path.join(case_dir, "out")
+    if not (args.reuse and os.path.exists(os.path.join(out, "summary.json"))):
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            return dict(model=model, inertial=inertial, mu_p=mu, error=(r.stderr or r.stdout).strip()[-300:])
     with open(os.path.join(out, "stress.csv")) as f:
         st = list(csv.DictReader(f))
     t_steady = preset["transient"] / gamma
@@ -193,9 +194,13 @@ def main():
     ap.add_argument("--rodem", default=os.path.join(ROOT, "build", "rodem"))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--reuse", action="store_true", help="keep the runs that finished (OUT/shear_runs/*/out/summary.json)")
+    ap.add_argument("--inertial", type=float, nargs="*", help="only these inertial numbers of the preset")
     ap.add_argument("--friction-csv", default=None, help="single-rod errors (default OUT/friction_bumpiness.csv)")
     args = ap.parse_args()
-    preset = PRESETS[args.preset]
+    preset = dict(PRESETS[args.preset])
+    if args.inertial:
+        preset["inertial"] = [i for i in preset["inertial"] if any(abs(i - j) < 1e-12 for j in args.inertial)]
     cases = [(m, i, mu) for mu in preset["mu"] for i in preset["inertial"] for m in preset["models"]]
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         res = list(pool.map(lambda c: run_case(args, preset, *c), cases))
@@ -235,7 +240,8 @@ def main():
     md = [f"Preset `{args.preset}`: rods of {preset['length_d']} d tip to tip, p = {PRESSURE:g} Pa, "
           f"k_n = {STIFFNESS:g} N/m (k_n / (p d) = 1000), e = 0.5, strain {preset['strain']:g}, steady from strain "
           f"{preset['transient']:g}; ± = standard error of 5 block means. "
-          f"`verification/shear/shear_study.py --preset {args.preset}`.", "",
+          f"`verification/shear/shear_study.py --preset {args.preset}"
+          f"{' --inertial ' + ' '.join(f'{i:g}' for i in preset['inertial']) if args.inertial else ''}`.", "",
           "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | friction error in flow | single-rod tilt error | single-rod drag error |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res:

@@ -105,8 +105,7 @@ class NeighborList {
     double built_offset = 0.0, built_height = 0.0;
     /// Whether image `image` lies across the sheared (gradient) faces.
     bool crosses(int image) const {
-        int place = 1;
-        for (int a = 0; a < Periodic<Dim>::gradient; ++a) place *= 3;
+        constexpr int place = Dim == 3 ? 9 : 3;  // 3^gradient
         return periodic_.shear && (image / place) % 3 != 0;
     }
     /// The box changed (a Lees-Edwards offset or a box height, every step): the image shifts
@@ -955,9 +954,10 @@ class NeighborList {
                     row = (row + ca) * dims[a - 1];
                 }
                 // Across the sheared faces the image row is displaced by the offset: its whole
-                // length is searched, with the margin the offset may move before a rebuild.
+                // length is searched. A pair whose image lies across those faces (found in such a
+                // row, or in a near row when a sphere sticks out of the box) is listed with the
+                // margin the offset may move before a rebuild.
                 const bool row_across = across[o[Periodic<Dim>::gradient]];
-                const double margin = row_across ? shear_margin : 0.0;
                 const long whole_from[1] = {0}, whole_to[1] = {dims[0] - 1};
                 const long* from = row_across ? whole_from : x_from;
                 const long* to = row_across ? whole_to : x_to;
@@ -972,8 +972,8 @@ class NeighborList {
                         for (int m = m0; m < m1; ++m) {
                             const Cell& cj = cells_[m];
                             const int j = cj.sphere;
-                            const double cut = bound_i + cj.bound + (sigma_i + cj.sigma) + margin;
                             const int image = image_of(x_i, cj.x);
+                            const double cut = bound_i + cj.bound + (sigma_i + cj.sigma) + (crosses(image) ? shear_margin : 0.0);
                             const Vec xj = cj.x + shift[image];
                             bool near = (xj - x_i).squaredNorm() < cut * cut;
                             near = near && j >= after_i && !(fixed_i && b.fixed[cj.body]);
