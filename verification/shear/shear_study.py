@@ -31,7 +31,7 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 PRESETS = {
     # length_d: tip-to-tip length / d; layers etc. follow from min_rods.
     "short": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1],
-                  mu=[0.5], min_rods=100, strain=3.0, transient=1.5),
+                  mu=[0.5], min_rods=100, strain=8.0, transient=3.0),
     "medium": dict(length_d=5, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.03],
                    mu=[0.5], min_rods=300, strain=5.0, transient=2.0),
     "full": dict(length_d=5, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
