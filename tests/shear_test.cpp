@@ -31,7 +31,8 @@ std::string box_keys(int dim, double shear_rate, const std::string& extra = "") 
 
 /// n^dim spheres on a lattice (2D: the y coordinate of vec_exact is unused), velocities of
 /// +-v0 in pairs: zero total momentum exactly.
-std::string gas(int dim, int n, double shear_rate, double e, double friction, const std::string& sim_extra = "") {
+std::string gas(int dim, int n, double shear_rate, double e, double friction, const std::string& sim_extra = "",
+                const std::string& shape = "model = \"sphere\"") {
     std::string t = simulation(dim, 1.0, box_keys(dim, shear_rate, sim_extra)) +
                     "[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 200.0\n" +
                     fmt::format("restitution = {}\nfriction = {}\n", e, friction);
@@ -50,8 +51,8 @@ std::string gas(int dim, int n, double shear_rate, double e, double friction, co
     for (int k = 0; k < total; ++k) {
         const int i = k % n, j = (k / n) % n, l = dim == 3 ? k / (n * n) : j;
         const double x = (i + 0.5) * h, y = dim == 3 ? (j + 0.5) * h : 0.0, z = (l + 0.5) * h;
-        t += "[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = 1e-3\nposition = " + vec_exact(dim, x, y, z) +
-             "\nvelocity = " + vec_exact(dim, v[k][0], v[k][1], v[k][2]) + "\n";
+        t += "[[rod]]\nmaterial = \"m\"\n" + shape + "\ndiameter = 1e-3\naxis = " + vec_exact(dim, 1.0, 0.0, 0.0) +
+             "\nposition = " + vec_exact(dim, x, y, z) + "\nvelocity = " + vec_exact(dim, v[k][0], v[k][1], v[k][2]) + "\n";
     }
     return t;
 }
@@ -78,10 +79,11 @@ double fluctuating_energy(const Solver<D>& s, double k) {
     for (int b : B.mobile) {
         auto v = B.v[b];
         v[0] -= s.periodic().profile(B.x[b][D - 1]);
-        e += 0.5 * B.mass[b] * v.squaredNorm();
+        e += 0.5 * B.mass[b] * v.squaredNorm() + 0.5 * Space<D>::dot(B.w[b], B.l[b]);
     }
     for (int i = 0; i < B.n_spheres(); ++i)
         for (int j = i + 1; j < B.n_spheres(); ++j) {
+            if (B.sphere_body[i] == B.sphere_body[j]) continue;
             const double delta = d - s.periodic().min_image_of(B.sphere_x[j] - B.sphere_x[i]).norm();
             if (delta > 0.0) e += 0.5 * k * delta * delta;
         }
@@ -122,6 +124,30 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(elastic_gas_heating_matches_boundary_work, T, Dims
     BOOST_TEST(asym <= 1e-12 * size);
     const auto [p1, scale1] = peculiar_momentum(s);
     BOOST_TEST((p1 - p0).norm() <= 1e-12 * std::max(scale, scale1));
+}
+
+// The same balance for elastic, frictionless rods of three spheres (they spin: the rotational
+// energy counts), 27 (9 in 2D) in the box: contacts between rods across the sheared faces.
+BOOST_AUTO_TEST_CASE_TEMPLATE(elastic_rods_heating_matches_boundary_work, T, Dims) {
+    constexpr int D = T::value;
+    const double gamma = 60.0;
+    auto s = make_solver<D>(gas(D, 3, gamma, 1.0, 0.0, "", "model = \"bumpy\"\nspheres = 3\nspacing = 1e-3"));
+    s.virial_every = 1;
+    const double k = 200.0, e0 = fluctuating_energy(s, k);
+    double work = 0.0, power_prev = -gamma * box_stress(s).total()(0, D - 1) * box_volume(s.periodic(), d);
+    int crossings = 0;
+    while (s.time() < 0.1) {
+        s.step();
+        const double power = -gamma * box_stress(s).total()(0, D - 1) * box_volume(s.periodic(), d);
+        work += 0.5 * s.dt() * (power + power_prev);
+        power_prev = power;
+    }
+    for (const auto& c : s.unwrap_shift()) crossings += c[D - 1] != 0.0;
+    BOOST_TEST_MESSAGE(D << "D rods: work " << work << " J, energy gain " << fluctuating_energy(s, k) - e0 << " J, "
+                         << crossings << " rods crossed the sheared faces");
+    BOOST_TEST(crossings > 0);
+    BOOST_TEST(work > 0.5 * e0);
+    BOOST_TEST(fluctuating_energy(s, k) - e0 == work, boost::test_tools::tolerance(0.01));
 }
 
 BOOST_AUTO_TEST_CASE_TEMPLATE(sphere_crossing_the_sheared_face, T, Dims) {
