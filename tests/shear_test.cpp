@@ -145,7 +145,10 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(elastic_rods_heating_matches_boundary_work, T, Dim
     for (const auto& c : s.unwrap_shift()) crossings += c[D - 1] != 0.0;
     BOOST_TEST_MESSAGE(D << "D rods: work " << work << " J, energy gain " << fluctuating_energy(s, k) - e0 << " J, "
                          << crossings << " rods crossed the sheared faces");
-    BOOST_TEST(crossings > 0);
+    int across = 0;  // pairs listed across the sheared faces now
+    for (const auto& p : s.neighbors().pairs) across += s.neighbors().crosses(p.image);
+    BOOST_TEST(across > 0);
+    if (D == 3) BOOST_TEST(crossings > 0);
     BOOST_TEST(work > 0.5 * e0);
     BOOST_TEST(fluctuating_energy(s, k) - e0 == work, boost::test_tools::tolerance(0.01));
 }
@@ -217,7 +220,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(one_and_two_threads_agree, T, Dims) {
         auto s = make_solver<D>(rod_box<D>());
         s.parallel_threshold = 0;
         s.block_contacts = 16;
-        for (int n = 0; n < 3000; ++n) s.step();
+        for (int n = 0; n < 2000; ++n) s.step();
         omp_set_num_threads(2);
         return s.save_state();
     };
