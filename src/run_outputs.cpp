@@ -104,7 +104,8 @@ double drawing_size(const Scene& scene) {
 template <int Dim>
 RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& dir, const std::string& restart,
                             bool overwrite)
-    : dir_(dir), restart_(restart), st_(&sim.state()) {
+    : dir_(dir), restart_(restart), st_(&sim.state()),
+      stress_(dir / "stress.csv", sim.scene().output.stress_every, sim.restarted(), sim.solver().time()) {
     const bool restarted = sim.restarted();
     const auto& out = sim.scene().output;
     LoopState& st = sim.state();
@@ -120,8 +121,9 @@ RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& d
                                              (dir_ / "bodies.csv").string(), st.series_bytes));
         } else {  // a new series (also a restart that turns it on or changes its stride)
             series_->create();
-            series_->write(std::string("t,") + body_columns + "\n");
-            series_->write(body_rows(sim.solver().bodies(), fmt::format("{:.17g},", sim.solver().time())));
+            const bool periodic = sim.solver().periodic().any;
+            series_->write(std::string("t,") + body_columns + (periodic ? unwrapped_columns : "") + "\n");
+            series_->write(rows(sim.solver(), fmt::format("{:.17g},", sim.solver().time()), true));
         }
     }
     st.series_every = static_cast<int>(every_);
@@ -140,6 +142,14 @@ void RunOutputs<Dim>::write_series() const {
         write_file_atomic(dir_ / "discharge.csv", discharge_header + st_->discharge_rows);
         write_file_atomic(dir_ / "orientation.csv", orientation_header + st_->orientation_rows);
     }
+    stress_.write();
+}
+
+template <int Dim>
+std::string RunOutputs<Dim>::rows(const Solver<Dim>& solver, const std::string& prefix, bool unwrapped) const {
+    // A periodic box writes wrapped centres, and bodies.csv the unwrapped ones too.
+    if (!solver.periodic().any) return body_rows(solver.bodies(), prefix);
+    return body_rows(solver.bodies(), prefix, solver.periodic(), solver.unwrap_shift(), unwrapped);
 }
 
 template <int Dim>
@@ -174,7 +184,8 @@ void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
         if (s == snapshot_steps_[k])
             write_file_atomic(dir_ / fmt::format("snapshots/rods_t{:.3f}.csv", out.snapshots[k]),
                               snapshot_csv(solver.bodies()));
-    if (series_ && !first && s % every_ == 0) series_->write(body_rows(solver.bodies(), fmt::format("{:.17g},", t)));
+    if (series_ && !first && s % every_ == 0) series_->write(rows(solver, fmt::format("{:.17g},", t), true));
+    if (stress_.due(s)) stress_.sample(solver);
     if (ck_stride_ > 0 && s % ck_stride_ == 0 && !first) {
         save(sim, dir_ / fmt::format("checkpoints/t_{:011.6f}.ckpt", t));
         write_series();
@@ -193,7 +204,7 @@ void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
         restart_, inserted, dropped, st.discharged_count, st.discharged_mass, sim.in_hopper());
     // A frame at the end too (unless the last one is of this time).
     if (vtk_stride_ > 0 && (st.frames.empty() || st.frames.back().first != solver.time())) write_frame(sim);
-    write_file_atomic(dir_ / "final_state.csv", std::string(body_columns) + "\n" + body_rows(solver.bodies(), ""));
+    write_file_atomic(dir_ / "final_state.csv", std::string(body_columns) + "\n" + rows(solver, "", false));
     write_file_atomic(dir_ / "summary.json", summary_json(solver, wall_seconds, extra));
     write_series();
     if (series_) series_->commit();

@@ -3,7 +3,7 @@
 // Simulation: walls.csv at the start; after each step the ParaView frames (vtk/: rods and walls,
 // rods.pvd; frame k at the step nearest k vtk_every, and one at the end), the
 // snapshots, the bodies.csv rows and the checkpoints their [output] periods call for; at the end
-// final_state.csv, summary.json, discharge.csv and orientation.csv. Every file is written whole
+// final_state.csv, summary.json, discharge.csv, orientation.csv and stress.csv. Every file is written whole
 // (atomic), bodies.csv grows as bodies.csv.partial and is renamed at the end.
 #pragma once
 #include <filesystem>
@@ -13,6 +13,7 @@
 
 #include "rodem/io/output.hpp"
 #include "rodem/simulation.hpp"
+#include "rodem/stress.hpp"
 
 namespace rodem {
 
@@ -34,11 +35,14 @@ class RunOutputs : public StepObserver<Dim> {
   private:
     void write_series() const;
     void write_frame(Simulation<Dim>& sim);
+    /// Body rows (io/output.hpp); in a periodic box with the unwrapped centres when `unwrapped`.
+    std::string rows(const Solver<Dim>& solver, const std::string& prefix, bool unwrapped) const;
 
     std::filesystem::path dir_;
     std::string restart_;
     const LoopState* st_;
     std::unique_ptr<SeriesFile> series_;
+    StressSeries stress_;  ///< stress.csv ([output] stress_every)
     long every_ = 0, vtk_stride_ = 0, ck_stride_ = 0, stats_stride_ = 0;
     double plane_size_ = 0.1;  ///< [m] side of the square a plane wall is drawn as
     std::vector<long> snapshot_steps_;
