@@ -76,6 +76,12 @@ std::string snapshot_csv(const Bodies<Dim>& b) {
 
 /// Where a restart finds the bodies.csv it continues: in the output directory, else in the
 /// directory of the run that wrote the checkpoint (DIR/checkpoints/t_*.ckpt).
+/// Where a restart finds the stress.csv it continues (none for a fresh run): as series_sources.
+std::vector<std::filesystem::path> stress_sources(const std::filesystem::path& dir, const std::string& restart) {
+    if (restart.empty()) return {};
+    return {dir / "stress.csv", std::filesystem::path(restart).parent_path().parent_path() / "stress.csv"};
+}
+
 std::vector<std::filesystem::path> series_sources(const std::filesystem::path& dir, const std::string& restart) {
     const auto run_dir = std::filesystem::path(restart).parent_path().parent_path();
     std::vector<std::filesystem::path> v;
@@ -105,7 +111,7 @@ template <int Dim>
 RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& dir, const std::string& restart,
                             bool overwrite)
     : dir_(dir), restart_(restart), st_(&sim.state()),
-      stress_(dir / "stress.csv", sim.scene().output.stress_every, sim.restarted(), sim.solver().time()) {
+      stress_(dir / "stress.csv", sim.scene().output.stress_every, stress_sources(dir, restart), sim.solver().time()) {
     const bool restarted = sim.restarted();
     const auto& out = sim.scene().output;
     LoopState& st = sim.state();

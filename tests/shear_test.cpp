@@ -8,8 +8,11 @@
 #include <omp.h>
 
 #include <boost/test/unit_test.hpp>
+#include <algorithm>
+#include <filesystem>
 
 #include "helpers.hpp"
+#include "rodem/run.hpp"
 #include "rodem/stress.hpp"
 
 using namespace rodem;
@@ -257,6 +260,34 @@ BOOST_AUTO_TEST_CASE(scene_errors_name_the_key_and_line) {
     BOOST_TEST(error_of(sim("") + "[output]\nstress_every = 10\n" + mat + sphere(1e-3))
                    .find("s.toml:6: output.stress_every: needs a periodic box") == 0u);
     BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\nshear_rate = 1.0") + mat + sphere(1e-3)) == "");
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(run_writes_stress_and_unwrapped_centres, T, Dims) {
+    // The command line's outputs of a sheared box: stress.csv with its columns and a row every
+    // stress_every steps, bodies.csv with the unwrapped centres, and a restart that continues
+    // both byte for byte.
+    constexpr int D = T::value;
+    std::string text = gas(D, 3, 20.0, 0.9, 0.3);
+    const auto at = text.find("duration = ");
+    text.replace(at, text.find('\n', at) - at, "duration = 0.02");
+    text += "[output]\nstress_every = 50\nevery = 100\ncheckpoint_every = 0.01\n";
+    const Scene scene = load_scene_from_string(text, "s.toml");
+    const auto a = std::filesystem::temp_directory_path() / ("rodem_shear_run_a_" + std::to_string(D));
+    const auto b = std::filesystem::temp_directory_path() / ("rodem_shear_run_b_" + std::to_string(D));
+    std::filesystem::remove_all(a), std::filesystem::remove_all(b);
+    const RunReport rep = run(scene, {a.string(), true, ""});
+    const std::string stress = slurp(a / "stress.csv");
+    BOOST_TEST(stress.rfind("t,sxx,syy,szz,sxy,sxz,syz,pressure,mu,I,packing_fraction\n", 0) == 0u);
+    const long rows = std::count(stress.begin(), stress.end(), '\n') - 1;
+    BOOST_TEST(rows == rep.steps / 50 + 1);  // step 0 included
+    const std::string bodies = slurp(a / "bodies.csv");
+    BOOST_TEST(bodies.substr(0, bodies.find('\n')).find(",xu,yu,zu") != std::string::npos);
+    std::vector<std::filesystem::path> cks;
+    for (const auto& e : std::filesystem::directory_iterator(a / "checkpoints")) cks.push_back(e.path());
+    std::sort(cks.begin(), cks.end());
+    BOOST_REQUIRE(!cks.empty());
+    run(scene, {b.string(), true, cks.front().string()});
+    for (const char* f : {"stress.csv", "bodies.csv", "final_state.csv"}) BOOST_TEST(slurp(a / f) == slurp(b / f), f);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

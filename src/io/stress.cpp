@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -26,10 +27,13 @@ std::string stress_row(const Solver<Dim>& solver) {
 template std::string stress_row<2>(const Solver<2>&);
 template std::string stress_row<3>(const Solver<3>&);
 
-StressSeries::StressSeries(std::filesystem::path file, long every, bool restarted, double t_restart)
+StressSeries::StressSeries(std::filesystem::path file, long every, const std::vector<std::filesystem::path>& earlier,
+                           double t_restart)
     : file_(std::move(file)), every_(every) {
-    if (!restarted || every_ <= 0) return;
-    std::ifstream in(file_);
+    if (every_ <= 0) return;
+    const auto found = std::find_if(earlier.begin(), earlier.end(), [](const auto& f) { return std::filesystem::is_regular_file(f); });
+    if (found == earlier.end()) return;
+    std::ifstream in(*found);
     std::string line;
     if (!std::getline(in, line)) return;  // (no header: nothing to keep)
     while (std::getline(in, line)) {

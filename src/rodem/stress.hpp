@@ -12,6 +12,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <filesystem>
+#include <vector>
 #include <string>
 
 #include "rodem/solver.hpp"
@@ -84,10 +85,12 @@ namespace rodem {
 
 /// stress.csv of a run: a row every `every` steps (and at the start), the file written whole
 /// with the other series (at checkpoints and at the end). A restart keeps the rows that the
-/// file in the output directory holds up to the checkpoint's time.
+/// first of `earlier` that exists holds up to the checkpoint's time (the output directory's
+/// file, else that of the run that wrote the checkpoint).
 class StressSeries {
   public:
-    StressSeries(std::filesystem::path file, long every, bool restarted, double t_restart);
+    StressSeries(std::filesystem::path file, long every, const std::vector<std::filesystem::path>& earlier,
+                 double t_restart);
     bool due(long step) const { return every_ > 0 && step % every_ == 0; }
     template <int Dim>
     void sample(const Solver<Dim>& solver) {
