@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Shared helpers of the benchmark programs: wall clock, key=value arguments, CSV rows.
 #pragma once
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -9,6 +11,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -17,6 +20,23 @@
 #include "rodem/team.hpp"
 
 namespace rodem::bench {
+
+/// The median of a sample (the benchmarks' statistic on a shared machine); NaN when empty.
+inline double median(std::vector<double> v) {
+    if (v.empty()) return std::nan("");
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/// The OpenMP thread count for the next runs (no-op without OpenMP).
+inline void set_threads(int n) {
+#ifdef _OPENMP
+    omp_set_num_threads(n);
+#else
+    (void)n;
+#endif
+}
 
 inline double now_s() {
     using C = std::chrono::steady_clock;

@@ -38,15 +38,10 @@
 #include "hopper_scene.hpp"
 
 using namespace rodem;
+using bench::median;
+using bench::set_threads;
 
 namespace {
-
-double median(std::vector<double> v) {
-    if (v.empty()) return std::nan("");
-    std::sort(v.begin(), v.end());
-    const std::size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 std::vector<std::string> split(const std::string& s, char sep) {
     std::vector<std::string> out;
@@ -56,13 +51,6 @@ std::vector<std::string> split(const std::string& s, char sep) {
     return out;
 }
 
-void set_threads(int n) {
-#ifdef _OPENMP
-    omp_set_num_threads(n);
-#else
-    (void)n;
-#endif
-}
 
 std::string read_text(const std::string& path) {
     std::ifstream in(path, std::ios::binary);

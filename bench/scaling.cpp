@@ -25,14 +25,11 @@
 #include "rodem/solver.hpp"
 
 using namespace rodem;
+using bench::median;
+using bench::set_threads;
 
 namespace {
 
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const std::size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 }  // namespace
 

@@ -24,20 +24,10 @@
 #include "rodem/stress.hpp"
 
 using namespace rodem;
+using bench::median;
+using bench::set_threads;
 
 namespace {
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const std::size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-void set_threads(int n) {
-#ifdef _OPENMP
-    omp_set_num_threads(n);
-#else
-    (void)n;
-#endif
-}
 
 /// The scene of the shear box: n^3 spheres of the hopper's first material and rod diameter.
 Scene shear_scene(const Scene& hopper, double d, long spheres, double pressure, double inertial) {
