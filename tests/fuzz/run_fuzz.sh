@@ -2,7 +2,8 @@
 # Builds a libFuzzer target with clang (libFuzzer + ASan + UBSan) and runs it for a bounded time.
 # Usage: run_fuzz.sh WORK SECONDS [scene|checkpoint]. scene: the scene loader, seeded with the
 # shipped scenes; checkpoint: the checkpoint's state checks and the solver's load, seeded with a
-# real state. Exit 77 (CTest: skipped) when clang's fuzzer runtime is not installed.
+# real state. Exit 77 (CTest: skipped) when clang's fuzzer runtime is not installed; 1 when the
+# fuzzer itself does not build.
 set -euo pipefail
 src=$(cd "$(dirname "$0")/../.." && pwd)
 work=${1:-/tmp/rodem_fuzz}
@@ -16,9 +17,9 @@ libs=($(pkg-config --libs tomlplusplus) -lfmt -lz)
 case "$target" in
   scene)
     cp "$src"/data/*.toml "$work/corpus_$target/" 2> /dev/null || true
-    sources=("$src/tests/fuzz/scene_fuzz.cpp" "$src/src/scene_toml.cpp") ;;
+    sources=("$src/tests/fuzz/scene_fuzz.cpp" "$src/src/scene_toml.cpp" "$src/src/scene_box.cpp") ;;
   checkpoint)
-    sources=("$src/tests/fuzz/checkpoint_fuzz.cpp" "$src/src/scene_toml.cpp" "$src/src/io/checkpoint.cpp"
+    sources=("$src/tests/fuzz/checkpoint_fuzz.cpp" "$src/src/scene_toml.cpp" "$src/src/scene_box.cpp" "$src/src/io/checkpoint.cpp"
              "$src/src/instantiate_3d.cpp" "$src/src/mass_properties.cpp" "$src/src/contact/laws.cpp") ;;
   *) echo "unknown target $target"; exit 2 ;;
 esac
@@ -26,8 +27,12 @@ bin="$work/${target}_fuzz"
 stale=0
 for f in "${sources[@]}" "$src"/src/rodem/*.hpp "$src"/src/rodem/*/*.hpp; do [ "$f" -nt "$bin" ] && stale=1; done
 if [ ! -x "$bin" ] || [ "$stale" = 1 ]; then
+  # Skipped only where clang has no libFuzzer runtime; a fuzzer that does not build is a failure.
+  echo 'extern "C" int LLVMFuzzerTestOneInput(const unsigned char*, unsigned long) { return 0; }' > "$work/probe.cpp"
+  clang++ -fsanitize=fuzzer,address "$work/probe.cpp" -o "$work/probe" > /dev/null 2>&1 \
+    || { echo "clang has no libFuzzer runtime here: skipped"; exit 77; }
   clang++ "${flags[@]}" "${sources[@]}" "${libs[@]}" -o "$bin" > "$work/build_$target.log" 2>&1 \
-    || { echo "clang cannot build a libFuzzer binary here (see $work/build_$target.log): skipped"; exit 77; }
+    || { tail -n 20 "$work/build_$target.log"; echo "the $target fuzzer does not build (see $work/build_$target.log)"; exit 1; }
 fi
 if [ "$target" = checkpoint ]; then
   RODEM_FUZZ_SEED="$work/corpus_$target/seed.state" "$bin" -runs=0 > /dev/null 2>&1 || true
