@@ -19,6 +19,13 @@
 namespace rodem {
 namespace {
 
+/// A number node as a double: integers too, also those beyond 2^53 that toml++ will not convert
+/// exactly (value<double>() is empty for them).
+double as_double(const toml::node& n) {
+    if (const auto* i = n.as_integer()) return static_cast<double>(i->get());
+    return n.as_floating_point()->get();
+}
+
 // The keys a scene may hold: the loader accepts no other (Reader checks every key it reads
 // against this table), and docs/scenes.md is generated from it. A new key goes here first.
 constexpr std::string_view dim_vec = "array of dimension numbers";
@@ -201,7 +208,7 @@ class Reader {
             fail(k, "missing (required)");
         }
         if (!n->is_number()) fail(k, "expected a number");
-        const double v = n->value<double>().value();
+        const double v = as_double(*n);
         if (!std::isfinite(v)) fail(k, "must be finite");
         return v;
     }
@@ -267,7 +274,7 @@ class Reader {
         for (int i = 0; i < dim; ++i) {
             const toml::node& e = *a->get(i);
             if (!e.is_number()) fail(k, "components must be numbers");
-            v[i] = e.value<double>().value();
+            v[i] = as_double(e);
             if (!std::isfinite(v[i])) fail(k, "components must be finite");
         }
         return v;
@@ -456,7 +463,7 @@ Scene parse(const toml::table& root, const std::string& path) {
             if (!a) r.fail("snapshots", "expected an array of times [s]");
             for (const auto& e : *a) {
                 if (!e.is_number()) r.fail("snapshots", "times must be numbers");
-                const double t = e.value<double>().value();
+                const double t = as_double(e);
                 if (!(t >= 0.0) || !std::isfinite(t)) r.fail("snapshots", fmt::format("times must be >= 0 (got {})", t));
                 s.output.snapshots.push_back(t);
             }

@@ -61,6 +61,18 @@ BOOST_AUTO_TEST_CASE(good_scene_loads) {
     BOOST_TEST(error_of(good_3d) == "");
 }
 
+BOOST_AUTO_TEST_CASE(integers_beyond_double_precision_are_numbers) {
+    // 2^53 + 1 has no exact double: toml++ converts it to none; the loader rounds it (found by
+    // the fuzzer as an uncaught bad_optional_access).
+    const std::string big = "9007199254740993";
+    const Scene s = load_scene_from_string(simulation(3, 1.0, "time_step = 1e-5\ngravity = [0, 0, " + big + "]") +
+                                               material() + "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 3\nspacing = 5e-4\nposition = [0.0, 0.0, 1e-3]\n" + floor_wall(3),
+                                           "big.toml");
+    BOOST_TEST(s.simulation.gravity[2] == 9007199254740992.0);
+    BOOST_CHECK_THROW(load_scene_from_string("[simulation]\ndimension = 3\nduration = -" + big + "\n", "big.toml"),
+                      SceneError);
+}
+
 BOOST_AUTO_TEST_CASE(each_bad_input_names_file_line_key) {
     struct Case {
         std::string from, to, expect;

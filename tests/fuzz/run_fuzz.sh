@@ -38,5 +38,7 @@ if [ "$target" = checkpoint ]; then
   RODEM_FUZZ_SEED="$work/corpus_$target/seed.state" "$bin" -runs=0 > /dev/null 2>&1 || true
 fi
 # -rss_limit_mb and -timeout turn leaks of memory or time into failures.
+# libFuzzer's own failure code is 77, CTest's "skipped": make every failure exit 1.
 "$bin" "$work/corpus_$target" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 -artifact_prefix="$work/" \
+  -error_exitcode=1 -timeout_exitcode=1 \
   -print_final_stats=1 2>&1 | tail -n 12
