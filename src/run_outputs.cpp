@@ -74,18 +74,16 @@ std::string snapshot_csv(const Bodies<Dim>& b) {
     return o;
 }
 
-/// Where a restart finds the bodies.csv it continues: in the output directory, else in the
-/// directory of the run that wrote the checkpoint (DIR/checkpoints/t_*.ckpt).
-/// Where a restart finds the stress.csv it continues (none for a fresh run): as series_sources.
-std::vector<std::filesystem::path> stress_sources(const std::filesystem::path& dir, const std::string& restart) {
+/// Where a restart finds the earlier part of a time series it continues, first found first:
+/// `names` in the output directory, then in the directory of the run that wrote the checkpoint
+/// (DIR/checkpoints/t_*.ckpt). None for a fresh run.
+std::vector<std::filesystem::path> restart_sources(const std::filesystem::path& dir, const std::string& restart,
+                                                   std::initializer_list<const char*> names) {
     if (restart.empty()) return {};
-    return {dir / "stress.csv", std::filesystem::path(restart).parent_path().parent_path() / "stress.csv"};
-}
-
-std::vector<std::filesystem::path> series_sources(const std::filesystem::path& dir, const std::string& restart) {
     const auto run_dir = std::filesystem::path(restart).parent_path().parent_path();
     std::vector<std::filesystem::path> v;
-    for (const auto& d : {dir, run_dir}) v.push_back(d / "bodies.csv.partial"), v.push_back(d / "bodies.csv");
+    for (const auto& d : {dir, run_dir})
+        for (const char* n : names) v.push_back(d / n);
     return v;
 }
 
@@ -111,7 +109,8 @@ template <int Dim>
 RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& dir, const std::string& restart,
                             bool overwrite)
     : dir_(dir), restart_(restart), st_(&sim.state()),
-      stress_(dir / "stress.csv", sim.scene().output.stress_every, stress_sources(dir, restart), sim.solver().time()) {
+      stress_(dir / "stress.csv", sim.scene().output.stress_every, restart_sources(dir, restart, {"stress.csv"}),
+              sim.solver().time()) {
     const bool restarted = sim.restarted();
     const auto& out = sim.scene().output;
     LoopState& st = sim.state();
@@ -121,7 +120,8 @@ RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& d
     if (every_ > 0) {
         series_ = std::make_unique<SeriesFile>(dir_ / "bodies.csv");
         if (restarted && st.series_every == every_) {
-            if (!series_->resume(series_sources(dir_, restart), st.series_bytes, st.series_crc))
+            const auto earlier = restart_sources(dir_, restart, {"bodies.csv.partial", "bodies.csv"});
+            if (!series_->resume(earlier, st.series_bytes, st.series_crc))
                 throw SceneError(fmt::format("{}: does not hold the rows up to the checkpoint's time ({} bytes), nor "
                                              "does the checkpoint's run directory: cannot continue bodies.csv",
                                              (dir_ / "bodies.csv").string(), st.series_bytes));

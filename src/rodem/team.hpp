@@ -104,8 +104,6 @@ class TeamGovernor {
     };
 
     const TeamChoice& choice() const { return choice_; }
-    /// Steps run with fewer threads than the caller's count so far.
-    long reduced_steps() const { return reduced_; }
 
   private:
     void begin_step() {
@@ -118,7 +116,7 @@ class TeamGovernor {
             started_ = true;
         }
         team_ = adaptive ? choice_.team() : caller_;
-        if (team_ != caller_) omp_set_num_threads(team_), ++reduced_;
+        if (team_ != caller_) omp_set_num_threads(team_);
 #endif
     }
     void end_step() {
@@ -138,7 +136,7 @@ class TeamGovernor {
     TeamChoice choice_;
     bool started_ = false;
     int caller_ = 1, team_ = 1;  ///< the caller's thread count, and the team of this step
-    long window_steps_ = 0, reduced_ = 0;
+    long window_steps_ = 0;
     Clock::time_point start_{};
 };
 
