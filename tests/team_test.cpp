@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <boost/test/unit_test.hpp>
+#include <vector>
 
 #include "helpers.hpp"
 #include "rodem/team.hpp"
@@ -13,10 +14,10 @@ using namespace rodem;
 
 namespace {
 /// Feeds windows of 100 steps at rate(team) steps/s until `windows` have passed; returns how
-/// many of them ran with each team size (index 1, 2).
+/// many of them ran with each team size (indexed by the size, 1 to max_threads).
 template <class Rate>
-std::array<int, 3> feed(TeamChoice& c, int windows, Rate rate) {
-    std::array<int, 3> n{};
+std::vector<int> feed(TeamChoice& c, int windows, Rate rate) {
+    std::vector<int> n(static_cast<std::size_t>(c.max_threads()) + 1, 0);
     for (int w = 0; w < windows; ++w) {
         ++n[c.team()];
         c.record(100, 100.0 / rate(c.team()));
