@@ -145,7 +145,10 @@ void bind_simulation(py::module_& m) {
         .def("add_rod", [](SimBase& s, const py::kwargs& kw) { return s.add_rod(kw); },
              "adds a rod (keys of a [[rod]] table); returns its id")
         .def("remove_bodies", &SimBase::remove_bodies, py::arg("ids"))
-        .def("contacts", &SimBase::contacts)
+        .def_property("record_contacts", &SimBase::record_contacts, &SimBase::set_record_contacts,
+                      "whether the force passes list their contacts for contacts() (off by default: a cost)")
+        .def("contacts", &SimBase::contacts,
+             "the contacts that pushed in the last force pass (record_contacts on), as arrays")
         .def("kinetic_energy", &SimBase::kinetic_energy)
         .def("linear_momentum", &SimBase::linear_momentum)
         .def("angular_momentum", &SimBase::angular_momentum)

@@ -89,6 +89,11 @@ class SimImpl final : public SimBase {
     py::array view(const std::string& field, const py::object& owner) override;
     void set_field(const std::string& field, const py::array_t<double>& values) override;
     py::dict contacts() const override;
+    bool record_contacts() const override { return solver().record_contacts; }
+    void set_record_contacts(bool on) override {
+        if (on && !solver().record_contacts) recorded_from_ = solver().steps();
+        solver().record_contacts = on;
+    }
     double kinetic_energy() const override { return solver().kinetic_energy(); }
     py::array linear_momentum() const override { return to_py(solver().linear_momentum()); }
     py::object angular_momentum() const override { return to_py(solver().angular_momentum()); }
@@ -115,6 +120,7 @@ class SimImpl final : public SimBase {
     std::unique_ptr<RunOutputs<Dim>> outputs_;
     std::map<const void*, std::weak_ptr<Pin>> field_pins_;
     std::map<std::string, std::vector<std::pair<double, std::string>>> vtk_frames_;
+    long recorded_from_ = 0;  ///< contacts() lists the passes of the steps after this one
 };
 
 template <int Dim>
@@ -215,31 +221,40 @@ void SimImpl<Dim>::remove_bodies(const std::vector<int>& ids) {
     const std::vector<int> idx = indices_of(ids);
     Changing c(*this);
     solver().remove_bodies(idx);
+    recorded_from_ = solver().steps();  // (the recorded contacts named the old indices)
 }
 
 template <int Dim>
 py::dict SimImpl<Dim>::contacts() const {
-    const auto& b = solver().bodies();
-    const auto& nl = solver().neighbors();
-    std::vector<int> bi, bj, si, sj;
-    std::vector<double> overlap;
-    auto add = [&](const auto& list) {
-        for (const auto& p : list) {
-            const auto xj = b.sphere_x[p.j] + nl.shift[p.image];
-            const double d = b.sphere_r[p.i] + b.sphere_r[p.j] - (xj - b.sphere_x[p.i]).norm();
-            if (b.sphere_half_length[p.i] != 0.0 || b.sphere_half_length[p.j] != 0.0 || !(d > 0.0)) continue;
-            bi.push_back(b.id[b.sphere_body[p.i]]), bj.push_back(b.id[b.sphere_body[p.j]]);
-            si.push_back(p.i), sj.push_back(p.j), overlap.push_back(d);
-        }
-    };
-    add(nl.pairs);
-    add(nl.extra_pairs);
+    if (!solver().record_contacts)
+        throw std::runtime_error("contacts(): the force passes list no contacts: set record_contacts = True, then step");
+    if (solver().steps() <= recorded_from_)
+        throw std::runtime_error("contacts(): no force pass has been recorded yet (or the bodies changed since): step first");
+    const auto& rec = solver().recorded_contacts();
+    const auto& ids = solver().bodies().id;
+    const auto n = static_cast<py::ssize_t>(rec.size());
+    auto ints = [&] { return py::array_t<int>(n); };
+    auto vecs = [&] { return py::array_t<double>({n, py::ssize_t{Dim}}); };
+    py::array_t<int> bi = ints(), bj = ints(), si = ints(), sj = ints(), wall = ints();
+    py::array_t<double> overlap(n), point = vecs(), normal = vecs(), fn = vecs(), ft = vecs();
+    auto ubi = bi.mutable_unchecked<1>(), ubj = bj.mutable_unchecked<1>(), usi = si.mutable_unchecked<1>(),
+         usj = sj.mutable_unchecked<1>(), uw = wall.mutable_unchecked<1>();
+    auto uo = overlap.mutable_unchecked<1>();
+    auto up = point.mutable_unchecked<2>(), un = normal.mutable_unchecked<2>(), ufn = fn.mutable_unchecked<2>(),
+         uft = ft.mutable_unchecked<2>();
+    for (py::ssize_t k = 0; k < n; ++k) {
+        const auto& c = rec[k];
+        const bool to_wall = c.body_j < 0;
+        ubi(k) = ids[c.body_i], ubj(k) = to_wall ? -1 : ids[c.body_j];
+        usi(k) = c.sphere_i, usj(k) = to_wall ? -1 : c.sphere_j, uw(k) = to_wall ? c.sphere_j : -1;
+        uo(k) = c.overlap;
+        for (int a = 0; a < Dim; ++a)
+            up(k, a) = c.point[a], un(k, a) = c.normal[a], ufn(k, a) = c.normal_force[a], uft(k, a) = c.tangential_force[a];
+    }
     py::dict o;
-    o["body_i"] = py::array_t<int>(static_cast<py::ssize_t>(bi.size()), bi.data());
-    o["body_j"] = py::array_t<int>(static_cast<py::ssize_t>(bj.size()), bj.data());
-    o["sphere_i"] = py::array_t<int>(static_cast<py::ssize_t>(si.size()), si.data());
-    o["sphere_j"] = py::array_t<int>(static_cast<py::ssize_t>(sj.size()), sj.data());
-    o["overlap"] = py::array_t<double>(static_cast<py::ssize_t>(overlap.size()), overlap.data());
+    o["body_i"] = bi, o["body_j"] = bj, o["sphere_i"] = si, o["sphere_j"] = sj, o["wall"] = wall;
+    o["overlap"] = overlap, o["point"] = point, o["normal"] = normal;
+    o["normal_force"] = fn, o["tangential_force"] = ft;
     return o;
 }
 

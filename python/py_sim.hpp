@@ -47,6 +47,8 @@ class SimBase {
     virtual pybind11::array view(const std::string& field, const pybind11::object& owner) = 0;
     virtual void set_field(const std::string& field, const pybind11::array_t<double>& values) = 0;
     virtual pybind11::dict contacts() const = 0;
+    virtual bool record_contacts() const = 0;
+    virtual void set_record_contacts(bool on) = 0;
     virtual double kinetic_energy() const = 0;
     virtual pybind11::array linear_momentum() const = 0;
     virtual pybind11::object angular_momentum() const = 0;

@@ -79,6 +79,11 @@ void Solver<Dim>::begin_pass(bool kick) {
         neighbors_.pair_xi2.assign(neighbors_.pairs.size(), Vec::Zero());
     block_guard_.assign(n_blocks, Guard{});
     if (virial_on_) block_virial_.assign(n_blocks, VirialMat::Zero());
+    if (record_contacts) {  // (the lists keep their capacity from pass to pass)
+        block_contacts_.resize(n_blocks);
+        for (auto& c : block_contacts_) c.clear();
+        extra_contacts_.clear();
+    }
     if (kick_in_pass_) block_bad_.assign(n_blocks, 0.0);
     // One staging area per thread; they keep their capacity from pass to pass.
     if (static_cast<int>(staging_.size()) < detail::max_threads()) staging_.resize(detail::max_threads());
@@ -140,6 +145,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     const auto& vshift_norm = neighbors_.vshift_norm;
     const bool sheared = periodic_.shear;
     const bool virial = virial_on_;  // sum the pair forces' moments for the stress (stress.hpp)
+    const bool record = record_contacts;
     const int n_blocks = neighbors_.n_blocks();
     const bool kick = kick_in_pass_;
     constexpr int n_images = NeighborList<Dim>::n_images;
@@ -172,13 +178,14 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         typename Normal::Coeffs cf{};
         double ri = -1.0, rj = -1.0, r_star_ij = 0.0;
         VirialMat virial = VirialMat::Zero();  ///< sum of f (x_j - x_i)^T over its pair contacts [N m]
+        std::vector<ContactRecord<Dim>>* record = nullptr;  ///< where its contacts are listed, if they are
     };
 
     // The force of one contact (see Touch for the arguments), with the inverse mass [1/kg] its
     // damping is tuned to.
     auto force = [&](int pair, double r_star, double delta, double delta_dot, const Vec& n, const Vec& v_rel,
-                     int bi, int bj, const Vec& ra, const Vec& rb, Vec& xi, Slot* slot, double inv_m, Tally& g)
-                     __attribute__((always_inline)) {
+                     int bi, int bj, int si, int sj, const Vec& ra, const Vec& rb, Vec& xi, Slot* slot, double inv_m,
+                     Tally& g) __attribute__((always_inline)) {
         const Normal& law = table[pair];
         if (pair != g.pair || inv_m != g.inv_m || r_star != g.r_star)
             g.pair = pair, g.inv_m = inv_m, g.r_star = r_star, g.cf = law.coeffs(1.0 / inv_m, r_star);
@@ -200,11 +207,16 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
             }
         }
         apply(bi, bj, ra, rb, f, slot);
+        if (g.record) {
+            const Vec fn = nr.force * n;
+            g.record->push_back({bi, bj, si, sj, delta, Vec(B.x[bi] + ra), n, fn, Vec(f - fn)});
+        }
         // The branch vector x_j - x_i (j's image) is ra - rb: the contact point cancels.
         if (virial && bj >= 0) g.virial.noalias() += f * (ra - rb).transpose();
     };
     auto resolve = [&](Touch& t, double inv_m, Tally& g) __attribute__((always_inline)) {
-        force(t.pair, t.r_star, t.delta, t.delta_dot, t.n, t.v_rel, t.bi, t.bj, t.ra, t.rb, *t.xi, t.slot, inv_m, g);
+        force(t.pair, t.r_star, t.delta, t.delta_dot, t.n, t.v_rel, t.bi, t.bj, t.si, t.sj, t.ra, t.rb, *t.xi, t.slot,
+              inv_m, g);
     };
 
     // Shared by sphere-sphere and sphere-wall: contact point velocities and the contact's own
@@ -212,9 +224,9 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     // law gives no force: its spring is forgotten at once). Without compound contacts (body or
     // isolated damping mass) the force follows at once. xj_body is the second
     // body's centre in the image of the contact (unused for a wall).
-    auto stage = [&](Staging& st, int bi, int bj, const Vec& xj_body, const Vec& vj_image, const Vec& c, const Vec& n,
-                     double delta, double r_star, double r_guard, int pair, std::uint64_t key, Vec& xi, Slot* slot,
-                     Tally& g) __attribute__((always_inline)) {
+    auto stage = [&](Staging& st, int bi, int bj, int si, int sj, const Vec& xj_body, const Vec& vj_image,
+                     const Vec& c, const Vec& n, double delta, double r_star, double r_guard, int pair,
+                     std::uint64_t key, Vec& xi, Slot* slot, Tally& g) __attribute__((always_inline)) {
         const Vec ra = c - B.x[bi];
         // Fixed bodies keep zero predicted velocities and inverse inertia: no branch needed.
         const Vec va = v_pred_[bi] + S::cross(w_pred_[bi], ra);
@@ -234,13 +246,14 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         if (delta > g.ratio * 2.0 * r_guard) g.ratio = delta / (2.0 * r_guard), g.body = bi;
         if constexpr (DM != DampingMassKind::contact) {
             (void)st, (void)key;
-            force(pair, r_star, delta, delta_dot, n, v_rel, bi, bj, ra, rb, xi, slot, inv_m, g);
+            force(pair, r_star, delta, delta_dot, n, v_rel, bi, bj, si, sj, ra, rb, xi, slot, inv_m, g);
         } else {
             if (delta + 0.5 * dt * std::abs(delta_dot) <= 0.0) {
                 if constexpr (Frictional) xi = Vec::Zero();
                 return;
             }
-            st.touches.push_back({c, n, ra, rb, v_rel, delta, delta_dot, r_star, inv_m, 0.0, bi, bj, pair, 0, key, &xi, slot});
+            st.touches.push_back(
+                {c, n, ra, rb, v_rel, delta, delta_dot, r_star, inv_m, 0.0, bi, bj, pair, 0, si, sj, key, &xi, slot});
         }
     };
 
@@ -289,7 +302,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         const Vec c = xa + (ri - 0.5 * delta) * n;
         if (ri != g.ri || rj != g.rj) g.ri = ri, g.rj = rj, g.r_star_ij = ri * rj / rs;
         const double r_star = g.r_star_ij;
-        stage(st, p.bi, p.bj, Vec(B.x[p.bj] + sh), vshift[p.image], c, n, delta, r_star, std::min(ri, rj),
+        stage(st, p.bi, p.bj, p.i, p.j, Vec(B.x[p.bj] + sh), vshift[p.image], c, n, delta, r_star, std::min(ri, rj),
               B.material[p.bi] * nm + B.material[p.bj], detail::pair_key(p.bi, p.bj, p.image, n_images), xi, slot,
               g);
     };
@@ -308,7 +321,8 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         const Vec c = x - (r - 0.5 * delta) * n;
         // The sphere's body is the first body and the wall (-1) the second, so the normal passed
         // points from the sphere into the wall.
-        stage(st, b, -1, Vec::Zero(), Vec::Zero(), c, Vec(-n), delta, r, r, B.material[b] * nm + w.material,
+        stage(st, b, -1, sphere, static_cast<int>(&w - walls_.data()), Vec::Zero(), Vec::Zero(), c, Vec(-n), delta, r,
+              r, B.material[b] * nm + w.material,
               detail::wall_key(b, w.floor_id()), xi, nullptr, g);
     };
 
@@ -364,6 +378,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         // A local tally, stored once: neighbouring blocks' guards share cache lines, and two
         // threads bumping them on every contact would bounce the line between the cores.
         Tally g;
+        if (record) g.record = &block_contacts_[k];
         Staging& st = staging_[detail::thread_index()];
         int* cand = candidates_.data() + bp[k];
         long nc = 0;
@@ -467,6 +482,7 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
     // They come in no body order: each list is staged whole (the compound keys name both
     // bodies).
     Tally extra;
+    if (record) extra.record = &extra_contacts_;
     Staging& st = staging_[detail::thread_index()];
     for (std::size_t e = 0; e < neighbors_.extra_pairs.size(); ++e)
         one_pair_at(st, neighbors_.extra_pairs[e], &neighbors_.extra_xi2[e], extra);
@@ -485,6 +501,11 @@ void Solver<Dim>::contact_pass(const std::vector<Normal>& table, double v_max, d
         pair_virial_ = VirialMat::Zero();
         for (const auto& v : block_virial_) pair_virial_ += v;  // block order, as above
         pair_virial_ += extra.virial;
+    }
+    if (record) {
+        contacts_.clear();
+        for (const auto& c : block_contacts_) contacts_.insert(contacts_.end(), c.begin(), c.end());
+        contacts_.insert(contacts_.end(), extra_contacts_.begin(), extra_contacts_.end());
     }
     max_overlap_ratio_ = total.ratio;
     max_overlap_body_ = total.body;

@@ -36,6 +36,19 @@ struct PairFriction {
     double gt_ratio = 0.0;        ///< gamma_t / gamma_n
 };
 
+/// One contact of a recorded force pass (Solver::record_contacts): the two spheres touching
+/// (body_j = -1: a wall, whose index sphere_j then holds), the contact point, the unit normal
+/// (from the first body into the second), the overlap [m] (negative within a contact's time
+/// window, see docs/model.md) and the contact's force on the second body [N] in its normal
+/// and tangential parts (the first body gets the opposite).
+template <int Dim>
+struct ContactRecord {
+    using Vec = typename Space<Dim>::Vec;
+    int body_i, body_j, sphere_i, sphere_j;
+    double overlap;
+    Vec point, normal, normal_force, tangential_force;
+};
+
 template <int Dim>
 class Solver {
   public:
@@ -71,6 +84,10 @@ class Solver {
     const NeighborList<Dim>& neighbors() const { return neighbors_; }
     /// Contacts that pushed during the last force pass (sphere pairs and sphere-wall).
     int n_active_contacts() const { return n_active_; }
+    /// Whether the force passes list their contacts (off: the pass writes none, at no cost).
+    bool record_contacts = false;
+    /// The contacts that pushed in the last recorded force pass, in the order of the lists.
+    const std::vector<ContactRecord<Dim>>& recorded_contacts() const { return contacts_; }
     double kinetic_energy() const;
     /// Total linear and angular momentum (about the origin).
     Vec linear_momentum() const;
@@ -193,6 +210,7 @@ class Solver {
         Vec c, n, ra, rb, v_rel;
         double delta, delta_dot, r_star, inv_m, weight;
         int bi, bj, pair, group;
+        int si, sj;  ///< the spheres (sj: the wall's index when bj = -1)
         std::uint64_t key;
         Vec* xi;
         Slot* slot;
@@ -224,6 +242,8 @@ class Solver {
     bool virial_on_ = true;    ///< this force pass sums the pair moments
     VirialMat pair_virial_ = VirialMat::Zero();
     std::vector<VirialMat> block_virial_;
+    std::vector<std::vector<ContactRecord<Dim>>> block_contacts_;  ///< per block when recording
+    std::vector<ContactRecord<Dim>> extra_contacts_, contacts_;
     double target_pressure_ = 0.0, pressure_time_ = 0.0;  ///< [Pa], [s]
     double min_height_ = 0.0;  ///< the pressure control keeps the box at least this high [m]
     /// Wraps the mobile bodies into the box (with their Lees-Edwards velocity jumps).

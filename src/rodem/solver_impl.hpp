@@ -302,6 +302,7 @@ void Solver<Dim>::remove_bodies(const std::vector<int>& indices) {
 
 template <int Dim>
 void Solver<Dim>::reorder_bodies(const std::vector<int>& order) {
+    contacts_.clear();  // (they name bodies and spheres by the old indices)
     std::vector<int> new_sphere;
     bodies_.reorder(order, new_sphere);
     auto gather = [&](auto& field) {
@@ -764,6 +765,7 @@ std::string Solver<Dim>::save_state() const {
 template <int Dim>
 void Solver<Dim>::load_state(std::string_view bytes) {
     slots_builds_ = -1;  // (the slots belong to the lists being replaced)
+    contacts_.clear();
     const std::string_view magic = bytes.substr(0, 8);
     if (magic.substr(0, 7) == "RODEMST" && magic != "RODEMST5")
         throw std::runtime_error("a rodem state of an older format: rerun from the start");

@@ -102,9 +102,32 @@ def test_energy_and_momentum(root):
     m = sim.masses[0]
     assert sim.kinetic_energy() == pytest.approx(0.5 * m * 4.0)
     assert np.allclose(sim.linear_momentum(), [0.0, 0.0, -2.0 * m])
-    sim.run(until=3e-5)  # during the contact
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_contacts_hold_the_forces_the_bodies_get(root, dim):
+    sim = rodem.Simulation(rodem.load_scene(root / "data" / f"drop_bounce_{dim}d.toml"))
+    with pytest.raises(RuntimeError, match="record_contacts"):
+        sim.contacts()
+    sim.record_contacts = True
+    with pytest.raises(RuntimeError, match="step first"):
+        sim.contacts()
+    sim.run(until=1.2e-5)  # during the contact with the floor (no gravity in the scene)
     c = sim.contacts()
-    assert len(c["overlap"]) == 0 or (c["overlap"] > 0).all()
+    n = len(c["overlap"])
+    assert n >= 1
+    assert (c["body_j"] == -1).all() and (c["wall"] == 0).all() and (c["sphere_j"] == -1).all()
+    assert (c["body_i"] == sim.ids[0]).all()
+    for key in ("point", "normal", "normal_force", "tangential_force"):
+        assert c[key].shape == (n, dim)
+    # The force on the wall points into it (down); the body gets the opposite: its total force.
+    assert (np.einsum("ij,ij->i", c["normal_force"], c["normal"]) > 0).all()
+    total = -(c["normal_force"] + c["tangential_force"]).sum(axis=0)
+    assert np.allclose(total, sim.forces[0], rtol=1e-12, atol=0)
+    assert not c["tangential_force"].any()  # frictionless
+    assert (c["overlap"] > -1e-6).all()
+    sim.run(until=1e-4)  # free flight after the bounce
+    assert len(sim.contacts()["overlap"]) == 0
 
 
 def test_write_vtk_is_the_cli_frame(root, tmp_path, rodem_exe):
