@@ -13,6 +13,9 @@
 #include <string>
 #include <vector>
 
+#include <malloc.h>
+#include <unistd.h>
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -41,6 +44,16 @@ inline void set_threads(int n) {
 inline double now_s() {
     using C = std::chrono::steady_clock;
     return std::chrono::duration<double>(C::now().time_since_epoch()).count();
+}
+
+/// Resident memory of this process now [bytes] (/proc/self/statm), once the heap's free memory
+/// has been handed back to the system (malloc_trim): about what the live objects hold.
+inline double resident_bytes() {
+    malloc_trim(0);
+    std::ifstream f("/proc/self/statm");
+    long pages = 0, resident = 0;
+    f >> pages >> resident;
+    return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE));
 }
 
 inline int threads() {

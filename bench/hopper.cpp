@@ -116,7 +116,7 @@ int main(int argc, char** argv) try {
     const std::string header =
         "model,alpha,spheres_per_rod,length_d,rods,spheres,scale,open,threads,steps,repeats,dt_s,median_s,"
         "sphere_steps_per_s,rod_steps_per_s,ns_per_sphere_step,ns_per_rod_step,wall_s_per_rod_per_sim_s,"
-        "speedup_vs_1,active_contacts,listed_pairs_per_sphere,neighbor_builds_per_1000_steps,settle_wall_s";
+        "speedup_vs_1,active_contacts,listed_pairs_per_sphere,neighbor_builds_per_1000_steps,settle_wall_s,bytes_per_sphere";
     struct Summary {
         std::string model;
         long spheres;
@@ -131,6 +131,7 @@ int main(int argc, char** argv) try {
         bench::HopperBed bed;
         std::unique_ptr<Solver<3>> solver;
         double settle_wall = 0.0;
+        double bytes = 0.0;  ///< resident memory the bed added (solver, lists, scene) [bytes]
         long n_rods = 0, n_sph = 0;  ///< at the start (a discharge removes rods)
         long steps = 0;
         std::string timed_start;
@@ -180,6 +181,7 @@ int main(int argc, char** argv) try {
             opt.rods = rods_fixed;
             Case c;
             c.model = model;
+            const double resident_before = bench::resident_bytes();
             c.bed = bench::make_hopper_bed(opt);
             bench::HopperBed& bed = c.bed;
             c.solver = std::make_unique<Solver<3>>(bed.scene);
@@ -285,6 +287,11 @@ int main(int argc, char** argv) try {
             // settling hopper do not do the same work, and the later thread counts would always
             // get the later (here lighter or heavier) intervals.
             c.timed_start = c.solver->save_state();
+            // (Measured after the probe blocks: the lists are built; the saved state is the
+            // benchmark's own, not the bed's.)
+            c.bytes = bench::resident_bytes() - resident_before - static_cast<double>(c.timed_start.capacity());
+            fmt::print("  memory: {:.0f} bytes per sphere ({:.1f} MB resident for the bed)\n",
+                       c.bytes / static_cast<double>(c.n_sph), c.bytes * 1e-6);
             c.blocks.resize(max_threads + 1);
             cases.push_back(std::move(c));
         } catch (const SimulationError& e) {
@@ -345,14 +352,15 @@ int main(int argc, char** argv) try {
                        median(t), sps, rps, ns_s, ns_r, per_sim, sp);
             rows += fmt::format(
                 "{},{:.4f},{},{:.4g},{},{},{:.6g},{},{},{},{},{:.6g},{:.6f},{:.6g},{:.6g},{:.4f},{:.4f},{:.6g},{:.4f},{},{:.4f},"
-                "{:.4f},{:.3f}\n",
+                "{:.4f},{:.3f},{:.0f}\n",
                 model, bed.model.alpha, bed.model.spheres,
                 (bed.model.model == RodModel::spherocylinder ? bed.model.length
                                                              : (bed.model.spheres - 1) * bed.model.spacing) /
                     bed.scene.rods.front().diameter,
                 n_rods, n_sph, bed.scale, open ? 1 : 0, th, steps, repeats, dt, median(t), sps, rps, ns_s, ns_r, per_sim, sp,
                 active, static_cast<double>(listed) / std::max(1, solver.bodies().n_spheres()),
-                1000.0 * static_cast<double>(builds) / static_cast<double>(st), settle_wall);
+                1000.0 * static_cast<double>(builds) / static_cast<double>(st), settle_wall,
+                c.bytes / static_cast<double>(n_sph));
             if (th == 1) summary.push_back({model, n_sph, ns_s, 1.0});
             if (th == max_threads && th > 1) summary.back().speedup = sp;
         }

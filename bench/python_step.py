@@ -3,6 +3,7 @@
 
   python_step.py silo SCENE CKPT END_T STEPS OUT [--set k=v ...]   # step(STEPS) from the checkpoint
   python_step.py step1 SCENE CKPT END_T STEPS [--set k=v ...]      # step(1) x STEPS vs step(STEPS)
+  python_step.py record SCENE CKPT END_T STEPS [--set k=v ...]     # step(STEPS), record_contacts off vs on
   python_step.py views N                                           # a view of N bodies
 Each prints one line `key=value ...`."""
 import statistics
@@ -52,6 +53,24 @@ def step1(scene, ckpt, end_t, steps, *sets):
           f"per_call_extra_us={1e6 * (loop - chunk) / n:.2f} same_state={same}")
 
 
+def record(scene, ckpt, end_t, steps, *sets):
+    """step(STEPS) from the checkpoint with record_contacts off and on, alternating, 3 times each."""
+    n = int(steps)
+    times = {False: [], True: []}
+    for _ in range(3):
+        for on in (False, True):
+            sim = load(scene, ckpt, end_t, sets)
+            sim.record_contacts = on
+            t0 = time.perf_counter()
+            sim.step(n)
+            times[on].append(time.perf_counter() - t0)
+            if on:
+                contacts = len(sim.contacts()["overlap"])
+    ratios = [b / a for a, b in zip(times[False], times[True])]
+    print(f"off_s={statistics.median(times[False]):.4f} on_s={statistics.median(times[True]):.4f} "
+          f"on_over_off={statistics.median(ratios):.4f} contacts={contacts} steps={n}")
+
+
 def views(n):
     n = int(n)
     side = int(np.ceil(n ** (1 / 3)))
@@ -81,4 +100,4 @@ def views(n):
 
 
 if __name__ == "__main__":
-    {"silo": silo, "step1": step1, "views": views}[sys.argv[1]](*sys.argv[2:])
+    {"silo": silo, "step1": step1, "record": record, "views": views}[sys.argv[1]](*sys.argv[2:])

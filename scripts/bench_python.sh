@@ -3,8 +3,9 @@
 # Stepping from Python against `rodem run` on the rod silo discharge (bench/silo/README.md):
 # from the same settled fill (3000 rods of 11 spheres), STEPS steps as `rodem run --restart` and
 # as `sim.step(STEPS)` of the Python module, alternating, REPEATS times, one thread, both final
-# states compared byte for byte. Then step(1) called STEP1 times against one step(STEP1), and a
-# view of 1e5 bodies. Writes results/bench/python.csv and results/bench/python.md.
+# states compared byte for byte. Then step(1) called STEP1 times against one step(STEP1), a
+# view of 1e5 bodies, and step(STEP1) with record_contacts on against off. Writes
+# results/bench/python.csv and results/bench/python.md.
 #
 #   scripts/bench_python.sh                       # REPEATS=3 STEPS=8000 STEP1=2000; ~5 min + the fill (~4 min, reused)
 #   BASELINE=other/rodem scripts/bench_python.sh  # also times another rodem binary in each repeat
@@ -84,8 +85,10 @@ for rep in $(seq 1 "$REPEATS"); do
 done
 views=$(nice -n "$NICE" "$PY" bench/python_step.py views 100000)
 echo "bench_python: $views"
+record=$(nice -n "$NICE" "$PY" bench/python_step.py record "$scene" "$ckpt" "$end_t" "$STEP1" "${sets[@]}")
+echo "bench_python: $record"
 mv "$csv" "$out/python.csv.tmp" && mv "$out/python.csv.tmp" "$out/python.csv"
-"$PY" - "$out/python.csv" "$views" <<'PY' > "$out/python.md.tmp"
+"$PY" - "$out/python.csv" "$views" "$record" <<'PY' > "$out/python.md.tmp"
 import csv, statistics, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 def med(what, col="seconds"):
@@ -115,6 +118,9 @@ if any(r["what"] == "baseline_run" for r in rows):
     print("\n" + line("This rodem / BASELINE, wall", ratios("rodem_run", "baseline_run")) + " " +
           line("CPU", ratios("rodem_run", "baseline_run", "cpu_s")) + f" (BASELINE median {med('baseline_run'):.2f} s wall).")
 print(f"\nViews: {sys.argv[2]}")
+rec = dict(kv.split("=") for kv in sys.argv[3].split())
+print(f"\nrecord_contacts on / off, sim.step({rec['steps']}) from the fill, alternating: "
+      f"{float(rec['on_over_off']):.3f} (median of 3; {rec['contacts']} contacts listed at the end).")
 PY
 mv "$out/python.md.tmp" "$out/python.md"
 cat "$out/python.md"
