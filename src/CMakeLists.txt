@@ -3,6 +3,8 @@ add_library(rodem_core
   mass_properties.cpp
   contact/laws.cpp
   scene_toml.cpp
+  scene_tables.cpp
+  scene_keys.cpp
   scene_box.cpp
   io/stress.cpp
   run.cpp

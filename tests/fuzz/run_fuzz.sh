@@ -17,9 +17,9 @@ libs=($(pkg-config --libs tomlplusplus) -lfmt -lz)
 case "$target" in
   scene)
     cp "$src"/data/*.toml "$work/corpus_$target/" 2> /dev/null || true
-    sources=("$src/tests/fuzz/scene_fuzz.cpp" "$src/src/scene_toml.cpp" "$src/src/scene_box.cpp") ;;
+    sources=("$src/tests/fuzz/scene_fuzz.cpp" "$src/src/scene_toml.cpp" "$src/src/scene_tables.cpp" "$src/src/scene_keys.cpp" "$src/src/scene_box.cpp") ;;
   checkpoint)
-    sources=("$src/tests/fuzz/checkpoint_fuzz.cpp" "$src/src/scene_toml.cpp" "$src/src/scene_box.cpp" "$src/src/io/checkpoint.cpp"
+    sources=("$src/tests/fuzz/checkpoint_fuzz.cpp" "$src/src/scene_toml.cpp" "$src/src/scene_tables.cpp" "$src/src/scene_keys.cpp" "$src/src/scene_box.cpp" "$src/src/io/checkpoint.cpp"
              "$src/src/instantiate_3d.cpp" "$src/src/mass_properties.cpp" "$src/src/contact/laws.cpp") ;;
   *) echo "unknown target $target"; exit 2 ;;
 esac
