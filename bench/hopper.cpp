@@ -10,7 +10,8 @@
 // every size alike instead of on whichever size was running).
 // Reports sphere-steps/s, rod-steps/s, ns per sphere-step and per rod-step (medians of the
 // blocks), the 2T/1T speed-up (median of the per-repeat ratios) and the wall time per rod per
-// simulated second (ns per rod-step / dt: what a model's time step costs as well).
+// simulated second (ns per rod-step / dt: what a model's time step costs as well), and the resident
+// memory each bed adds per sphere (measured when the bed is set up, before the timing).
 //
 //   bench_hopper sizes=1000,10000,100000 repeats=3 csv=results/bench/hopper.csv
 //   bench_hopper rods=1500 length_d=3 models=bumpy,superposed:0.5,superposed:0.75,spherocylinder csv=...
