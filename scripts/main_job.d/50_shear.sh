@@ -2,7 +2,7 @@
 # Bulk friction in dense shear flow (docs/shear.md): bumpy, superposed (alpha 0.5) and
 # spherocylinder rods of 4 d in a Lees-Edwards box at constant pressure, I = 0.1, mu_p = 0.5,
 # a short run each (the `short` preset; `./scripts/main_job.sh --full` runs the whole study).
-# Writes results/shear_flow.{csv,md,png} and results/shear_runs/. About 1-2 min on 2 cores.
+# Writes results/shear_flow.{csv,md,png} and results/shear_runs/. About 1.5 min on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 mkdir -p results

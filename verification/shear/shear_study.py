@@ -11,7 +11,7 @@ the flow in the flow-gradient plane, each with the standard error of 5 block mea
 error in flow is mu(model) / mu(spherocylinder) - 1 at the same I and particle friction; the
 single-rod tilt and drag errors of results/friction_bumpiness.csv (3D) are put beside it.
 
-  verification/shear/shear_study.py --preset short --out results     # main job (~1-2 min)
+  verification/shear/shear_study.py --preset short --out results     # main job (~2 min)
   verification/shear/shear_study.py --preset full --out results      # the whole study (days of CPU)
 Writes OUT/shear_flow.csv, OUT/shear_flow.md, OUT/shear_flow.png and OUT/shear_runs/<case>/.
 """
@@ -31,13 +31,15 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 PRESETS = {
     # length_d: tip-to-tip length / d; layers etc. follow from min_rods.
     "short": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1],
-                  mu=[0.5], min_rods=100, strain=8.0, transient=3.0),
+                  mu=[0.5], min_rods=100, strain=20.0, transient=10.0),
     "medium": dict(length_d=5, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.03],
-                   mu=[0.5], min_rods=300, strain=5.0, transient=2.0),
+                   mu=[0.5], min_rods=300, strain=20.0, transient=10.0),
     "full": dict(length_d=5, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
                                      "superposed:0.9", "spherocylinder"],
-                 inertial=[0.1, 0.03, 0.01, 0.001], mu=[0.5, 0.1], min_rods=500, strain=10.0, transient=4.0),
+                 inertial=[0.1, 0.03, 0.01, 0.001], mu=[0.5, 0.1], min_rods=500, strain=30.0, transient=12.0),
 }
+# The log pile starts ordered and denser than the flow: under shear it dilates for a strain of
+# about 10 before mu and phi level off (rods of 4 d at I = 0.1), so the averages start there.
 
 D = 1e-3          # rod diameter [m]
 RHO = 1000.0      # density [kg/m^3]
@@ -115,6 +117,13 @@ def block_mean(values, blocks=5):
     return float(np.mean(means)), float(np.std(means, ddof=1) / math.sqrt(blocks))
 
 
+def drift(values):
+    """Mean of the second half minus the mean of the first half (a steady part shows ~0)."""
+    v = np.asarray(values, dtype=float)
+    h = len(v) // 2
+    return float(np.mean(v[h:]) - np.mean(v[:h])) if h else float("nan")
+
+
 def orientation(rows):
     """Nematic order S (largest eigenvalue of Q = <(3 u u - 1) / 2>) and the mean orientation angle
     to the flow in the flow-gradient (x-z) plane [deg]: the angle of the principal axis of Q's x-z
@@ -157,6 +166,9 @@ def run_case(args, preset, model, inertial, mu):
     steady = [s for s in st if float(s["t"]) >= t_steady]
     mu_m, mu_e = block_mean([float(s["mu"]) for s in steady])
     phi_m, phi_e = block_mean([float(s["packing_fraction"]) for s in steady])
+    mu_d, phi_d = drift([float(s["mu"]) for s in steady]), drift([float(s["packing_fraction"]) for s in steady])
+    history = ([float(s["t"]) * gamma for s in st], [float(s["mu"]) for s in st],
+               [float(s["packing_fraction"]) for s in st])
     i_m, _ = block_mean([float(s["I"]) for s in steady])
     p_m, _ = block_mean([float(s["pressure"]) for s in steady])
     with open(os.path.join(out, "bodies.csv")) as f:
@@ -171,7 +183,8 @@ def run_case(args, preset, model, inertial, mu):
     a_m, a_e = block_mean(a_list)
     return dict(model=model, alpha=g["alpha"], spheres=g["spheres"], rods=n_rods, inertial=inertial, mu_p=mu,
                 I_measured=i_m, pressure=p_m, mu=mu_m, mu_err=mu_e, phi=phi_m, phi_err=phi_e, S=s_m, S_err=s_e,
-                angle_deg=a_m, angle_err=a_e, steady_rows=len(steady), error="")
+                angle_deg=a_m, angle_err=a_e, mu_drift=mu_d, phi_drift=phi_d, S_drift=drift(s_list),
+                steady_rows=len(steady), history=history, error="")
 
 
 def single_rod_errors(path):
@@ -223,8 +236,8 @@ def main():
         return float("nan")
 
     cols = ["model", "alpha", "spheres", "rods", "inertial", "mu_p", "I_measured", "pressure", "mu", "mu_err", "phi",
-            "phi_err", "S", "S_err", "angle_deg", "angle_err", "flow_error", "flow_error_err", "tilt_error",
-            "drag_error", "steady_rows", "error"]
+            "phi_err", "S", "S_err", "angle_deg", "angle_err", "mu_drift", "phi_drift", "S_drift", "flow_error",
+            "flow_error_err", "tilt_error", "drag_error", "steady_rows", "error"]
     for r in res:
         r["tilt_error"] = single_err("tilt", r)
         r["drag_error"] = single_err("drag", r)
@@ -237,21 +250,25 @@ def main():
     os.replace(os.path.join(args.out, "shear_flow.csv.tmp"), os.path.join(args.out, "shear_flow.csv"))
     fmt = lambda v, e, d=3: "n/a" if not np.isfinite(v) else (f"{v:.{d}f} ± {e:.{d}f}" if np.isfinite(e) else f"{v:.{d}f}")
     pct = lambda v: "n/a" if not np.isfinite(v) else f"{100 * v:+.1f} %"
+    flow_cell = lambda r: ("(reference)" if r["model"] == "spherocylinder"
+                           else f"{pct(r['flow_error'])} ± {100 * r['flow_error_err']:.1f}")
     md = [f"Preset `{args.preset}`: rods of {preset['length_d']} d tip to tip, p = {PRESSURE:g} Pa, "
           f"k_n = {STIFFNESS:g} N/m (k_n / (p d) = 1000), e = 0.5, strain {preset['strain']:g}, steady from strain "
-          f"{preset['transient']:g}; ± = standard error of 5 block means. "
+          f"{preset['transient']:g}; ± = standard error of 5 block means; drift = the steady part's second half "
+          f"minus its first half (mu, phi, S). "
           f"`verification/shear/shear_study.py --preset {args.preset}"
           f"{' --inertial ' + ' '.join(f'{i:g}' for i in preset['inertial']) if args.inertial else ''}`.", "",
-          "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | friction error in flow | single-rod tilt error | single-rod drag error |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+          "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | drift of mu, phi, S | friction error in flow | single-rod tilt error | single-rod drag error |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res:
         if r["error"]:
-            md.append(f"| {r['model']} | | | {r['mu_p']} | {r['inertial']:g} | failed: {r['error'][:80]} | | | | | | |")
+            md.append(f"| {r['model']} | | | {r['mu_p']} | {r['inertial']:g} | failed: {r['error'][:80]} | | | | | | | |")
             continue
         md.append(f"| {r['model']} | {r['alpha']:.2f} | {r['rods']} | {r['mu_p']} | {r['inertial']:g} / {r['I_measured']:.3g} | "
                   f"{fmt(r['mu'], r['mu_err'])} | {fmt(r['phi'], r['phi_err'])} | {fmt(r['S'], r['S_err'], 3)} | "
                   f"{fmt(r['angle_deg'], r['angle_err'], 1)}° | "
-                  f"{pct(r['flow_error']) if r['model'] != 'spherocylinder' else '(reference)'} | "
+                  f"{r['mu_drift']:+.3f}, {r['phi_drift']:+.3f}, {r['S_drift']:+.3f} | "
+                  f"{flow_cell(r)} | "
                   f"{pct(r['tilt_error'])} | {pct(r['drag_error'])} |")
     with open(os.path.join(args.out, "shear_flow.md"), "w") as f:
         f.write("\n".join(md) + "\n")
@@ -260,13 +277,17 @@ def main():
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+        fig, ax = plt.subplots(1, 3, figsize=(15, 4))
         for m in preset["models"]:
             pts = [r for r in res if r["model"] == m and not r["error"] and r["mu_p"] == preset["mu"][0]]
             if pts:
                 ax[0].errorbar([r["I_measured"] for r in pts], [r["mu"] for r in pts], yerr=[r["mu_err"] for r in pts],
                                marker="o", label=m, capsize=3)
-        ax[0].set_xscale("log"), ax[0].set_xlabel("I"), ax[0].set_ylabel("mu = tau / p"), ax[0].legend(fontsize=8)
+        if len(preset["inertial"]) > 1:
+            ax[0].set_xscale("log")
+        else:  # one I: the measured values sit within a fraction of a percent of it
+            ax[0].ticklabel_format(axis="x", useOffset=False)
+        ax[0].set_xlabel("I"), ax[0].set_ylabel("mu = tau / p"), ax[0].legend(fontsize=8)
         ax[0].set_title(f"mu(I), mu_p = {preset['mu'][0]}")
         pts = [r for r in res if r["model"] != "spherocylinder" and not r["error"]]
         for key, lab, mk in (("flow_error", "flow (this study)", "o"), ("tilt_error", "single rod: tilt", "s"),
@@ -274,6 +295,20 @@ def main():
             ax[1].plot([r["alpha"] for r in pts], [100 * r[key] for r in pts], mk, label=lab)
         ax[1].axhline(0, color="k", lw=0.5)
         ax[1].set_xlabel("alpha (0 = bumpy)"), ax[1].set_ylabel("friction error vs capsule [%]"), ax[1].legend(fontsize=8)
+        # The approach to the steady part: mu and phi against strain, per run.
+        twin = ax[2].twinx()
+        for r in res:
+            if r["error"]:
+                continue
+            strain, mu_t, phi_t = (np.asarray(h) for h in r["history"])
+            k = max(1, len(strain) // 100)  # running means over about a hundredth of the run
+            smooth = lambda v: np.convolve(v, np.ones(k) / k, mode="valid")
+            lab = f"{r['model']}, I = {r['inertial']:g}"
+            line, = ax[2].plot(smooth(strain), smooth(mu_t), lw=1, label=lab)
+            twin.plot(smooth(strain), smooth(phi_t), lw=1, ls="--", color=line.get_color())
+        ax[2].axvline(preset["transient"], color="k", lw=0.5)
+        ax[2].set_xlabel("strain"), ax[2].set_ylabel("mu (solid)"), twin.set_ylabel("phi (dashed)")
+        ax[2].set_title("approach to the steady part (right of the line)"), ax[2].legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(os.path.join(args.out, "shear_flow.png"), dpi=120)
     except ImportError:
