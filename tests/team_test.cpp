@@ -66,6 +66,21 @@ BOOST_AUTO_TEST_CASE(larger_teams_halve_and_double) {
     BOOST_TEST(c.settled() == 4);
 }
 
+BOOST_AUTO_TEST_CASE(a_trial_far_behind_ends_early) {
+    TeamChoice c(2);
+    feed(c, 1, [](int) { return 1000.0; });  // the first window, settled at 2: 1000 steps/s
+    BOOST_TEST(c.in_trial());
+    BOOST_TEST(c.team() == 1);
+    const double w = 0.025;
+    BOOST_TEST(!c.lost_early(1, 0.001, w));  // too early to tell
+    BOOST_TEST(!c.lost_early(4, 0.006, w));  // 667 steps/s: more than half the settled rate
+    BOOST_TEST(c.lost_early(2, 0.006, w));   // 333 steps/s: far behind
+    c.record(2, 0.006);
+    BOOST_TEST(!c.in_trial());
+    BOOST_TEST(c.settled() == 2);
+    BOOST_TEST(!c.lost_early(2, 0.006, w));  // not in a trial
+}
+
 BOOST_AUTO_TEST_CASE(one_thread_never_changes) {
     TeamChoice c(1);
     auto n = feed(c, 100, [](int) { return 1000.0; });

@@ -4,7 +4,7 @@
 // descheduled: two threads beside a competing process can run several times slower than one.
 // The team therefore times windows of steps, now and then tries a window with another team
 // size (half or double), keeps that size when it ran faster, and tries less often each time a
-// trial loses. Results do not depend on the team size (the force sums are fixed by blocks, not
+// trial loses; a trial that runs at less than half the speed ends its window early. Results do not depend on the team size (the force sums are fixed by blocks, not
 // threads), so the choice moves only the wall time.
 #pragma once
 #include <algorithm>
@@ -41,6 +41,12 @@ class TeamChoice {
     /// The team size kept between trials.
     int settled() const { return settled_; }
     bool in_trial() const { return trial_; }
+    /// Whether a trial window already lost by far after `steps` steps in `seconds`: it has run
+    /// for a fifth of a window at less than half the settled team's rate (on a busy machine a
+    /// trial team can be several times slower: its window then ends early, and costs less).
+    bool lost_early(long steps, double seconds, double window_seconds) const {
+        return trial_ && seconds >= 0.2 * window_seconds && static_cast<double>(steps) < 0.5 * rate_ * seconds;
+    }
 
     /// A window of `steps` steps with team() threads took `seconds`.
     void record(long steps, double seconds) {
@@ -127,7 +133,7 @@ class TeamGovernor {
         ++window_steps_;
         const auto t = Clock::now();
         const double s = std::chrono::duration<double>(t - start_).count();
-        if (s < window_seconds) return;
+        if (s < window_seconds && !choice_.lost_early(window_steps_, s, window_seconds)) return;
         choice_.record(window_steps_, s);
         window_steps_ = 0;
         start_ = t;

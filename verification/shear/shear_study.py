@@ -12,6 +12,8 @@ error in flow is mu(model) / mu(spherocylinder) - 1 at the same I and particle f
 single-rod tilt and drag errors of results/friction_bumpiness.csv (3D) are put beside it.
 
   verification/shear/shear_study.py --preset short --out results     # main job (~2 min)
+  verification/shear/shear_study.py --preset inertial --out results/shear_inertial \
+      --friction-csv results/friction_bumpiness.csv                   # mu(I) over a decade (~15 min)
   verification/shear/shear_study.py --preset full --out results      # the whole study (days of CPU)
 Writes OUT/shear_flow.csv, OUT/shear_flow.md, OUT/shear_flow.png and OUT/shear_runs/<case>/.
 """
@@ -32,6 +34,8 @@ PRESETS = {
     # length_d: tip-to-tip length / d; layers etc. follow from min_rods.
     "short": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1],
                   mu=[0.5], min_rods=100, strain=20.0, transient=10.0),
+    "inertial": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.03, 0.01],
+                     mu=[0.5], min_rods=100, strain=20.0, transient=10.0),
     "medium": dict(length_d=5, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.03],
                    mu=[0.5], min_rods=300, strain=20.0, transient=10.0),
     "full": dict(length_d=5, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
