@@ -28,11 +28,7 @@ std::string summary_json(const Solver<Dim>& solver, double wall_seconds, const s
     const std::vector<int> order = b.by_id();
     for (std::size_t k = 0; k < order.size(); ++k) {
         const int i = order[k];
-        double perp, axial;
-        if constexpr (Dim == 3)
-            perp = b.inertia[i][0], axial = b.inertia[i][2];
-        else
-            perp = b.inertia[i], axial = 0.0;
+        const double perp = Space<Dim>::inertia_perp(b.inertia[i]), axial = Space<Dim>::inertia_axial(b.inertia[i]);
         s += fmt::format("    {{\"id\": {}, \"mass\": {:.17g}, \"inertia_perp\": {:.17g}, \"inertia_axial\": {:.17g}, "
                          "\"spheres\": {}, \"fixed\": {}}}{}\n",
                          b.id[i], b.mass[i], perp, axial, b.n_spheres_of(i), b.fixed[i] ? "true" : "false",
@@ -47,14 +43,14 @@ std::string walls_csv(const Solver<Dim>& solver) {
     std::string o = "wall,type,vertex,x,y,z,remove_at\n";
     for (const auto& w : solver.walls()) {
         auto row = [&](const char* type, int k, const typename Space<Dim>::Vec& p) {
-            o += fmt::format("{},{},{},{:.9g},{:.9g},{:.9g},{:.9g}\n", w.id, type, k, p[0], p[1], Dim == 3 ? p[Dim - 1] : 0.0,
-                             w.remove_at);
+            const Eigen::Vector3d x = Space<Dim>::xyz(p);
+            o += fmt::format("{},{},{},{:.9g},{:.9g},{:.9g},{:.9g}\n", w.id, type, k, x[0], x[1], x[2], w.remove_at);
         };
         if (w.kind == Wall<Dim>::plane) {
             row("plane_point", 0, w.point);
             row("plane_normal", 1, w.normal);
         } else {
-            for (std::size_t k = 0; k < w.vertices.size(); ++k) row(Dim == 3 ? "polygon" : "segment", static_cast<int>(k), w.vertices[k]);
+            for (std::size_t k = 0; k < w.vertices.size(); ++k) row(Space<Dim>::facet_kind, static_cast<int>(k), w.vertices[k]);
         }
     }
     return o;
@@ -65,10 +61,9 @@ template <int Dim>
 std::string snapshot_csv(const Bodies<Dim>& b) {
     std::string o = "id,x0,y0,z0,x1,y1,z1,diameter\n";
     for (int i : b.by_id()) {
-        const auto& p = b.sphere_x[b.first_sphere[i]];
-        const auto& q = b.sphere_x[b.first_sphere[i + 1] - 1];
-        const double pz = Dim == 3 ? p[Dim - 1] : 0.0, qz = Dim == 3 ? q[Dim - 1] : 0.0;
-        o += fmt::format("{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n", b.id[i], p[0], p[1], pz, q[0], q[1], qz,
+        const Eigen::Vector3d p = Space<Dim>::xyz(b.sphere_x[b.first_sphere[i]]);
+        const Eigen::Vector3d q = Space<Dim>::xyz(b.sphere_x[b.first_sphere[i + 1] - 1]);
+        o += fmt::format("{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n", b.id[i], p[0], p[1], p[2], q[0], q[1], q[2],
                          b.shape[i].d);
     }
     return o;

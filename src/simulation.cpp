@@ -31,9 +31,9 @@ std::string orientation_row(const Bodies<Dim>& b, double t, double above) {
     if (n == 0) return fmt::format("{:.9g},0,0,0,0,0,0\n", t);
     q /= n;
     Eigen::SelfAdjointEigenSolver<Mat> es(q);
-    const auto dir = es.eigenvectors().col(Dim - 1);
-    return fmt::format("{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n", t, n, es.eigenvalues()[Dim - 1], std::abs(dir[0]),
-                       Dim == 3 ? std::abs(dir[1]) : std::abs(dir[1]), Dim == 3 ? std::abs(dir[2]) : 0.0, angle / n);
+    const Eigen::Vector3d dir = Space<Dim>::xyz(es.eigenvectors().col(Dim - 1)).cwiseAbs();
+    return fmt::format("{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n", t, n, es.eigenvalues()[Dim - 1], dir[0], dir[1],
+                       dir[2], angle / n);
 }
 
 /// The scene, checked for its size before a solver is built from it.

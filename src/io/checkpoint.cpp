@@ -199,7 +199,7 @@ void check_pairs(const std::vector<PairRecord>& pairs, const std::vector<int>& s
     for (const auto& p : pairs) {
         if (p.i < 0 || p.j < 0 || p.i >= ns || p.j >= ns)
             fail("solver state: a contact refers to a sphere that does not exist");
-        if (p.image < 0 || p.image >= (Dim == 3 ? 27 : 9) || (extra && p.image != 0))
+        if (p.image < 0 || p.image >= Space<Dim>::n_images || (extra && p.image != 0))
             fail("solver state: a contact is corrupt");
         if (stale) continue;
         if (p.bi != sphere_body[p.i] || p.bj != sphere_body[p.j] || p.slot < -1 || p.slot >= n_slots)
@@ -238,12 +238,7 @@ void check_bodies(Walk& w, int n_materials, StateFacts& facts, std::vector<int>&
         if (!(mass[b] > 0.0) || !std::isfinite(mass[b]) || !finite(inertia[b]) || !(inv_mass[b] >= 0.0) ||
             !std::isfinite(inv_mass[b]))
             fail("solver state: a body has a bad mass or inertia");
-        if constexpr (Dim == 3) {
-            if (!q[b].coeffs().allFinite() || std::abs(q[b].norm() - 1.0) > 1e-6 || !(inertia[b].minCoeff() > 0.0))
-                fail("solver state: bad orientation or inertia");
-        } else if (!std::isfinite(q[b]) || !(inertia[b] > 0.0)) {
-            fail("solver state: bad orientation or inertia");
-        }
+        if (!S::valid_frame(q[b], inertia[b])) fail("solver state: bad orientation or inertia");
     }
     const std::uint64_t n_shapes = w.count(sizeof(int) + 3 * sizeof(double));
     if (n_shapes != n) fail("solver state: shapes do not match the bodies");
@@ -264,11 +259,7 @@ void check_bodies(Walk& w, int n_materials, StateFacts& facts, std::vector<int>&
     for (std::size_t b = 0; b < n; ++b) {
         const bool fx = fixed[b] != 0;
         const auto ii = S::inv_inertia_world(q[b], inertia[b]);
-        double err = 0.0, scale = 0.0;
-        if constexpr (Dim == 3)
-            err = (inv_inertia[b] - ii).cwiseAbs().maxCoeff(), scale = ii.cwiseAbs().maxCoeff();
-        else
-            err = std::abs(inv_inertia[b] - ii), scale = std::abs(ii);
+        const double err = S::max_abs(inv_inertia[b] - ii), scale = S::max_abs(ii);
         if (!fx && (std::abs(inv_mass[b] * mass[b] - 1.0) > 1e-9 || !(err <= 1e-6 * scale)))
             fail("solver state: a body's inverse mass or inertia does not match its mass or inertia");
         if (fx && inv_mass[b] != 0.0) fail("solver state: a fixed body has an inverse mass");

@@ -104,16 +104,11 @@ template <int Dim>
 std::string body_rows(const Bodies<Dim>& b, const std::string& prefix) {
     std::string out;
     for (int i : b.by_id()) {
-        const auto a = b.axis(i);
-        if constexpr (Dim == 3) {
-            fmt::format_to(std::back_inserter(out),
-                           "{}{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n",
-                           prefix, b.id[i], b.x[i].x(), b.x[i].y(), b.x[i].z(), b.v[i].x(), b.v[i].y(), b.v[i].z(),
-                           b.w[i].x(), b.w[i].y(), b.w[i].z(), a.x(), a.y(), a.z());
-        } else {
-            fmt::format_to(std::back_inserter(out), "{}{},{:.17g},{:.17g},0,{:.17g},{:.17g},0,0,0,{:.17g},{:.17g},{:.17g},0\n",
-                           prefix, b.id[i], b.x[i].x(), b.x[i].y(), b.v[i].x(), b.v[i].y(), b.w[i], a.x(), a.y());
-        }
+        using S = Space<Dim>;  // (2D: zero z components, the angular velocity about z)
+        const Eigen::Vector3d x = S::xyz(b.x[i]), v = S::xyz(b.v[i]), w = S::angvel_xyz(b.w[i]), a = S::xyz(b.axis(i));
+        fmt::format_to(std::back_inserter(out),
+                       "{}{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n",
+                       prefix, b.id[i], x.x(), x.y(), x.z(), v.x(), v.y(), v.z(), w.x(), w.y(), w.z(), a.x(), a.y(), a.z());
     }
     return out;
 }
@@ -132,9 +127,9 @@ std::string body_rows(const Bodies<Dim>& b, const std::string& prefix, const Per
     std::size_t at = 0;
     for (int i : b.by_id()) {
         const std::size_t end = rows.find('\n', at);
-        const auto u = box.unwrapped(b.x[i], unwrap[i]);
+        const Eigen::Vector3d u = Space<Dim>::xyz(box.unwrapped(b.x[i], unwrap[i]));
         out.append(rows, at, end - at);
-        fmt::format_to(std::back_inserter(out), ",{:.17g},{:.17g},{:.17g}\n", u[0], u[1], Dim == 3 ? u[Dim - 1] : 0.0);
+        fmt::format_to(std::back_inserter(out), ",{:.17g},{:.17g},{:.17g}\n", u[0], u[1], u[2]);
         at = end + 1;
     }
     return out;

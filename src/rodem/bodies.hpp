@@ -116,12 +116,7 @@ struct Bodies {
     int n_spheres() const { return static_cast<int>(sphere_x.size()); }
     int n_spheres_of(int b) const { return first_sphere[b + 1] - first_sphere[b]; }
 
-    static typename S::InvInertiaWorld zero_inv_inertia() {
-        if constexpr (Dim == 3)
-            return Eigen::Matrix3d::Zero();
-        else
-            return 0.0;
-    }
+    static typename S::InvInertiaWorld zero_inv_inertia() { return S::zero_inv_inertia(); }
     Vec axis(int b) const { return S::axis(q[b]); }
     /// Body indices in increasing id (large scenes renumber bodies; outputs list them by id).
     std::vector<int> by_id() const {

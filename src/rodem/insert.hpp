@@ -59,16 +59,7 @@ typename Space<Dim>::Vec random_axis(Rng& rng, const SourceSpec& src) {
     using Vec = typename Space<Dim>::Vec;
     const Vec pref = Space<Dim>::from_array(src.axis.data()).normalized();
     const double max = src.max_angle * std::numbers::pi / 180.0;
-    if constexpr (Dim == 2) {
-        const double a = rng.uniform(-max, max);
-        return Vec(std::cos(a) * pref.x() - std::sin(a) * pref.y(), std::sin(a) * pref.x() + std::cos(a) * pref.y());
-    } else {
-        const double c = rng.uniform(std::cos(max), 1.0);  // uniform in cos: uniform on the cap
-        const double phi = rng.uniform(0.0, 2.0 * std::numbers::pi);
-        const double sn = std::sqrt(std::max(0.0, 1.0 - c * c));
-        const Vec local(sn * std::cos(phi), sn * std::sin(phi), c);
-        return Eigen::Quaterniond::FromTwoVectors(Vec::UnitZ(), pref) * local;
-    }
+    return Space<Dim>::random_axis_near(pref, max, [&](double lo, double hi) { return rng.uniform(lo, hi); });
 }
 
 /// Whether a rod of `shape` at x with unit axis a would overlap anything now (by more than -gap).

@@ -2,11 +2,13 @@
 // Space<Dim>: every type and operation that differs between 2D and 3D (docs/design.md). Physics code is
 // written once against this traits type and never asks which dimension it is in at run time.
 #pragma once
+#include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <vector>
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
-#include <cmath>
 
 namespace rodem {
 
@@ -18,6 +20,7 @@ struct Space;
 template <>
 struct Space<2> {
     static constexpr int dim = 2;
+    static constexpr int n_images = 9;  ///< a periodic box and its neighbours, 3^dim
     using Vec = Eigen::Vector2d;
     using Orientation = double;  ///< [rad]
     using AngVel = double;       ///< [rad/s], also angular momentum [kg m^2/s] and torque [N m]
@@ -46,7 +49,21 @@ struct Space<2> {
     static AngVel angvel_from_array(const double* a) { return a[2]; }
     static Inertia principal_inertia(double perp, double /*axial*/) { return perp; }
     static double inertia_perp(const Inertia& i) { return i; }
+    static double inertia_axial(const Inertia&) { return 0.0; }  ///< (no rotation about the axis in 2D)
     static InvInertiaWorld zero_inv_inertia() { return 0.0; }
+    /// A body frame a state may hold: a finite angle and a positive moment.
+    static bool valid_frame(Orientation q, const Inertia& i) { return std::isfinite(q) && i > 0.0; }
+    /// Largest absolute entry (compares world inverse inertias).
+    static double max_abs(InvInertiaWorld m) { return std::abs(m); }
+    /// A wall made of vertices: a segment.
+    static constexpr const char* facet_kind = "segment";
+    /// A random unit axis within max [rad] of pref (unit), turned in the plane; draws
+    /// uniform(lo, hi) once.
+    template <class Uniform>
+    static Vec random_axis_near(const Vec& pref, double max, Uniform&& uniform) {
+        const double a = uniform(-max, max);
+        return Vec(std::cos(a) * pref.x() - std::sin(a) * pref.y(), std::sin(a) * pref.x() + std::cos(a) * pref.y());
+    }
     /// Angular momentum I w of a body turned by q [kg m^2/s].
     static AngVel angular_momentum(Orientation, const Inertia& i, AngVel w) { return i * w; }
     /// Unit normal of a wall segment: its direction turned by +90 deg.
@@ -70,6 +87,7 @@ struct Space<2> {
 template <>
 struct Space<3> {
     static constexpr int dim = 3;
+    static constexpr int n_images = 27;  ///< a periodic box and its neighbours, 3^dim
     using Vec = Eigen::Vector3d;
     using Orientation = Eigen::Quaterniond;  ///< body -> world, unit norm
     using AngVel = Eigen::Vector3d;
@@ -129,7 +147,26 @@ struct Space<3> {
     static AngVel angvel_from_array(const double* a) { return {a[0], a[1], a[2]}; }
     static Inertia principal_inertia(double perp, double axial) { return {perp, perp, axial}; }
     static double inertia_perp(const Inertia& i) { return i[0]; }
+    static double inertia_axial(const Inertia& i) { return i[2]; }
     static InvInertiaWorld zero_inv_inertia() { return Eigen::Matrix3d::Zero(); }
+    /// A body frame a state may hold: a finite unit quaternion and positive moments.
+    static bool valid_frame(const Orientation& q, const Inertia& i) {
+        return q.coeffs().allFinite() && std::abs(q.norm() - 1.0) <= 1e-6 && i.minCoeff() > 0.0;
+    }
+    /// Largest absolute entry (compares world inverse inertias).
+    static double max_abs(const InvInertiaWorld& m) { return m.cwiseAbs().maxCoeff(); }
+    /// A wall made of vertices: a convex polygon.
+    static constexpr const char* facet_kind = "polygon";
+    /// A random unit axis within max [rad] of pref (unit), uniform on that cap of the sphere;
+    /// draws uniform(lo, hi) twice (the cosine, then the azimuth).
+    template <class Uniform>
+    static Vec random_axis_near(const Vec& pref, double max, Uniform&& uniform) {
+        const double c = uniform(std::cos(max), 1.0);  // uniform in cos: uniform on the cap
+        const double phi = uniform(0.0, 2.0 * std::numbers::pi);
+        const double sn = std::sqrt(std::max(0.0, 1.0 - c * c));
+        const Vec local(sn * std::cos(phi), sn * std::sin(phi), c);
+        return Eigen::Quaterniond::FromTwoVectors(Vec::UnitZ(), pref) * local;
+    }
     /// Angular momentum R I R^T w of a body turned by q [kg m^2/s].
     static AngVel angular_momentum(const Orientation& q, const Inertia& i, const AngVel& w) {
         const Eigen::Matrix3d r = q.toRotationMatrix();

@@ -37,6 +37,12 @@ fi
 if [ "$target" = checkpoint ]; then
   RODEM_FUZZ_SEED="$work/corpus_$target/seed.state" "$bin" -runs=0 > /dev/null 2>&1 || true
 fi
+# Inputs that once failed (tests/fuzz/regressions/TARGET/) run first, each once.
+regressions=("$src/tests/fuzz/regressions/$target"/*)
+if [ -e "${regressions[0]}" ]; then
+  "$bin" "${regressions[@]}" -error_exitcode=1 > "$work/regressions_$target.log" 2>&1 \
+    || { tail -n 20 "$work/regressions_$target.log"; echo "a $target regression input fails"; exit 1; }
+fi
 # -rss_limit_mb and -timeout turn leaks of memory or time into failures.
 # libFuzzer's own failure code is 77, CTest's "skipped": make every failure exit 1.
 "$bin" "$work/corpus_$target" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 -artifact_prefix="$work/" \

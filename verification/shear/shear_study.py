@@ -83,13 +83,16 @@ def scene(model, length_d, inertial, mu, min_rods, strain, seed=1):
     height = layers * pitch
     t_i = D * math.sqrt(RHO / PRESSURE)
     gamma = inertial / t_i
+    # The box-height control relaxes over half a strain unit (5 t_i at I = 0.1): a faster one
+    # compresses the loose log pile faster than slow flows rearrange, and at I = 0.03 a contact
+    # across the sheared faces then deepens past the overlap guard.
     duration = strain / gamma
     rng = np.random.default_rng(seed)
     lines = [
         "[simulation]", "dimension = 3", f"duration = {duration:.9g}", "steps_per_contact = 25",
         "periodic = [true, true, true]", "box_min = [0.0, 0.0, 0.0]",
         f"box_max = [{side:.9g}, {side:.9g}, {height:.9g}]", f"shear_rate = {gamma:.9g}", f"pressure = {PRESSURE:.9g}",
-        f"pressure_time = {5.0 * t_i:.9g}", "",
+        f"pressure_time = {0.5 / gamma:.9g}", "",
         "[[material]]", 'name = "rod"', f"density = {RHO}", f"stiffness = {STIFFNESS:.9g}", "restitution = 0.5",
         f"friction = {mu}", "",
     ]

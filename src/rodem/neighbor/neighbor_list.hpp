@@ -68,7 +68,7 @@ template <int Dim>
 class NeighborList {
   public:
     using Vec = typename Space<Dim>::Vec;
-    static constexpr int n_images = Dim == 3 ? 27 : 9;
+    static constexpr int n_images = Space<Dim>::n_images;
 
     double skin = 0.0;  ///< [m]
     /// Per-body skins: a body that moves fast at a build gets a skin up to this many times
@@ -105,7 +105,7 @@ class NeighborList {
     double built_offset = 0.0, built_height = 0.0;
     /// Whether image `image` lies across the sheared (gradient) faces.
     bool crosses(int image) const {
-        constexpr int place = Dim == 3 ? 9 : 3;  // 3^gradient
+        constexpr int place = n_images / 3;  // 3^gradient
         return periodic_.shear && (image / place) % 3 != 0;
     }
     /// The box changed (a Lees-Edwards offset or a box height, every step): the image shifts

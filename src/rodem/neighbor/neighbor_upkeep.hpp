@@ -113,8 +113,10 @@ void NeighborList<Dim>::set_half_skins(const Bodies<Dim>& b) {
         // matter of cost only, like every choice of sigma).
         auto& n_close = n_close_;
         n_close.assign(nb, 0);
+        // (By the spheres' bodies: a renumbering since the build, e.g. bodies removed, updates
+        // a pair's spheres but not its bodies, which the build rewrites.)
         for (const auto& p : pairs)
-            if (within(b, p, skin)) ++n_close[p.bi], ++n_close[p.bj];
+            if (within(b, p, skin)) ++n_close[b.sphere_body[p.i]], ++n_close[b.sphere_body[p.j]];
         auto speed = [&](int k) { return b.v[k].norm() + std::sqrt(Space<Dim>::dot(b.w[k], b.w[k])) * reach_[k]; };
         auto& u = speed_scratch_;
         u.resize(b.mobile.size());
