@@ -312,34 +312,26 @@ void read_output(Scene& s, const toml::table& table) {
     r.finish();
 }
 
+namespace {
+/// Reads each table of an array of tables `name` with read(s, reader).
+template <class Read>
+void read_each(Scene& s, const std::vector<const toml::table*>& tables, const char* name, Read read) {
+    for (std::size_t i = 0; i < tables.size(); ++i) {
+        Reader r(s, *tables[i], name, fmt::format("{}[{}]", name, i));
+        read(s, r);
+    }
+}
+}  // namespace
+
 void read_materials(Scene& s, const std::vector<const toml::table*>& tables) {
     if (tables.empty()) s.fail(1, "material", "at least one [[material]] is required");
-    for (std::size_t i = 0; i < tables.size(); ++i) {
-        Reader r(s, *tables[i], "material", fmt::format("material[{}]", i));
-        read_material(s, r);
-    }
+    read_each(s, tables, "material", read_material);
 }
-
-void read_rods(Scene& s, const std::vector<const toml::table*>& tables) {
-    for (std::size_t i = 0; i < tables.size(); ++i) {
-        Reader r(s, *tables[i], "rod", fmt::format("rod[{}]", i));
-        read_rod(s, r);
-    }
-}
-
+void read_rods(Scene& s, const std::vector<const toml::table*>& tables) { read_each(s, tables, "rod", read_rod); }
 void read_sources(Scene& s, const std::vector<const toml::table*>& tables) {
-    for (std::size_t i = 0; i < tables.size(); ++i) {
-        Reader r(s, *tables[i], "source", fmt::format("source[{}]", i));
-        read_source(s, r);
-    }
+    read_each(s, tables, "source", read_source);
 }
-
-void read_walls(Scene& s, const std::vector<const toml::table*>& tables) {
-    for (std::size_t i = 0; i < tables.size(); ++i) {
-        Reader r(s, *tables[i], "wall", fmt::format("wall[{}]", i));
-        read_wall(s, r);
-    }
-}
+void read_walls(Scene& s, const std::vector<const toml::table*>& tables) { read_each(s, tables, "wall", read_wall); }
 
 void apply_scale(Scene& s) {
     const int dim = s.simulation.dimension;

@@ -26,12 +26,28 @@ MassProperties capsule_mass_properties_3d(double d, double L, double rho);
 /// Exact stadium (2D capsule) of diameter d and core length L, thickness t.
 MassProperties capsule_mass_properties_2d(double d, double L, double rho, double t);
 
+/// The mass properties of a body of the dimension's kind: density rho [kg/m^3], 2D thickness t [m]
+/// (unused in 3D).
+template <int Dim>
+struct ShapeMass;
+template <>
+struct ShapeMass<3> {
+    static MassProperties rod(const RodShape& s, double rho, double, MassModel m) { return rod_mass_properties_3d(s, rho, m); }
+    static MassProperties capsule(double d, double L, double rho, double) { return capsule_mass_properties_3d(d, L, rho); }
+};
+template <>
+struct ShapeMass<2> {
+    static MassProperties rod(const RodShape& s, double rho, double t, MassModel m) {
+        return rod_mass_properties_2d(s, rho, t, m);
+    }
+    static MassProperties capsule(double d, double L, double rho, double t) {
+        return capsule_mass_properties_2d(d, L, rho, t);
+    }
+};
+
 template <int Dim>
 MassProperties rod_mass_properties(const RodShape& shape, double rho, double t, MassModel model) {
-    if constexpr (Dim == 3)
-        return rod_mass_properties_3d(shape, rho, model);
-    else
-        return rod_mass_properties_2d(shape, rho, t, model);
+    return ShapeMass<Dim>::rod(shape, rho, t, model);
 }
 
 }  // namespace rodem

@@ -236,15 +236,8 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     RodShape shape{capsule ? 1 : rod.spheres, rod.diameter, rod.spheres > 1 ? rod.spacing : rod.diameter,
                    capsule ? rod.length : 0.0};
     const double t = thickness_ > 0.0 ? thickness_ : rod.diameter;
-    MassProperties mp;
-    if (capsule) {
-        if constexpr (Dim == 3)
-            mp = capsule_mass_properties_3d(rod.diameter, rod.length, mat.density);
-        else
-            mp = capsule_mass_properties_2d(rod.diameter, rod.length, mat.density, t);
-    } else {
-        mp = rod_mass_properties<Dim>(shape, mat.density, t, rod.mass_properties);
-    }
+    const MassProperties mp = capsule ? ShapeMass<Dim>::capsule(rod.diameter, rod.length, mat.density, t)
+                                      : ShapeMass<Dim>::rod(shape, mat.density, t, rod.mass_properties);
     has_capsules_ = has_capsules_ || shape.is_capsule();
     const int b = B.n_bodies();
     B.id.push_back(next_id_++);

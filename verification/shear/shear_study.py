@@ -13,7 +13,7 @@ single-rod tilt and drag errors of results/friction_bumpiness.csv (3D) are put b
 
   verification/shear/shear_study.py --preset short --out results     # main job (~2 min)
   verification/shear/shear_study.py --preset inertial --out results/shear_inertial \
-      --friction-csv results/friction_bumpiness.csv                   # mu(I) over a decade (~15 min)
+      --friction-csv results/friction_bumpiness.csv                   # mu(I) over a decade (~16 min)
   verification/shear/shear_study.py --preset full --out results      # the whole study (days of CPU)
 Writes OUT/shear_flow.csv, OUT/shear_flow.md, OUT/shear_flow.png and OUT/shear_runs/<case>/.
 """
