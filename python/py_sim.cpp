@@ -227,9 +227,11 @@ void SimImpl<Dim>::remove_bodies(const std::vector<int>& ids) {
 template <int Dim>
 py::dict SimImpl<Dim>::contacts() const {
     if (!solver().record_contacts)
-        throw std::runtime_error("contacts(): the force passes list no contacts: set record_contacts = True, then step");
+        throw std::runtime_error(
+            "contacts(): the force passes list no contacts: set record_contacts = True, then step");
     if (solver().steps() <= recorded_from_)
-        throw std::runtime_error("contacts(): no force pass has been recorded yet (or the bodies changed since): step first");
+        throw std::runtime_error(
+            "contacts(): no force pass has been recorded yet (or the bodies changed since): step first");
     const auto& rec = solver().recorded_contacts();
     const auto& ids = solver().bodies().id;
     const auto n = static_cast<py::ssize_t>(rec.size());
@@ -248,8 +250,10 @@ py::dict SimImpl<Dim>::contacts() const {
         ubi(k) = ids[c.body_i], ubj(k) = to_wall ? -1 : ids[c.body_j];
         usi(k) = c.sphere_i, usj(k) = to_wall ? -1 : c.sphere_j, uw(k) = to_wall ? c.sphere_j : -1;
         uo(k) = c.overlap;
-        for (int a = 0; a < Dim; ++a)
-            up(k, a) = c.point[a], un(k, a) = c.normal[a], ufn(k, a) = c.normal_force[a], uft(k, a) = c.tangential_force[a];
+        for (int a = 0; a < Dim; ++a) {
+            up(k, a) = c.point[a], un(k, a) = c.normal[a];
+            ufn(k, a) = c.normal_force[a], uft(k, a) = c.tangential_force[a];
+        }
     }
     py::dict o;
     o["body_i"] = bi, o["body_j"] = bj, o["sphere_i"] = si, o["sphere_j"] = sj, o["wall"] = wall;

@@ -4,8 +4,9 @@
 // descheduled: two threads beside a competing process can run several times slower than one.
 // The team therefore times windows of steps, now and then tries a window with another team
 // size (half or double), keeps that size when it ran faster, and tries less often each time a
-// trial loses; a trial that runs at less than half the speed ends its window early. Results do not depend on the team size (the force sums are fixed by blocks, not
-// threads), so the choice moves only the wall time.
+// trial loses; a trial that runs at less than half the speed ends its window early. Results do
+// not depend on the team size (the force sums are fixed by blocks, not threads), so the choice
+// moves only the wall time.
 #pragma once
 #include <algorithm>
 #include <chrono>
