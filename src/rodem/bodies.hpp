@@ -116,7 +116,6 @@ struct Bodies {
     int n_spheres() const { return static_cast<int>(sphere_x.size()); }
     int n_spheres_of(int b) const { return first_sphere[b + 1] - first_sphere[b]; }
 
-    static typename S::InvInertiaWorld zero_inv_inertia() { return S::zero_inv_inertia(); }
     Vec axis(int b) const { return S::axis(q[b]); }
     /// Body indices in increasing id (large scenes renumber bodies; outputs list them by id).
     std::vector<int> by_id() const {
@@ -133,7 +132,7 @@ struct Bodies {
     }
     void update_inverse_inertia(int b) {
         if (fixed[b])
-            inv_inertia_world[b] = zero_inv_inertia();
+            inv_inertia_world[b] = S::zero_inv_inertia();
         else
             inv_inertia_world[b] = S::inv_inertia_world(q[b], inertia[b]);
     }

@@ -252,7 +252,7 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     B.fixed.push_back(rod.fixed);
     B.force.push_back(rod.fixed ? Vec::Zero() : Vec(mp.mass * gravity_));
     B.torque.push_back(S::zero_angvel());
-    B.inv_inertia_world.push_back(Bodies<Dim>::zero_inv_inertia());
+    B.inv_inertia_world.push_back(S::zero_inv_inertia());
     B.update_inverse_inertia(b);
     const AngVel w0 = rod.fixed ? S::zero_angvel() : detail::to_angvel<Dim>(rod.angular_velocity);
     B.l.push_back(S::angular_momentum(B.q[b], B.inertia[b], w0));
