@@ -110,7 +110,7 @@ inline double dot3(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b
 inline double ray_to_walls(const std::vector<WallSpec>& walls, const Vec3& o, const Vec3& u) {
     double best = std::numeric_limits<double>::infinity();
     for (const auto& w : walls) {
-        if (w.type != WallKind::polygon || w.vertices.size() < 3) continue;
+        if (w.type != WallKind::facet || w.vertices.size() < 3) continue;
         Vec3 n{0, 0, 0};
         const std::size_t nv = w.vertices.size();
         for (std::size_t k = 0; k < nv; ++k) {

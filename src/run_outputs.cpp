@@ -46,7 +46,7 @@ std::string walls_csv(const Solver<Dim>& solver) {
             const Eigen::Vector3d x = Space<Dim>::xyz(p);
             o += fmt::format("{},{},{},{:.9g},{:.9g},{:.9g},{:.9g}\n", w.id, type, k, x[0], x[1], x[2], w.remove_at);
         };
-        if (w.kind == Wall<Dim>::plane) {
+        if (w.kind == WallKind::plane) {
             row("plane_point", 0, w.point);
             row("plane_normal", 1, w.normal);
         } else {

@@ -35,7 +35,6 @@ std::string checkpoint_file(const Scene& scene, const Solver<Dim>& solver, const
     for (const auto& s : st.sources) w.put(s.rng.s), w.put(s.inserted), w.put(s.dropped), w.put(s.retry_step);
     w.put(st.discharged_mass), w.put(st.discharged_count), w.put(st.last_stats_t), w.put(st.last_stats_mass);
     w.put(st.have_stats);
-    w.put(st.pending_id);
     w.put(static_cast<std::uint64_t>(st.frames.size()));
     for (const auto& [t, f] : st.frames) w.put(t), put_string(w, f);
     put_string(w, st.discharge_rows);
@@ -61,7 +60,6 @@ void restore_checkpoint(const std::string& path, const Scene& scene, long n_step
         for (auto& s : in.sources) r.get(s.rng.s), r.get(s.inserted), r.get(s.dropped), r.get(s.retry_step);
         r.get(in.discharged_mass), r.get(in.discharged_count), r.get(in.last_stats_t), r.get(in.last_stats_mass);
         r.get(in.have_stats);
-        r.get(in.pending_id);
         r.get(n);
         r.need(n > payload.size() / 16 ? payload.size() + 1 : n * 16);  // (a time and a length each, at least)
         in.frames.resize(n);

@@ -237,7 +237,7 @@ void read_wall(Scene& s, Reader& r) {
         w.normal = r.vector("normal", dim);
         if (norm(w.normal) == 0.0) r.fail("normal", "must not be the zero vector");
     } else {
-        w.type = type == "polygon" ? WallKind::polygon : WallKind::segment;
+        w.type = WallKind::facet;
         if (type == "polygon" && dim != 3) r.fail("type", "polygon walls are for dimension = 3 (use segment)");
         if (type == "segment" && dim != 2) r.fail("type", "segment walls are for dimension = 2 (use polygon)");
         const toml::node* vn = r.node("vertices");

@@ -70,7 +70,7 @@ template <int Dim>
 int Simulation<Dim>::in_hopper() const {
     int n = 0;
     const auto& b = solver_->bodies();
-    for (int i : b.mobile) n += b.x[i][Dim - 1] > scene_.output.outlet_height && b.id[i] != st_.pending_id;
+    for (int i : b.mobile) n += b.x[i][Dim - 1] > scene_.output.outlet_height;
     return n;
 }
 
@@ -103,15 +103,12 @@ void Simulation<Dim>::sink() {
     auto& b = solver_->bodies();
     std::vector<int> gone;
     for (int i : b.mobile) {
-        if (b.id[i] == st_.pending_id) {
-            gone.push_back(i);  // counted when it crossed the sink
-        } else if (b.x[i][Dim - 1] < scene_.simulation.sink) {
+        if (b.x[i][Dim - 1] < scene_.simulation.sink) {
             gone.push_back(i);
             st_.discharged_mass += b.mass[i];
             ++st_.discharged_count;
         }
     }
-    st_.pending_id = -1;
     solver_->remove_bodies(gone);  // may empty the system: the solver handles zero bodies
 }
 

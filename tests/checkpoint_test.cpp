@@ -7,7 +7,10 @@
 
 #include <boost/test/unit_test.hpp>
 #include <filesystem>
+#include <cstring>
 #include <fstream>
+
+#include <fmt/format.h>
 
 #include "helpers.hpp"
 #include "rodem/io/checkpoint.hpp"
@@ -117,6 +120,14 @@ BOOST_AUTO_TEST_CASE(other_formats_and_files_are_refused) {
     BOOST_TEST(message("").find("not a rodem checkpoint") != std::string::npos);
     BOOST_TEST(message(seal_checkpoint(2, "x")).find("2D") != std::string::npos);
     BOOST_TEST(message(seal_checkpoint(3, "x")).find("corrupt") != std::string::npos);
+    // A checkpoint of the previous format, sealed whole: refused by its version, before its content.
+    std::string older = seal_checkpoint(3, "x");
+    const std::uint32_t previous = checkpoint_format - 1;
+    std::memcpy(older.data() + 8, &previous, 4);
+    const std::uint32_t header_crc = crc32_of(std::string_view(older).substr(0, 28));
+    std::memcpy(older.data() + 28, &header_crc, 4);
+    BOOST_TEST(message(older).find(fmt::format("checkpoint format {} is not the format {}", previous, checkpoint_format)) !=
+               std::string::npos);
     BOOST_TEST(message(seal_checkpoint(3, "x")).find((dir / "x.ckpt").string() + ": ") == 0u);
     try {
         run(scene, {(dir / "out").string(), true, dir.string()});

@@ -99,6 +99,62 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(insertion_never_overlaps, T, Dims) {
     for (int i = 0; i < s.bodies().n_bodies(); ++i) BOOST_TEST((s2.bodies().x[i] - s.bodies().x[i]).norm() == 0.0);
 }
 
+BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_pour_without_overlaps, T, Dims) {
+    constexpr int D = T::value;
+    // The funnel's source pouring spherocylinders (core 2.4 mm, diameter 1 mm). A capsule is
+    // one sphere of the body list with a core: the insertion test must take both cores' lengths,
+    // so that no new capsule's core comes within a diameter of another's, and no new surface
+    // reaches a wall. Then the bed they form keeps shallow overlaps.
+    std::string text = funnel<D>(0.08, 1.0);
+    const std::string rod = "spheres = 4\nspacing = 0.6e-3\n";
+    text.replace(text.find(rod), rod.size(), "model = \"spherocylinder\"\nlength = 2.4e-3\n");
+    const Scene scene = load_scene_from_string(text, "f.toml");
+    Solver<D> s(scene);
+    using Vec = typename Space<D>::Vec;
+    SourceState st{Rng(scene.sources[0].seed)};
+    auto core = [&](int k, Vec& p0, Vec& u) {
+        const auto& b = s.bodies();
+        const double h = b.sphere_half_length[k];
+        p0 = b.sphere_x[k] - h * b.a[b.sphere_body[k]], u = 2.0 * h * b.a[b.sphere_body[k]];
+    };
+    double closest = 1e300, deepest = 0.0;
+    while (s.time() < 0.08) {
+        s.step();
+        const int before = s.bodies().n_bodies();
+        pour(s, scene.sources[0], st);
+        const auto& b = s.bodies();
+        for (int k = before; k < b.n_bodies(); ++k) {
+            BOOST_TEST_REQUIRE(b.sphere_half_length[k] == 1.2e-3);
+            Vec p0, u, q0, v;
+            core(k, p0, u);
+            for (int m = 0; m < k; ++m) {
+                core(m, q0, v);
+                double a = 0.0, c = 0.0;
+                geometry::closest_parameters(p0, u, q0, v, a, c);
+                const double gap = (p0 + a * u - q0 - c * v).norm() - b.sphere_r[k] - b.sphere_r[m];
+                closest = std::min(closest, gap);
+                BOOST_TEST(gap >= 0.0);
+            }
+            for (const auto& w : s.walls()) {
+                Vec pts[2], n;
+                const int np = w.core_points(p0, u, pts);
+                for (int q = 0; q < np && w.active(s.time()); ++q) BOOST_TEST(w.overlap(pts[q], b.sphere_r[k], n) <= 0.0);
+            }
+        }
+        for (const auto& p : s.neighbors().pairs) {
+            Vec p0, u, q0, v;
+            core(p.i, p0, u), core(p.j, q0, v);
+            double a = 0.0, c = 0.0;
+            geometry::closest_parameters(p0, u, q0, v, a, c);
+            deepest = std::max(deepest, 1e-3 - (p0 + a * u - q0 - c * v).norm());
+        }
+    }
+    BOOST_TEST(st.inserted + st.dropped == scene.sources[0].total());
+    BOOST_TEST(st.inserted > 30);
+    BOOST_TEST(closest < 0.5e-3);  // the pour is dense enough to test the lengths
+    BOOST_TEST(deepest < 0.05e-3);  // 5 % of the diameter
+}
+
 BOOST_AUTO_TEST_CASE_TEMPLATE(pouring_lists_new_rods_without_rebuilds, T, Dims) {
     constexpr int D = T::value;
     // The funnel's pour, once with each new rod's contacts listed on their own and once with a
@@ -195,7 +251,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(sink_counts_mass, T, Dims) {
     fs::remove_all(out);
     const RunReport rep = run(scene, {out.string(), true, ""});
     const auto& r = scene.sources[0].rod;
-    const double m_rod = rod_mass_properties<D>(RodShape{r.spheres, r.diameter, r.spacing}, 2500.0, r.diameter,
+    const double m_rod = rod_mass_properties<D>(r.shape(), 2500.0, r.diameter,
                                                 MassModel::union_)
                              .mass;
     BOOST_TEST(rep.discharged_count >= 5);

@@ -120,7 +120,7 @@ std::string walls_vtp_text(const std::vector<Wall<Dim>>& walls, double t, double
     int n = 0;
     for (const auto& wall : walls) {
         if (!wall.active(t)) continue;
-        const auto shape = wall.kind == Wall<Dim>::plane ? S::plane_patch(wall.point, wall.normal, 0.5 * plane_size)
+        const auto shape = wall.kind == WallKind::plane ? S::plane_patch(wall.point, wall.normal, 0.5 * plane_size)
                                                          : wall.vertices;
         std::vector<std::int32_t> cell;
         for (const auto& p : shape) push_xyz(x, S::xyz(p)), cell.push_back(n++);

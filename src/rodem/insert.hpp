@@ -66,6 +66,7 @@ typename Space<Dim>::Vec random_axis(Rng& rng, const SourceSpec& src) {
 template <int Dim>
 bool rod_overlaps(Solver<Dim>& solver, const RodShape& shape, const typename Space<Dim>::Vec& x,
                   const typename Space<Dim>::Vec& a, double gap) {
+    if (shape.is_capsule()) return solver.overlaps_anything(x, a, 0.5 * shape.L_core, shape.r(), gap);
     for (int k = 0; k < shape.N; ++k)
         if (solver.overlaps_anything(x + shape.offset(k) * a, shape.r(), gap)) return true;
     return false;
@@ -80,7 +81,7 @@ int pour(Solver<Dim>& solver, const SourceSpec& src, SourceState& st) {
     const bool last_chance = t + solver.dt() >= src.stop;
     const long due = last_chance ? total : std::min(total, static_cast<long>(std::floor((t - src.start) * src.rate)) + 1);
     if (st.inserted + st.dropped >= due || (solver.steps() < st.retry_step && !last_chance)) return 0;
-    const RodShape shape{src.rod.spheres, src.rod.diameter, src.rod.spheres > 1 ? src.rod.spacing : src.rod.diameter};
+    const RodShape shape = src.rod.shape();
     using Vec = typename Space<Dim>::Vec;
     const Vec lo = Space<Dim>::from_array(src.region_min.data());
     const Vec hi = Space<Dim>::from_array(src.region_max.data());

@@ -22,8 +22,6 @@ struct LoopState {
     long discharged_count = 0;
     double last_stats_t = 0.0, last_stats_mass = 0.0;
     bool have_stats = false;
-    /// Id of a discharged rod still to be removed (-1: none); kept for the state's layout.
-    int pending_id = -1;
     std::vector<std::pair<double, std::string>> frames;  ///< ParaView frames so far
     std::string discharge_rows, orientation_rows;        ///< time-series rows so far
     int series_every = 0;            ///< [output] every of bodies.csv (0: none)

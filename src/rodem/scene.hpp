@@ -58,9 +58,18 @@ struct RodSpec {
     Vec3 position{}, axis{0, 0, 1}, velocity{}, angular_velocity{};
     bool fixed = false;
     int line = 0;
+
+    /// The rigid shape this spec describes: the one factory for the solver, the sources and
+    /// their overlap tests.
+    RodShape shape() const {
+        if (model == RodModel::spherocylinder) return RodShape{1, diameter, diameter, length};
+        return RodShape{spheres, diameter, spheres > 1 ? spacing : diameter, 0.0};
+    }
 };
 
-enum class WallKind { plane, polygon, segment };
+/// A wall is an infinite plane (a line in 2D) or a finite convex facet: a polygon in 3D, a
+/// segment in 2D (Space<Dim>::facet_kind names it).
+enum class WallKind { plane, facet };
 
 struct WallSpec {
     WallKind type = WallKind::plane;

@@ -101,9 +101,11 @@ class Solver {
     /// Removes the bodies whose indices are listed (a sink); the others keep their ids and
     /// their contact histories.
     void remove_bodies(const std::vector<int>& indices);
-    /// Largest overlap of any sphere pair or sphere-wall contact now [m], and whether a sphere
-    /// of radius r at x (3D/2D) would overlap anything (bodies or active walls) by more than -gap.
-    bool overlaps_anything(const Vec& x, double r, double gap);
+    /// Whether a sphere of radius r [m] at x would overlap anything (bodies or active walls) by
+    /// more than -gap [m].
+    bool overlaps_anything(const Vec& x, double r, double gap) { return overlaps_anything(x, Vec::Zero(), 0.0, r, gap); }
+    /// The same for a capsule of radius r whose core runs from x - h a to x + h a (a unit).
+    bool overlaps_anything(const Vec& x, const Vec& a, double h, double r, double gap);
 
     /// Makes the axes with periodic[a] = true periodic with the box [lo, hi]; bodies are wrapped
     /// into it and contacts use the minimum image. Bodies are wrapped again at each neighbour

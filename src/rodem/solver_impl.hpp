@@ -107,12 +107,11 @@ Solver<Dim>::Solver(const Scene& scene) {
         w.id = static_cast<int>(walls_.size());
         w.material = ws.material;
         w.remove_at = ws.remove_at;
+        w.kind = ws.type;
         if (ws.type == WallKind::plane) {
-            w.kind = Wall<Dim>::plane;
             w.point = detail::to_vec<Dim>(ws.point);
             w.normal = detail::to_vec<Dim>(ws.normal).normalized();
         } else {
-            w.kind = Wall<Dim>::polygon;
             for (const auto& v : ws.vertices) w.vertices.push_back(detail::to_vec<Dim>(v));
             w.point = w.vertices[0];
             w.normal = S::wall_normal(w.vertices);
@@ -232,11 +231,10 @@ template <int Dim>
 int Solver<Dim>::add_body(const RodSpec& rod) {
     auto& B = bodies_;
     const auto& mat = materials_[rod.material];
-    const bool capsule = rod.model == RodModel::spherocylinder;
-    RodShape shape{capsule ? 1 : rod.spheres, rod.diameter, rod.spheres > 1 ? rod.spacing : rod.diameter,
-                   capsule ? rod.length : 0.0};
+    const RodShape shape = rod.shape();
+    const bool capsule = shape.is_capsule();
     const double t = thickness_ > 0.0 ? thickness_ : rod.diameter;
-    const MassProperties mp = capsule ? ShapeMass<Dim>::capsule(rod.diameter, rod.length, mat.density, t)
+    const MassProperties mp = capsule ? ShapeMass<Dim>::capsule(shape.d, shape.L_core, mat.density, t)
                                       : ShapeMass<Dim>::rod(shape, mat.density, t, rod.mass_properties);
     has_capsules_ = has_capsules_ || shape.is_capsule();
     const int b = B.n_bodies();
@@ -334,12 +332,19 @@ void Solver<Dim>::sort_bodies() {
 }
 
 template <int Dim>
-bool Solver<Dim>::overlaps_anything(const Vec& x, double r, double gap) {
-    if (neighbors_.any_sphere_within(bodies_, x, r + gap)) return true;
+bool Solver<Dim>::overlaps_anything(const Vec& x, const Vec& a, double h, double r, double gap) {
+    if (neighbors_.any_within(bodies_, x, a, h, r + gap)) return true;
     for (const auto& w : walls_) {
         if (!w.active(t_)) continue;
         Vec n;
-        if (w.overlap(x, r, n) > -gap) return true;
+        if (h == 0.0) {
+            if (w.overlap(x, r, n) > -gap) return true;
+            continue;
+        }
+        Vec c[2];  // the core's points that touch the wall first (as the force pass finds them)
+        const int m = w.core_points(Vec(x - h * a), Vec(2.0 * h * a), c);
+        for (int k = 0; k < m; ++k)
+            if (w.overlap(c[k], r, n) > -gap) return true;
     }
     return false;
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "rodem/geometry/facet.hpp"
+#include "rodem/scene.hpp"
 #include "rodem/space.hpp"
 
 namespace rodem {
@@ -15,8 +16,7 @@ namespace rodem {
 template <int Dim>
 struct Wall {
     using Vec = typename Space<Dim>::Vec;
-    enum Kind { plane, polygon };  ///< polygon in 3D, segment in 2D
-    Kind kind = plane;
+    WallKind kind = WallKind::plane;
     Vec point = Vec::Zero();   ///< a point on the plane/line
     Vec normal = Vec::Zero();  ///< unit normal; a plane pushes spheres towards +normal
     std::vector<Vec> vertices;  ///< polygon/segment vertices (convex, planar, in order)
@@ -57,7 +57,7 @@ struct Wall {
     /// Closest point of the wall to x. For a plane the sphere is always on the +normal side
     /// (a sphere that crossed is pushed back); finite walls push from either side.
     Vec closest_point(const Vec& x) const {
-        if (kind == plane) return x - (x - point).dot(normal) * normal;
+        if (kind == WallKind::plane) return x - (x - point).dot(normal) * normal;
         return Facet<Dim>::closest_point(*this, x);
     }
 
@@ -66,7 +66,7 @@ struct Wall {
     /// the segment rule for 2D segments, and for polygons both ends when they lie over the face,
     /// else the core's closest point to an edge. Returns how many (1 or 2).
     int core_points(const Vec& p0, const Vec& u, Vec c[2]) const {
-        if (kind == plane) {
+        if (kind == WallKind::plane) {
             c[0] = p0, c[1] = p0 + u;
             return 2;
         }
@@ -76,7 +76,7 @@ struct Wall {
     /// Overlap [m] of a sphere of radius r at x and the unit normal pointing from the wall to the
     /// sphere.
     double overlap(const Vec& x, double r, Vec& n) const {
-        if (kind == plane) {
+        if (kind == WallKind::plane) {
             n = normal;
             return r - (x - point).dot(normal);
         }
@@ -93,13 +93,12 @@ struct Wall {
 /// tiles on either side of it. Lengths are compared relative to the edge.
 template <int Dim>
 void mark_seams(std::vector<Wall<Dim>>& walls) {
-    using W = Wall<Dim>;
     constexpr double tol = 1e-9;
     for (auto& w : walls) {
         w.seams.clear();
-        if (w.kind != W::polygon) continue;
+        if (w.kind != WallKind::facet) continue;
         for (const auto& o : walls) {
-            if (o.id == w.id || o.kind != W::polygon) continue;
+            if (o.id == w.id || o.kind != WallKind::facet) continue;
             if (std::abs(std::abs(w.normal.dot(o.normal)) - 1.0) > tol) continue;
             Facet<Dim>::add_seams(w, o, tol);
         }

@@ -19,7 +19,7 @@
 
 namespace rodem {
 
-inline constexpr std::uint32_t checkpoint_format = 2;
+inline constexpr std::uint32_t checkpoint_format = 3;
 /// Largest checkpoint file read [bytes]: far beyond any scene's state, small enough to hold.
 inline constexpr std::uint64_t checkpoint_max_bytes = std::uint64_t{1} << 36;
 

@@ -201,18 +201,25 @@ class NeighborList {
         set_shifts();
     }
 
-    /// Whether some sphere's centre lies closer to x than reach + its radius (the insertion
-    /// test). Valid while the lists are current (every sphere within skin/2 of where the last
-    /// build binned it): the last build's grid then finds exactly the spheres a full scan
-    /// would; else every sphere is tested.
-    bool any_sphere_within(const Bodies<Dim>& b, const Vec& x, double reach) {
+    /// Whether some sphere or capsule comes closer to the core x +- h a (h = 0: the point x)
+    /// than reach + its radius: the insertion test, with each body's core (a sphere's centre, a
+    /// capsule's axis segment). Valid while the lists are current (every sphere within skin/2 of
+    /// where the last build binned it): the last build's grid then finds exactly the spheres a
+    /// full scan would; else every sphere is tested.
+    bool any_within(const Bodies<Dim>& b, const Vec& x, const Vec& a, double h, double reach) {
         auto hit = [&](int k) {
             const double d = reach + b.sphere_r[k];
-            return (b.sphere_x[k] - x).squaredNorm() < d * d;
+            const double hk = b.sphere_half_length[k];
+            if (h == 0.0 && hk == 0.0) return (b.sphere_x[k] - x).squaredNorm() < d * d;
+            const Vec ak = b.a[b.sphere_body[k]];
+            const Vec p0 = x - h * a, u = 2.0 * h * a, q0 = b.sphere_x[k] - hk * ak, v = 2.0 * hk * ak;
+            double s = 0.0, t = 0.0;
+            geometry::closest_parameters(p0, u, q0, v, s, t);
+            return (p0 + s * u - q0 - t * v).squaredNorm() < d * d;
         };
         int k0 = 0;
         if (grid_valid_ && !stale_ && n_built_spheres_ >= 0 && static_cast<int>(built_x_.size()) == b.n_bodies()) {
-            gather_near(x, reach);
+            gather_near(x, reach + h);
             for (int k : found_)
                 if (hit(k)) return true;
             k0 = n_built_spheres_;  // and the spheres added since, one by one
