@@ -7,7 +7,9 @@
 #include <stdexcept>
 
 #include "rodem/contact/hertz.hpp"
+#include "rodem/contact/kernel.hpp"
 #include "rodem/contact/linear_dashpot.hpp"
+#include "rodem/scene.hpp"
 
 namespace rodem {
 namespace {
@@ -22,7 +24,30 @@ double invert_decreasing(F&& e_of, double e, double lo, double hi) {
     }
     return 0.5 * (lo + hi);
 }
+
+double pair_restitution(const MaterialSpec& a, const MaterialSpec& b) { return std::sqrt(a.restitution * b.restitution); }
+
+/// k_t / k_n: the material's own, else 2/7 (linear: tangential and normal periods of a sphere
+/// match) or Mindlin's 2 (1 - nu) / (2 - nu) (Hertz).
+double tangential_ratio(const MaterialSpec& m) {
+    if (m.tangential_stiffness_ratio >= 0.0) return m.tangential_stiffness_ratio;
+    return m.contact == NormalLawKind::linear ? 2.0 / 7.0 : 2.0 * (1 - m.poisson_ratio) / (2 - m.poisson_ratio);
+}
 }  // namespace
+
+LinearDashpot LinearDashpot::mix(const MaterialSpec& a, const MaterialSpec& b) {
+    return from_restitution(2.0 / (1.0 / a.stiffness + 1.0 / b.stiffness), pair_restitution(a, b));
+}
+
+Hertz Hertz::mix(const MaterialSpec& a, const MaterialSpec& b) {
+    auto c = [](const MaterialSpec& m) { return (1 - m.poisson_ratio * m.poisson_ratio) / m.youngs_modulus; };
+    return from_restitution(1.0 / (c(a) + c(b)), pair_restitution(a, b));
+}
+
+PairFriction PairFriction::mix(const MaterialSpec& a, const MaterialSpec& b) {
+    return {std::sqrt(a.friction * b.friction), 0.5 * (tangential_ratio(a) + tangential_ratio(b)),
+            0.5 * (a.tangential_damping_ratio + b.tangential_damping_ratio)};
+}
 
 double LinearDashpot::restitution_for_zeta(double z) {
     if (z <= 0.0) return 1.0;

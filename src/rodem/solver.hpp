@@ -13,7 +13,10 @@
 #include "rodem/contact/compound.hpp"
 #include "rodem/contact/hertz.hpp"
 #include "rodem/contact/linear_dashpot.hpp"
+#include "rodem/contact/normal_laws.hpp"
+#include "rodem/contact/kernel.hpp"
 #include "rodem/contact/tangential.hpp"
+#include "rodem/force_pass.hpp"
 #include "rodem/mass_properties.hpp"
 #include "rodem/neighbor/neighbor_list.hpp"
 #include "rodem/periodic.hpp"
@@ -27,26 +30,6 @@ namespace rodem {
 /// which body, when, and why.
 struct SimulationError : std::runtime_error {
     using std::runtime_error::runtime_error;
-};
-
-/// Tangential parameters of a material pair.
-struct PairFriction {
-    double mu = 0.0;
-    double kt_ratio = 2.0 / 7.0;  ///< k_t / (tangent) k_n
-    double gt_ratio = 0.0;        ///< gamma_t / gamma_n
-};
-
-/// One contact of a recorded force pass (Solver::record_contacts): the two spheres touching
-/// (body_j = -1: a wall, whose index sphere_j then holds), the contact point, the unit normal
-/// (from the first body into the second), the overlap [m] (negative within a contact's time
-/// window, see docs/model.md) and the contact's force on the second body [N] in its normal
-/// and tangential parts (the first body gets the opposite).
-template <int Dim>
-struct ContactRecord {
-    using Vec = typename Space<Dim>::Vec;
-    int body_i, body_j, sphere_i, sphere_j;
-    double overlap;
-    Vec point, normal, normal_force, tangential_force;
 };
 
 template <int Dim>
@@ -83,11 +66,11 @@ class Solver {
     const std::vector<Wall<Dim>>& walls() const { return walls_; }
     const NeighborList<Dim>& neighbors() const { return neighbors_; }
     /// Contacts that pushed during the last force pass (sphere pairs and sphere-wall).
-    int n_active_contacts() const { return n_active_; }
+    int n_active_contacts() const { return pass_.n_active(); }
     /// Whether the force passes list their contacts (off: the pass writes none, at no cost).
     bool record_contacts = false;
     /// The contacts that pushed in the last recorded force pass, in the order of the lists.
-    const std::vector<ContactRecord<Dim>>& recorded_contacts() const { return contacts_; }
+    const std::vector<ContactRecord<Dim>>& recorded_contacts() const { return pass_.contacts(); }
     double kinetic_energy() const;
     /// Total linear and angular momentum (about the origin).
     Vec linear_momentum() const;
@@ -122,7 +105,7 @@ class Solver {
     const std::vector<Vec>& unwrap_shift() const { return unwrap_; }
     /// Sum over the pair contacts of f (x_j - x_i)^T at the last force pass that summed it [N m]
     /// (stress.hpp): every virial_every steps (and every pressure_every under a pressure control).
-    const VirialMat& pair_virial() const { return pair_virial_; }
+    const VirialMat& pair_virial() const { return pass_.pair_virial(); }
     long virial_every = 0;
     /// Steps between the pressure control's corrections (each sums the contact stress, a
     /// serial sweep of the bodies: every step would cost a tenth more per step at 1e4 spheres).
@@ -172,7 +155,7 @@ class Solver {
     void load_state(std::string_view bytes);
 
   private:
-    using NormalTable = std::variant<std::vector<LinearDashpot>, std::vector<Hertz>>;
+    using NormalTable = NormalLaws::Table;
 
     Bodies<Dim> bodies_;
     std::vector<Wall<Dim>> walls_;
@@ -185,7 +168,6 @@ class Solver {
     Vec gravity_ = Vec::Zero();
     double dt_ = 0.0, t_ = 0.0, t_c_min_ = 0.0, t_c_single_ = 0.0, t_c_compound_ = 0.0, dt_limit_ = 0.0;
     long steps_ = 0;
-    int n_active_ = 0;
     // Velocities predicted at the force time (v_{n+1/2} + a_n dt/2), so the dashpot sees a
     // second-order velocity instead of the half-step one.
     std::vector<Vec> v_pred_;
@@ -196,56 +178,15 @@ class Solver {
     std::vector<double> speed_bound_;
     /// Per body, the part of speed_bound_ that the rotation gives, |w| (L/2 + r) [m/s].
     std::vector<double> spin_bound_;
-    /// Share of a pair's force [N] and torque [N m] for a second body in a later block (see
-    /// neighbor_list.hpp), added by that block after its own contacts.
-    struct Slot {
-        Vec f;
-        AngVel tq;
-    };
-    std::vector<Slot> slots_;
-    /// A sphere contact staged in the force pass until its body's other contacts are known
-    /// (force_pass_impl.hpp): point c, unit normal n (first -> second body), lever arms, the
-    /// second body's velocity relative to the first's at c, overlap delta [m] and its rate
-    /// [m/s], R* [m], the contact's own inverse mass [1/kg], its stiffness weight in a compound
-    /// contact [N/m], and where its spring and force go.
-    struct Touch {
-        Vec c, n, ra, rb, v_rel;
-        double delta, delta_dot, r_star, inv_m, weight;
-        int bi, bj, pair, group;
-        int si, sj;  ///< the spheres (sj: the wall's index when bj = -1)
-        std::uint64_t key;
-        Vec* xi;
-        Slot* slot;
-    };
-    /// Per thread: the staged contacts of the running body and their compound contacts.
-    struct Staging {
-        std::vector<Touch> touches;
-        std::vector<Compound<Dim>> groups;
-    };
-    std::vector<Staging> staging_;
-    long slots_builds_ = -1;  ///< the list build that slots_ belongs to
-    /// Largest overlap (guard) and pushing contacts, per block, merged in block order.
-    struct Guard {
-        double ratio = 0.0;
-        int body = -1;
-        int active = 0;
-    };
-    std::vector<Guard> block_guard_;
-    std::vector<int> candidates_;  ///< per pair: pairs near enough to touch this step, per block
+    ForcePass<Dim> pass_;  ///< blocks, slots, staging, guards and outputs of the force pass
     std::vector<Vec> ext_force_;
     std::vector<AngVel> ext_torque_;
-    double max_overlap_ratio_ = 0.0;
-    int max_overlap_body_ = -1;
     int next_id_ = 0;
     std::vector<MaterialSpec> materials_;
     double thickness_ = 0.0;
     Periodic<Dim> periodic_;
     std::vector<Vec> unwrap_;  ///< per body, see unwrap_shift()
     bool virial_on_ = true;    ///< this force pass sums the pair moments
-    VirialMat pair_virial_ = VirialMat::Zero();
-    std::vector<VirialMat> block_virial_;
-    std::vector<std::vector<ContactRecord<Dim>>> block_contacts_;  ///< per block when recording
-    std::vector<ContactRecord<Dim>> extra_contacts_, contacts_;
     double target_pressure_ = 0.0, pressure_time_ = 0.0;  ///< [Pa], [s]
     double min_height_ = 0.0;  ///< the pressure control keeps the box at least this high [m]
     /// Wraps the mobile bodies into the box (with their Lees-Edwards velocity jumps).
@@ -275,18 +216,12 @@ class Solver {
     /// moving at v_max [m/s]); rebuilds the neighbour lists first when asked. With `kick`, the
     /// pass may also give each body its closing half kick as soon as its force is whole (in
     /// the block sweep that adds the boundary slots: no separate sweep, one barrier less per
-    /// step); it returns whether it did, and kick_bad_ holds the guard flag (see closing_kick).
-    /// spin_max [rad/s]: the largest angular speed (for the candidate bound, see contact_pass).
+    /// step); it returns whether it did, and the pass's kick_bad() holds the guard flag (see
+    /// closing_kick).
+    /// spin_max [rad/s]: the largest angular speed (for the candidate bound, see ContactSweep).
     bool contact_forces(double v_max, double spin_max, bool rebuild, bool kick = false);
     /// Closing half kick of mobile body b: 0, 1 (faster than speed_limit) or 2 (non-finite).
     double closing_kick(int b);
-    bool kick_in_pass_ = false;
-    bool kicked_ = false;
-    double kick_bad_ = 0.0;
-    std::vector<double> block_bad_;
-    /// Blocks taken so far in the running pass (two threads take them from the two ends).
-    int blocks_taken_ = 0;
-    int received_taken_ = 0;  ///< the same for their slots and kicks
     /// Wraps the bodies into the periodic box and rebuilds the neighbour lists, when needed.
     void update_neighbors();
     /// Whether the contact pass runs on a thread team (more than one block and thread).
@@ -295,11 +230,8 @@ class Solver {
     /// the team, or one thread alone) with the fastest body's speed v_max [m/s].
     void begin_pass(bool kick);
     void run_pass(double v_max, double spin_max);
-    template <class Normal, bool Frictional, DampingMassKind DM, bool Capsules>
-    void contact_pass(const std::vector<Normal>& table, double v_max, double spin_max);
-    /// Groups the staged contacts into compound contacts and finishes their effective masses.
-    template <class Normal>
-    void group_touches(Staging& st, const std::vector<Normal>& table) const;
+    template <int, class, bool, class, bool>
+    friend class ContactSweep;
     void choose_time_step(const Scene& scene);
     /// The smallest M_c / n over the compound contacts the bodies can form (see
     /// contact_time_compound()) [kg]; 1e300 when none.

@@ -63,39 +63,11 @@ Solver<Dim>::Solver(const Scene& scene) {
     n_materials_ = static_cast<int>(scene.materials.size());
     const auto& mats = scene.materials;
 
-    // Material-pair tables: series springs, geometric means for e and mu.
+    // Material-pair tables: each law mixes two materials (Law::mix).
     damping_mass_ = mats.front().damping_mass;
-    friction_.resize(n_materials_ * n_materials_);
     for (const auto& m : mats) frictional_ = frictional_ || m.friction > 0.0;
-    auto pair_e = [&](int a, int b) { return std::sqrt(mats[a].restitution * mats[b].restitution); };
-    auto kt_default = [&](const MaterialSpec& m) {
-        if (m.tangential_stiffness_ratio >= 0.0) return m.tangential_stiffness_ratio;
-        return m.contact == NormalLawKind::linear ? 2.0 / 7.0 : 2.0 * (1 - m.poisson_ratio) / (2 - m.poisson_ratio);
-    };
-    for (int a = 0; a < n_materials_; ++a)
-        for (int b = 0; b < n_materials_; ++b) {
-            auto& f = friction_[a * n_materials_ + b];
-            f.mu = std::sqrt(mats[a].friction * mats[b].friction);
-            f.kt_ratio = 0.5 * (kt_default(mats[a]) + kt_default(mats[b]));
-            f.gt_ratio = 0.5 * (mats[a].tangential_damping_ratio + mats[b].tangential_damping_ratio);
-        }
-    if (mats.front().contact == NormalLawKind::linear) {
-        std::vector<LinearDashpot> t(n_materials_ * n_materials_);
-        for (int a = 0; a < n_materials_; ++a)
-            for (int b = 0; b < n_materials_; ++b) {
-                const double k = 2.0 / (1.0 / mats[a].stiffness + 1.0 / mats[b].stiffness);
-                t[a * n_materials_ + b] = LinearDashpot::from_restitution(k, pair_e(a, b));
-            }
-        normal_ = std::move(t);
-    } else {
-        std::vector<Hertz> t(n_materials_ * n_materials_);
-        for (int a = 0; a < n_materials_; ++a)
-            for (int b = 0; b < n_materials_; ++b) {
-                auto c = [&](int m) { return (1 - mats[m].poisson_ratio * mats[m].poisson_ratio) / mats[m].youngs_modulus; };
-                t[a * n_materials_ + b] = Hertz::from_restitution(1.0 / (c(a) + c(b)), pair_e(a, b));
-            }
-        normal_ = std::move(t);
-    }
+    friction_ = NormalLaws::pairs<PairFriction>(mats);
+    normal_ = NormalLaws::table(mats);
 
     materials_ = scene.materials;
     thickness_ = sim.thickness;
@@ -293,7 +265,7 @@ void Solver<Dim>::remove_bodies(const std::vector<int>& indices) {
 
 template <int Dim>
 void Solver<Dim>::reorder_bodies(const std::vector<int>& order) {
-    contacts_.clear();  // (they name bodies and spheres by the old indices)
+    pass_.forget_lists();  // (its slots and contacts name bodies and spheres by the old indices)
     std::vector<int> new_sphere;
     bodies_.reorder(order, new_sphere);
     auto gather = [&](auto& field) {
@@ -382,134 +354,11 @@ void Solver<Dim>::check_guards() {
                 finite ? fmt::format("speed {:.4g} m/s exceeds the bound {:.4g} m/s", std::sqrt(v2), speed_limit)
                        : std::string("non-finite position, velocity or angular momentum")));
     }
-    if (max_overlap_ratio_ > overlap_limit)
+    if (pass_.max_overlap_ratio() > overlap_limit)
         throw SimulationError(fmt::format("body {} at t = {:.9g} s (step {}): overlap {:.3g} of the diameter exceeds "
                                           "the limit {:.3g} (time step too large or bodies inserted overlapping)",
-                                          max_overlap_body_ >= 0 ? B.id[max_overlap_body_] : -1, t_, steps_,
-                                          max_overlap_ratio_, overlap_limit));
-}
-
-template <int Dim>
-void Solver<Dim>::choose_time_step(const Scene& scene) {
-    const auto& B = bodies_;
-    const auto& sim = scene.simulation;
-    // Speed for Hertz: the fastest surface point now, or what gravity can give across the scene.
-    double v_est = sim.impact_velocity;
-    if (v_est <= 0.0) {
-        Vec lo = Vec::Constant(1e300), hi = Vec::Constant(-1e300);
-        for (int b = 0; b < B.n_bodies(); ++b) {
-            const double lever = 0.5 * B.shape[b].L() + B.shape[b].r();
-            v_est = std::max(v_est, B.v[b].norm() + std::sqrt(S::dot(B.w[b], B.w[b])) * lever);
-            lo = lo.cwiseMin(B.x[b]);
-            hi = hi.cwiseMax(B.x[b]);
-        }
-        for (const auto& w : walls_)
-            for (const auto& p : w.vertices) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-        const double extent = B.n_bodies() ? (hi - lo).norm() : 0.0;
-        v_est = std::max({v_est, std::sqrt(2.0 * gravity_.norm() * extent), 1e-3});
-    }
-    // The lightest contact: the effective mass at a rod's end hit sideways, 1/(1/M + (L/2)^2/I),
-    // halved when it can meet another mobile body.
-    double m_contact = 1e300, r_min = 1e300;
-    int n_mobile = 0;
-    // used: materials of mobile bodies; partner: what they can touch (walls, fixed bodies, and
-    // each other when there are two or more).
-    std::vector<char> used(n_materials_, 0), partner(n_materials_, 0);
-    for (const auto& w : walls_) partner[w.material] = 1;
-    for (int b = 0; b < B.n_bodies(); ++b) {
-        if (B.fixed[b]) partner[B.material[b]] = 1;
-        r_min = std::min(r_min, B.shape[b].r());
-        if (B.fixed[b]) continue;
-        ++n_mobile;
-        used[B.material[b]] = 1;
-        const double i_perp = S::inertia_perp(B.inertia[b]);
-        const double lever = 0.5 * B.shape[b].L();
-        m_contact = std::min(m_contact, 1.0 / (1.0 / B.mass[b] + lever * lever / i_perp));
-    }
-    if (n_mobile >= 2) {
-        m_contact *= 0.5;
-        for (int b : B.mobile) partner[B.material[b]] = 1;
-    }
-    t_c_single_ = t_c_compound_ = 1e300;
-    double stable_fraction = 1.0;
-    std::visit(
-        [&](const auto& table) {
-            using Law = typename std::decay_t<decltype(table)>::value_type;
-            stable_fraction = Law::stable_fraction;
-            const double m_compound = compound_contact_mass(table.front(), 0.5 * r_min);
-            for (int a = 0; a < n_materials_; ++a)
-                for (int c = 0; c < n_materials_; ++c) {
-                    if (!used[a] || !partner[c]) continue;
-                    const auto& law = table[a * n_materials_ + c];
-                    t_c_single_ = std::min(t_c_single_, law.contact_time(m_contact, v_est, 0.5 * r_min));
-                    if (m_compound < 1e300)
-                        t_c_compound_ = std::min(t_c_compound_, law.contact_time(m_compound, v_est, 0.5 * r_min));
-                }
-        },
-        normal_);
-    t_c_min_ = std::min(t_c_single_, t_c_compound_);
-    // The limit measured by the stability map (verification/stability), per law.
-    dt_limit_ = stable_fraction * t_c_min_;
-    if (sim.time_step > 0.0) {
-        dt_ = sim.time_step;
-        if (dt_ > dt_limit_ && !scene.allow_unstable)
-            scene.fail(sim.line_time_step, "simulation.time_step",
-                       fmt::format("{:.4g} s exceeds the stability limit {:.4g} s ({} x the shortest contact time "
-                                   "{:.4g} s); use --allow-unstable to run anyway",
-                                   dt_, dt_limit_, stable_fraction, t_c_min_));
-    } else {
-        if (t_c_min_ == 1e300)
-            scene.fail(sim.line_time_step, "simulation.time_step",
-                       "automatic time step needs a contact in the scene; set time_step");
-        dt_ = t_c_min_ / sim.steps_per_contact;
-        if (dt_ > dt_limit_ && !scene.allow_unstable)
-            scene.fail(sim.line_steps_per_contact, "simulation.steps_per_contact",
-                       fmt::format("{} steps per contact give dt = {:.4g} s above the stability limit {:.4g} s",
-                                   sim.steps_per_contact, dt_, dt_limit_));
-    }
-}
-
-template <int Dim>
-template <class Law>
-double Solver<Dim>::compound_contact_mass(const Law& law, double r_star) const {
-    // The bodies' distinct kinds (shape, mass, fixed): scenes hold few.
-    struct Kind {
-        RodShape shape;
-        double mass;
-        bool fixed;
-        int count;
-    };
-    const auto& B = bodies_;
-    std::vector<Kind> kinds;
-    for (int b = 0; b < B.n_bodies(); ++b) {
-        const RodShape& sh = B.shape[b];
-        auto same = [&](const Kind& k) {
-            return k.shape.N == sh.N && k.shape.d == sh.d && k.shape.s == sh.s && k.shape.L_core == sh.L_core &&
-                   k.mass == B.mass[b] && k.fixed == static_cast<bool>(B.fixed[b]);
-        };
-        auto it = std::find_if(kinds.begin(), kinds.end(), same);
-        if (it == kinds.end())
-            kinds.push_back({sh, B.mass[b], static_cast<bool>(B.fixed[b]), 1});
-        else
-            ++it->count;
-    }
-    // A compound of n contacts of stiffness k on the effective mass M_c lasts as one contact of
-    // mass M_c / n (linear and Hertz alike: the law's stiffness scales by n).
-    double m_min = 1e300;
-    for (const Kind& a : kinds) {
-        if (a.fixed) continue;
-        if (!walls_.empty()) m_min = std::min(m_min, a.mass / flat_on_wall_contacts(a.shape));
-        for (const Kind& b : kinds) {
-            if (&a == &b && a.count < 2) continue;  // (a lone body does not meet itself)
-            const double delta_ref = 0.01 * std::min(a.shape.d, b.shape.d);
-            const double k_ref = law.stiffness(delta_ref, r_star);
-            const double n = parallel_contacts(a.shape, b.shape, delta_ref,
-                                               [&](double delta) { return law.stiffness(delta, r_star) / k_ref; });
-            const double m_c = b.fixed ? a.mass : 1.0 / (1.0 / a.mass + 1.0 / b.mass);
-            m_min = std::min(m_min, m_c / n);
-        }
-    }
-    return m_min;
+                                          pass_.max_overlap_body() >= 0 ? B.id[pass_.max_overlap_body()] : -1, t_, steps_,
+                                          pass_.max_overlap_ratio(), overlap_limit));
 }
 
 template <int Dim>
@@ -523,48 +372,6 @@ void Solver<Dim>::set_inertia(int b, const typename S::Inertia& inertia) {
 
 // Per-body pieces of the step, shared by step() and compute_forces() so both give the same bits.
 namespace detail {
-#ifdef RODEM_PASS_CYCLES
-/// Measurement build only (cmake -DRODEM_PASS_CYCLES=ON, one thread): time-stamp counts of the
-/// force blocks' three parts, printed at exit, for the cycles per pair and per candidate quoted
-/// in bench/SOLVER_NOTES.md §11.
-struct PassCycles {
-    double sweep = 0, contacts = 0, walls = 0, pairs = 0, candidates = 0;
-    void add(double s, double c, double w, double p, double n) {
-        sweep += s, contacts += c, walls += w, pairs += p, candidates += n;
-    }
-    ~PassCycles() {
-        std::fprintf(stderr, "PASS_CYCLES sweep=%.3g contacts=%.3g walls=%.3g pairs=%.3g candidates=%.3g "
-                     "per_pair=%.1f per_candidate=%.1f\n", sweep, contacts, walls, pairs, candidates,
-                     sweep / std::max(pairs, 1.0), contacts / std::max(candidates, 1.0));
-    }
-};
-inline PassCycles pass_cycles;
-#endif
-/// Called by both threads of a team of two: runs f(i) once for every i in [0, n), the first
-/// thread from 0 up, the second from n - 1 down, until they meet, so that each keeps a
-/// contiguous run and where they meet follows the work actually done (the two cores of this
-/// VM do not run equally fast: the same static share took one thread 30 % longer than the
-/// other). `taken` is shared and 0 at the start. No barrier. Returns false, doing nothing, in
-/// a team of another size.
-template <class F>
-bool two_ended(int n, int& taken, F&& f) {
-#ifdef _OPENMP
-    if (omp_get_num_threads() != 2) return false;
-    const bool first = omp_get_thread_num() == 0;
-    for (int next = first ? 0 : n - 1;; next += first ? 1 : -1) {
-        int t;
-#pragma omp atomic capture
-        t = taken++;
-        if (t >= n) break;
-        f(next);
-    }
-    return true;
-#else
-    (void)n, (void)taken, (void)f;
-    return false;
-#endif
-}
-
 /// Velocities predicted at the force time, the speed of the body's end sphere centres for the
 /// reject margin (returned), the bound on its surface speed, its angular speed (spin), and the
 /// force reset to the body's own loads.
@@ -644,7 +451,7 @@ void Solver<Dim>::step() {
                 run_pass(v_max, spin);
             }
         }
-        kicked = rebuild ? contact_forces(v_max, spin, true, true) : kicked_;
+        kicked = rebuild ? contact_forces(v_max, spin, true, true) : pass_.kicked();
     } else {
         if (parallel) {
 #pragma omp parallel for schedule(static) reduction(max : v_max, over_skin, spin)
@@ -655,9 +462,9 @@ void Solver<Dim>::step() {
         kicked = contact_forces(v_max, spin, stale || over_skin > 0.0, true);
     }
     const double bad =
-        kicked ? kick_bad_ : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
+        kicked ? pass_.kick_bad() : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
     ++steps_;
-    if (bad > 0.0 || max_overlap_ratio_ > overlap_limit) check_guards();
+    if (bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit) check_guards();
     if (control) control_pressure();
 }
 
@@ -718,92 +525,7 @@ bool Solver<Dim>::contact_forces(double v_max, double spin_max, bool rebuild, bo
     } else {
         run_pass(v_max, spin_max);
     }
-    return kicked_;
-}
-
-namespace detail {
-// RodShape has padding: its fields go one by one, so that equal states give equal bytes.
-inline void put_field(ByteWriter& w, const std::vector<RodShape>& shapes) {
-    w.put(static_cast<std::uint64_t>(shapes.size()));
-    for (const auto& s : shapes) w.put(s.N), w.put(s.d), w.put(s.s), w.put(s.L_core);
-}
-inline void get_field(ByteReader& r, std::vector<RodShape>& shapes) {
-    constexpr std::size_t bytes = sizeof(int) + 3 * sizeof(double);
-    std::uint64_t n = 0;
-    r.get(n);
-    if (n > (r.bytes.size() - r.pos) / bytes) throw std::runtime_error("checkpoint is truncated or corrupt");
-    shapes.resize(n);
-    for (auto& s : shapes) r.get(s.N), r.get(s.d), r.get(s.s), r.get(s.L_core);
-}
-}  // namespace detail
-
-template <int Dim>
-std::string Solver<Dim>::save_state() const {
-    // The layout is read back by load_state and checked field by field by src/io/checkpoint.cpp.
-    ByteWriter w;
-    const auto& B = bodies_;
-    w.bytes = "RODEMST5";
-    w.put(Dim);
-    w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
-    w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
-    w.put(B.mass), w.put(B.inv_mass), w.put(B.inertia), w.put(B.inv_inertia_world);
-    detail::put_field(w, B.shape);
-    w.put(B.material), w.put(B.fixed), w.put(B.first_sphere), w.put(B.mobile), w.put(B.a);
-    Bodies<Dim>::each_sphere_field(B, [&](const auto& field) { w.put(field); });
-    w.put(has_capsules_);
-    w.put(v_pred_), w.put(w_pred_), w.put(ext_force_), w.put(ext_torque_);
-    // The box: its bounds (a pressure control moves them), the Lees-Edwards offset now and at
-    // the last build, and the bodies' unwrap shifts.
-    w.put(periodic_.lo), w.put(periodic_.hi), w.put(periodic_.offset), w.put(periodic_.turns), w.put(neighbors_.built_offset);
-    w.put(neighbors_.built_height), w.put(unwrap_);
-    neighbors_.save(w);
-    return w.bytes;
-}
-
-template <int Dim>
-void Solver<Dim>::load_state(std::string_view bytes) {
-    slots_builds_ = -1;  // (the slots belong to the lists being replaced)
-    contacts_.clear();
-    const std::string_view magic = bytes.substr(0, 8);
-    if (magic.substr(0, 7) == "RODEMST" && magic != "RODEMST5")
-        throw std::runtime_error("a rodem state of an older format: rerun from the start");
-    if (magic != "RODEMST5") throw std::runtime_error("not a rodem state (bad magic)");
-    ByteReader r{bytes, 8};
-    int dim = 0;
-    r.get(dim);
-    if (dim != Dim) throw std::runtime_error(fmt::format("state is {}D, scene is {}D", dim, Dim));
-    auto& B = bodies_;
-    r.get(t_), r.get(dt_), r.get(steps_), r.get(next_id_), r.get(gravity_);
-    r.get(B.id), r.get(B.x), r.get(B.v), r.get(B.q), r.get(B.l), r.get(B.w), r.get(B.force), r.get(B.torque);
-    r.get(B.mass), r.get(B.inv_mass), r.get(B.inertia), r.get(B.inv_inertia_world);
-    detail::get_field(r, B.shape);
-    r.get(B.material), r.get(B.fixed), r.get(B.first_sphere), r.get(B.mobile), r.get(B.a);
-    Bodies<Dim>::each_sphere_field(B, [&](auto& field) { r.get(field); });
-    r.get(has_capsules_);
-    r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
-    Vec lo = Vec::Zero(), hi = Vec::Zero();
-    double offset = 0.0, turns = 0.0;
-    r.get(lo), r.get(hi), r.get(offset), r.get(turns), r.get(neighbors_.built_offset), r.get(neighbors_.built_height), r.get(unwrap_);
-    if (periodic_.any) {
-        // The axes and the fixed bounds are the scene's; a pressure control moves the top.
-        constexpr int g = Periodic<Dim>::gradient;
-        for (int a = 0; a < Dim; ++a)
-            if (lo[a] != periodic_.lo[a] || (hi[a] != periodic_.hi[a] && !(target_pressure_ > 0.0 && a == g)) ||
-                !(hi[a] > lo[a]))
-                throw std::runtime_error("state has another periodic box than the scene");
-        if (!std::isfinite(offset) || !std::isfinite(turns)) throw std::runtime_error("state has a bad shear offset");
-        periodic_.hi = hi, periodic_.offset = offset, periodic_.turns = turns;
-        neighbors_.set_box(periodic_);
-    }
-    speed_bound_.assign(B.x.size(), 0.0);  // (set by every force pass for a mobile body)
-    spin_bound_.assign(B.x.size(), 0.0);
-    bool sizes = B.consistent();
-    each_solver_body_field([&](const auto& field) { sizes = sizes && field.size() == B.x.size(); });
-    if (!sizes) throw std::runtime_error("state has inconsistent bodies");
-    for (int m : B.material)
-        if (m < 0 || m >= n_materials_) throw std::runtime_error("state refers to a material the scene lacks");
-    neighbors_.load(r);
-    if (r.pos != bytes.size()) throw std::runtime_error("state has trailing bytes");
+    return pass_.kicked();
 }
 
 template <int Dim>
@@ -831,3 +553,5 @@ typename Solver<Dim>::AngVel Solver<Dim>::angular_momentum() const {
 }  // namespace rodem
 
 #include "rodem/force_pass_impl.hpp"
+#include "rodem/solver_state_impl.hpp"
+#include "rodem/time_step_impl.hpp"

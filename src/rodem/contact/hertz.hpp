@@ -12,10 +12,12 @@
 #include <cmath>
 
 #include "rodem/contact/window.hpp"
+#include "rodem/scene.hpp"
 
 namespace rodem {
 
 struct Hertz {
+    static constexpr NormalLawKind kind = NormalLawKind::hertz;  ///< what material.contact selects
     /// Largest dt / t_c accepted (verification/stability: repeated elastic impacts stay bounded
     /// up to dt = 0.1 t_c; the stiffness grows as sqrt(delta), so Hertz tolerates less).
     static constexpr double stable_fraction = 0.08;
@@ -23,6 +25,9 @@ struct Hertz {
     double c = 0.0;       ///< dimensionless damping, derived from e
 
     static Hertz from_restitution(double E_star, double e) { return {E_star, c_for_restitution(e)}; }
+    /// The law between materials a and b: E* = 1 / ((1 - nu_a^2) / E_a + (1 - nu_b^2) / E_b), the
+    /// geometric mean of e.
+    static Hertz mix(const MaterialSpec& a, const MaterialSpec& b);
     /// Restitution and dimensionless contact time of the scaled equation for a given c.
     static void scaled_impact(double c, double& e, double& tau_c);
     static double c_for_restitution(double e);

@@ -14,10 +14,12 @@
 #include <cmath>
 
 #include "rodem/contact/window.hpp"
+#include "rodem/scene.hpp"
 
 namespace rodem {
 
 struct LinearDashpot {
+    static constexpr NormalLawKind kind = NormalLawKind::linear;  ///< what material.contact selects
     /// Largest dt / t_c accepted: below the smallest blow-up point of the stability map
     /// (verification/stability: repeated elastic impacts stay bounded up to dt = 0.3 t_c).
     static constexpr double stable_fraction = 0.25;
@@ -25,6 +27,8 @@ struct LinearDashpot {
     double zeta = 0.0;  ///< damping ratio, derived from the restitution e in (0, 1]
 
     static LinearDashpot from_restitution(double k_n, double e) { return {k_n, zeta_for_restitution(e)}; }
+    /// The law between materials a and b: springs in series, the geometric mean of e.
+    static LinearDashpot mix(const MaterialSpec& a, const MaterialSpec& b);
     static double restitution_for_zeta(double zeta);
     static double zeta_for_restitution(double e);
 

@@ -1,0 +1,41 @@
+// SPDX-License-Identifier: MIT
+// The normal laws a scene can name (material `contact`), registered once: a law is a header in
+// contact/ (its force, coefficients, tangent stiffness, compound weight, contact time, stable
+// fraction and mix of two materials; see linear_dashpot.hpp) plus its entry in NormalLaws. The
+// solver keeps one table of material pairs for the scene's law and compiles its force pass once
+// per law (std::visit), so the contact loop never branches on the law.
+#pragma once
+#include <variant>
+#include <vector>
+
+#include "rodem/contact/hertz.hpp"
+#include "rodem/contact/linear_dashpot.hpp"
+#include "rodem/scene.hpp"
+
+namespace rodem {
+
+template <class... Laws>
+struct LawList {
+    /// Law::mix of every ordered pair of materials (a, b), at a * n + b, for one of the laws.
+    using Table = std::variant<std::vector<Laws>...>;
+
+    /// The table of the law the materials name (the first material's: the loader requires one
+    /// law per scene).
+    static Table table(const std::vector<MaterialSpec>& mats) {
+        Table t;
+        ((mats.front().contact == Laws::kind ? (t = pairs<Laws>(mats), 0) : 0), ...);
+        return t;
+    }
+    template <class Law>
+    static std::vector<Law> pairs(const std::vector<MaterialSpec>& mats) {
+        const std::size_t n = mats.size();
+        std::vector<Law> t(n * n);
+        for (std::size_t a = 0; a < n; ++a)
+            for (std::size_t b = 0; b < n; ++b) t[a * n + b] = Law::mix(mats[a], mats[b]);
+        return t;
+    }
+};
+
+using NormalLaws = LawList<LinearDashpot, Hertz>;
+
+}  // namespace rodem

@@ -1,0 +1,511 @@
+// SPDX-License-Identifier: MIT
+// ContactSweep: the loop over the listed contacts of a force pass, written once (HOOMD's
+// PotentialPair: the loop, with the force of one contact left to an evaluator, here
+// contact/kernel.hpp). Included by solver_impl.hpp only.
+//
+// Within a block each listed pair first goes through a branch-free candidate sweep; the
+// candidates' contact geometry is then staged body by body (the pairs of one first body, then
+// each body's wall contacts), so that the contacts which two bodies, or a body and one floor,
+// share in this step are known together before any force is computed: they form one compound
+// contact for the normal damping (contact/compound.hpp). Forces are added in the order of the
+// lists whatever the staging, so the sums, and the results, do not depend on the number of
+// threads.
+#pragma once
+#include <cstdint>
+
+#include "rodem/contact/damping_mass.hpp"
+#include "rodem/contact/kernel.hpp"
+#include "rodem/force_pass.hpp"
+
+namespace rodem {
+
+namespace detail {
+/// Compound keys: the first body in the high half; the partner (second body and image, or a
+/// floor of walls) in the low half.
+inline std::uint64_t pair_key(int bi, int bj, int image, int n_images) {
+    return (static_cast<std::uint64_t>(bi) << 32) | static_cast<std::uint32_t>(bj * n_images + image);
+}
+inline std::uint64_t wall_key(int b, int floor) {
+    return (static_cast<std::uint64_t>(b) << 32) | (std::uint32_t{1} << 31) | static_cast<std::uint32_t>(floor);
+}
+}  // namespace detail
+
+/// One force pass's loop over the contacts, for one normal law, with or without friction, one
+/// damping-mass policy, and with or without capsules (segment geometry). Built by every thread
+/// of the pass's team; it holds references into the solver and the pass's constants.
+template <int Dim, class Normal, bool Frictional, class DampingMass, bool Capsules>
+class ContactSweep {
+  public:
+    using S = Space<Dim>;
+    using Vec = typename S::Vec;
+    using Pass = ForcePass<Dim>;
+    using Slot = typename Pass::Slot;
+    using Touch = typename Pass::Touch;
+    using Staging = typename Pass::Staging;
+    using Kernel = ContactKernel<Dim, Normal, Frictional>;
+    using VirialMat = typename Pass::VirialMat;
+    static constexpr int n_images = NeighborList<Dim>::n_images;
+
+    /// v_max [m/s]: the fastest body's speed; spin_max [rad/s]: the largest angular speed.
+    ContactSweep(Solver<Dim>& s, const std::vector<Normal>& table, double v_max, double spin_max);
+
+    /// Every thread of the team (or one thread alone) runs the blocks, then one of them the
+    /// extras and the merge.
+    void run();
+
+  private:
+    /// A block's running tally: its guard, the kernel's coefficient cache, R* of its last
+    /// sphere pair, its pair moments and where its contacts are listed (if they are).
+    struct Tally : Pass::Guard {
+        typename Kernel::Cache cache;
+        double ri = -1.0, rj = -1.0, r_star_ij = 0.0;
+        VirialMat virial = VirialMat::Zero();  ///< sum of f (x_j - x_i)^T over its pair contacts [N m]
+        std::vector<ContactRecord<Dim>>* record = nullptr;
+    };
+
+    void own(int k);
+    void received(int k);
+    void extras();
+    long candidates(int k, int* cand);
+    void apply(int bi, int bj, const Vec& ra, const Vec& rb, const Vec& f, Slot* slot);
+    void resolve(const ContactGeometry<Dim>& c, int pair, int bi, int bj, int si, int sj, Vec& xi, Slot* slot,
+                 double inv_m, Tally& g);
+    void stage(Staging& st, int bi, int bj, int si, int sj, const Vec& xj_body, const Vec& vj_image, const Vec& c,
+               const Vec& n, double delta, double r_star, double r_guard, int pair, std::uint64_t key, Vec& xi,
+               Slot* slot, Tally& g);
+    void flush(Staging& st, Tally& g);
+    /// Groups the staged contacts into compound contacts and finishes their effective masses.
+    void group(Staging& st) const;
+    void pair_contact(Staging& st, const PairContact<Dim>& p, const Vec& xa, const Vec& xb, const Vec& sh, Vec& xi,
+                      Slot* slot, Tally& g);
+    void wall_contact(Staging& st, const Wall<Dim>& w, int sphere, const Vec& x, Vec& xi, Tally& g);
+    void one_pair_at(Staging& st, PairContact<Dim>& p, Vec* xi2, Tally& g);
+    void one_wall_at(Staging& st, WallContact<Dim>& wc, Tally& g);
+
+    Solver<Dim>& s_;
+    Bodies<Dim>& B;
+    NeighborList<Dim>& lists_;
+    Pass& pass_;
+    const std::vector<Normal>& table_;
+    Kernel kernel_;
+    const double dt;
+    // A pair further apart than this cannot touch within the step's window.
+    const double reject_margin;
+    // Tighter, per pair: a contact's window [delta - dt/2 |delta_dot|, delta + ...] reaches a
+    // positive overlap only if the gap g < dt/2 |v_rel| at the contact point, which lies within
+    // L/2 + r + g/2 of each centre: g (1 - dt/4 (w_i + w_j)) < dt/2 (bound_i + bound_j), so
+    // g < dt/2 (bound_i + bound_j) / (1 - dt/2 spin_max). A pair dropped so is exactly one whose
+    // window the law finds empty (the slack covers rounding): the same bits, fewer contacts.
+    // A pair that passes but does not overlap is tested again with the relative velocity of
+    // the centres, |v_j - v_i| + |w_i| (L_i/2 + r_i) + |w_j| (...), in place of the sum of the
+    // bounds (in a flowing bed most near pairs move together).
+    double bound_scale;
+    const double* speed_bound;
+    const double* spin_bound;
+    const int nm;
+    // Lees-Edwards: an image across the sheared faces moves relative to the box (vshift); the
+    // bounds on the relative speeds grow by that speed (zero without shear: the same bits).
+    const bool sheared;
+    const bool virial;  ///< sum the pair forces' moments for the stress (stress.hpp)
+    const bool record;
+    const bool kick;
+};
+
+#define RODEM_SWEEP template <int Dim, class Normal, bool Frictional, class DampingMass, bool Capsules>
+#define RODEM_SWEEP_T ContactSweep<Dim, Normal, Frictional, DampingMass, Capsules>
+
+RODEM_SWEEP
+RODEM_SWEEP_T::ContactSweep(Solver<Dim>& s, const std::vector<Normal>& table, double v_max, double spin_max)
+    : s_(s),
+      B(s.bodies_),
+      lists_(s.neighbors_),
+      pass_(s.pass_),
+      table_(table),
+      kernel_{table.data(), s.friction_.data(), s.dt_},
+      dt(s.dt_),
+      reject_margin(2.0 * v_max * s.dt_),
+      speed_bound(s.speed_bound_.data()),
+      spin_bound(s.spin_bound_.data()),
+      nm(s.n_materials_),
+      sheared(s.periodic_.shear),
+      virial(s.virial_on_),
+      record(s.record_contacts),
+      kick(s.pass_.kick()) {
+    const double rot = 0.5 * dt * spin_max;
+    bound_scale = rot < 0.5 ? 0.5 * dt / (1.0 - rot) * (1.0 + 1e-9) : 1e150;
+}
+
+// The contact's force on the second body f (first -> second along n) is added to both bodies:
+// the first always (it is in the running block), the second directly when it is in the same
+// block, else into the pair's slot. bj = -1: a wall.
+RODEM_SWEEP
+[[gnu::always_inline]] inline void RODEM_SWEEP_T::apply(int bi, int bj, const Vec& ra, const Vec& rb, const Vec& f,
+                                                        Slot* slot) {
+    if (!B.fixed[bi]) {
+        B.force[bi] -= f;
+        B.torque[bi] -= S::cross(ra, f);
+    }
+    if (bj < 0) return;
+    if (slot) {
+        slot->f += f;
+        slot->tq += S::cross(rb, f);
+    } else if (!B.fixed[bj]) {
+        B.force[bj] += f;
+        B.torque[bj] += S::cross(rb, f);
+    }
+}
+
+// The kernel's force of one contact, with the inverse mass [1/kg] its damping is tuned to,
+// added to the bodies, the tally, and the optional outputs.
+RODEM_SWEEP
+[[gnu::always_inline]] inline void RODEM_SWEEP_T::resolve(const ContactGeometry<Dim>& c, int pair, int bi, int bj,
+                                                          int si, int sj, Vec& xi, Slot* slot, double inv_m,
+                                                          Tally& g) {
+    Vec f;
+    double fn = 0.0;
+    if (!kernel_(pair, c, inv_m, xi, g.cache, f, fn)) return;
+    ++g.active;
+    apply(bi, bj, c.ra, c.rb, f, slot);
+    if (g.record) {
+        const Vec f_n = fn * c.n;
+        g.record->push_back({bi, bj, si, sj, c.delta, Vec(B.x[bi] + c.ra), c.n, f_n, Vec(f - f_n)});
+    }
+    // The branch vector x_j - x_i (j's image) is ra - rb: the contact point cancels.
+    if (virial && bj >= 0) g.virial.noalias() += f * (c.ra - c.rb).transpose();
+}
+
+// Shared by sphere-sphere and sphere-wall: contact point velocities and the contact's own
+// inverse mass (by the damping-mass policy); the contact is staged when its window reaches a
+// positive overlap (else the law gives no force: its spring is forgotten at once). Without
+// compound contacts the force follows at once. xj_body is the second body's centre in the
+// image of the contact (unused for a wall).
+RODEM_SWEEP
+[[gnu::always_inline]] inline void RODEM_SWEEP_T::stage(Staging& st, int bi, int bj, int si, int sj,
+                                                        const Vec& xj_body, const Vec& vj_image, const Vec& c,
+                                                        const Vec& n, double delta, double r_star, double r_guard,
+                                                        int pair, std::uint64_t key, Vec& xi, Slot* slot, Tally& g) {
+    const Vec ra = c - B.x[bi];
+    // Fixed bodies keep zero predicted velocities and inverse inertia: no branch needed.
+    const Vec va = s_.v_pred_[bi] + S::cross(s_.w_pred_[bi], ra);
+    Vec rb = Vec::Zero(), vb = Vec::Zero();
+    if (bj >= 0) {
+        rb = c - xj_body;
+        vb = s_.v_pred_[bj] + S::cross(s_.w_pred_[bj], rb);
+        if (sheared) vb += vj_image;
+    }
+    const Vec v_rel = vb - va;
+    const double delta_dot = -v_rel.dot(n);
+    double inv_m = B.inv_mass[bi] + (bj >= 0 ? B.inv_mass[bj] : 0.0);
+    if constexpr (DampingMass::rotational) {
+        inv_m += S::rotational_compliance(B.inv_inertia_world[bi], ra, n);
+        if (bj >= 0) inv_m += S::rotational_compliance(B.inv_inertia_world[bj], rb, n);
+    }
+    if (delta > g.ratio * 2.0 * r_guard) g.ratio = delta / (2.0 * r_guard), g.body = bi;
+    const ContactGeometry<Dim> geo{c, n, ra, rb, v_rel, delta, delta_dot, r_star, inv_m};
+    if constexpr (!DampingMass::compound) {
+        (void)st, (void)key;
+        resolve(geo, pair, bi, bj, si, sj, xi, slot, inv_m, g);
+    } else {
+        if (delta + 0.5 * dt * std::abs(delta_dot) <= 0.0) {
+            if constexpr (Frictional) xi = Vec::Zero();
+            return;
+        }
+        st.touches.push_back({geo, 0.0, bi, bj, pair, 0, si, sj, key, &xi, slot});
+    }
+}
+
+// Resolves the staged contacts in their order, each with its compound contact's damping mass
+// when it shares one (contact/compound.hpp), else with its own.
+RODEM_SWEEP
+[[gnu::always_inline]] inline void RODEM_SWEEP_T::flush(Staging& st, Tally& g) {
+    auto& ts = st.touches;
+    auto go = [&](Touch& t, double inv_m) { resolve(t.g, t.pair, t.bi, t.bj, t.si, t.sj, *t.xi, t.slot, inv_m, g); };
+    if (ts.size() == 1) {
+        go(ts[0], ts[0].g.inv_m);
+    } else if (!ts.empty()) {
+        group(st);
+        for (Touch& t : ts) {
+            const auto& cg = st.groups[t.group];
+            go(t, cg.inv_mass > 0.0 ? cg.member_inv_mass(t.weight) : t.g.inv_m);
+        }
+    }
+    ts.clear();
+}
+
+RODEM_SWEEP
+void RODEM_SWEEP_T::group(Staging& st) const {
+    auto& groups = st.groups;
+    auto& ts = st.touches;
+    groups.clear();
+    // Partners first: most of a body's contacts are each the only one with their partner, and
+    // those need no stiffness weight.
+    for (int m = 0; m < static_cast<int>(ts.size()); ++m) {
+        Touch& t = ts[m];
+        // A body's contacts with one partner mostly come together: search from the last group.
+        int k = static_cast<int>(groups.size()) - 1;
+        while (k >= 0 && groups[k].key != t.key) --k;
+        if (k < 0) {
+            k = static_cast<int>(groups.size());
+            groups.emplace_back();
+            groups[k].key = t.key;
+            groups[k].first = m;
+        }
+        ++groups[k].members;
+        t.group = k;
+    }
+    if (groups.size() == ts.size()) return;
+    for (Touch& t : ts) {
+        Compound<Dim>& cg = groups[t.group];
+        if (cg.members < 2) continue;
+        t.weight = table_[t.pair].compound_weight(t.g.delta, t.g.delta + 0.5 * dt * std::abs(t.g.delta_dot), t.g.r_star);
+        cg.add(t.weight, t.g.c, t.g.n);
+    }
+    for (auto& cg : groups) {
+        if (cg.members < 2 || !cg.coherent()) continue;  // (inv_mass 0: each contact alone)
+        const Touch& t = ts[cg.first];
+        if (t.bj >= 0)
+            cg.finish(B.inv_mass[t.bi], B.inv_mass[t.bj], B.inv_inertia_world[t.bi], B.x[t.bi],
+                      &B.inv_inertia_world[t.bj], Vec(t.g.c - t.g.rb));
+        else
+            cg.finish(B.inv_mass[t.bi], 0.0, B.inv_inertia_world[t.bi], B.x[t.bi], nullptr, Vec::Zero());
+    }
+}
+
+// One sphere-sphere (or capsule) contact between points xa (on sphere i) and xb (on j's image
+// nearest i).
+RODEM_SWEEP
+[[gnu::always_inline]] inline void RODEM_SWEEP_T::pair_contact(Staging& st, const PairContact<Dim>& p, const Vec& xa,
+                                                               const Vec& xb, const Vec& sh, Vec& xi, Slot* slot,
+                                                               Tally& g) {
+    const Vec d = xb - xa;
+    const double ri = B.sphere_r[p.i], rj = B.sphere_r[p.j];
+    const double rs = ri + rj;
+    const double reach = rs + reject_margin + dt * lists_.vshift_norm[p.image];
+    const double dist2 = d.squaredNorm();
+    if (dist2 >= reach * reach) {
+        // Not touching: the spring is forgotten (written only when it holds something, so idle
+        // pairs do not dirty their cache lines).
+        if constexpr (Frictional)
+            if (xi.squaredNorm() != 0.0) xi = Vec::Zero();
+        return;
+    }
+    const double dist = std::sqrt(dist2);
+    if (dist > rs) {
+        const double rel = (s_.v_pred_[p.bj] + lists_.vshift[p.image] - s_.v_pred_[p.bi]).norm() + spin_bound[p.bi] +
+                           spin_bound[p.bj];
+        if (dist - rs >= rs * 1e-12 + bound_scale * rel) {
+            if constexpr (Frictional) xi = Vec::Zero();
+            return;
+        }
+    }
+    const Vec n = d * (1.0 / dist);
+    const double delta = rs - dist;
+    const Vec c = xa + (ri - 0.5 * delta) * n;
+    if (ri != g.ri || rj != g.rj) g.ri = ri, g.rj = rj, g.r_star_ij = ri * rj / rs;
+    stage(st, p.bi, p.bj, p.i, p.j, Vec(B.x[p.bj] + sh), lists_.vshift[p.image], c, n, delta, g.r_star_ij,
+          std::min(ri, rj), B.material[p.bi] * nm + B.material[p.bj], detail::pair_key(p.bi, p.bj, p.image, n_images),
+          xi, slot, g);
+}
+
+RODEM_SWEEP
+[[gnu::always_inline]] inline void RODEM_SWEEP_T::wall_contact(Staging& st, const Wall<Dim>& w, int sphere,
+                                                               const Vec& x, Vec& xi, Tally& g) {
+    Vec n;
+    const double r = B.sphere_r[sphere];
+    const double delta = w.overlap(x, r, n);
+    const int b = B.sphere_body[sphere];
+    // (The walls stand still: the body's own bound is the relative speed's, as for a pair.)
+    if (delta <= -reject_margin || -delta >= r * 1e-12 + bound_scale * speed_bound[b] ||
+        (w.has_seam && w.defers(x, s_.walls_, s_.t_))) {
+        if constexpr (Frictional) xi = Vec::Zero();
+        return;
+    }
+    const Vec c = x - (r - 0.5 * delta) * n;
+    // The sphere's body is the first body and the wall (-1) the second, so the normal passed
+    // points from the sphere into the wall.
+    stage(st, b, -1, sphere, static_cast<int>(&w - s_.walls_.data()), Vec::Zero(), Vec::Zero(), c, Vec(-n), delta, r, r,
+          B.material[b] * nm + w.material, detail::wall_key(b, w.floor_id()), xi, nullptr, g);
+}
+
+// A listed pair: one contact of two spheres, or one or two of capsules (the ends of the common
+// stretch of parallel cores, each with its own spring).
+RODEM_SWEEP
+[[gnu::always_inline]] inline void RODEM_SWEEP_T::one_pair_at(Staging& st, PairContact<Dim>& p, Vec* xi2, Tally& g) {
+    Slot* const slot = p.slot >= 0 ? pass_.slots() + p.slot : nullptr;  // (zero at the start of the pass)
+    const Vec& sh = lists_.shift[p.image];
+    if constexpr (Capsules) {
+        const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
+        if (ha > 0.0 || hb > 0.0) {
+            const Vec ua = (2.0 * ha) * B.a[p.bi], ub = (2.0 * hb) * B.a[p.bj];
+            const Vec xj = B.sphere_x[p.j] + sh;
+            Vec ca[2], cb[2];
+            const int mc = geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua, Vec(xj - 0.5 * ub), ub, ca, cb);
+            pair_contact(st, p, ca[0], cb[0], sh, p.xi, slot, g);
+            if (mc == 2)
+                pair_contact(st, p, ca[1], cb[1], sh, *xi2, slot, g);
+            else if constexpr (Frictional)
+                *xi2 = Vec::Zero();
+            return;
+        }
+    }
+    pair_contact(st, p, B.sphere_x[p.i], Vec(B.sphere_x[p.j] + sh), sh, p.xi, slot, g);
+}
+
+RODEM_SWEEP
+[[gnu::always_inline]] inline void RODEM_SWEEP_T::one_wall_at(Staging& st, WallContact<Dim>& wc, Tally& g) {
+    const Wall<Dim>& w = s_.walls_[wc.wall];
+    if (!w.active(s_.t_)) return;
+    if constexpr (Capsules) {
+        const double h = B.sphere_half_length[wc.sphere];
+        if (h > 0.0) {
+            const int b = B.sphere_body[wc.sphere];
+            Vec c[2];
+            const int mc = w.core_points(Vec(B.sphere_x[wc.sphere] - h * B.a[b]), Vec((2.0 * h) * B.a[b]), c);
+            wall_contact(st, w, wc.sphere, c[0], wc.xi, g);
+            if (mc == 2)
+                wall_contact(st, w, wc.sphere, c[1], wc.xi2, g);
+            else if constexpr (Frictional)
+                wc.xi2 = Vec::Zero();
+            return;
+        }
+    }
+    wall_contact(st, w, wc.sphere, B.sphere_x[wc.sphere], wc.xi, g);
+}
+
+// Most listed pairs do not touch: a tight first sweep (no unpredictable branch) keeps the
+// candidates of block k, in pair order, and the contact sweep visits only those. Returns how
+// many.
+RODEM_SWEEP
+[[gnu::always_inline]] inline long RODEM_SWEEP_T::candidates(int k, int* cand) {
+    auto& pairs = lists_.pairs;
+    const auto& shift = lists_.shift;
+    const auto& vshift_norm = lists_.vshift_norm;
+    Vec* const pair_xi2 = lists_.pair_xi2.data();  // (sized when Capsules, see ForcePass::begin)
+    const auto& bp = lists_.block_pair_first;
+    long nc = 0;
+    for (long m = bp[k]; m < bp[k + 1]; ++m) {
+        auto& p = pairs[m];
+        const Vec d = B.sphere_x[p.j] + shift[p.image] - B.sphere_x[p.i];
+        const double rs = B.sphere_r[p.i] + B.sphere_r[p.j];
+        const double vs = vshift_norm[p.image];
+        double reach = std::min(rs + reject_margin + dt * vs,
+                                rs * (1.0 + 1e-12) + bound_scale * (speed_bound[p.bi] + speed_bound[p.bj] + vs));
+        double cores = 0.0;
+        if constexpr (Capsules) {
+            cores = B.sphere_half_length[p.i] + B.sphere_half_length[p.j];
+            reach += cores;
+        }
+        const bool near = d.squaredNorm() < reach * reach;
+        cand[nc] = static_cast<int>(m);
+        nc += near;
+        // A spring left by a contact that ended is forgotten. One branch, rarely taken (most
+        // pairs are neither near nor hold a spring): branching on `near` itself was
+        // mispredicted for about every tenth pair.
+        if constexpr (Frictional) {
+            if (static_cast<int>(!near) & static_cast<int>(p.xi.squaredNorm() != 0.0)) p.xi = Vec::Zero();
+            if constexpr (Capsules)
+                if (!near && cores > 0.0 && pair_xi2[m].squaredNorm() != 0.0) pair_xi2[m] = Vec::Zero();
+        }
+    }
+    return nc;
+}
+
+// Block k: its candidates, then its pair contacts and wall contacts, each first body's run
+// staged whole (the pairs of one first body are consecutive, the lists being in sphere order,
+// and so are the wall contacts of one body), then resolved.
+RODEM_SWEEP
+void RODEM_SWEEP_T::own(int k) {
+    // A local tally, stored once (see ForcePass::store_block).
+    Tally g;
+    if (record) g.record = pass_.block_records(k);
+    Staging& st = pass_.staging();
+    auto& pairs = lists_.pairs;
+    auto& walls = lists_.wall_contacts;
+    int* cand = pass_.candidates() + lists_.block_pair_first[k];
+#ifdef RODEM_PASS_CYCLES
+    const auto c0 = __builtin_ia32_rdtsc();
+#endif
+    const long nc = candidates(k, cand);
+#ifdef RODEM_PASS_CYCLES
+    const auto c1 = __builtin_ia32_rdtsc();
+#endif
+    Vec* const pair_xi2 = lists_.pair_xi2.data();
+    int run = -1;
+    for (long c = 0; c < nc; ++c) {
+        const long m = cand[c];
+        if (pairs[m].bi != run) flush(st, g), run = pairs[m].bi;
+        one_pair_at(st, pairs[m], Capsules ? pair_xi2 + m : nullptr, g);
+    }
+    flush(st, g);
+#ifdef RODEM_PASS_CYCLES
+    const auto c2 = __builtin_ia32_rdtsc();
+#endif
+    run = -1;
+    const auto& bw = lists_.block_wall_first;
+    for (long m = bw[k]; m < bw[k + 1]; ++m) {
+        const int b = B.sphere_body[walls[m].sphere];
+        if (b != run) flush(st, g), run = b;
+        one_wall_at(st, walls[m], g);
+    }
+    flush(st, g);
+#ifdef RODEM_PASS_CYCLES
+    const auto& bp = lists_.block_pair_first;
+    detail::pass_cycles.add(c1 - c0, c2 - c1, __builtin_ia32_rdtsc() - c2, bp[k + 1] - bp[k], nc);
+#endif
+    pass_.store_block(k, g, g.virial, virial);
+}
+
+// Block k's slots, then (with the kick) its bodies' closing half kicks: they now have all their
+// forces. Each slot is zeroed once read, by the thread that reads it: ready for the next pass
+// (zeroed by another thread, e.g. before the pass, its cache line would cross between the
+// cores once more per step; zeroed in the candidate sweep, a branch per pair).
+RODEM_SWEEP
+void RODEM_SWEEP_T::received(int k) {
+    const auto& bs = lists_.block_slot_first;
+    const auto& slot_body = lists_.slot_body;
+    Slot* const slots = pass_.slots();
+    for (int e = bs[k]; e < bs[k + 1]; ++e) {
+        const int b = slot_body[e];
+        if (!B.fixed[b]) {
+            B.force[b] += slots[e].f;
+            B.torque[b] += slots[e].tq;
+        }
+        slots[e] = {Vec::Zero(), S::zero_angvel()};
+    }
+    if (kick) {
+        const auto& bbf = lists_.block_body_first;
+        double bad = 0.0;
+        for (int b = bbf[k]; b < bbf[k + 1]; ++b)
+            if (!B.fixed[b]) bad = std::max(bad, s_.closing_kick(b));
+        pass_.store_bad(k, bad);
+    }
+}
+
+// Contacts of bodies added since the last build, after the blocks, on one thread. They come in
+// no body order: each list is staged whole (the compound keys name both bodies). Then the merge.
+RODEM_SWEEP
+void RODEM_SWEEP_T::extras() {
+    Tally extra;
+    if (record) extra.record = pass_.extra_records();
+    Staging& st = pass_.staging();
+    for (std::size_t e = 0; e < lists_.extra_pairs.size(); ++e)
+        one_pair_at(st, lists_.extra_pairs[e], &lists_.extra_xi2[e], extra);
+    flush(st, extra);
+    for (auto& wc : lists_.extra_walls) one_wall_at(st, wc, extra);
+    flush(st, extra);
+    pass_.merge(extra, extra.virial, virial, record);
+}
+
+// Run by every thread of a team (the worksharing loops share the blocks out) or by one thread
+// alone (they run whole): each block's sums are the same whichever thread runs it.
+RODEM_SWEEP
+void RODEM_SWEEP_T::run() {
+    pass_.run_blocks(lists_.n_blocks(), [this](int k) { own(k); }, [this](int k) { received(k); });
+#pragma omp single nowait
+    extras();  // (the end of the team's region is the barrier after it)
+}
+
+#undef RODEM_SWEEP
+#undef RODEM_SWEEP_T
+
+}  // namespace rodem

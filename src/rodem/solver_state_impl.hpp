@@ -1,0 +1,100 @@
+// SPDX-License-Identifier: MIT
+// Solver<Dim>'s complete dynamic state as bytes (checkpoints): every body, sphere and contact
+// history, the box, the time. Included by solver_impl.hpp only.
+#pragma once
+#include <fmt/format.h>
+
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "rodem/io/state_bytes.hpp"
+#include "rodem/solver.hpp"
+
+namespace rodem {
+
+namespace detail {
+// RodShape has padding: its fields go one by one, so that equal states give equal bytes.
+inline void put_field(ByteWriter& w, const std::vector<RodShape>& shapes) {
+    w.put(static_cast<std::uint64_t>(shapes.size()));
+    for (const auto& s : shapes) w.put(s.N), w.put(s.d), w.put(s.s), w.put(s.L_core);
+}
+inline void get_field(ByteReader& r, std::vector<RodShape>& shapes) {
+    constexpr std::size_t bytes = sizeof(int) + 3 * sizeof(double);
+    std::uint64_t n = 0;
+    r.get(n);
+    if (n > (r.bytes.size() - r.pos) / bytes) throw std::runtime_error("checkpoint is truncated or corrupt");
+    shapes.resize(n);
+    for (auto& s : shapes) r.get(s.N), r.get(s.d), r.get(s.s), r.get(s.L_core);
+}
+}  // namespace detail
+
+template <int Dim>
+std::string Solver<Dim>::save_state() const {
+    // The layout is read back by load_state and checked field by field by src/io/checkpoint.cpp.
+    ByteWriter w;
+    const auto& B = bodies_;
+    w.bytes = "RODEMST5";
+    w.put(Dim);
+    w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
+    w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
+    w.put(B.mass), w.put(B.inv_mass), w.put(B.inertia), w.put(B.inv_inertia_world);
+    detail::put_field(w, B.shape);
+    w.put(B.material), w.put(B.fixed), w.put(B.first_sphere), w.put(B.mobile), w.put(B.a);
+    Bodies<Dim>::each_sphere_field(B, [&](const auto& field) { w.put(field); });
+    w.put(has_capsules_);
+    w.put(v_pred_), w.put(w_pred_), w.put(ext_force_), w.put(ext_torque_);
+    // The box: its bounds (a pressure control moves them), the Lees-Edwards offset now and at
+    // the last build, and the bodies' unwrap shifts.
+    w.put(periodic_.lo), w.put(periodic_.hi), w.put(periodic_.offset), w.put(periodic_.turns), w.put(neighbors_.built_offset);
+    w.put(neighbors_.built_height), w.put(unwrap_);
+    neighbors_.save(w);
+    return w.bytes;
+}
+
+template <int Dim>
+void Solver<Dim>::load_state(std::string_view bytes) {
+    pass_.forget_lists();  // (the slots belong to the lists being replaced)
+    const std::string_view magic = bytes.substr(0, 8);
+    if (magic.substr(0, 7) == "RODEMST" && magic != "RODEMST5")
+        throw std::runtime_error("a rodem state of an older format: rerun from the start");
+    if (magic != "RODEMST5") throw std::runtime_error("not a rodem state (bad magic)");
+    ByteReader r{bytes, 8};
+    int dim = 0;
+    r.get(dim);
+    if (dim != Dim) throw std::runtime_error(fmt::format("state is {}D, scene is {}D", dim, Dim));
+    auto& B = bodies_;
+    r.get(t_), r.get(dt_), r.get(steps_), r.get(next_id_), r.get(gravity_);
+    r.get(B.id), r.get(B.x), r.get(B.v), r.get(B.q), r.get(B.l), r.get(B.w), r.get(B.force), r.get(B.torque);
+    r.get(B.mass), r.get(B.inv_mass), r.get(B.inertia), r.get(B.inv_inertia_world);
+    detail::get_field(r, B.shape);
+    r.get(B.material), r.get(B.fixed), r.get(B.first_sphere), r.get(B.mobile), r.get(B.a);
+    Bodies<Dim>::each_sphere_field(B, [&](auto& field) { r.get(field); });
+    r.get(has_capsules_);
+    r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
+    Vec lo = Vec::Zero(), hi = Vec::Zero();
+    double offset = 0.0, turns = 0.0;
+    r.get(lo), r.get(hi), r.get(offset), r.get(turns), r.get(neighbors_.built_offset), r.get(neighbors_.built_height), r.get(unwrap_);
+    if (periodic_.any) {
+        // The axes and the fixed bounds are the scene's; a pressure control moves the top.
+        constexpr int g = Periodic<Dim>::gradient;
+        for (int a = 0; a < Dim; ++a)
+            if (lo[a] != periodic_.lo[a] || (hi[a] != periodic_.hi[a] && !(target_pressure_ > 0.0 && a == g)) ||
+                !(hi[a] > lo[a]))
+                throw std::runtime_error("state has another periodic box than the scene");
+        if (!std::isfinite(offset) || !std::isfinite(turns)) throw std::runtime_error("state has a bad shear offset");
+        periodic_.hi = hi, periodic_.offset = offset, periodic_.turns = turns;
+        neighbors_.set_box(periodic_);
+    }
+    speed_bound_.assign(B.x.size(), 0.0);  // (set by every force pass for a mobile body)
+    spin_bound_.assign(B.x.size(), 0.0);
+    bool sizes = B.consistent();
+    each_solver_body_field([&](const auto& field) { sizes = sizes && field.size() == B.x.size(); });
+    if (!sizes) throw std::runtime_error("state has inconsistent bodies");
+    for (int m : B.material)
+        if (m < 0 || m >= n_materials_) throw std::runtime_error("state refers to a material the scene lacks");
+    neighbors_.load(r);
+    if (r.pos != bytes.size()) throw std::runtime_error("state has trailing bytes");
+}
+
+}  // namespace rodem
