@@ -17,6 +17,7 @@ add_library(rodem_core
   io/checkpoint.cpp
   io/out_dir.cpp
   io/vtk.cpp
+  neighbor/neighbor_list.cpp
   instantiate_2d.cpp
   instantiate_3d.cpp)
 add_library(rodem::core ALIAS rodem_core)

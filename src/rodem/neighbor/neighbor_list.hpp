@@ -541,7 +541,33 @@ class NeighborList {
 
     void build_blocks(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls);
 
+    /// The pair search's phases: the last lists kept for their springs, the spheres' extent
+    /// (wrapped into a periodic box), the cell size, the spheres binned, one sphere's pairs
+    /// searched in the cells around it, and a thread's pairs written with their springs.
     void build_pairs(const Bodies<Dim>& b);
+    void keep_old_pairs(int n);
+    void sphere_extent(const Bodies<Dim>& b, int n_threads, Vec& lo, Vec& hi, double& r_max);
+    void choose_cells(const Vec& lo, const Vec& hi, double r_max, int n);
+    void fill_cells(const Bodies<Dim>& b, int n_threads);
+    long grid_cell(const Vec& x, std::array<long, Dim>& c) const {
+        long idx = 0;
+        for (int a = Dim - 1; a >= 0; --a) {
+            c[a] = std::clamp(static_cast<long>((x[a] - grid_lo_[a]) / grid_size_[a]), 0L, grid_dims_[a] - 1);
+            idx = idx * grid_dims_[a] + c[a];
+        }
+        return idx;
+    }
+    /// The cells around cell c: per axis 1..Dim-1 the three row coordinates (-1: off the
+    /// grid), whether each row lies across the sheared faces, and one or two runs along x.
+    struct Around {
+        std::array<std::array<long, 3>, Dim> nb;
+        std::array<bool, 3> across;
+        long x_from[2], x_to[2];  ///< inclusive cell ranges along x
+        int n_runs;
+    };
+    Around cells_around(const std::array<long, Dim>& c) const;
+    void search_sphere(const Bodies<Dim>& b, int i, std::vector<Found>& out, std::size_t& n_out) const;
+    void write_pairs(const Bodies<Dim>& b, const std::vector<Found>& out, long o, int i_begin, int i_end, bool last);
 
     /// Capsules: their bounding spheres lie, so the core segments decide; drops the entries of
     /// out[first, n_out) (partners of sphere i) whose cores are further apart than the cut.
@@ -578,8 +604,7 @@ class NeighborList {
     void build_walls(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t);
 };
 
+// The build's phases are compiled once per dimension (src/neighbor/neighbor_list.cpp).
+extern template class NeighborList<2>;
+extern template class NeighborList<3>;
 }  // namespace rodem
-
-// The member functions defined out of the class: the pair search and the lists' upkeep.
-#include "rodem/neighbor/neighbor_pairs.hpp"
-#include "rodem/neighbor/neighbor_upkeep.hpp"

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // NeighborList<Dim>'s upkeep between and around builds (neighbor_list.hpp): renumbering, bodies
 // added between builds (the extras) and their folding in, the per-body half skins, the wall
-// contacts and the force pass's blocks. Included by neighbor_list.hpp only.
+// contacts and the force pass's blocks. Included by neighbor_list.cpp only.
 #pragma once
+#include "rodem/neighbor/neighbor_list.hpp"
 
 namespace rodem {
 

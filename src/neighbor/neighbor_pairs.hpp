@@ -1,20 +1,71 @@
 // SPDX-License-Identifier: MIT
 // NeighborList<Dim>'s pair search (neighbor_list.hpp): the sphere grid, or whole rods binned in a
 // grid of rod cells, both listing the same pairs in the same order (i, then j), with the springs
-// of the last build carried over. Included by neighbor_list.hpp only.
+// of the last build carried over. Included by neighbor_list.cpp only.
 #pragma once
+#include "rodem/neighbor/neighbor_list.hpp"
 
 namespace rodem {
 
 template <int Dim>
 void NeighborList<Dim>::build_pairs(const Bodies<Dim>& b) {
     const int n = b.n_spheres();
-    // pairs keeps the size of the list before last: the join below resizes it, and only
-    // the elements beyond that are constructed (each element is then written whole).
+    const int n_threads = team_size(n);
+    keep_old_pairs(n);
+    if (b.n_bodies() < 2 || b.mobile.empty()) {  // nothing can pair: no grid at all
+        pairs.clear();
+        return;
+    }
+    Vec lo, hi;
+    double r_max = 0.0;
+    sphere_extent(b, n_threads, lo, hi, r_max);
+    choose_cells(lo, hi, r_max, n);
+    fill_cells(b, n_threads);
+    // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
+    // joined in order, so the list does not depend on the number of threads.
+    pair_first_.resize(n + 1);
+    any_capsule_ = std::any_of(b.sphere_half_length.begin(), b.sphere_half_length.end(),
+                               [](double half) { return half > 0.0; });
+    by_rods_ = !periodic_.any && (rod_search == 1 || (rod_search < 0 && n >= 2 * b.n_bodies()));
+    if (by_rods_) bin_rods(b);
+    rod_near_.resize(n_threads);
+    thread_found_.resize(n_threads);
+    thread_offset_.assign(n_threads + 1, 0);
+#pragma omp parallel num_threads(n_threads) if (n_threads > 1)
+    {
+        const int t = thread_id();
+        auto& out = thread_found_[t];
+        std::size_t n_out = 0;  // out[0, n_out) holds the pairs; out is only grown
+        int i_begin = static_cast<int>(static_cast<long>(n) * t / n_threads);
+        int i_end = static_cast<int>(static_cast<long>(n) * (t + 1) / n_threads);
+        if (by_rods_) {
+            const int nb = b.n_bodies();
+            const int a0 = static_cast<int>(static_cast<long>(nb) * t / n_threads);
+            const int a1 = static_cast<int>(static_cast<long>(nb) * (t + 1) / n_threads);
+            i_begin = b.first_sphere[a0], i_end = b.first_sphere[a1];
+            search_rods(b, a0, a1, out, n_out, rod_near_[t]);
+        } else {
+            for (int i = i_begin; i < i_end; ++i) search_sphere(b, i, out, n_out);
+        }
+        out.resize(n_out);
+#pragma omp barrier
+#pragma omp single
+        {
+            pairs.resize(join_offsets(thread_found_, thread_offset_));
+            pair_xi2.resize(any_capsule_ ? pairs.size() : 0);
+        }
+        write_pairs(b, out, thread_offset_[t], i_begin, i_end, t == n_threads - 1);
+    }
+    pair_first_valid_ = true;
+}
+
+template <int Dim>
+void NeighborList<Dim>::keep_old_pairs(int n) {
+    // pairs keeps the size of the list before last: the join resizes it, and only the
+    // elements beyond that are constructed (each element is then written whole).
     old_pairs_.swap(pairs);
     old_xi2_.swap(pair_xi2);
     pair_xi2.clear();
-    const int n_threads = team_size(n);
     // Where each first sphere's pairs begin in the old list: kept from the build that wrote
     // it, else counted (a pass over the whole old list).
     if (pair_first_valid_ && static_cast<int>(pair_first_.size()) == n + 1 &&
@@ -27,13 +78,13 @@ void NeighborList<Dim>::build_pairs(const Bodies<Dim>& b) {
         for (int k = 0; k < n; ++k) old_first_[k + 1] += old_first_[k];
     }
     pair_first_valid_ = false;
-    if (b.n_bodies() < 2 || b.mobile.empty()) {  // nothing can pair: no grid at all
-        pairs.clear();
-        return;
-    }
+}
 
+template <int Dim>
+void NeighborList<Dim>::sphere_extent(const Bodies<Dim>& b, int n_threads, Vec& lo, Vec& hi, double& r_max) {
     // Positions binned: wrapped into the box along periodic axes (a rod's spheres may stick
     // out of it). Per-thread bounds, joined in thread order (min/max: exact in any order).
+    const int n = b.n_spheres();
     wrapped_.resize(n);
     thread_lo_.assign(n_threads, Vec::Constant(std::numeric_limits<double>::infinity()));
     thread_hi_.assign(n_threads, Vec::Constant(-std::numeric_limits<double>::infinity()));
@@ -54,8 +105,8 @@ void NeighborList<Dim>::build_pairs(const Bodies<Dim>& b) {
         }
         thread_lo_[t] = lo_t, thread_hi_[t] = hi_t, thread_r_[t] = r_t;
     }
-    Vec lo = thread_lo_[0], hi = thread_hi_[0];
-    double r_max = 0.0;
+    lo = thread_lo_[0], hi = thread_hi_[0];
+    r_max = 0.0;
     for (int t = 0; t < n_threads; ++t) {
         lo = lo.cwiseMin(thread_lo_[t]);
         hi = hi.cwiseMax(thread_hi_[t]);
@@ -63,6 +114,10 @@ void NeighborList<Dim>::build_pairs(const Bodies<Dim>& b) {
     }
     for (int a = 0; a < Dim; ++a)
         if (periodic_.axis[a]) lo[a] = periodic_.lo[a], hi[a] = periodic_.hi[a];
+}
+
+template <int Dim>
+void NeighborList<Dim>::choose_cells(const Vec& lo, const Vec& hi, double r_max, int n) {
     double h = 2.0 * r_max + 2.0 * half_skin_max_;
     std::array<long, Dim> dims{};
     std::array<double, Dim> size{};  // cell size per axis (periodic axes: the box divided evenly)
@@ -85,24 +140,21 @@ void NeighborList<Dim>::build_pairs(const Bodies<Dim>& b) {
         if (total <= 4.0 * n + 64) break;
         h *= 1.5;  // sparse scene: coarser cells keep the grid's memory linear in n
     }
-    auto cell_of = [&](const Vec& x, std::array<long, Dim>& c) {
-        long idx = 0;
-        for (int a = Dim - 1; a >= 0; --a) {
-            c[a] = std::clamp(static_cast<long>((x[a] - lo[a]) / size[a]), 0L, dims[a] - 1);
-            idx = idx * dims[a] + c[a];
-        }
-        return idx;
-    };
-    long n_cells = 1;
-    for (int a = 0; a < Dim; ++a) n_cells *= dims[a];
     grid_lo_ = lo, grid_size_ = size, grid_dims_ = dims, bound_max_ = r_max;
     grid_valid_ = !periodic_.any;
+}
+
+template <int Dim>
+void NeighborList<Dim>::fill_cells(const Bodies<Dim>& b, int n_threads) {
+    const int n = b.n_spheres();
+    long n_cells = 1;
+    for (int a = 0; a < Dim; ++a) n_cells *= grid_dims_[a];
     cell_start_.assign(n_cells + 1, 0);
     sphere_cell_.resize(n);
 #pragma omp parallel for num_threads(n_threads) schedule(static) if (n_threads > 1)
     for (int k = 0; k < n; ++k) {
         std::array<long, Dim> c{};
-        sphere_cell_[k] = static_cast<int>(cell_of(wrapped_[k], c));
+        sphere_cell_[k] = static_cast<int>(grid_cell(wrapped_[k], c));
     }
     for (int k = 0; k < n; ++k) {
         ++cell_start_[sphere_cell_[k] + 1];
@@ -119,132 +171,112 @@ void NeighborList<Dim>::build_pairs(const Bodies<Dim>& b) {
         cells_[m] = {b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], half_skin_[b.sphere_body[k]], k,
                      b.sphere_body[k]};
     }
-    // Each thread lists the pairs of a contiguous range of first spheres; the ranges are
-    // joined in order, so the list does not depend on the number of threads.
-    pair_first_.resize(n + 1);
-    any_capsule_ = std::any_of(b.sphere_half_length.begin(), b.sphere_half_length.end(),
-                               [](double half) { return half > 0.0; });
-    by_rods_ = !periodic_.any && (rod_search == 1 || (rod_search < 0 && n >= 2 * b.n_bodies()));
-    if (by_rods_) bin_rods(b);
-    rod_near_.resize(n_threads);
-    thread_found_.resize(n_threads);
-    thread_offset_.assign(n_threads + 1, 0);
-#pragma omp parallel num_threads(n_threads) if (n_threads > 1)
-    {
-    const int t = thread_id();
-    auto& out = thread_found_[t];
-    std::size_t n_out = 0;  // out[0, n_out) holds the pairs; out is only grown
+}
+
+template <int Dim>
+typename NeighborList<Dim>::Around NeighborList<Dim>::cells_around(const std::array<long, Dim>& c) const {
+    // The neighbouring cells are visited as runs along x (cells x-1, x, x+1 are consecutive in
+    // the grid: one run, or two where a periodic x wraps) for each of the 3^(Dim-1) rows
+    // around; the other axes' row coordinates are found once per sphere (wrapped, or -1 off
+    // the grid). Cells hold one or two spheres: a loop per cell ended in a mispredicted branch
+    // per cell, which cost more than the tests.
+    const auto& dims = grid_dims_;
+    Around r{};
+    for (int a = 1; a < Dim; ++a)
+        for (int e = 0; e < 3; ++e) {
+            long ca = c[a] + e - 1;
+            const bool out_of_box = ca < 0 || ca >= dims[a];
+            if (ca < 0) ca = periodic_.axis[a] ? ca + dims[a] : -1;
+            else if (ca >= dims[a]) ca = periodic_.axis[a] ? ca - dims[a] : -1;
+            r.nb[a][e] = ca;
+            if (a == Periodic<Dim>::gradient) r.across[e] = periodic_.shear && out_of_box;
+        }
+    r.n_runs = 1;
+    if (!periodic_.axis[0]) {
+        r.x_from[0] = std::max(c[0] - 1, 0L), r.x_to[0] = std::min(c[0] + 1, dims[0] - 1);
+    } else if (c[0] == 0) {
+        r.x_from[0] = 0, r.x_to[0] = 1, r.x_from[1] = r.x_to[1] = dims[0] - 1, r.n_runs = 2;
+    } else if (c[0] == dims[0] - 1) {
+        r.x_from[0] = r.x_to[0] = 0, r.x_from[1] = dims[0] - 2, r.x_to[1] = dims[0] - 1, r.n_runs = 2;
+    } else {
+        r.x_from[0] = c[0] - 1, r.x_to[0] = c[0] + 1;
+    }
+    return r;
+}
+
+template <int Dim>
+void NeighborList<Dim>::search_sphere(const Bodies<Dim>& b, int i, std::vector<Found>& out, std::size_t& n_out) const {
+    const auto& dims = grid_dims_;
+    const int bi = b.sphere_body[i];
+    const int after_i = b.first_sphere[bi + 1];
+    const bool fixed_i = b.fixed[bi];
+    const double sigma_i = half_skin_[bi];
+    const Vec x_i = b.sphere_x[i];
+    const double bound_i = b.sphere_r[i] + b.sphere_half_length[i];
+    const bool capsule_i = b.sphere_half_length[i] > 0.0;
     std::array<long, Dim> c{};
-    int i_begin = static_cast<int>(static_cast<long>(n) * t / n_threads);
-    int i_end = static_cast<int>(static_cast<long>(n) * (t + 1) / n_threads);
-    if (by_rods_) {
-        const int nb = b.n_bodies();
-        const int a0 = static_cast<int>(static_cast<long>(nb) * t / n_threads);
-        const int a1 = static_cast<int>(static_cast<long>(nb) * (t + 1) / n_threads);
-        i_begin = b.first_sphere[a0], i_end = b.first_sphere[a1];
-        search_rods(b, a0, a1, out, n_out, rod_near_[t]);
-    } else
-    for (int i = i_begin; i < i_end; ++i) {
-        const int bi = b.sphere_body[i];
-        const int after_i = b.first_sphere[bi + 1];
-        const bool fixed_i = b.fixed[bi];
-        const double sigma_i = half_skin_[bi];
-        const Vec x_i = b.sphere_x[i];
-        const double bound_i = b.sphere_r[i] + b.sphere_half_length[i];
-        const bool capsule_i = b.sphere_half_length[i] > 0.0;
-        cell_of(wrapped_[i], c);
-        // The neighbouring cells are visited as runs along x (cells x-1, x, x+1 are
-        // consecutive in the grid: one run, or two where a periodic x wraps) for each of
-        // the 3^(Dim-1) rows around; the other axes' row coordinates are found once per
-        // sphere (wrapped, or -1 off the grid). Cells hold one or two spheres: a loop per
-        // cell ended in a mispredicted branch per cell, which cost more than the tests.
-        std::array<std::array<long, 3>, Dim> nb{};
-        std::array<bool, 3> across{};  // the row lies across the sheared faces
-        for (int a = 1; a < Dim; ++a)
-            for (int e = 0; e < 3; ++e) {
-                long ca = c[a] + e - 1;
-                const bool out_of_box = ca < 0 || ca >= dims[a];
-                if (ca < 0) ca = periodic_.axis[a] ? ca + dims[a] : -1;
-                else if (ca >= dims[a]) ca = periodic_.axis[a] ? ca - dims[a] : -1;
-                nb[a][e] = ca;
-                if (a == Periodic<Dim>::gradient) across[e] = periodic_.shear && out_of_box;
-            }
-        long x_from[2], x_to[2];  // inclusive cell ranges along x
-        int n_runs = 1;
-        if (!periodic_.axis[0]) {
-            x_from[0] = std::max(c[0] - 1, 0L), x_to[0] = std::min(c[0] + 1, dims[0] - 1);
-        } else if (c[0] == 0) {
-            x_from[0] = 0, x_to[0] = 1, x_from[1] = x_to[1] = dims[0] - 1, n_runs = 2;
-        } else if (c[0] == dims[0] - 1) {
-            x_from[0] = x_to[0] = 0, x_from[1] = dims[0] - 2, x_to[1] = dims[0] - 1, n_runs = 2;
-        } else {
-            x_from[0] = c[0] - 1, x_to[0] = c[0] + 1;
+    grid_cell(wrapped_[i], c);
+    const Around around = cells_around(c);
+    const std::size_t first = n_out;
+    std::array<int, Dim> o{};  // row offsets (axes 1..Dim-1), 0..2
+    for (;;) {
+        long row = 0;
+        bool ok = true;
+        for (int a = Dim - 1; a >= 1; --a) {
+            const long ca = around.nb[a][o[a]];
+            ok = ok && ca >= 0;
+            row = (row + ca) * dims[a - 1];
         }
-        const std::size_t first = n_out;
-        std::array<int, Dim> o{};  // row offsets (axes 1..Dim-1), 0..2
-        for (;;) {
-            long row = 0;
-            bool ok = true;
-            for (int a = Dim - 1; a >= 1; --a) {
-                const long ca = nb[a][o[a]];
-                ok = ok && ca >= 0;
-                row = (row + ca) * dims[a - 1];
-            }
-            // Across the sheared faces the image row is displaced by the offset: its whole
-            // length is searched. A pair whose image lies across those faces (found in such a
-            // row, or in a near row when a sphere sticks out of the box) is listed with the
-            // margin the offset may move before a rebuild.
-            const bool row_across = across[o[Periodic<Dim>::gradient]];
-            const long whole_from[1] = {0}, whole_to[1] = {dims[0] - 1};
-            const long* from = row_across ? whole_from : x_from;
-            const long* to = row_across ? whole_to : x_to;
-            if (ok)
-                for (int r = 0; r < (row_across ? 1 : n_runs); ++r) {
-                    const int m0 = cell_start_[row + from[r]], m1 = cell_start_[row + to[r] + 1];
-                    if (out.size() < n_out + (m1 - m0)) out.resize(2 * (n_out + (m1 - m0)) + 64);
-                    Found* dst = out.data();
-                    // Branch-free: every candidate is tested and written, and kept (the count
-                    // advanced) when it is near, of a later body (a rod's spheres are
-                    // consecutive, so j >= after_i), and not fixed with i fixed.
-                    for (int m = m0; m < m1; ++m) {
-                        const Cell& cj = cells_[m];
-                        const int j = cj.sphere;
-                        const int image = image_of(x_i, cj.x);
-                        const double cut = bound_i + cj.bound + (sigma_i + cj.sigma) + (crosses(image) ? shear_margin : 0.0);
-                        const Vec xj = cj.x + shift[image];
-                        bool near = (xj - x_i).squaredNorm() < cut * cut;
-                        near = near && j >= after_i && !(fixed_i && b.fixed[cj.body]);
-                        dst[n_out] = {i, j, image};
-                        n_out += near;
-                    }
+        // Across the sheared faces the image row is displaced by the offset: its whole length
+        // is searched. A pair whose image lies across those faces (found in such a row, or in
+        // a near row when a sphere sticks out of the box) is listed with the margin the offset
+        // may move before a rebuild.
+        const bool row_across = around.across[o[Periodic<Dim>::gradient]];
+        const long whole_from[1] = {0}, whole_to[1] = {dims[0] - 1};
+        const long* from = row_across ? whole_from : around.x_from;
+        const long* to = row_across ? whole_to : around.x_to;
+        if (ok)
+            for (int r = 0; r < (row_across ? 1 : around.n_runs); ++r) {
+                const int m0 = cell_start_[row + from[r]], m1 = cell_start_[row + to[r] + 1];
+                if (out.size() < n_out + (m1 - m0)) out.resize(2 * (n_out + (m1 - m0)) + 64);
+                Found* dst = out.data();
+                // Branch-free: every candidate is tested and written, and kept (the count
+                // advanced) when it is near, of a later body (a rod's spheres are consecutive,
+                // so j >= after_i), and not fixed with i fixed.
+                for (int m = m0; m < m1; ++m) {
+                    const Cell& cj = cells_[m];
+                    const int j = cj.sphere;
+                    const int image = image_of(x_i, cj.x);
+                    const double cut = bound_i + cj.bound + (sigma_i + cj.sigma) + (crosses(image) ? shear_margin : 0.0);
+                    const Vec xj = cj.x + shift[image];
+                    bool near = (xj - x_i).squaredNorm() < cut * cut;
+                    near = near && j >= after_i && !(fixed_i && b.fixed[cj.body]);
+                    dst[n_out] = {i, j, image};
+                    n_out += near;
                 }
-            int a = 1;
-            while (a < Dim && o[a] == 2) o[a++] = 0;
-            if (a == Dim) break;
-            ++o[a];
-        }
-        if (any_capsule_) capsule_filter(b, i, capsule_i, out, first, n_out);
-        // Increasing j within i: memory order of the second spheres, and an order that does
-        // not depend on how the cells happened to be visited (a handful per sphere: an
-        // insertion sort).
-        for (std::size_t e = first + 1; e < n_out; ++e) {
-            const Found f = out[e];
-            std::size_t k = e;
-            for (; k > first && out[k - 1].j > f.j; --k) out[k] = out[k - 1];
-            out[k] = f;
-        }
+            }
+        int a = 1;
+        while (a < Dim && o[a] == 2) o[a++] = 0;
+        if (a == Dim) break;
+        ++o[a];
     }
-    out.resize(n_out);
-#pragma omp barrier
-#pragma omp single
-    {
-    pairs.resize(join_offsets(thread_found_, thread_offset_));
-    pair_xi2.resize(any_capsule_ ? pairs.size() : 0);
+    if (any_capsule_) capsule_filter(b, i, capsule_i, out, first, n_out);
+    // Increasing j within i: memory order of the second spheres, and an order that does not
+    // depend on how the cells happened to be visited (a handful per sphere: an insertion sort).
+    for (std::size_t e = first + 1; e < n_out; ++e) {
+        const Found f = out[e];
+        std::size_t k = e;
+        for (; k > first && out[k - 1].j > f.j; --k) out[k] = out[k - 1];
+        out[k] = f;
     }
+}
+
+template <int Dim>
+void NeighborList<Dim>::write_pairs(const Bodies<Dim>& b, const std::vector<Found>& out, long o, int i_begin,
+                                    int i_end, bool last) {
     // Each thread writes its part of the list in place. Springs are carried from the old
-    // list, whose pairs of each i are in increasing j too: a merge.
-    // And where each first sphere's pairs begin, for the next build's merge.
-    long o = thread_offset_[t];
+    // list, whose pairs of each i are in increasing j too: a merge. And where each first
+    // sphere's pairs begin, for the next build's merge.
     int m = 0, m_end = 0, last_i = -1, next_first = i_begin;
     for (const Found& f : out) {
         if (f.i != last_i) {
@@ -258,9 +290,7 @@ void NeighborList<Dim>::build_pairs(const Bodies<Dim>& b) {
         ++o;
     }
     while (next_first < i_end) pair_first_[next_first++] = static_cast<int>(o);
-    if (t == n_threads - 1) pair_first_[n] = static_cast<int>(o);
-    }
-    pair_first_valid_ = true;
+    if (last) pair_first_[b.n_spheres()] = static_cast<int>(o);
 }
 
 template <int Dim>

@@ -1,0 +1,10 @@
+// SPDX-License-Identifier: MIT
+// NeighborList<Dim>'s builds, compiled once per dimension: the pair search (neighbor_pairs.hpp)
+// and the lists' upkeep (neighbor_upkeep.hpp). The header keeps what the step calls per body.
+#include "neighbor_pairs.hpp"
+#include "neighbor_upkeep.hpp"
+
+namespace rodem {
+template class NeighborList<2>;
+template class NeighborList<3>;
+}  // namespace rodem
