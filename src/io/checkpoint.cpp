@@ -207,6 +207,49 @@ void check_pairs(const std::vector<PairRecord>& pairs, const std::vector<int>& s
     }
 }
 
+/// The bodies' shapes, field by field, each checked.
+std::vector<RodShape> read_shapes(Walk& w, std::size_t n) {
+    const std::uint64_t n_shapes = w.count(sizeof(int) + 3 * sizeof(double));
+    if (n_shapes != n) fail("solver state: shapes do not match the bodies");
+    std::vector<RodShape> shapes(n);
+    for (auto& sh : shapes) {
+        sh.N = w.get<int>(), sh.d = w.get<double>(), sh.s = w.get<double>(), sh.L_core = w.get<double>();
+        if (sh.N < 1 || !(sh.d > 0.0) || !std::isfinite(sh.d) || !(sh.s >= 0.0) || !(sh.s <= sh.d) ||
+            !(sh.L_core >= 0.0) || !std::isfinite(sh.L_core) || (sh.N > 1 && !(sh.s > 0.0)))
+            fail("solver state: a body has a bad shape");
+    }
+    return shapes;
+}
+
+/// The list of mobile bodies is the bodies not fixed, in order.
+template <class Flags, class List>
+void check_mobile(const Flags& fixed, const List& mobile, std::size_t n) {
+    std::size_t k = 0;
+    for (std::size_t b = 0; b < n; ++b) {
+        if (fixed[b] != 0 && fixed[b] != 1) fail("solver state: bad fixed flag");
+        if (!fixed[b]) {
+            if (k >= mobile.size() || mobile[k] != static_cast<int>(b)) fail("solver state: bad list of mobile bodies");
+            ++k;
+        }
+    }
+    if (k != mobile.size()) fail("solver state: bad list of mobile bodies");
+}
+
+/// Spread: the neighbour grid indexes cells of the smallest diameter.
+template <int Dim, class Points>
+void check_spread(const std::vector<RodShape>& shapes, const Points& sphere_x, const Points& x) {
+    using Vec = typename Space<Dim>::Vec;
+    double d_min = 1e300, cells = 1.0;
+    for (const auto& shape : shapes) d_min = std::min(d_min, shape.d);
+    if (!sphere_x.empty()) {
+        Vec lo = sphere_x[0], hi = sphere_x[0];
+        for (const auto& p : sphere_x) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+        for (const auto& p : x) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+        for (int a = 0; a < Dim; ++a) cells *= (hi[a] - lo[a]) / d_min + 1.0;
+    }
+    if (!(cells <= 1e15)) fail("solver state: the bodies are spread beyond the neighbour grid");
+}
+
 /// Per body: a bound on its speed after the next half kick (without the external load) [m/s],
 /// its diameter [m] and mass [kg].
 struct Motion {
@@ -240,15 +283,7 @@ void check_bodies(Walk& w, int n_materials, StateFacts& facts, std::vector<int>&
             fail("solver state: a body has a bad mass or inertia");
         if (!S::valid_frame(q[b], inertia[b])) fail("solver state: bad orientation or inertia");
     }
-    const std::uint64_t n_shapes = w.count(sizeof(int) + 3 * sizeof(double));
-    if (n_shapes != n) fail("solver state: shapes do not match the bodies");
-    std::vector<RodShape> shapes(n);
-    for (auto& sh : shapes) {
-        sh.N = w.get<int>(), sh.d = w.get<double>(), sh.s = w.get<double>(), sh.L_core = w.get<double>();
-        if (sh.N < 1 || !(sh.d > 0.0) || !std::isfinite(sh.d) || !(sh.s >= 0.0) || !(sh.s <= sh.d) ||
-            !(sh.L_core >= 0.0) || !std::isfinite(sh.L_core) || (sh.N > 1 && !(sh.s > 0.0)))
-            fail("solver state: a body has a bad shape");
-    }
+    const std::vector<RodShape> shapes = read_shapes(w, n);
     const auto material = w.array<int>();
     const auto fixed = w.array<char>();
     const auto first = w.array<int>();
@@ -270,15 +305,7 @@ void check_bodies(Walk& w, int n_materials, StateFacts& facts, std::vector<int>&
     if (first[0] != 0) fail("solver state: bad sphere ranges");
     for (std::size_t b = 0; b < n; ++b)
         if (first[b + 1] <= first[b]) fail("solver state: bad sphere ranges");
-    std::size_t k = 0;
-    for (std::size_t b = 0; b < n; ++b) {
-        if (fixed[b] != 0 && fixed[b] != 1) fail("solver state: bad fixed flag");
-        if (!fixed[b]) {
-            if (k >= mobile.size() || mobile[k] != static_cast<int>(b)) fail("solver state: bad list of mobile bodies");
-            ++k;
-        }
-    }
-    if (k != mobile.size()) fail("solver state: bad list of mobile bodies");
+    check_mobile(fixed, mobile, n);
     const auto sx = w.array<Vec>();
     const std::size_t ns = sx.size();
     if (static_cast<std::size_t>(first[n]) != ns) fail("solver state: spheres do not match the bodies");
@@ -296,20 +323,63 @@ void check_bodies(Walk& w, int n_materials, StateFacts& facts, std::vector<int>&
                 sh[s] != 0.5 * shape.L_core)
                 fail("solver state: a sphere does not match its body");
     }
-    // Spread: the neighbour grid indexes cells of the smallest diameter.
-    double d_min = 1e300, cells = 1.0;
-    for (const auto& shape : shapes) d_min = std::min(d_min, shape.d);
-    if (ns > 0) {
-        Vec lo = sx[0], hi = sx[0];
-        for (const auto& p : sx) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-        for (const auto& p : x) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-        for (int a = 0; a < Dim; ++a) cells *= (hi[a] - lo[a]) / d_min + 1.0;
-    }
-    if (!(cells <= 1e15)) fail("solver state: the bodies are spread beyond the neighbour grid");
+    check_spread<Dim>(shapes, sx, x);
     facts.n_bodies = static_cast<long>(n), facts.n_spheres = static_cast<long>(ns);
     speeds.resize(n);
     for (std::size_t b = 0; b < n; ++b)
         speeds[b] = {v[b].norm() + facts.dt * f[b].norm() / mass[b], shapes[b].d, mass[b]};
+}
+
+/// The periodic box (Solver::save_state): bounds, Lees-Edwards offsets, wrap counts.
+template <int Dim>
+void check_box(Walk& w, long n) {
+    using Vec = typename Space<Dim>::Vec;
+    const Vec lo = w.get<Vec>(), hi = w.get<Vec>();
+    const double offset = w.get<double>(), turns = w.get<double>(), built_offset = w.get<double>(),
+                 built_height = w.get<double>();
+    if (!lo.allFinite() || !hi.allFinite() || !std::isfinite(offset) || !std::isfinite(turns) ||
+        !std::isfinite(built_offset) || !std::isfinite(built_height))
+        fail("solver state: bad periodic box");
+    const auto unwrap = w.array<Vec>();
+    expect_size(unwrap, n, "wrap counts");
+    expect_finite(unwrap, "wrap count");
+}
+
+/// The neighbour lists (NeighborList::save): the pairs and wall contacts, those of bodies added
+/// since the build, the build's positions and skins, the blocks and slots.
+template <int Dim>
+void check_neighbor_state(Walk& w, const StateFacts& facts, int n_walls, const std::vector<int>& sphere_body) {
+    using Vec = typename Space<Dim>::Vec;
+    const long n = facts.n_bodies;
+    long n_wall = 0, n_extra_wall = 0;
+    const auto pairs = read_lists<Dim>(w, facts.n_spheres, n_walls, n_wall);
+    const auto extras = read_lists<Dim>(w, facts.n_spheres, n_walls, n_extra_wall);
+    const int built_spheres = w.get<int>();
+    if (built_spheres < -1 || built_spheres > facts.n_spheres) fail("solver state: bad neighbour list");
+    const auto built_x = w.array<Vec>(), built_a = w.array<Vec>();
+    const auto reach = w.array<double>(), half_skin = w.array<double>();
+    if ((!built_x.empty() && (built_x.size() != static_cast<std::size_t>(n) || reach.size() != built_x.size())) ||
+        built_a.size() != built_x.size() || half_skin.size() != reach.size())
+        fail("solver state: bad neighbour list");
+    expect_finite(built_x, "build position"), expect_finite(built_a, "build axis"), expect_finite(reach, "reach");
+    const auto bb = w.array<int>(), bp = w.array<int>(), bw = w.array<int>(), bs = w.array<int>();
+    const auto slot_body = w.array<int>();
+    if (w.get<long>() < 0) fail("solver state: bad neighbour list");
+    const char stale = w.get<char>();
+    if (stale != 0 && stale != 1) fail("solver state: bad neighbour list");
+    const long n_slots = static_cast<long>(slot_body.size());
+    check_pairs<Dim>(pairs, sphere_body, stale, false, n_slots);
+    check_pairs<Dim>(extras, sphere_body, stale, true, n_slots);
+    if (!stale) {
+        const std::size_t blocks = bb.size();
+        expect_bounds(bb, blocks, n, "neighbour blocks", true);
+        expect_bounds(bp, blocks, static_cast<long>(pairs.size()), "neighbour blocks");
+        expect_bounds(bw, blocks, n_wall, "neighbour blocks");
+        expect_bounds(bs, blocks, n_slots, "neighbour blocks");
+        if (blocks == 0 && (!pairs.empty() || n_wall || n_slots)) fail("solver state: bad neighbour blocks");
+        for (int b : slot_body)
+            if (b < 0 || b >= n) fail("solver state: bad neighbour slots");
+    }
 }
 
 }  // namespace
@@ -356,47 +426,8 @@ std::string check_state(std::string_view bytes, int n_materials, int n_walls, St
                 fail("solver state: a body moves more than a thousand diameters per step");
         }
         expect_size(w.array<typename S::AngVel>(), n, "external torques");
-        {  // the periodic box (Solver::save_state): bounds, Lees-Edwards offsets, wrap counts
-            const Vec lo = w.get<Vec>(), hi = w.get<Vec>();
-            const double offset = w.get<double>(), turns = w.get<double>(), built_offset = w.get<double>(),
-                         built_height = w.get<double>();
-            if (!lo.allFinite() || !hi.allFinite() || !std::isfinite(offset) || !std::isfinite(turns) ||
-                !std::isfinite(built_offset) ||
-                !std::isfinite(built_height))
-                fail("solver state: bad periodic box");
-            const auto unwrap = w.array<Vec>();
-            expect_size(unwrap, n, "wrap counts");
-            expect_finite(unwrap, "wrap count");
-        }
-        long n_wall = 0, n_extra_wall = 0;
-        const auto pairs = read_lists<Dim>(w, facts.n_spheres, n_walls, n_wall);
-        const auto extras = read_lists<Dim>(w, facts.n_spheres, n_walls, n_extra_wall);
-        const int built_spheres = w.get<int>();
-        if (built_spheres < -1 || built_spheres > facts.n_spheres) fail("solver state: bad neighbour list");
-        const auto built_x = w.array<Vec>(), built_a = w.array<Vec>();
-        const auto reach = w.array<double>(), half_skin = w.array<double>();
-        if ((!built_x.empty() && (built_x.size() != static_cast<std::size_t>(n) || reach.size() != built_x.size())) ||
-            built_a.size() != built_x.size() || half_skin.size() != reach.size())
-            fail("solver state: bad neighbour list");
-        expect_finite(built_x, "build position"), expect_finite(built_a, "build axis"), expect_finite(reach, "reach");
-        const auto bb = w.array<int>(), bp = w.array<int>(), bw = w.array<int>(), bs = w.array<int>();
-        const auto slot_body = w.array<int>();
-        if (w.get<long>() < 0) fail("solver state: bad neighbour list");
-        const char stale = w.get<char>();
-        if (stale != 0 && stale != 1) fail("solver state: bad neighbour list");
-        const long n_slots = static_cast<long>(slot_body.size());
-        check_pairs<Dim>(pairs, sphere_body, stale, false, n_slots);
-        check_pairs<Dim>(extras, sphere_body, stale, true, n_slots);
-        if (!stale) {
-            const std::size_t blocks = bb.size();
-            expect_bounds(bb, blocks, n, "neighbour blocks", true);
-            expect_bounds(bp, blocks, static_cast<long>(pairs.size()), "neighbour blocks");
-            expect_bounds(bw, blocks, n_wall, "neighbour blocks");
-            expect_bounds(bs, blocks, n_slots, "neighbour blocks");
-            if (blocks == 0 && (!pairs.empty() || n_wall || n_slots)) fail("solver state: bad neighbour blocks");
-            for (int b : slot_body)
-                if (b < 0 || b >= n) fail("solver state: bad neighbour slots");
-        }
+        check_box<Dim>(w, n);
+        check_neighbor_state<Dim>(w, facts, n_walls, sphere_body);
         if (w.pos != bytes.size()) fail("solver state has trailing bytes");
     } catch (const std::string& why) {
         return why;

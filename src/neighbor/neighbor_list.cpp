@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // NeighborList<Dim>'s builds, compiled once per dimension: the pair search (neighbor_pairs.hpp)
-// and the lists' upkeep (neighbor_upkeep.hpp). The header keeps what the step calls per body.
+// the lists' upkeep (neighbor_upkeep.hpp) and their state (neighbor_state.hpp). The header keeps what the step calls per body.
 #include "neighbor_pairs.hpp"
+#include "neighbor_state.hpp"
 #include "neighbor_upkeep.hpp"
 
 namespace rodem {

@@ -375,112 +375,129 @@ void NeighborList<Dim>::bin_rods(const Bodies<Dim>& b) {
 template <int Dim>
 void NeighborList<Dim>::search_rods(const Bodies<Dim>& b, int a0, int a1, std::vector<Found>& out,
                                     std::size_t& n_out, std::vector<Near>& near) const {
-    const double grow = 1.0 + 1e-7;
+    for (int ka = a0; ka < a1; ++ka) {
+        const std::size_t kept = rod_windows(ka, near, rods_near(ka, near));
+        rod_pairs(b, rods_[ka], near, kept, out, n_out);
+    }
+}
+
+template <int Dim>
+std::size_t NeighborList<Dim>::rods_near(int ka, std::vector<Near>& near) const {
+    const Rod& A = rods_[ka];
+    const double R_A = A.E + A.bound;
+    std::array<long, Dim> c{}, c0{}, c1{};
+    rod_cell_of(A.x, c);
+    for (int a = 0; a < Dim; ++a)
+        c0[a] = std::max(c[a] - rod_cell_depth, 0L), c1[a] = std::min(c[a] + rod_cell_depth, rod_dims_[a] - 1);
+    // Later bodies with centres within R_A + R_B + their half skins, the cells visited as runs
+    // along x (consecutive in the grid).
+    std::size_t n_near = 0;
+    std::array<long, Dim> q = c0;
+    for (;;) {
+        long row = 0;
+        for (int a = Dim - 1; a >= 1; --a) row = (row + q[a]) * rod_dims_[a - 1];
+        const int m0 = rod_cell_start_[row + c0[0]], m1 = rod_cell_start_[row + c1[0] + 1];
+        if (near.size() < n_near + (m1 - m0)) near.resize(2 * (n_near + (m1 - m0)) + 16);
+        Near* dst = near.data();
+        for (int m = m0; m < m1; ++m) {
+            const RodKey& key = rod_keys_[m];
+            const double reach = (R_A + key.R + (A.sigma + key.sigma)) * rod_slack;
+            const bool pass = key.body > ka && !(A.fixed && key.fixed) && (key.x - A.x).squaredNorm() < reach * reach;
+            dst[n_near].body = key.body;
+            n_near += pass;
+        }
+        int a = 1;
+        while (a < Dim && q[a] == c1[a]) q[a] = c0[a], ++a;
+        if (a == Dim) break;
+        ++q[a];
+    }
+    return n_near;
+}
+
+template <int Dim>
+std::size_t NeighborList<Dim>::rod_windows(int ka, std::vector<Near>& near, std::size_t n_near) const {
+    const Rod& A = rods_[ka];
     auto seg_dist2 = [](const Vec& p, const Rod& r) {
         const Vec d = p - r.x;
         const double t = std::clamp(d.dot(r.a), -r.E, r.E);
         return (d - t * r.a).squaredNorm();
     };
-    for (int ka = a0; ka < a1; ++ka) {
-        const Rod& A = rods_[ka];
-        const double R_A = A.E + A.bound;
-        std::array<long, Dim> c{}, c0{}, c1{};
-        rod_cell_of(A.x, c);
-        for (int a = 0; a < Dim; ++a)
-            c0[a] = std::max(c[a] - rod_cell_depth, 0L), c1[a] = std::min(c[a] + rod_cell_depth, rod_dims_[a] - 1);
-        // 1. Later bodies with centres within R_A + R_B + their half skins, the cells visited as runs
-        //    along x (consecutive in the grid).
-        std::size_t n_near = 0;
-        std::array<long, Dim> q = c0;
-        for (;;) {
-            long row = 0;
-            for (int a = Dim - 1; a >= 1; --a) row = (row + q[a]) * rod_dims_[a - 1];
-            const int m0 = rod_cell_start_[row + c0[0]], m1 = rod_cell_start_[row + c1[0] + 1];
-            if (near.size() < n_near + (m1 - m0)) near.resize(2 * (n_near + (m1 - m0)) + 16);
-            Near* dst = near.data();
-            for (int m = m0; m < m1; ++m) {
-                const RodKey& key = rod_keys_[m];
-                const double reach = (R_A + key.R + (A.sigma + key.sigma)) * grow;
-                const bool pass = key.body > ka && !(A.fixed && key.fixed) && (key.x - A.x).squaredNorm() < reach * reach;
-                dst[n_near].body = key.body;
-                n_near += pass;
+    // The range of A's spheres near each one's axis line (a point for a single sphere or
+    // capsule: its centre), in increasing body.
+    std::size_t kept = 0;
+    for (std::size_t e = 0; e < n_near; ++e) {
+        const Rod& B = rods_[near[e].body];
+        const double cut = (A.bound + B.bound + (A.sigma + B.sigma)) * rod_slack;
+        // Each centre against the other's segment of sphere centres first (cheap, and
+        // robust: point-segment distances do not cancel).
+        const double ra = B.E + cut, rb = A.E + cut;
+        if (seg_dist2(B.x, A) >= ra * ra || seg_dist2(A.x, B) >= rb * rb) continue;
+        int k0 = 0, k1 = A.N - 1;
+        if (A.N > 1) {
+            const Vec d0 = A.x - B.x;
+            Vec p = d0, u = A.a;
+            if (B.N > 1) p -= d0.dot(B.a) * B.a, u -= A.a.dot(B.a) * B.a;
+            const double u2 = u.squaredNorm();
+            if (u2 > 1e-6) {  // (else nearly parallel: every sphere of A is in range)
+                const double o = -p.dot(u) / u2;
+                const double f_min = (p + o * u).squaredNorm();
+                if (f_min >= cut * cut) continue;
+                const double hw = std::sqrt((cut * cut - f_min) / u2) + 1e-6 * (cut + A.E + std::abs(o));
+                const double lo = (o - hw + A.E) * A.inv_s, hi = (o + hw + A.E) * A.inv_s;
+                if (hi < -1e-6 || lo > A.N - 1 + 1e-6) continue;
+                k0 = static_cast<int>(std::ceil(std::max(lo - 1e-6, 0.0)));
+                k1 = static_cast<int>(std::floor(std::min(hi + 1e-6, A.N - 1.0)));
+                if (k0 > k1) continue;
             }
-            int a = 1;
-            while (a < Dim && q[a] == c1[a]) q[a] = c0[a], ++a;
-            if (a == Dim) break;
-            ++q[a];
         }
-        // 2. The range of A's spheres near each one's axis line (a point for a single
-        //    sphere or capsule: its centre), in increasing body.
-        std::size_t kept = 0;
-        for (std::size_t e = 0; e < n_near; ++e) {
+        near[kept++] = {near[e].body, A.first + k0, A.first + k1};
+    }
+    for (std::size_t e = 1; e < kept; ++e) {  // by body: the partners come in increasing j
+        const Near r = near[e];
+        std::size_t k = e;
+        for (; k > 0 && near[k - 1].body > r.body; --k) near[k] = near[k - 1];
+        near[k] = r;
+    }
+    return kept;
+}
+
+template <int Dim>
+void NeighborList<Dim>::rod_pairs(const Bodies<Dim>& b, const Rod& A, const std::vector<Near>& near,
+                                  std::size_t kept, std::vector<Found>& out, std::size_t& n_out) const {
+    // Per sphere of A, the window of each rod in range.
+    for (int i = A.first; i < A.first + A.N; ++i) {
+        const Vec x_i = b.sphere_x[i];
+        const double bound_i = b.sphere_r[i] + b.sphere_half_length[i];
+        const double scale_i = x_i.cwiseAbs().maxCoeff();
+        const std::size_t first = n_out;
+        for (std::size_t e = 0; e < kept; ++e) {
+            if (i < near[e].i0 || i > near[e].i1) continue;
             const Rod& B = rods_[near[e].body];
-            const double cut = (A.bound + B.bound + (A.sigma + B.sigma)) * grow;
-            // Each centre against the other's segment of sphere centres first (cheap, and
-            // robust: point-segment distances do not cancel).
-            const double ra = B.E + cut, rb = A.E + cut;
-            if (seg_dist2(B.x, A) >= ra * ra || seg_dist2(A.x, B) >= rb * rb) continue;
-            int k0 = 0, k1 = A.N - 1;
-            if (A.N > 1) {
-                const Vec d0 = A.x - B.x;
-                Vec p = d0, u = A.a;
-                if (B.N > 1) p -= d0.dot(B.a) * B.a, u -= A.a.dot(B.a) * B.a;
-                const double u2 = u.squaredNorm();
-                if (u2 > 1e-6) {  // (else nearly parallel: every sphere of A is in range)
-                    const double o = -p.dot(u) / u2;
-                    const double f_min = (p + o * u).squaredNorm();
-                    if (f_min >= cut * cut) continue;
-                    const double hw = std::sqrt((cut * cut - f_min) / u2) + 1e-6 * (cut + A.E + std::abs(o));
-                    const double lo = (o - hw + A.E) * A.inv_s, hi = (o + hw + A.E) * A.inv_s;
-                    if (hi < -1e-6 || lo > A.N - 1 + 1e-6) continue;
-                    k0 = static_cast<int>(std::ceil(std::max(lo - 1e-6, 0.0)));
-                    k1 = static_cast<int>(std::floor(std::min(hi + 1e-6, A.N - 1.0)));
-                    if (k0 > k1) continue;
-                }
+            int k0 = 0, k1 = B.N - 1;
+            if (B.N > 1) {
+                const double cut =
+                    (bound_i + B.bound + (A.sigma + B.sigma)) * rod_slack + 1e-14 * (scale_i + B.scale);
+                const Vec d = x_i - B.x;
+                const double t = d.dot(B.a);
+                const double perp2 = (d - t * B.a).squaredNorm();
+                if (perp2 >= cut * cut) continue;
+                const double w = std::sqrt(cut * cut - perp2);
+                const double u0 = (t - w + B.E) * B.inv_s, u1 = (t + w + B.E) * B.inv_s;
+                if (u1 < -1e-6 || u0 > B.N - 1 + 1e-6) continue;
+                k0 = static_cast<int>(std::ceil(std::max(u0 - 1e-6, 0.0)));
+                k1 = static_cast<int>(std::floor(std::min(u1 + 1e-6, B.N - 1.0)));
             }
-            near[kept++] = {near[e].body, A.first + k0, A.first + k1};
-        }
-        for (std::size_t e = 1; e < kept; ++e) {  // by body: the partners come in increasing j
-            const Near r = near[e];
-            std::size_t k = e;
-            for (; k > 0 && near[k - 1].body > r.body; --k) near[k] = near[k - 1];
-            near[k] = r;
-        }
-        // 3. Per sphere, the window of each rod in range.
-        for (int i = A.first; i < A.first + A.N; ++i) {
-            const Vec x_i = b.sphere_x[i];
-            const double bound_i = b.sphere_r[i] + b.sphere_half_length[i];
-            const double scale_i = x_i.cwiseAbs().maxCoeff();
-            const std::size_t first = n_out;
-            for (std::size_t e = 0; e < kept; ++e) {
-                if (i < near[e].i0 || i > near[e].i1) continue;
-                const Rod& B = rods_[near[e].body];
-                int k0 = 0, k1 = B.N - 1;
-                if (B.N > 1) {
-                    const double cut =
-                        (bound_i + B.bound + (A.sigma + B.sigma)) * grow + 1e-14 * (scale_i + B.scale);
-                    const Vec d = x_i - B.x;
-                    const double t = d.dot(B.a);
-                    const double perp2 = (d - t * B.a).squaredNorm();
-                    if (perp2 >= cut * cut) continue;
-                    const double w = std::sqrt(cut * cut - perp2);
-                    const double u0 = (t - w + B.E) * B.inv_s, u1 = (t + w + B.E) * B.inv_s;
-                    if (u1 < -1e-6 || u0 > B.N - 1 + 1e-6) continue;
-                    k0 = static_cast<int>(std::ceil(std::max(u0 - 1e-6, 0.0)));
-                    k1 = static_cast<int>(std::floor(std::min(u1 + 1e-6, B.N - 1.0)));
-                }
-                if (out.size() < n_out + (k1 - k0 + 1)) out.resize(2 * (n_out + (k1 - k0 + 1)) + 64);
-                Found* dst = out.data();
-                for (int k = k0; k <= k1; ++k) {  // the sphere search's test, branch-free
-                    const int j = B.first + k;
-                    const double cut = bound_i + (b.sphere_r[j] + b.sphere_half_length[j]) + (A.sigma + B.sigma);
-                    const Vec xj = b.sphere_x[j] + shift[0];
-                    dst[n_out] = {i, j, 0};
-                    n_out += (xj - x_i).squaredNorm() < cut * cut;
-                }
+            if (out.size() < n_out + (k1 - k0 + 1)) out.resize(2 * (n_out + (k1 - k0 + 1)) + 64);
+            Found* dst = out.data();
+            for (int k = k0; k <= k1; ++k) {  // the sphere search's test, branch-free
+                const int j = B.first + k;
+                const double cut = bound_i + (b.sphere_r[j] + b.sphere_half_length[j]) + (A.sigma + B.sigma);
+                const Vec xj = b.sphere_x[j] + shift[0];
+                dst[n_out] = {i, j, 0};
+                n_out += (xj - x_i).squaredNorm() < cut * cut;
             }
-            if (any_capsule_) capsule_filter(b, i, b.sphere_half_length[i] > 0.0, out, first, n_out);
         }
+        if (any_capsule_) capsule_filter(b, i, b.sphere_half_length[i] > 0.0, out, first, n_out);
     }
 }
 

@@ -40,6 +40,9 @@
 
 namespace rodem {
 
+struct ByteWriter;
+struct ByteReader;
+
 namespace detail {
 /// Cells of size h along an extent [m], at most 2^40 (the caller coarsens h until the grid's total
 /// is linear in the spheres; the cap keeps the conversion defined for any finite extent).
@@ -147,59 +150,10 @@ class NeighborList {
     /// second sphere's tangential displacement relative to the first).
     void remap(const std::vector<int>& new_index);
 
-    /// The lists and their reference positions, for checkpoints (restoring them makes the next
-    /// rebuilds happen at the same steps, so a restart is bit for bit).
-    // Records are written field by field: their padding bytes are not state (2D: the two ints
-    // before a 16-byte aligned vector) and must not make equal states differ.
-    template <class Out>
-    void save(Out& out) const {
-        save_lists(out, pairs, pair_xi2, wall_contacts);
-        save_lists(out, extra_pairs, extra_xi2, extra_walls);
-        out.put(n_built_spheres_);
-        out.put(built_x_);
-        out.put(built_a_);
-        out.put(reach_);
-        out.put(half_skin_);
-        out.put(block_body_first), out.put(block_pair_first), out.put(block_wall_first);
-        out.put(block_slot_first), out.put(slot_body);
-        out.put(n_builds);
-        out.put(stale_);
-    }
-    /// `with_extras`: the state was written with the lists of added bodies (format 3 on);
-    /// `with_skins`: with the per-body half skins (format 4; before, every one was skin / 2).
-    template <class In>
-    void load(In& in) {
-        load_lists(in, pairs, pair_xi2, wall_contacts);
-        pair_first_valid_ = false;
-        extra_pairs.clear(), extra_xi2.clear(), extra_walls.clear();
-        load_lists(in, extra_pairs, extra_xi2, extra_walls);
-        extra_xi2.resize(extra_pairs.size(), Vec::Zero());
-        in.get(n_built_spheres_);
-        grid_valid_ = false;  // the cell grid is not state: additions scan linearly until the next build
-        in.get(built_x_);
-        in.get(built_a_);
-        in.get(reach_);
-        in.get(half_skin_);
-        if (half_skin_.size() != reach_.size()) throw std::runtime_error("state has a bad list of skins");
-        if (!built_x_.empty() && built_x_.size() != reach_.size())  // (the lists are current only then)
-            throw std::runtime_error("state has bad build positions");
-        half_skin2_.resize(half_skin_.size());
-        half_skin_max_ = 0.5 * skin;
-        for (std::size_t k = 0; k < half_skin_.size(); ++k) {
-            if (!(half_skin_[k] >= 0.0) || !std::isfinite(half_skin_[k])) throw std::runtime_error("state has a bad skin");
-            half_skin2_[k] = half_skin_[k] * half_skin_[k];
-            half_skin_max_ = std::max(half_skin_max_, half_skin_[k]);
-        }
-        in.get(block_body_first), in.get(block_pair_first), in.get(block_wall_first);
-        in.get(block_slot_first), in.get(slot_body);
-        in.get(n_builds);
-        in.get(stale_);
-        for (const auto& p : pairs)
-            if (p.image < 0 || p.image >= n_images) throw std::runtime_error("state has a bad pair image");
-        for (const auto& p : extra_pairs)
-            if (p.image != 0) throw std::runtime_error("state has a bad pair image");
-        set_shifts();
-    }
+    /// The lists and their reference positions, for checkpoints (src/neighbor/neighbor_state.hpp).
+    void save(ByteWriter& out) const;
+    /// Restores what save wrote, checking what the force pass and the next build index by.
+    void load(ByteReader& in);
 
     /// Whether some sphere or capsule comes closer to the core x +- h a (h = 0: the point x)
     /// than reach + its radius: the insertion test, with each body's core (a sphere's centre, a
@@ -372,44 +326,10 @@ class NeighborList {
     /// (sphere, wall): the added spheres come last), so that a build carries their springs.
     void fold_extras();
 
-    template <class Out>
-    static void save_lists(Out& out, const std::vector<PairContact<Dim>>& ps, const std::vector<Vec>& xi2,
-                           const std::vector<WallContact<Dim>>& ws) {
-        // (The format keeps a second spring per pair, zero where none is held.)
-        out.put(static_cast<std::uint64_t>(ps.size()));
-        for (std::size_t m = 0; m < ps.size(); ++m) {
-            const auto& p = ps[m];
-            out.put(p.i), out.put(p.j), out.put(p.xi), out.put(xi2.empty() ? Vec(Vec::Zero()) : xi2[m]), out.put(p.bi),
-                out.put(p.bj), out.put(p.image), out.put(p.slot);
-        }
-        out.put(static_cast<std::uint64_t>(ws.size()));
-        for (const auto& w : ws) out.put(w.sphere), out.put(w.wall), out.put(w.xi), out.put(w.xi2);
-    }
-    template <class In>
-    static void load_lists(In& in, std::vector<PairContact<Dim>>& ps, std::vector<Vec>& xi2,
-                           std::vector<WallContact<Dim>>& ws) {
-        // Counts against the bytes left, before any allocation (a product could wrap).
-        auto count = [&](std::size_t record) {
-            std::uint64_t n = 0;
-            in.get(n);
-            if (n > (in.bytes.size() - in.pos) / record) throw std::runtime_error("checkpoint is truncated or corrupt");
-            return n;
-        };
-        std::uint64_t n = count(6 * sizeof(int) + 2 * sizeof(Vec));
-        ps.resize(n);
-        xi2.resize(n);
-        bool any = false;
-        for (std::size_t m = 0; m < n; ++m) {
-            auto& p = ps[m];
-            in.get(p.i), in.get(p.j), in.get(p.xi), in.get(xi2[m]), in.get(p.bi), in.get(p.bj), in.get(p.image),
-                in.get(p.slot);
-            any = any || xi2[m].squaredNorm() != 0.0;
-        }
-        if (!any) xi2.clear();
-        n = count(2 * sizeof(int) + 2 * sizeof(Vec));
-        ws.resize(n);
-        for (auto& w : ws) in.get(w.sphere), in.get(w.wall), in.get(w.xi), in.get(w.xi2);
-    }
+    static void save_lists(ByteWriter& out, const std::vector<PairContact<Dim>>& ps, const std::vector<Vec>& xi2,
+                           const std::vector<WallContact<Dim>>& ws);
+    static void load_lists(ByteReader& in, std::vector<PairContact<Dim>>& ps, std::vector<Vec>& xi2,
+                           std::vector<WallContact<Dim>>& ws);
     char stale_ = 1;
     std::vector<Vec> built_x_, built_a_;  ///< per body at the last build
     std::vector<double> reach_;          ///< per body: furthest sphere point from the axis centre [m]
@@ -600,6 +520,14 @@ class NeighborList {
     /// rounding of the sphere positions off the ideal axis.
     void search_rods(const Bodies<Dim>& b, int a0, int a1, std::vector<Found>& out, std::size_t& n_out,
                      std::vector<Near>& near) const;
+    /// Its phases for rod ka: the later bodies near enough (returns how many, in near), the
+    /// window of A's spheres each can reach (returns how many are kept, sorted by body), and
+    /// the pairs of A's spheres with the spheres of each kept rod.
+    static constexpr double rod_slack = 1.0 + 1e-7;  ///< the rod search's cuts grown for rounding
+    std::size_t rods_near(int ka, std::vector<Near>& near) const;
+    std::size_t rod_windows(int ka, std::vector<Near>& near, std::size_t n_near) const;
+    void rod_pairs(const Bodies<Dim>& b, const Rod& A, const std::vector<Near>& near, std::size_t kept,
+                   std::vector<Found>& out, std::size_t& n_out) const;
 
     void build_walls(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t);
 };
