@@ -284,11 +284,12 @@ void check_bodies(Walk& w, int n_materials, StateFacts& facts, std::vector<int>&
         if (!S::valid_frame(q[b], inertia[b])) fail("solver state: bad orientation or inertia");
     }
     const std::vector<RodShape> shapes = read_shapes(w, n);
+    // (In the order of Bodies::each_body_field, then the sphere ranges and the mobile list.)
     const auto material = w.array<int>();
     const auto fixed = w.array<char>();
+    const auto axis = w.array<Vec>();
     const auto first = w.array<int>();
     const auto mobile = w.array<int>();
-    const auto axis = w.array<Vec>();
     expect_size(material, n, "materials"), expect_size(fixed, n, "fixed flags"), expect_size(first, n + 1, "sphere ranges");
     // The derived quantities are what the solver derives: inverse mass, world inverse inertia.
     for (std::size_t b = 0; b < n; ++b) {
@@ -389,7 +390,7 @@ std::string check_state(std::string_view bytes, int n_materials, int n_walls, St
     using S = Space<Dim>;
     using Vec = typename S::Vec;
     try {
-        if (bytes.substr(0, 8) != "RODEMST5") fail("solver state of an unknown format");
+        if (bytes.substr(0, 8) != "RODEMST6") fail("solver state of an unknown format");
         Walk w{bytes, 8};
         if (w.get<int>() != Dim) fail("solver state of the other dimension");
         facts.time = w.get<double>(), facts.dt = w.get<double>(), facts.steps = w.get<long>();

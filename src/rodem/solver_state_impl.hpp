@@ -19,6 +19,14 @@ inline void put_field(ByteWriter& w, const std::vector<RodShape>& shapes) {
     w.put(static_cast<std::uint64_t>(shapes.size()));
     for (const auto& s : shapes) w.put(s.N), w.put(s.d), w.put(s.s), w.put(s.L_core);
 }
+template <class T>
+void put_field(ByteWriter& w, const std::vector<T>& field) {
+    w.put(field);
+}
+template <class T>
+void get_field(ByteReader& r, std::vector<T>& field) {
+    r.get(field);
+}
 inline void get_field(ByteReader& r, std::vector<RodShape>& shapes) {
     constexpr std::size_t bytes = sizeof(int) + 3 * sizeof(double);
     std::uint64_t n = 0;
@@ -34,13 +42,11 @@ std::string Solver<Dim>::save_state() const {
     // The layout is read back by load_state and checked field by field by src/io/checkpoint.cpp.
     ByteWriter w;
     const auto& B = bodies_;
-    w.bytes = "RODEMST5";
+    w.bytes = "RODEMST6";
     w.put(Dim);
     w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
-    w.put(B.id), w.put(B.x), w.put(B.v), w.put(B.q), w.put(B.l), w.put(B.w), w.put(B.force), w.put(B.torque);
-    w.put(B.mass), w.put(B.inv_mass), w.put(B.inertia), w.put(B.inv_inertia_world);
-    detail::put_field(w, B.shape);
-    w.put(B.material), w.put(B.fixed), w.put(B.first_sphere), w.put(B.mobile), w.put(B.a);
+    Bodies<Dim>::each_body_field(B, [&](const auto& field) { detail::put_field(w, field); });
+    w.put(B.first_sphere), w.put(B.mobile);
     Bodies<Dim>::each_sphere_field(B, [&](const auto& field) { w.put(field); });
     w.put(has_capsules_);
     w.put(v_pred_), w.put(w_pred_), w.put(ext_force_), w.put(ext_torque_);
@@ -56,19 +62,17 @@ template <int Dim>
 void Solver<Dim>::load_state(std::string_view bytes) {
     pass_.forget_lists();  // (the slots belong to the lists being replaced)
     const std::string_view magic = bytes.substr(0, 8);
-    if (magic.substr(0, 7) == "RODEMST" && magic != "RODEMST5")
+    if (magic.substr(0, 7) == "RODEMST" && magic != "RODEMST6")
         throw std::runtime_error("a rodem state of an older format: rerun from the start");
-    if (magic != "RODEMST5") throw std::runtime_error("not a rodem state (bad magic)");
+    if (magic != "RODEMST6") throw std::runtime_error("not a rodem state (bad magic)");
     ByteReader r{bytes, 8};
     int dim = 0;
     r.get(dim);
     if (dim != Dim) throw std::runtime_error(fmt::format("state is {}D, scene is {}D", dim, Dim));
     auto& B = bodies_;
     r.get(t_), r.get(dt_), r.get(steps_), r.get(next_id_), r.get(gravity_);
-    r.get(B.id), r.get(B.x), r.get(B.v), r.get(B.q), r.get(B.l), r.get(B.w), r.get(B.force), r.get(B.torque);
-    r.get(B.mass), r.get(B.inv_mass), r.get(B.inertia), r.get(B.inv_inertia_world);
-    detail::get_field(r, B.shape);
-    r.get(B.material), r.get(B.fixed), r.get(B.first_sphere), r.get(B.mobile), r.get(B.a);
+    Bodies<Dim>::each_body_field(B, [&](auto& field) { detail::get_field(r, field); });
+    r.get(B.first_sphere), r.get(B.mobile);
     Bodies<Dim>::each_sphere_field(B, [&](auto& field) { r.get(field); });
     r.get(has_capsules_);
     r.get(v_pred_), r.get(w_pred_), r.get(ext_force_), r.get(ext_torque_);
