@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: MIT
-// NeighborList<Dim>'s builds, compiled once per dimension: the pair search (neighbor_pairs.hpp)
-// the lists' upkeep (neighbor_upkeep.hpp) and their state (neighbor_state.hpp). The header keeps what the step calls per body.
+// NeighborList<Dim>'s builds, compiled once per dimension: their small members
+// (neighbor_helpers.hpp), the pair search (neighbor_pairs.hpp), the lists' upkeep
+// (neighbor_upkeep.hpp) and their state (neighbor_state.hpp). The header keeps inline what the
+// step calls per body.
+#include "neighbor_helpers.hpp"
 #include "neighbor_pairs.hpp"
 #include "neighbor_state.hpp"
 #include "neighbor_upkeep.hpp"

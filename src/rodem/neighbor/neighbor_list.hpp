@@ -160,28 +160,7 @@ class NeighborList {
     /// capsule's axis segment). Valid while the lists are current (every sphere within skin/2 of
     /// where the last build binned it): the last build's grid then finds exactly the spheres a
     /// full scan would; else every sphere is tested.
-    bool any_within(const Bodies<Dim>& b, const Vec& x, const Vec& a, double h, double reach) {
-        auto hit = [&](int k) {
-            const double d = reach + b.sphere_r[k];
-            const double hk = b.sphere_half_length[k];
-            if (h == 0.0 && hk == 0.0) return (b.sphere_x[k] - x).squaredNorm() < d * d;
-            const Vec ak = b.a[b.sphere_body[k]];
-            const Vec p0 = x - h * a, u = 2.0 * h * a, q0 = b.sphere_x[k] - hk * ak, v = 2.0 * hk * ak;
-            double s = 0.0, t = 0.0;
-            geometry::closest_parameters(p0, u, q0, v, s, t);
-            return (p0 + s * u - q0 - t * v).squaredNorm() < d * d;
-        };
-        int k0 = 0;
-        if (grid_valid_ && !stale_ && n_built_spheres_ >= 0 && static_cast<int>(built_x_.size()) == b.n_bodies()) {
-            gather_near(x, reach + h);
-            for (int k : found_)
-                if (hit(k)) return true;
-            k0 = n_built_spheres_;  // and the spheres added since, one by one
-        }
-        for (int k = k0; k < b.n_spheres(); ++k)
-            if (hit(k)) return true;
-        return false;
-    }
+    bool any_within(const Bodies<Dim>& b, const Vec& x, const Vec& a, double h, double reach);
 
     /// Body k was just added (the last body). Without periodic axes, and when the lists are
     /// otherwise current, its contacts are found now and kept with the extras (the lists stay
@@ -229,18 +208,10 @@ class NeighborList {
 
   private:
     /// Threads for a build over n spheres (one below parallel_spheres), and this thread's number.
-    int team_size(int n) const {
-#ifdef _OPENMP
-        if (n >= parallel_spheres) return omp_get_max_threads();
-#endif
-        return 1;
-    }
+    int team_size(int n) const;
     /// Where each thread's run starts in the joined list (offset[0] = 0), and its length.
     template <class T>
-    static long join_offsets(const std::vector<std::vector<T>>& runs, std::vector<long>& offset) {
-        for (std::size_t u = 0; u < runs.size(); ++u) offset[u + 1] = offset[u] + static_cast<long>(runs[u].size());
-        return offset[runs.size()];
-    }
+    static long join_offsets(const std::vector<std::vector<T>>& runs, std::vector<long>& offset);
     static int thread_id() {
 #ifdef _OPENMP
         return omp_get_thread_num();
@@ -252,24 +223,7 @@ class NeighborList {
   public:
 
     /// Builds the lists from the bodies as they are (wrapped into the periodic box).
-    void build(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t) {
-        fold_extras();
-        ++n_builds;
-        stale_ = 0;
-        set_shifts();
-        built_offset = periodic_.offset, built_height = periodic_.length(Periodic<Dim>::gradient);
-        built_x_ = b.x;
-        built_a_ = b.a;
-        reach_.assign(b.n_bodies(), 0.0);
-        for (int k = 0; k < b.n_bodies(); ++k)
-            for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s)
-                reach_[k] = std::max(reach_[k], std::abs(b.sphere_offset[s]) + b.sphere_half_length[s]);
-        set_half_skins(b);
-        build_pairs(b);
-        build_walls(b, walls, t);
-        build_blocks(b, walls);
-        n_built_spheres_ = b.n_spheres();
-    }
+    void build(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t);
 
   private:
     Periodic<Dim> periodic_;
@@ -288,12 +242,7 @@ class NeighborList {
     std::vector<WithXi2> with_xi2_;
     /// Sorts the pairs and their second springs together (pair_xi2 the size of pairs).
     template <class Less>
-    void sort_with_xi2(Less less) {
-        with_xi2_.resize(pairs.size());
-        for (std::size_t m = 0; m < pairs.size(); ++m) with_xi2_[m] = {pairs[m], pair_xi2[m]};
-        std::sort(with_xi2_.begin(), with_xi2_.end(), [&](const WithXi2& a, const WithXi2& b) { return less(a.p, b.p); });
-        for (std::size_t m = 0; m < pairs.size(); ++m) pairs[m] = with_xi2_[m].p, pair_xi2[m] = with_xi2_[m].xi2;
-    }
+    void sort_with_xi2(Less less);
 
     /// Per-body half skins sigma_k for the build about to run: a pair is listed when its gap is
     /// below sigma_i + sigma_j, and the lists hold until some body has moved its own sigma. With
@@ -312,11 +261,7 @@ class NeighborList {
     /// Whether sphere k and wall w make a listed contact: the wall is in place and the sphere
     /// (its bounding sphere, for a capsule) within twice its body's half skin of it (walls
     /// stand still, so once would do; twice keeps the lists of a uniform skin).
-    bool wall_listed(const Bodies<Dim>& b, int k, const Wall<Dim>& w, double t) const {
-        if (!w.active(t)) return false;
-        Vec nrm;
-        return w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) > -2.0 * half_skin_[b.sphere_body[k]];
-    }
+    bool wall_listed(const Bodies<Dim>& b, int k, const Wall<Dim>& w, double t) const;
 
     /// The spheres of the last build that may now lie within `reach` + their own bound of x,
     /// into found_ (binned where they were at the build, at most a half skin from where they are).
@@ -402,25 +347,7 @@ class NeighborList {
     std::array<long, Dim> rod_dims_{};
     std::vector<std::vector<Near>> rod_near_;
 
-    void set_shifts() {
-        for (int c = 0; c < n_images; ++c) {
-            int code = c;
-            Vec s = Vec::Zero(), u = Vec::Zero();
-            for (int a = 0; a < Dim; ++a, code /= 3) {
-                const int o = code % 3;  // 0: none, 1: +L, 2: -L
-                if (o && periodic_.axis[a]) s[a] = o == 1 ? periodic_.length(a) : -periodic_.length(a);
-                if (o && periodic_.shear && a == Periodic<Dim>::gradient) {
-                    // The image one box up is displaced by the offset and moves with the shear.
-                    const double up = o == 1 ? 1.0 : -1.0;
-                    s[Periodic<Dim>::flow] += up * periodic_.offset;
-                    u[Periodic<Dim>::flow] = up * periodic_.image_speed();
-                }
-            }
-            shift[c] = s;
-            vshift[c] = u;
-            vshift_norm[c] = u.norm();
-        }
-    }
+    void set_shifts();
     /// Whether listed pair p's spheres (their bounding spheres, for capsules) are now closer than
     /// their bounds plus `extra` [m] (0: touching), in the image of the build.
     bool within(const Bodies<Dim>& b, const PairContact<Dim>& p, double extra) const {
@@ -428,36 +355,9 @@ class NeighborList {
         return (b.sphere_x[p.j] + shift[p.image] - b.sphere_x[p.i]).squaredNorm() < cut * cut;
     }
     /// The image of x_j nearest x_i: its code in shift[].
-    int image_of(const Vec& xi, const Vec& xj) const {
-        if (!periodic_.any) return 0;
-        if (periodic_.shear) return sheared_image_of(xi, xj);
-        int code = 0, place = 1;
-        for (int a = 0; a < Dim; ++a, place *= 3) {
-            if (!periodic_.axis[a]) continue;
-            const double d = xj[a] - xi[a], l = periodic_.length(a);
-            if (d > 0.5 * l) code += 2 * place;        // j is one box up: shift it down
-            else if (d < -0.5 * l) code += 1 * place;  // one box down: shift it up
-        }
-        return code;
-    }
+    int image_of(const Vec& xi, const Vec& xj) const;
     /// Lees-Edwards: the gradient axis first, whose image shifts x by the offset.
-    int sheared_image_of(const Vec& xi, const Vec& xj) const {
-        constexpr int g = Periodic<Dim>::gradient, f = Periodic<Dim>::flow;
-        int code = 0, place = 1;
-        double dx = 0.0;
-        for (int a = 0; a < g; ++a) place *= 3;
-        const double dg = xj[g] - xi[g], lg = periodic_.length(g);
-        if (dg > 0.5 * lg) code += 2 * place, dx = -periodic_.offset;
-        else if (dg < -0.5 * lg) code += place, dx = periodic_.offset;
-        place = 1;
-        for (int a = 0; a < g; ++a, place *= 3) {
-            if (!periodic_.axis[a]) continue;
-            const double d = xj[a] - xi[a] + (a == f ? dx : 0.0), l = periodic_.length(a);
-            if (d > 0.5 * l) code += 2 * place;
-            else if (d < -0.5 * l) code += 1 * place;
-        }
-        return code;
-    }
+    int sheared_image_of(const Vec& xi, const Vec& xj) const;
 
     void build_blocks(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls);
 
@@ -469,14 +369,7 @@ class NeighborList {
     void sphere_extent(const Bodies<Dim>& b, int n_threads, Vec& lo, Vec& hi, double& r_max);
     void choose_cells(const Vec& lo, const Vec& hi, double r_max, int n);
     void fill_cells(const Bodies<Dim>& b, int n_threads);
-    long grid_cell(const Vec& x, std::array<long, Dim>& c) const {
-        long idx = 0;
-        for (int a = Dim - 1; a >= 0; --a) {
-            c[a] = std::clamp(static_cast<long>((x[a] - grid_lo_[a]) / grid_size_[a]), 0L, grid_dims_[a] - 1);
-            idx = idx * grid_dims_[a] + c[a];
-        }
-        return idx;
-    }
+    long grid_cell(const Vec& x, std::array<long, Dim>& c) const;
     /// The cells around cell c: per axis 1..Dim-1 the three row coordinates (-1: off the
     /// grid), whether each row lies across the sheared faces, and one or two runs along x.
     struct Around {
@@ -498,14 +391,7 @@ class NeighborList {
     /// R being a body's furthest sphere centre from its centre (E) plus its spheres' bound, so two
     /// bodies that can list a pair lie at most rod_cell_depth cells apart along each axis.
     void bin_rods(const Bodies<Dim>& b);
-    long rod_cell_of(const Vec& x, std::array<long, Dim>& c) const {
-        long idx = 0;
-        for (int a = Dim - 1; a >= 0; --a) {
-            c[a] = std::clamp(static_cast<long>((x[a] - rod_lo_[a]) / rod_h_), 0L, rod_dims_[a] - 1);
-            idx = idx * rod_dims_[a] + c[a];
-        }
-        return idx;
-    }
+    long rod_cell_of(const Vec& x, std::array<long, Dim>& c) const;
 
     /// The pairs of the spheres of bodies [a0, a1) with later bodies, by whole rods, in three
     /// stages: the later bodies whose centres are near enough (branch-free over the runs of
