@@ -60,6 +60,10 @@ int main(int argc, char** argv) try {
     sim.dimension = 3;
     sim.time_step = 5e-6;
     sim.gravity = {0, 0, -9.81};
+    // The silo's dt, as LIGGGHTS runs it: 0.083 of the stiffest compound contact (rods side by
+    // side), just above rodem's Hertz refusal limit of 0.08 of it (docs/model.md), as the silo
+    // benchmark runs with --allow-unstable.
+    scene.allow_unstable = true;
     MaterialSpec mat;
     mat.name = "rod";
     mat.density = 2500;
