@@ -66,7 +66,7 @@ Solver<Dim>::Solver(const Scene& scene) {
     // Material-pair tables: each law mixes two materials (Law::mix).
     damping_mass_ = mats.front().damping_mass;
     for (const auto& m : mats) frictional_ = frictional_ || m.friction > 0.0;
-    friction_ = NormalLaws::pairs<PairFriction>(mats);
+    friction_ = pair_table<PairFriction>(mats);
     normal_ = NormalLaws::table(mats);
 
     materials_ = scene.materials;

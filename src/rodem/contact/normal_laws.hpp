@@ -14,24 +14,27 @@
 
 namespace rodem {
 
+/// Law::mix of every ordered pair of materials (a, b), at a * n + b (a normal law, or the
+/// tangential parameters PairFriction).
+template <class Law>
+std::vector<Law> pair_table(const std::vector<MaterialSpec>& mats) {
+    const std::size_t n = mats.size();
+    std::vector<Law> t(n * n);
+    for (std::size_t a = 0; a < n; ++a)
+        for (std::size_t b = 0; b < n; ++b) t[a * n + b] = Law::mix(mats[a], mats[b]);
+    return t;
+}
+
 template <class... Laws>
 struct LawList {
-    /// Law::mix of every ordered pair of materials (a, b), at a * n + b, for one of the laws.
+    /// The material-pair table of one of the laws.
     using Table = std::variant<std::vector<Laws>...>;
 
     /// The table of the law the materials name (the first material's: the loader requires one
     /// law per scene).
     static Table table(const std::vector<MaterialSpec>& mats) {
         Table t;
-        ((mats.front().contact == Laws::kind ? (t = pairs<Laws>(mats), 0) : 0), ...);
-        return t;
-    }
-    template <class Law>
-    static std::vector<Law> pairs(const std::vector<MaterialSpec>& mats) {
-        const std::size_t n = mats.size();
-        std::vector<Law> t(n * n);
-        for (std::size_t a = 0; a < n; ++a)
-            for (std::size_t b = 0; b < n; ++b) t[a * n + b] = Law::mix(mats[a], mats[b]);
+        ((mats.front().contact == Laws::kind ? (t = pair_table<Laws>(mats), 0) : 0), ...);
         return t;
     }
 };
