@@ -16,6 +16,7 @@ add_library(rodem_core
   io/output.cpp
   io/checkpoint.cpp
   io/out_dir.cpp
+  io/run_files.cpp
   io/vtk.cpp
   neighbor/neighbor_list.cpp
   instantiate_2d.cpp

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "rodem/io/out_dir.hpp"
+#include "rodem/io/run_files.hpp"
 #include "rodem/io/vtk.hpp"
 
 namespace rodem {
@@ -15,59 +16,6 @@ namespace {
 constexpr const char* discharge_header = "t,discharged_mass,discharged_count,in_hopper_count,flow_rate\n";
 constexpr const char* orientation_header =
     "t,n_rods,order_parameter,director_x,director_y,director_z,mean_angle_to_vertical_deg\n";
-
-template <int Dim>
-std::string summary_json(const Solver<Dim>& solver, double wall_seconds, const std::string& extra) {
-    const auto& b = solver.bodies();
-    std::string s = fmt::format(
-        "{{\n  \"dimension\": {},\n  \"steps\": {},\n  \"time\": {:.17g},\n  \"time_step\": {:.17g},\n"
-        "  \"contact_time_min\": {:.17g},\n  \"stability_limit\": {:.17g},\n  \"wall_seconds\": {:.6f},\n"
-        "  \"n_bodies\": {},\n  \"n_spheres\": {},\n  \"neighbor_builds\": {},\n{}  \"bodies\": [\n",
-        Dim, solver.steps(), solver.time(), solver.dt(), solver.contact_time_min(), solver.stability_limit(),
-        wall_seconds, b.n_bodies(), b.n_spheres(), solver.neighbors().n_builds, extra);
-    const std::vector<int> order = b.by_id();
-    for (std::size_t k = 0; k < order.size(); ++k) {
-        const int i = order[k];
-        const double perp = Space<Dim>::inertia_perp(b.inertia[i]), axial = Space<Dim>::inertia_axial(b.inertia[i]);
-        s += fmt::format("    {{\"id\": {}, \"mass\": {:.17g}, \"inertia_perp\": {:.17g}, \"inertia_axial\": {:.17g}, "
-                         "\"spheres\": {}, \"fixed\": {}}}{}\n",
-                         b.id[i], b.mass[i], perp, axial, b.n_spheres_of(i), b.fixed[i] ? "true" : "false",
-                         k + 1 < order.size() ? "," : "");
-    }
-    s += "  ]\n}\n";
-    return s;
-}
-
-template <int Dim>
-std::string walls_csv(const Solver<Dim>& solver) {
-    std::string o = "wall,type,vertex,x,y,z,remove_at\n";
-    for (const auto& w : solver.walls()) {
-        auto row = [&](const char* type, int k, const typename Space<Dim>::Vec& p) {
-            const Eigen::Vector3d x = Space<Dim>::xyz(p);
-            o += fmt::format("{},{},{},{:.9g},{:.9g},{:.9g},{:.9g}\n", w.id, type, k, x[0], x[1], x[2], w.remove_at);
-        };
-        if (w.kind == WallKind::plane) {
-            row("plane_point", 0, w.point);
-            row("plane_normal", 1, w.normal);
-        } else {
-            for (std::size_t k = 0; k < w.vertices.size(); ++k) row(Space<Dim>::facet_kind, static_cast<int>(k), w.vertices[k]);
-        }
-    }
-    return o;
-}
-
-/// Rods as segments between their end sphere centres, for the PNG snapshots.
-template <int Dim>
-std::string snapshot_csv(const Bodies<Dim>& b) {
-    std::string o = "id,x0,y0,z0,x1,y1,z1,diameter\n";
-    for (int i : b.by_id()) {
-        const Eigen::Vector3d p = Space<Dim>::xyz(b.sphere_x[b.first_sphere[i]]);
-        const Eigen::Vector3d q = Space<Dim>::xyz(b.sphere_x[b.first_sphere[i + 1] - 1]);
-        o += fmt::format("{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n", b.id[i], p[0], p[1], p[2], q[0], q[1], q[2],
-                         b.shape[i].d);
-    }
-    return o;
-}
 
 /// Where a restart finds the earlier part of a time series it continues, first found first:
 /// `names` in the output directory, then in the directory of the run that wrote the checkpoint
