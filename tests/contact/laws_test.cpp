@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: MIT
 // Normal laws: the restitution and contact time closed forms (clipped linear dashpot) and the
-// numerical inversion (Hertz) against an independent fine integration of the same 1-DOF contact.
+// numerical inversion (Hertz) against an independent fine integration of the same 1-DOF contact;
+// how the laws mix two materials, and the table of the law a scene names.
 #include <boost/test/unit_test.hpp>
 #include <algorithm>
 #include <cmath>
 
 #include "rodem/contact/hertz.hpp"
+#include "rodem/contact/kernel.hpp"
 #include "rodem/contact/linear_dashpot.hpp"
+#include "rodem/contact/normal_laws.hpp"
 
 using namespace rodem;
 
@@ -110,6 +113,48 @@ BOOST_AUTO_TEST_CASE(force_carries_the_tangent_stiffness_and_damping) {
             }
         }
     BOOST_TEST(checked >= 12);
+}
+
+BOOST_AUTO_TEST_CASE(laws_mix_two_materials) {
+    MaterialSpec a, b;
+    a.stiffness = 1e4, b.stiffness = 3e4;
+    a.youngs_modulus = 1e7, b.youngs_modulus = 4e7;
+    a.poisson_ratio = 0.2, b.poisson_ratio = 0.4;
+    a.restitution = 0.9, b.restitution = 0.4;
+    a.friction = 0.5, b.friction = 0.2;
+    a.tangential_damping_ratio = 0.3, b.tangential_damping_ratio = 0.1;
+    a.contact = b.contact = NormalLawKind::hertz;
+    // Springs in series, the geometric mean of e (so the pair's e is between the two).
+    const LinearDashpot l = LinearDashpot::mix(a, b);
+    BOOST_TEST(l.k_n == 2.0 / (1.0 / 1e4 + 1.0 / 3e4), boost::test_tools::tolerance(1e-15));
+    BOOST_TEST(LinearDashpot::restitution_for_zeta(l.zeta) == 0.6, boost::test_tools::tolerance(1e-9));
+    // Hertz: 1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b.
+    const Hertz h = Hertz::mix(a, b);
+    BOOST_TEST(h.E_star == 1.0 / (0.96 / 1e7 + 0.84 / 4e7), boost::test_tools::tolerance(1e-15));
+    BOOST_TEST(h.c == Hertz::c_for_restitution(0.6), boost::test_tools::tolerance(1e-12));
+    // Friction: the geometric mean of mu, the means of the ratios (Mindlin's k_t / k_n for Hertz).
+    const PairFriction f = PairFriction::mix(a, b);
+    BOOST_TEST(f.mu == std::sqrt(0.1), boost::test_tools::tolerance(1e-15));
+    BOOST_TEST(f.kt_ratio == 0.5 * (2 * 0.8 / 1.8 + 2 * 0.6 / 1.6), boost::test_tools::tolerance(1e-15));
+    BOOST_TEST(f.gt_ratio == 0.2, boost::test_tools::tolerance(1e-15));
+    // Symmetric in the two materials, and a material with itself is itself.
+    BOOST_TEST(LinearDashpot::mix(b, a).k_n == l.k_n);
+    BOOST_TEST(Hertz::mix(b, a).E_star == h.E_star);
+    BOOST_TEST(LinearDashpot::mix(a, a).k_n == a.stiffness, boost::test_tools::tolerance(1e-15));
+}
+
+BOOST_AUTO_TEST_CASE(the_table_holds_the_law_the_materials_name) {
+    std::vector<MaterialSpec> m(2);
+    for (auto& x : m) x.stiffness = 1e4, x.youngs_modulus = 1e7, x.restitution = 0.5;
+    m[1].stiffness = 2e4;
+    const auto linear = NormalLaws::table(m);
+    BOOST_TEST_REQUIRE(std::holds_alternative<std::vector<LinearDashpot>>(linear));
+    const auto& t = std::get<std::vector<LinearDashpot>>(linear);
+    BOOST_TEST_REQUIRE(t.size() == 4u);
+    BOOST_TEST(t[0 * 2 + 1].k_n == LinearDashpot::mix(m[0], m[1]).k_n);  // pair (a, b) at a * n + b
+    BOOST_TEST(t[1 * 2 + 1].k_n == 2e4, boost::test_tools::tolerance(1e-15));
+    for (auto& x : m) x.contact = NormalLawKind::hertz;
+    BOOST_TEST(std::holds_alternative<std::vector<Hertz>>(NormalLaws::table(m)));
 }
 
 BOOST_AUTO_TEST_SUITE_END()
