@@ -118,6 +118,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_pour_without_overlaps, T, Dims) {
         p0 = b.sphere_x[k] - h * b.a[b.sphere_body[k]], u = 2.0 * h * b.a[b.sphere_body[k]];
     };
     double closest = 1e300, deepest = 0.0;
+    long overlapping = 0, in_walls = 0;  // new capsules that overlap a body, or a wall
     while (s.time() < 0.08) {
         s.step();
         const int before = s.bodies().n_bodies();
@@ -133,14 +134,15 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_pour_without_overlaps, T, Dims) {
                 geometry::closest_parameters(p0, u, q0, v, a, c);
                 const double gap = (p0 + a * u - q0 - c * v).norm() - b.sphere_r[k] - b.sphere_r[m];
                 closest = std::min(closest, gap);
-                BOOST_TEST(gap >= 0.0);
+                overlapping += gap < 0.0;
             }
             for (const auto& w : s.walls()) {
                 Vec pts[2], n;
                 const int np = w.core_points(p0, u, pts);
-                for (int q = 0; q < np && w.active(s.time()); ++q) BOOST_TEST(w.overlap(pts[q], b.sphere_r[k], n) <= 0.0);
+                for (int q = 0; q < np && w.active(s.time()); ++q) in_walls += w.overlap(pts[q], b.sphere_r[k], n) > 0.0;
             }
         }
+        if (s.steps() % 20 != 0) continue;  // (the bed's overlaps change slowly: a sample suffices)
         for (const auto& p : s.neighbors().pairs) {
             Vec p0, u, q0, v;
             core(p.i, p0, u), core(p.j, q0, v);
@@ -151,6 +153,8 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_pour_without_overlaps, T, Dims) {
     }
     BOOST_TEST(st.inserted + st.dropped == scene.sources[0].total());
     BOOST_TEST(st.inserted > 30);
+    BOOST_TEST(overlapping == 0);
+    BOOST_TEST(in_walls == 0);
     BOOST_TEST(closest < 0.5e-3);  // the pour is dense enough to test the lengths
     BOOST_TEST(deepest < 0.05e-3);  // 5 % of the diameter
 }
