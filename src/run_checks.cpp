@@ -41,9 +41,7 @@ double pair_overlap(const Solver<Dim>& s, const PairContact<Dim>& p) {
     if (hi == 0.0 && hj == 0.0) return rs - (xj - xi).norm();
     const Vec ai = B.a[B.sphere_body[p.i]], aj = B.a[B.sphere_body[p.j]];
     const Vec p0 = xi - hi * ai, u = 2.0 * hi * ai, q0 = xj - hj * aj, v = 2.0 * hj * aj;
-    double a = 0.0, b = 0.0;
-    geometry::closest_parameters(p0, u, q0, v, a, b);
-    return rs - (Vec(p0 + a * u) - Vec(q0 + b * v)).norm();
+    return rs - std::sqrt(geometry::segment_distance2(p0, u, q0, v));
 }
 
 template <int Dim>
@@ -55,11 +53,7 @@ double wall_overlap(const Solver<Dim>& s, const WallContact<Dim>& c) {
     Vec n;
     if (h == 0.0) return w.overlap(B.sphere_x[c.sphere], r, n);
     const Vec a = B.a[B.sphere_body[c.sphere]];
-    Vec pts[2];
-    const int m = w.core_points(Vec(B.sphere_x[c.sphere] - h * a), Vec(2.0 * h * a), pts);
-    double o = -1e300;
-    for (int k = 0; k < m; ++k) o = std::max(o, w.overlap(pts[k], r, n));
-    return o;
+    return w.core_overlap(Vec(B.sphere_x[c.sphere] - h * a), Vec(2.0 * h * a), r);
 }
 
 /// Returns the largest overlap [m].

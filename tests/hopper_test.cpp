@@ -130,25 +130,17 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(capsules_pour_without_overlaps, T, Dims) {
             core(k, p0, u);
             for (int m = 0; m < k; ++m) {
                 core(m, q0, v);
-                double a = 0.0, c = 0.0;
-                geometry::closest_parameters(p0, u, q0, v, a, c);
-                const double gap = (p0 + a * u - q0 - c * v).norm() - b.sphere_r[k] - b.sphere_r[m];
+                const double gap = std::sqrt(geometry::segment_distance2(p0, u, q0, v)) - b.sphere_r[k] - b.sphere_r[m];
                 closest = std::min(closest, gap);
                 overlapping += gap < 0.0;
             }
-            for (const auto& w : s.walls()) {
-                Vec pts[2], n;
-                const int np = w.core_points(p0, u, pts);
-                for (int q = 0; q < np && w.active(s.time()); ++q) in_walls += w.overlap(pts[q], b.sphere_r[k], n) > 0.0;
-            }
+            for (const auto& w : s.walls()) in_walls += w.active(s.time()) && w.core_overlap(p0, u, b.sphere_r[k]) > 0.0;
         }
         if (s.steps() % 20 != 0) continue;  // (the bed's overlaps change slowly: a sample suffices)
         for (const auto& p : s.neighbors().pairs) {
             Vec p0, u, q0, v;
             core(p.i, p0, u), core(p.j, q0, v);
-            double a = 0.0, c = 0.0;
-            geometry::closest_parameters(p0, u, q0, v, a, c);
-            deepest = std::max(deepest, 1e-3 - (p0 + a * u - q0 - c * v).norm());
+            deepest = std::max(deepest, 1e-3 - std::sqrt(geometry::segment_distance2(p0, u, q0, v)));
         }
     }
     BOOST_TEST(st.inserted + st.dropped == scene.sources[0].total());

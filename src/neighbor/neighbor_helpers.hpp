@@ -23,9 +23,7 @@ bool NeighborList<Dim>::any_within(const Bodies<Dim>& b, const Vec& x, const Vec
         if (h == 0.0 && hk == 0.0) return (b.sphere_x[k] - x).squaredNorm() < d * d;
         const Vec ak = b.a[b.sphere_body[k]];
         const Vec p0 = x - h * a, u = 2.0 * h * a, q0 = b.sphere_x[k] - hk * ak, v = 2.0 * hk * ak;
-        double s = 0.0, t = 0.0;
-        geometry::closest_parameters(p0, u, q0, v, s, t);
-        return (p0 + s * u - q0 - t * v).squaredNorm() < d * d;
+        return geometry::segment_distance2(p0, u, q0, v) < d * d;
     };
     int k0 = 0;
     if (grid_valid_ && !stale_ && n_built_spheres_ >= 0 && static_cast<int>(built_x_.size()) == b.n_bodies()) {

@@ -309,14 +309,8 @@ bool Solver<Dim>::overlaps_anything(const Vec& x, const Vec& a, double h, double
     for (const auto& w : walls_) {
         if (!w.active(t_)) continue;
         Vec n;
-        if (h == 0.0) {
-            if (w.overlap(x, r, n) > -gap) return true;
-            continue;
-        }
-        Vec c[2];  // the core's points that touch the wall first (as the force pass finds them)
-        const int m = w.core_points(Vec(x - h * a), Vec(2.0 * h * a), c);
-        for (int k = 0; k < m; ++k)
-            if (w.overlap(c[k], r, n) > -gap) return true;
+        const double o = h == 0.0 ? w.overlap(x, r, n) : w.core_overlap(Vec(x - h * a), Vec(2.0 * h * a), r);
+        if (o > -gap) return true;
     }
     return false;
 }

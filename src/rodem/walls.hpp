@@ -73,6 +73,16 @@ struct Wall {
         return Facet<Dim>::core_points(*this, p0, u, c);
     }
 
+    /// Largest overlap [m] with the wall of a capsule of radius r whose core is P0 + s u, at the
+    /// core points where the force pass finds its contacts (core_points).
+    double core_overlap(const Vec& p0, const Vec& u, double r) const {
+        Vec c[2], n;
+        const int m = core_points(p0, u, c);
+        double o = -std::numeric_limits<double>::infinity();
+        for (int k = 0; k < m; ++k) o = std::max(o, overlap(c[k], r, n));
+        return o;
+    }
+
     /// Overlap [m] of a sphere of radius r at x and the unit normal pointing from the wall to the
     /// sphere.
     double overlap(const Vec& x, double r, Vec& n) const {

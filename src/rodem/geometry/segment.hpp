@@ -48,6 +48,14 @@ void closest_parameters(const Vec& p0, const Vec& u, const Vec& q0, const Vec& v
     }
 }
 
+/// Squared distance between the segments P0 + s u and Q0 + t v (s, t in [0, 1]).
+template <class Vec>
+double segment_distance2(const Vec& p0, const Vec& u, const Vec& q0, const Vec& v) {
+    double s = 0.0, t = 0.0;
+    closest_parameters(p0, u, q0, v, s, t);
+    return (Vec(p0 + s * u) - Vec(q0 + t * v)).squaredNorm();
+}
+
 /// Parameter on Q0 + t v of the point closest to x.
 template <class Vec>
 double project(const Vec& x, const Vec& q0, const Vec& v) {
