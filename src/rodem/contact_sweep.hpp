@@ -257,17 +257,22 @@ void RODEM_SWEEP_T::group(Staging& st) const {
     for (Touch& t : ts) {
         Compound<Dim>& cg = groups[t.group];
         if (cg.members < 2) continue;
-        t.weight = table_[t.pair].compound_weight(t.g.delta, t.g.delta + 0.5 * dt * std::abs(t.g.delta_dot), t.g.r_star);
-        cg.add(t.weight, t.g.c, t.g.n);
+        // A member's share goes with its tangent stiffness, taken at half the window's largest
+        // overlap while the centre overlap is still smaller (a contact just starting has
+        // delta <= 0 but pushes in the window).
+        const double overlap = std::max(t.g.delta, 0.5 * (t.g.delta + 0.5 * dt * std::abs(t.g.delta_dot)));
+        t.weight = table_[t.pair].stiffness(overlap, t.g.r_star);
+        cg.add(t.weight, overlap, t.g.c, t.g.n);
     }
     for (auto& cg : groups) {
         if (cg.members < 2 || !cg.coherent()) continue;  // (inv_mass 0: each contact alone)
         const Touch& t = ts[cg.first];
         if (t.bj >= 0)
             cg.finish(B.inv_mass[t.bi], B.inv_mass[t.bj], B.inv_inertia_world[t.bi], B.x[t.bi],
-                      &B.inv_inertia_world[t.bj], Vec(t.g.c - t.g.rb));
+                      &B.inv_inertia_world[t.bj], Vec(t.g.c - t.g.rb), Normal::exponent);
         else
-            cg.finish(B.inv_mass[t.bi], 0.0, B.inv_inertia_world[t.bi], B.x[t.bi], nullptr, Vec::Zero());
+            cg.finish(B.inv_mass[t.bi], 0.0, B.inv_inertia_world[t.bi], B.x[t.bi], nullptr, Vec::Zero(),
+                      Normal::exponent);
     }
 }
 

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Compound contacts (contact/compound.hpp), in both dimensions: a rod landing flat, on a wall or
 // on a fixed parallel rod, rebounds with e V- and no spin whatever the number of spheres that
-// touch at once; one touching sphere gives the single-contact law bit for bit; the automatic time
-// step gives a compound contact its steps_per_contact.
+// touch at once (members joining late included); one touching sphere gives the single-contact law
+// bit for bit; the automatic time step gives a compound contact its steps_per_contact.
 #include <boost/test/unit_test.hpp>
 #include <cmath>
 #include <string>
@@ -134,6 +134,26 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(flat_on_parallel_rod, T, Dims) {
         const std::string bodies = rod(D, model, n, s, 90.0, d + 10e-6) + rod(D, model, n, s, 90.0, 0.0, true);
         check_flat(land_text<D>(scene(D, "linear", bodies, false)), 0.005, what);
     }
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(hertz_aligned_rods_with_late_members, T, Dims) {
+    constexpr int D = T::value;
+    // alpha = 0.9 rods landing flat on an aligned alpha = 0.9 rod (Hertz, E = 1e8 Pa): the
+    // staggered sphere pairs, 5 um further apart, join partway through the impact at smaller
+    // overlaps. The pair's force-overlap curve is then steeper than delta^1.5, and the compound
+    // damping follows its local exponent (damped as plain Hertz it rebounded about 1.2 % low).
+    const std::string bodies = rod(D, "superposed", 41, 0.1e-3, 90.0, d + 10e-6) + rod(D, "superposed", 41, 0.1e-3, 90.0, 0.0, true);
+    const Landing r = land_text<D>(scene(D, "hertz", bodies, false));
+    BOOST_TEST(r.touching > 41);  // (the staggered pairs joined)
+    check_flat(r, 0.01, std::to_string(D) + "D Hertz alpha = 0.9 on an aligned rod");
+}
+
+BOOST_AUTO_TEST_CASE(steepness_factor_is_one_for_equal_members_and_bounded) {
+    BOOST_TEST(Compound<3>::steepness_factor(1.5, 1.0) == 1.0);
+    BOOST_TEST(Compound<3>::steepness_factor(1.0, 1.0) == 1.0);
+    // w(p0) / w(p) with w(p) = (p + 1) / (2 p): p = 3 on a Hertz law.
+    BOOST_TEST(Compound<3>::steepness_factor(1.5, 2.0) == (2.5 / 3.0) / (4.0 / 6.0), boost::test_tools::tolerance(1e-14));
+    BOOST_TEST(Compound<3>::steepness_factor(1.0, 1e12) < 2.0);
 }
 
 BOOST_AUTO_TEST_CASE_TEMPLATE(one_contact_is_the_single_contact_law, T, Dims) {

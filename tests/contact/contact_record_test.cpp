@@ -37,7 +37,8 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(listing_changes_no_result, D, Dims) {
     auto plain = make_solver<D::value>(text);
     auto listed = make_solver<D::value>(text);
     listed.record_contacts = true;
-    for (int k = 0; k < 6000; ++k) plain.step(), listed.step();
+    // (until the falling rods rest on each other: some contacts to list)
+    for (int k = 0; k < 20000 && (k < 6000 || listed.recorded_contacts().size() <= 2u); ++k) plain.step(), listed.step();
     BOOST_TEST(listed.recorded_contacts().size() > 2u);
     BOOST_TEST(plain.recorded_contacts().empty());
     BOOST_TEST(plain.save_state() == listed.save_state());

@@ -72,6 +72,26 @@ BOOST_AUTO_TEST_CASE(hertz_restitution_and_speed_independence) {
     }
 }
 
+BOOST_AUTO_TEST_CASE(every_power_law_rebounds_as_the_linear_law) {
+    // F = A x^p + c sqrt(m A) x^((p-1)/2) x' rebounds with the linear clipped law's e at
+    // c' = c sqrt(2 / (p+1)) (its phase plane in s = sqrt(2/(p+1)) x^((p+1)/2) is the linear one),
+    // the rule the compound damping rests on (docs/model.md).
+    for (double e : {0.5, 0.8}) {
+        const double two_zeta = 2.0 * LinearDashpot::zeta_for_restitution(e);
+        BOOST_TEST(Hertz::c_for_restitution(e) == two_zeta * std::sqrt(1.25), boost::test_tools::tolerance(1e-5));
+        for (double p : {1.0, 2.0, 3.0}) {
+            const double A = 1e6, m = 1e-5, v = 1.0, c = two_zeta * std::sqrt(0.5 * (p + 1.0));
+            const double x0 = std::pow(m * v * v / A, 1.0 / (p + 1.0));
+            double e_num, t_num;
+            integrate([&](double x, double u) {
+                          return x > 0 ? std::max(0.0, A * std::pow(x, p) + c * std::sqrt(m * A) * std::pow(x, 0.5 * (p - 1.0)) * u) : 0.0;
+                      },
+                      m, v, 2e-6 * x0 / v, e_num, t_num);
+            BOOST_TEST(e_num == e, boost::test_tools::tolerance(2e-4));
+        }
+    }
+}
+
 BOOST_AUTO_TEST_CASE(window_average_is_exact_for_linear_overlap) {
     // Over a step in which the contact starts, the force is the exact average of
     // k (delta + v tau) + gamma v over the part of the window with positive overlap.

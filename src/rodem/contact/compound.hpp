@@ -6,16 +6,19 @@
 // they act on the pair as one spring K = sum k_i and one dashpot sum gamma_i, so a rod landing flat
 // (n equal contacts, m_i = M) has the damping ratio sum gamma_i / (2 sqrt(K M)) = sqrt(n) zeta and
 // rebounds far below e. The compound rule instead gives the pair one dashpot
-//   Gamma = 2 zeta sqrt(K M_c),
+//   Gamma = 2 zeta sqrt(w(p) K M_c),   w(p) = (p + 1) / (2 p),
 // with M_c the pair's effective mass at the compound force centre c = sum k_i c_i / K along the
-// resultant normal N = sum k_i n_i / |sum k_i n_i|, and splits it in proportion to stiffness,
-// gamma_i = Gamma k_i / K. That is the single-contact law with the damping mass
-//   m_i = M_c k_i / K,
-// since 2 zeta sqrt(k_i M_c k_i / K) = Gamma k_i / K; the same holds for Hertz, whose damping is
-// c sqrt(m k_h) delta^(1/4) with tangent stiffness 3/2 k_h sqrt(delta) (equal overlaps: n k_h with
-// mass M_c, the law of one Hertz contact). One contact (n = 1) is the law as before, bit for bit.
-// The tangential dashpot is a ratio of the normal one, so it follows the same rule.
-// docs/model.md derives it in full.
+// resultant normal N = sum k_i n_i / |sum k_i n_i|, and p = delta_c K / F the local exponent of the
+// pair's force-overlap curve (delta_c the deepest member's overlap, F = sum F_i), and splits it in
+// proportion to stiffness, gamma_i = Gamma k_i / K. A power-law contact delta^p damped so rebounds
+// with e exactly (its phase plane is the linear oscillator's), and each law's own dashpot is
+// 2 zeta sqrt(w(p0) k m) at its exponent p0 (1 linear, 3/2 Hertz), so this is the single-contact
+// law with the damping mass
+//   m_i = M_c (k_i / K) w(p) / w(p0).
+// Equal members in phase have p = p0 (n k on the mass M_c: one contact of the law); members that
+// joined late at smaller overlaps make the curve steeper (p > p0), which a w(p0) dashpot over-damps.
+// One contact (n = 1) is the law as before, bit for bit. The tangential dashpot is a ratio of the
+// normal one, so it follows the same rule. docs/model.md derives it in full.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -26,7 +29,8 @@
 
 namespace rodem {
 
-/// Sums of one compound contact: stiffness weight K = sum k_i [N/m], sum k_i c_i, sum k_i n_i.
+/// Sums of one compound contact: stiffness weight K = sum k_i [N/m], sum k_i delta_i [N], the
+/// deepest member's overlap [m], sum k_i c_i, sum k_i n_i.
 template <int Dim>
 struct Compound {
     using S = Space<Dim>;
@@ -35,14 +39,18 @@ struct Compound {
     int members = 0;
     int first = 0;  ///< index of its first contact where they are staged
     double K = 0.0;
+    double kd = 0.0, delta_max = 0.0;
     Vec kc = Vec::Zero(), kn = Vec::Zero();
     /// Inverse effective mass at the force centre along the resultant normal [1/kg]; 0 until
     /// finished (then members > 1 only).
     double inv_mass = 0.0;
 
-    /// Adds a member's stiffness weight k [N/m], point c and normal n (members is counted apart).
-    void add(double k, const Vec& c, const Vec& n) {
+    /// Adds a member's stiffness weight k [N/m] at its overlap delta [m] > 0, point c and normal n
+    /// (members is counted apart).
+    void add(double k, double delta, const Vec& c, const Vec& n) {
         K += k;
+        kd += k * delta;
+        delta_max = std::max(delta_max, delta);
         kc += k * c;
         kn += k * n;
     }
@@ -50,14 +58,19 @@ struct Compound {
     /// such a group is left to its contacts, each alone.
     bool coherent() const { return kn.norm() > 0.5 * K; }
     /// inv_mass of a pair of bodies with inverse masses [1/kg] and world inverse inertias, centres
-    /// xi and xj (xj: the image the contacts saw; ignored when inv_inertia_j is null, a wall).
+    /// xi and xj (xj: the image the contacts saw; ignored when inv_inertia_j is null, a wall),
+    /// for a law of exponent p0 (F_i = k_i delta_i / p0).
     void finish(double inv_mass_i, double inv_mass_j, const typename S::InvInertiaWorld& inv_inertia_i,
-                const Vec& xi, const typename S::InvInertiaWorld* inv_inertia_j, const Vec& xj) {
+                const Vec& xi, const typename S::InvInertiaWorld* inv_inertia_j, const Vec& xj, double p0) {
         const Vec c = kc / K;
         const Vec n = kn.normalized();
         inv_mass = inv_mass_i + inv_mass_j + S::rotational_compliance(inv_inertia_i, Vec(c - xi), n);
         if (inv_inertia_j) inv_mass += S::rotational_compliance(*inv_inertia_j, Vec(c - xj), n);
+        inv_mass *= steepness_factor(p0, delta_max * K / kd);
     }
+    /// w(p0) / w(p) for the local exponent p = p0 r, r = delta_c K / sum k_i delta_i >= 1:
+    /// (p0 + 1) r / (p0 r + 1), 1 for r = 1 and at most (p0 + 1) / p0.
+    static double steepness_factor(double p0, double r) { return (p0 + 1.0) * r / (p0 * r + 1.0); }
     /// The inverse damping mass of a member of stiffness k: 1 / (M_c k / K).
     double member_inv_mass(double k) const { return inv_mass * (K / k); }
 };

@@ -41,12 +41,8 @@ struct Hertz {
     double stiffness(double delta, double r_star) const {
         return 1.5 * k_h(r_star) * std::sqrt(std::max(delta, 0.0));
     }
-    /// A contact's share of a compound contact's damping goes with its tangent stiffness [N/m],
-    /// taken at half the window's largest overlap hi [m] while the centre overlap delta is still
-    /// smaller (a contact just starting has delta <= 0 but pushes in the window).
-    double compound_weight(double delta, double hi, double r_star) const {
-        return stiffness(std::max(delta, 0.5 * hi), r_star);
-    }
+    /// Exponent of the elastic force in the overlap (F = k delta / exponent, k the tangent stiffness).
+    static constexpr double exponent = 1.5;
 
     /// What a contact's force needs of its effective mass [kg] and radius [m]: k_h [N/m^1.5] and
     /// the damping constant c sqrt(m_eff k_h) (the force pass keeps them while consecutive

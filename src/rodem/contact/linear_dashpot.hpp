@@ -37,8 +37,8 @@ struct LinearDashpot {
     double contact_time(double m_eff, double /*v*/ = 0.0, double /*r_star*/ = 0.0) const;
     /// Tangent stiffness [N/m] (for the tangential spring and the stability limit).
     double stiffness(double /*delta*/, double /*r_star*/) const { return k_n; }
-    /// A contact's share of a compound contact's damping goes with this stiffness [N/m].
-    double compound_weight(double /*delta*/, double /*hi*/, double /*r_star*/) const { return k_n; }
+    /// Exponent of the elastic force in the overlap (F = k delta / exponent, k the tangent stiffness).
+    static constexpr double exponent = 1.0;
 
     /// What a contact's force needs of its effective mass [kg] and radius [m]: the damping
     /// [N s/m] (the force pass keeps it while consecutive contacts share m_eff).

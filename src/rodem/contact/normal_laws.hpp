@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The normal laws a scene can name (material `contact`), registered once: a law is a header in
-// contact/ (its force, coefficients, tangent stiffness, compound weight, contact time, stable
+// contact/ (its force, coefficients, tangent stiffness, force exponent, contact time, stable
 // fraction and mix of two materials; see linear_dashpot.hpp) plus its entry in NormalLaws. The
 // solver keeps one table of material pairs for the scene's law and compiles its force pass once
 // per law (std::visit), so the contact loop never branches on the law.
