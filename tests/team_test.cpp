@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The team size choice (rodem/team.hpp), fed with made-up window timings: it leaves a team that
 // runs slower than fewer threads, tries the larger team less and less often while it keeps
-// losing, returns when it wins again, and gives the caller's thread count back after each step.
+// losing, returns when it wins again, skips the trials the machine's load says cannot win, and
+// gives the caller's thread count back after each step.
 #include <omp.h>
 
 #include <boost/test/unit_test.hpp>
@@ -79,6 +80,49 @@ BOOST_AUTO_TEST_CASE(a_trial_far_behind_ends_early) {
     BOOST_TEST(!c.in_trial());
     BOOST_TEST(c.settled() == 2);
     BOOST_TEST(!c.lost_early(2, 0.006, w));  // not in a trial
+}
+
+BOOST_AUTO_TEST_CASE(trials_that_cannot_win_are_skipped) {
+    // Busy machine, and no idle core: after the first trial (one thread, which wins) no window
+    // runs at two threads again, though each interval looks.
+    TeamChoice c(2);
+    const MachineLoad busy{0.0, 0.6};
+    for (int w = 0; w < 1000; ++w) c.record(100, c.team() == 2 ? 0.5 : 0.1, busy);
+    BOOST_TEST(c.settled() == 1);
+    BOOST_TEST(c.steps_by_team()[2] == 100);  // (the first window only)
+    BOOST_TEST(c.trials() == 1);
+    BOOST_TEST(c.trials_kept() == 1);
+    BOOST_TEST(c.trials_skipped() > 1000 / TeamChoice::max_skip_interval - 2);
+    // A core comes free: the next look tries two threads, which now win.
+    const MachineLoad freed{1.0, 0.6};
+    for (int w = 0; w < TeamChoice::max_skip_interval + 2; ++w) c.record(100, c.team() == 2 ? 0.055 : 0.1, freed);
+    BOOST_TEST(c.settled() == 2);
+}
+
+BOOST_AUTO_TEST_CASE(a_busy_start_runs_no_larger_team) {
+    // Started with one thread (another process held the other core): while no core is idle,
+    // no window runs at two.
+    TeamChoice c(2);
+    c.reset(2, 1);
+    BOOST_TEST(c.team() == 1);
+    for (int w = 0; w < 500; ++w) c.record(100, c.team() == 2 ? 0.5 : 0.1, MachineLoad{0.0, 1.0});
+    BOOST_TEST(c.steps_by_team()[2] == 0);
+    BOOST_TEST(c.trials() == 0);
+}
+
+BOOST_AUTO_TEST_CASE(a_team_with_its_cores_to_itself_is_not_shrunk) {
+    // Idle machine: two threads had their cores (CPU time = 2 x wall). The first trial of one
+    // thread runs and loses; later ones are skipped, so no window runs at one thread again.
+    TeamChoice c(2);
+    const MachineLoad own{-1.0, 1.0};
+    for (int w = 0; w < 1000; ++w) c.record(100, c.team() == 2 ? 0.055 : 0.1, own);
+    BOOST_TEST(c.settled() == 2);
+    BOOST_TEST(c.steps_by_team()[1] == 100);
+    BOOST_TEST(c.trials() == 1);
+    // Another process takes a core: the team gets 60 % of its cores, and one thread is tried.
+    const MachineLoad shared{-1.0, 0.6};
+    for (int w = 0; w < 10; ++w) c.record(100, c.team() == 2 ? 0.2 : 0.1, shared);
+    BOOST_TEST(c.settled() == 1);
 }
 
 BOOST_AUTO_TEST_CASE(one_thread_never_changes) {

@@ -7,6 +7,20 @@
 
 namespace rodem {
 
+namespace {
+/// The thread team's record (rodem/team.hpp): the steps and seconds each team size ran, and the
+/// trials; empty sizes left out (one thread, or a fixed team, records none).
+std::string team_json(const TeamChoice& c) {
+    std::string sizes;
+    for (std::size_t t = 1; t < c.steps_by_team().size(); ++t)
+        if (c.steps_by_team()[t] > 0)
+            sizes += fmt::format("{}{{\"threads\": {}, \"steps\": {}, \"seconds\": {:.6f}}}", sizes.empty() ? "" : ", ", t,
+                                 c.steps_by_team()[t], c.seconds_by_team()[t]);
+    return fmt::format("  \"team\": {{\"trials\": {}, \"trials_kept\": {}, \"trials_skipped\": {}, \"sizes\": [{}]}},\n",
+                       c.trials(), c.trials_kept(), c.trials_skipped(), sizes);
+}
+}  // namespace
+
 template <int Dim>
 std::string summary_json(const Solver<Dim>& solver, double wall_seconds, const std::string& extra) {
     const auto& b = solver.bodies();
@@ -15,7 +29,7 @@ std::string summary_json(const Solver<Dim>& solver, double wall_seconds, const s
         "  \"contact_time_min\": {:.17g},\n  \"stability_limit\": {:.17g},\n  \"wall_seconds\": {:.6f},\n"
         "  \"n_bodies\": {},\n  \"n_spheres\": {},\n  \"neighbor_builds\": {},\n{}  \"bodies\": [\n",
         Dim, solver.steps(), solver.time(), solver.dt(), solver.contact_time_min(), solver.stability_limit(),
-        wall_seconds, b.n_bodies(), b.n_spheres(), solver.neighbors().n_builds, extra);
+        wall_seconds, b.n_bodies(), b.n_spheres(), solver.neighbors().n_builds, team_json(solver.team.choice()) + extra);
     const std::vector<int> order = b.by_id();
     for (std::size_t k = 0; k < order.size(); ++k) {
         const int i = order[k];

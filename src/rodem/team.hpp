@@ -4,12 +4,21 @@
 // descheduled: two threads beside a competing process can run several times slower than one.
 // The team therefore times windows of steps, now and then tries a window with another team
 // size (half or double), keeps that size when it ran faster, and tries less often each time a
-// trial loses; a trial that runs at less than half the speed ends its window early. Results do
-// not depend on the team size (the force sums are fixed by blocks, not threads), so the choice
-// moves only the wall time.
+// trial loses; a trial that runs at less than half the speed ends its window early. The first
+// window runs on the cores no other runnable thread holds at the start. A trial that
+// cannot win is not run (it counts as lost): a larger team while the machine has no idle core
+// for it, and, after the first trial, a smaller one while the team had its cores to itself (its
+// CPU time kept up with the wall clock). Results do not depend on the team size (the force sums
+// are fixed by blocks, not threads), so the choice moves only the wall time.
 #pragma once
+#include <time.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
+#include <fstream>
+#include <string>
+#include <vector>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -17,25 +26,47 @@
 
 namespace rodem {
 
+/// What a window saw of the machine, to skip trials that cannot win; negative: not known.
+struct MachineLoad {
+    double idle_cores = -1.0;  ///< cores idle on average since the last trial
+    double own_share = -1.0;   ///< the process's CPU time / (wall time x team) in the window
+};
+
 /// The decision alone: fed with measured windows, it names the team for the next one.
 class TeamChoice {
   public:
     /// A trial must beat the settled team by this factor to replace it (noise margin).
     static constexpr double gain = 1.1;
     /// Windows between trials: at first (the first trial follows the first window: the machine's
-    /// state is unknown at the start), and at most (four times longer after each lost trial, so
+    /// state is barely known at the start), and at most (four times longer after each lost trial, so
     /// that lost trials cost little even when the trial team is many times slower).
     static constexpr int first_interval = 1, backoff = 4, max_interval = 1024;
+    /// Windows between looks while trials are skipped, at most.
+    static constexpr int max_skip_interval = 16;
+    /// A larger team is tried only with this many idle cores per added thread; a smaller one
+    /// only when the team got less than this share of its cores.
+    static constexpr double idle_per_thread = 0.5, full_share = 0.95;
 
     explicit TeamChoice(int max_threads = 1) { reset(max_threads); }
-    void reset(int max_threads) {
+    /// Starts afresh with at most max_threads, the first window with `start` of them (0: all).
+    void reset(int max_threads, int start = 0) {
         max_ = std::max(1, max_threads);
-        team_ = settled_ = max_;
+        team_ = settled_ = start > 0 ? std::min(start, max_) : max_;
         interval_ = wait_ = first_interval;
         rate_ = 0.0;
         trial_ = false;
         up_ = false;
+        steps_by_team_.assign(max_ + 1, 0);
+        seconds_by_team_.assign(max_ + 1, 0.0);
+        trials_ = kept_ = skipped_ = 0;
     }
+    /// What the windows recorded: steps and seconds [s] run by each team size (index = threads),
+    /// trials run, trials kept, and trials skipped as unable to win.
+    const std::vector<long>& steps_by_team() const { return steps_by_team_; }
+    const std::vector<double>& seconds_by_team() const { return seconds_by_team_; }
+    long trials() const { return trials_; }
+    long trials_kept() const { return kept_; }
+    long trials_skipped() const { return skipped_; }
     int max_threads() const { return max_; }
     /// Threads for the next window.
     int team() const { return team_; }
@@ -49,27 +80,46 @@ class TeamChoice {
         return trial_ && seconds >= 0.2 * window_seconds && static_cast<double>(steps) < 0.5 * rate_ * seconds;
     }
 
-    /// A window of `steps` steps with team() threads took `seconds`.
-    void record(long steps, double seconds) {
+    /// A window of `steps` steps with team() threads took `seconds`, under `load`.
+    void record(long steps, double seconds, const MachineLoad& load = {}) {
         if (max_ == 1 || steps <= 0 || !(seconds > 0.0)) return;
         const double rate = static_cast<double>(steps) / seconds;
+        steps_by_team_[team_] += steps;
+        seconds_by_team_[team_] += seconds;
         if (trial_) {
             trial_ = false;
+            ++trials_;
             if (rate > gain * rate_) {
-                settled_ = team_, interval_ = first_interval, rate_ = rate;
+                settled_ = team_, interval_ = first_interval, rate_ = rate, ++kept_;
             } else {
-                team_ = settled_, interval_ = std::min(backoff * interval_, max_interval);
+                lose();
             }
             wait_ = interval_;
             return;
         }
         rate_ = rate;
         if (--wait_ > 0) return;
+        const int next = trial_size();
+        if (cannot_win(next, load)) {
+            // Skipping costs no window: look again soon (the interval doubles up to
+            // max_skip_interval windows), so that a change of the machine is seen.
+            ++skipped_;
+            if (interval_ < max_skip_interval) interval_ = std::min(2 * interval_, max_skip_interval);
+            wait_ = interval_;
+            return;
+        }
         trial_ = true;
-        team_ = trial_size();
+        team_ = next;
     }
 
   private:
+    void lose() { team_ = settled_, interval_ = std::min(backoff * interval_, max_interval); }
+    /// A larger team needs idle cores; a smaller one can win only if the team was descheduled
+    /// (or, as the first trial tests, the work does not scale).
+    bool cannot_win(int next, const MachineLoad& load) const {
+        if (next > settled_) return load.idle_cores >= 0.0 && load.idle_cores < idle_per_thread * (next - settled_);
+        return trials_ > 0 && load.own_share >= full_share;
+    }
     /// Half or double the settled team, alternating where both exist.
     int trial_size() {
         if (settled_ == 1) return std::min(max_, 2);
@@ -82,6 +132,9 @@ class TeamChoice {
     int interval_ = first_interval, wait_ = first_interval;
     double rate_ = 0.0;  ///< steps per second of the settled team, last window
     bool trial_ = false, up_ = false;
+    std::vector<long> steps_by_team_;
+    std::vector<double> seconds_by_team_;
+    long trials_ = 0, kept_ = 0, skipped_ = 0;
 };
 
 /// TeamChoice on the clock and on OpenMP. A Step lives for one solver step: it gives OpenMP
@@ -117,9 +170,12 @@ class TeamGovernor {
 #ifdef _OPENMP
         caller_ = omp_get_max_threads();
         if (caller_ != choice_.max_threads() || !started_) {
-            choice_.reset(caller_);
+            online_cores_ = static_cast<double>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
+            choice_.reset(caller_, adaptive ? free_cores() : 0);
             window_steps_ = 0;
             start_ = Clock::now();
+            cpu_start_ = process_cpu_seconds();
+            mark_idle();
             started_ = true;
         }
         team_ = adaptive ? choice_.team() : caller_;
@@ -135,9 +191,54 @@ class TeamGovernor {
         const auto t = Clock::now();
         const double s = std::chrono::duration<double>(t - start_).count();
         if (s < window_seconds && !choice_.lost_early(window_steps_, s, window_seconds)) return;
-        choice_.record(window_steps_, s);
+        const long decisions = choice_.trials() + choice_.trials_skipped();
+        const double cpu = process_cpu_seconds();
+        MachineLoad load;
+        if (cpu_start_ >= 0.0 && cpu >= 0.0) load.own_share = (cpu - cpu_start_) / (s * team_);
+        if (choice_.settled() < caller_) load.idle_cores = idle_cores_since_mark();
+        choice_.record(window_steps_, s, load);
+        // Idle cores are counted from one decision (a trial, or a skipped one) to the next.
+        if (choice_.in_trial() || choice_.trials() + choice_.trials_skipped() != decisions) mark_idle();
         window_steps_ = 0;
         start_ = t;
+        cpu_start_ = cpu;
+    }
+
+    static double process_cpu_seconds() {
+        timespec ts{};
+        if (clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts) != 0) return -1.0;
+        return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+    }
+    /// The machine's idle and busy time so far, in clock ticks of all cores (Linux /proc/stat);
+    /// false where it cannot be read.
+    static bool cpu_ticks(double& idle, double& total) {
+        std::ifstream f("/proc/stat");
+        std::string cpu;
+        if (!(f >> cpu) || cpu != "cpu") return false;
+        idle = total = 0.0;
+        double v;
+        for (int k = 0; k < 8 && (f >> v); ++k) {
+            total += v;
+            if (k == 3 || k == 4) idle += v;  // (idle, iowait)
+        }
+        return total > 0.0;
+    }
+    /// Cores not taken by other runnable threads now (/proc/loadavg counts the runnable ones, this
+    /// thread included), at least 1; 0 where it cannot be read.
+    int free_cores() const {
+        std::ifstream f("/proc/loadavg");
+        double l1, l5, l15;
+        long running = 0;
+        char slash;
+        if (!(f >> l1 >> l5 >> l15 >> running >> slash) || running < 1) return 0;
+        return std::max(1, static_cast<int>(online_cores_) - static_cast<int>(running - 1));
+    }
+    void mark_idle() { marked_ = cpu_ticks(idle_mark_, total_mark_); }
+    /// Cores idle on average since the mark, or -1.
+    double idle_cores_since_mark() const {
+        double idle, total;
+        if (!marked_ || !cpu_ticks(idle, total) || total <= total_mark_) return -1.0;
+        return (idle - idle_mark_) / (total - total_mark_) * online_cores_;
     }
 
     TeamChoice choice_;
@@ -145,6 +246,10 @@ class TeamGovernor {
     int caller_ = 1, team_ = 1;  ///< the caller's thread count, and the team of this step
     long window_steps_ = 0;
     Clock::time_point start_{};
+    double cpu_start_ = -1.0;  ///< the process's CPU time at the window's start [s]
+    bool marked_ = false;
+    double idle_mark_ = 0.0, total_mark_ = 0.0;  ///< /proc/stat ticks at the last decision
+    double online_cores_ = 1.0;
 };
 
 }  // namespace rodem
