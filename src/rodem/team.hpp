@@ -5,19 +5,20 @@
 // The team therefore times windows of steps, now and then tries a window with another team
 // size (half or double), keeps that size when it ran faster, and tries less often each time a
 // trial loses; a trial that runs at less than half the speed ends its window early. The first
-// window runs on the cores no other runnable thread holds at the start. A trial that
-// cannot win is not run (it counts as lost): a larger team while the machine has no idle core
-// for it, and, after the first trial, a smaller one while the team had its cores to itself (its
-// CPU time kept up with the wall clock). Results do not depend on the team size (the force sums
+// window runs on the cores no other runnable thread holds at the start. A trial that cannot
+// win is skipped, and looked at again soon: a larger team while the machine has no idle core for
+// it, and, after the first trial, a smaller one while the team had its cores to itself (its CPU
+// time kept up with the wall clock). Results do not depend on the team size (the force sums
 // are fixed by blocks, not threads), so the choice moves only the wall time.
 #pragma once
+#include <fcntl.h>
 #include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
-#include <string>
+#include <cstdlib>
+#include <cstring>
 #include <vector>
 
 #ifdef _OPENMP
@@ -28,7 +29,7 @@ namespace rodem {
 
 /// What a window saw of the machine, to skip trials that cannot win; negative: not known.
 struct MachineLoad {
-    double idle_cores = -1.0;  ///< cores idle on average since the last trial
+    double idle_cores = -1.0;  ///< cores idle on average since the last decision
     double own_share = -1.0;   ///< the process's CPU time / (wall time x team) in the window
 };
 
@@ -209,28 +210,44 @@ class TeamGovernor {
         if (clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts) != 0) return -1.0;
         return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
     }
-    /// The machine's idle and busy time so far, in clock ticks of all cores (Linux /proc/stat);
+    /// The start of a /proc file (read into `buf`, no allocation: this runs in the time loop);
     /// false where it cannot be read.
+    template <std::size_t N>
+    static bool read_proc(const char* path, char (&buf)[N]) {
+        const int fd = ::open(path, O_RDONLY);
+        if (fd < 0) return false;
+        const ssize_t n = ::read(fd, buf, N - 1);
+        ::close(fd);
+        if (n <= 0) return false;
+        buf[n] = '\0';
+        return true;
+    }
+    /// The machine's idle and busy time so far, in clock ticks of all cores (Linux /proc/stat:
+    /// user nice system idle iowait irq softirq steal); false where it cannot be read.
     static bool cpu_ticks(double& idle, double& total) {
-        std::ifstream f("/proc/stat");
-        std::string cpu;
-        if (!(f >> cpu) || cpu != "cpu") return false;
+        char buf[512];
+        if (!read_proc("/proc/stat", buf) || std::strncmp(buf, "cpu ", 4) != 0) return false;
         idle = total = 0.0;
-        double v;
-        for (int k = 0; k < 8 && (f >> v); ++k) {
+        char* p = buf + 4;
+        for (int k = 0; k < 8; ++k) {
+            char* end = nullptr;
+            const double v = std::strtod(p, &end);
+            if (end == p) break;
             total += v;
-            if (k == 3 || k == 4) idle += v;  // (idle, iowait)
+            if (k == 3 || k == 4) idle += v;
+            p = end;
         }
         return total > 0.0;
     }
-    /// Cores not taken by other runnable threads now (/proc/loadavg counts the runnable ones, this
-    /// thread included), at least 1; 0 where it cannot be read.
+    /// Cores not taken by other runnable threads now (/proc/loadavg's fourth field counts the
+    /// runnable ones, this thread included), at least 1; 0 where it cannot be read.
     int free_cores() const {
-        std::ifstream f("/proc/loadavg");
-        double l1, l5, l15;
-        long running = 0;
-        char slash;
-        if (!(f >> l1 >> l5 >> l15 >> running >> slash) || running < 1) return 0;
+        char buf[256];
+        if (!read_proc("/proc/loadavg", buf)) return 0;
+        char* p = buf;
+        for (int k = 0; k < 3; ++k) std::strtod(p, &p);
+        const long running = std::strtol(p, nullptr, 10);
+        if (running < 1) return 0;
         return std::max(1, static_cast<int>(online_cores_) - static_cast<int>(running - 1));
     }
     void mark_idle() { marked_ = cpu_ticks(idle_mark_, total_mark_); }
