@@ -74,8 +74,8 @@ BOOST_AUTO_TEST_CASE(a_trial_far_behind_ends_early) {
     BOOST_TEST(c.team() == 1);
     const double w = 0.025;
     BOOST_TEST(!c.lost_early(1, 0.001, w));  // too early to tell
-    BOOST_TEST(!c.lost_early(4, 0.006, w));  // 667 steps/s: more than half the settled rate
-    BOOST_TEST(c.lost_early(2, 0.006, w));   // 333 steps/s: far behind
+    BOOST_TEST(!c.lost_early(5, 0.006, w));  // 833 steps/s: could still win
+    BOOST_TEST(c.lost_early(4, 0.006, w));   // 667 steps/s: behind
     c.record(2, 0.006);
     BOOST_TEST(!c.in_trial());
     BOOST_TEST(c.settled() == 2);

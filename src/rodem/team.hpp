@@ -4,7 +4,7 @@
 // descheduled: two threads beside a competing process can run several times slower than one.
 // The team therefore times windows of steps, now and then tries a window with another team
 // size (half or double), keeps that size when it ran faster, and tries less often each time a
-// trial loses; a trial that runs at less than half the speed ends its window early. The first
+// trial loses; a trial that runs clearly slower ends its window early. The first
 // window runs on the cores no other runnable thread holds at the start. A trial that cannot
 // win is skipped, and looked at again soon: a larger team while the machine has no idle core for
 // it, and, after the first trial, a smaller one while the team had its cores to itself (its CPU
@@ -47,6 +47,8 @@ class TeamChoice {
     /// A larger team is tried only with this many idle cores per added thread; a smaller one
     /// only when the team got less than this share of its cores.
     static constexpr double idle_per_thread = 0.5, full_share = 0.95;
+    /// A trial's rate, as a fraction of the settled one, below which it ends after a fifth of a window.
+    static constexpr double early_loss = 0.8;
 
     explicit TeamChoice(int max_threads = 1) { reset(max_threads); }
     /// Starts afresh with at most max_threads, the first window with `start` of them (0: all).
@@ -74,11 +76,14 @@ class TeamChoice {
     /// The team size kept between trials.
     int settled() const { return settled_; }
     bool in_trial() const { return trial_; }
-    /// Whether a trial window already lost by far after `steps` steps in `seconds`: it has run
-    /// for a fifth of a window at less than half the settled team's rate (on a busy machine a
-    /// trial team can be several times slower: its window then ends early, and costs less).
+    /// Whether the next record() may start (or skip) a trial: the only windows whose load matters.
+    bool deciding_next() const { return !trial_ && wait_ <= 1; }
+    /// Whether a trial window already lost after `steps` steps in `seconds`: it has run for a
+    /// fifth of a window at less than early_loss times the settled team's rate, and would need
+    /// the rest of it at over 1.17 times to win (a losing trial, one thread on an idle machine or
+    /// two beside a competing process, then costs a fifth of a window).
     bool lost_early(long steps, double seconds, double window_seconds) const {
-        return trial_ && seconds >= 0.2 * window_seconds && static_cast<double>(steps) < 0.5 * rate_ * seconds;
+        return trial_ && seconds >= 0.2 * window_seconds && static_cast<double>(steps) < early_loss * rate_ * seconds;
     }
 
     /// A window of `steps` steps with team() threads took `seconds`, under `load`.
@@ -196,7 +201,7 @@ class TeamGovernor {
         const double cpu = process_cpu_seconds();
         MachineLoad load;
         if (cpu_start_ >= 0.0 && cpu >= 0.0) load.own_share = (cpu - cpu_start_) / (s * team_);
-        if (choice_.settled() < caller_) load.idle_cores = idle_cores_since_mark();
+        if (choice_.settled() < caller_ && choice_.deciding_next()) load.idle_cores = idle_cores_since_mark();
         choice_.record(window_steps_, s, load);
         // Idle cores are counted from one decision (a trial, or a skipped one) to the next.
         if (choice_.in_trial() || choice_.trials() + choice_.trials_skipped() != decisions) mark_idle();
