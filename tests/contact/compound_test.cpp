@@ -145,7 +145,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(hertz_aligned_rods_with_late_members, T, Dims) {
     const std::string bodies = rod(D, "superposed", 41, 0.1e-3, 90.0, d + 10e-6) + rod(D, "superposed", 41, 0.1e-3, 90.0, 0.0, true);
     const Landing r = land_text<D>(scene(D, "hertz", bodies, false));
     BOOST_TEST(r.touching > 41);  // (the staggered pairs joined)
-    check_flat(r, 0.01, std::to_string(D) + "D Hertz alpha = 0.9 on an aligned rod");
+    check_flat(r, 0.005, std::to_string(D) + "D Hertz alpha = 0.9 on an aligned rod");
 }
 
 BOOST_AUTO_TEST_CASE(steepness_factor_is_one_for_equal_members_and_bounded) {
