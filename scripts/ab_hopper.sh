@@ -3,19 +3,22 @@
 # each binary runs each hopper in turn, REPEATS rounds, one thread; prints per run the wall time,
 # the time step and steps, and the flow-rate fit of verification/hopper/plot_hopper.py.
 #   scripts/ab_hopper.sh OLD/rodem NEW/rodem            # REPEATS=1 by default
+#   DIMS=3 SETS="--set source.0.seed=7" scripts/ab_hopper.sh OLD/rodem NEW/rodem   # another pour
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 REPEATS=${REPEATS:-1}
+DIMS=${DIMS:-2 3}
+read -r -a sets <<< "${SETS:-}"
 PY=/usr/bin/python3
 [ -x "$PY" ] || PY=python3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for r in $(seq "$REPEATS"); do
-  for dim in 2 3; do
+  for dim in $DIMS; do
     for b in "$@"; do
       out="$tmp/run"; rm -rf "$out"
-      "$b" run "data/hopper_${dim}d.toml" --out "$out" --quiet --threads 1
+      "$b" run "data/hopper_${dim}d.toml" --out "$out" --quiet --threads 1 "${sets[@]}"
       "$PY" verification/hopper/plot_hopper.py "$out" > /dev/null 2>&1 || true
       "$PY" - "$out" "$b" "$dim" "$r" <<'PY'
 import json, sys

@@ -10,8 +10,8 @@
 // with M_c the pair's effective mass at the compound force centre c = sum k_i c_i / K along the
 // resultant normal N = sum k_i n_i / |sum k_i n_i|, and p = delta_c K / F the local exponent of the
 // pair's force-overlap curve (delta_c the deepest member's overlap, F = sum F_i), and splits it in
-// proportion to stiffness, gamma_i = Gamma k_i / K. A power-law contact delta^p damped so rebounds
-// with e exactly (its phase plane is the linear oscillator's), and each law's own dashpot is
+// proportion to stiffness, gamma_i = Gamma k_i / K. A power-law contact (delta^p) damped this way
+// rebounds with e exactly (its phase plane is the linear oscillator's), and each law's own dashpot is
 // 2 zeta sqrt(w(p0) k m) at its exponent p0 (1 linear, 3/2 Hertz), so this is the single-contact
 // law with the damping mass
 //   m_i = M_c (k_i / K) w(p) / w(p0).
