@@ -13,7 +13,9 @@ single-rod tilt and drag errors of results/friction_bumpiness.csv (3D) are put b
 
   verification/shear/shear_study.py --preset short --out results     # main job (~2 min)
   verification/shear/shear_study.py --preset inertial --out results/shear_inertial \
-      --friction-csv results/friction_bumpiness.csv                   # mu(I) over a decade (~16 min)
+      --friction-csv results/friction_bumpiness.csv                   # mu(I) from I = 0.003 to 0.1 (~1 h)
+  verification/shear/shear_study.py --preset models --out results/shear_models \
+      --friction-csv results/friction_bumpiness.csv                   # every alpha, mu_p 0.5 and 0.1 (~45 min)
   verification/shear/shear_study.py --preset full --out results      # the whole study (days of CPU)
 Writes OUT/shear_flow.csv, OUT/shear_flow.md, OUT/shear_flow.png and OUT/shear_runs/<case>/.
 """
@@ -34,8 +36,11 @@ PRESETS = {
     # length_d: tip-to-tip length / d; layers etc. follow from min_rods.
     "short": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1],
                   mu=[0.5], min_rods=100, strain=20.0, transient=10.0),
-    "inertial": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.03, 0.01],
+    "inertial": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.03, 0.01, 0.003],
                      mu=[0.5], min_rods=100, strain=20.0, transient=10.0),
+    "models": dict(length_d=4, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
+                                       "superposed:0.9", "spherocylinder"],
+                   inertial=[0.1], mu=[0.5, 0.1], min_rods=100, strain=20.0, transient=10.0),
     "medium": dict(length_d=5, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.03],
                    mu=[0.5], min_rods=300, strain=20.0, transient=10.0),
     "full": dict(length_d=5, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
@@ -65,7 +70,9 @@ def geometry(model, length_d):
     return dict(kind="superposed", spheres=intervals + 1, spacing=s, length=0.0, alpha=1.0 - s / D)
 
 
-def scene(model, length_d, inertial, mu, min_rods, strain, seed=1):
+def scene(model, length_d, inertial, mu, min_rods, strain, seed=1, even=True):
+    """The scene's TOML text, the rod geometry, gamma_dot [1/s] and the number of rods. even: an
+    even number of layers (False: the count as computed, for the test that shows why)."""
     g = geometry(model, length_d)
     tip = length_d * D
     # Three rods along each horizontal side: the box just above the smallest periodic length the
@@ -80,6 +87,13 @@ def scene(model, length_d, inertial, mu, min_rods, strain, seed=1):
     n_across = int(side / pitch)
     per_layer = n_along * n_across
     layers = max(math.ceil(min_rods / per_layer), math.ceil(1.4 * l_min / pitch))
+    # An even number of layers, so that the layers cross across the sheared faces as everywhere
+    # else: with an odd number the top layer lies along x like the bottom one, right above it in
+    # the next box, and the shear drags its rods lengthwise over the bottom rods' bumps while the
+    # pressure control holds the pile down: that contact deepens by the bumps' slope times the
+    # sliding (about 1e-3 d per step at I = 0.03) until the overlap guard stops the run.
+    if even:
+        layers += layers % 2
     height = layers * pitch
     t_i = D * math.sqrt(RHO / PRESSURE)
     gamma = inertial / t_i

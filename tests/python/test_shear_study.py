@@ -1,0 +1,54 @@
+# SPDX-License-Identifier: MIT
+# The shear study's scenes (verification/shear/shear_study.py): the log pile has an even number of
+# layers, so that the top layer crosses the bottom one across the sheared faces; with an odd number
+# the two lie parallel and in register there, and a fast pressure control crushes the bumps of one
+# onto the other's as the shear drags them lengthwise (docs/shear.md).
+import math
+import re
+import sys
+
+import pytest
+
+from conftest import ROOT, run_cli
+
+sys.path.insert(0, str(ROOT / "verification" / "shear"))
+shear_study = pytest.importorskip("shear_study")
+
+
+def rod_axes(text):
+    return [tuple(float(v) for v in m.split(",")) for m in re.findall(r"axis = \[([^\]]*)\]", text)]
+
+
+def rod_heights(text):
+    return [float(m.split(",")[2]) for m in re.findall(r"position = \[([^\]]*)\]", text)]
+
+
+@pytest.mark.parametrize("length_d,min_rods", [(4, 100), (5, 300)])
+def test_the_top_layer_crosses_the_bottom_one(length_d, min_rods):
+    text, _, _, n_rods = shear_study.scene("bumpy", length_d, 0.1, 0.5, min_rods, 20.0)
+    z, axes = rod_heights(text), rod_axes(text)
+    assert len(z) == n_rods >= 500
+    layers = sorted(set(round(v, 9) for v in z))
+    assert len(layers) % 2 == 0
+    along_x = lambda layer: [abs(a[0]) > 0.9 for a, h in zip(axes, z) if round(h, 9) == layer]
+    assert all(along_x(layers[0])) and not any(along_x(layers[-1]))
+
+
+def fast_control_scene(tmp_path, even):
+    """Bumpy rods of 5 d at I = 0.03 with the box-height control relaxing over 5 t_i (a strain
+    of 0.16) instead of the study's half strain unit."""
+    text, _, gamma, _ = shear_study.scene("bumpy", 5, 0.03, 0.5, 300, 20.0, even=even)
+    t_i = shear_study.D * math.sqrt(shear_study.RHO / shear_study.PRESSURE)
+    text = re.sub(r"pressure_time = .*", f"pressure_time = {5.0 * t_i:.9g}", text)
+    path = tmp_path / ("even.toml" if even else "odd.toml")
+    path.write_text(text)
+    return path
+
+
+def test_a_fast_pressure_control_compresses_the_pile_without_a_runaway(rodem_exe, tmp_path):
+    # 3200 steps: past step 1593, where the odd pile's contact across the sheared faces reaches
+    # the overlap guard (0.1 d).
+    r = run_cli(rodem_exe, fast_control_scene(tmp_path, True), tmp_path / "even", {"simulation.duration": 0.0154})
+    assert r.returncode == 0, r.stderr
+    odd = run_cli(rodem_exe, fast_control_scene(tmp_path, False), tmp_path / "odd", {"simulation.duration": 0.0154})
+    assert odd.returncode != 0 and "overlap" in odd.stderr
