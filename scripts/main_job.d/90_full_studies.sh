@@ -6,8 +6,10 @@ set -euo pipefail
 if [ "${RODEM_FULL:-0}" = 1 ]; then
   ./scripts/beverloo.sh
   mkdir -p results/shear_full
+  # The single-rod errors at the study's second particle friction, mu_p = 0.1.
+  OMP_NUM_THREADS=1 ./build/friction_study --dim 3 --mu 0.1 --skip-stiffness --out results/friction_mu0.1 --jobs 2
   /usr/bin/python3 verification/shear/shear_study.py --preset full --out results/shear_full --jobs 2 --threads 1 \
-    --friction-csv results/friction_bumpiness.csv
+    --friction-csv results/friction_bumpiness.csv results/friction_mu0.1/friction_bumpiness.csv
 else
   echo "   (skipped: ./scripts/main_job.sh --full runs the Beverloo study and the whole shear-flow study)"
 fi

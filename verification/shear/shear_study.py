@@ -230,7 +230,8 @@ def main():
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--reuse", action="store_true", help="keep the runs that finished (OUT/shear_runs/*/out/summary.json)")
     ap.add_argument("--inertial", type=float, nargs="*", help="only these inertial numbers of the preset")
-    ap.add_argument("--friction-csv", default=None, help="single-rod errors (default OUT/friction_bumpiness.csv)")
+    ap.add_argument("--friction-csv", nargs="+", default=None,
+                    help="single-rod errors, one or more friction_bumpiness.csv (default OUT/friction_bumpiness.csv)")
     args = ap.parse_args()
     preset = dict(PRESETS[args.preset])
     if args.inertial:
@@ -244,7 +245,9 @@ def main():
         r["flow_error"] = r["mu"] / c["mu"] - 1.0 if c and not r["error"] else float("nan")
         r["flow_error_err"] = (abs(r["mu"] / c["mu"]) * math.hypot(r["mu_err"] / r["mu"], c["mu_err"] / c["mu"])
                                if c and not r["error"] and r["model"] != "spherocylinder" else 0.0)
-    single = single_rod_errors(args.friction_csv or os.path.join(args.out, "friction_bumpiness.csv"))
+    single = {}
+    for path in args.friction_csv or [os.path.join(args.out, "friction_bumpiness.csv")]:
+        single.update(single_rod_errors(path))
 
     def single_err(test, r):
         if r["error"]:
