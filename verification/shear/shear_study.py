@@ -192,6 +192,11 @@ def run_case(args, preset, model, inertial, mu):
                [float(s["packing_fraction"]) for s in st])
     i_m, _ = block_mean([float(s["I"]) for s in steady])
     p_m, _ = block_mean([float(s["pressure"]) for s in steady])
+    # The normal stress on the shear planes, s_zz, is not the mean pressure: mu against it (what a
+    # shear cell driven by walls imposes) and the normal stress differences, over the pressure.
+    mu_zz, mu_zz_e = block_mean([float(s["mu"]) * float(s["pressure"]) / float(s["szz"]) for s in steady])
+    n1, _ = block_mean([(float(s["sxx"]) - float(s["szz"])) / float(s["pressure"]) for s in steady])
+    n2, _ = block_mean([(float(s["szz"]) - float(s["syy"])) / float(s["pressure"]) for s in steady])
     with open(os.path.join(out, "bodies.csv")) as f:
         rows = [dict((k, float(v)) for k, v in r_.items()) for r_ in csv.DictReader(f)]
     times = sorted({r_["t"] for r_ in rows if r_["t"] >= t_steady})
@@ -203,7 +208,7 @@ def run_case(args, preset, model, inertial, mu):
     s_m, s_e = block_mean(s_list)
     a_m, a_e = block_mean(a_list)
     return dict(model=model, alpha=g["alpha"], spheres=g["spheres"], rods=n_rods, inertial=inertial, mu_p=mu,
-                I_measured=i_m, pressure=p_m, mu=mu_m, mu_err=mu_e, phi=phi_m, phi_err=phi_e, S=s_m, S_err=s_e,
+                I_measured=i_m, pressure=p_m, mu=mu_m, mu_err=mu_e, mu_zz=mu_zz, mu_zz_err=mu_zz_e, n1=n1, n2=n2, phi=phi_m, phi_err=phi_e, S=s_m, S_err=s_e,
                 angle_deg=a_m, angle_err=a_e, mu_drift=mu_d, phi_drift=phi_d, S_drift=drift(s_list),
                 steady_rows=len(steady), history=history, error="")
 
@@ -245,6 +250,7 @@ def main():
         r["flow_error"] = r["mu"] / c["mu"] - 1.0 if c and not r["error"] else float("nan")
         r["flow_error_err"] = (abs(r["mu"] / c["mu"]) * math.hypot(r["mu_err"] / r["mu"], c["mu_err"] / c["mu"])
                                if c and not r["error"] and r["model"] != "spherocylinder" else 0.0)
+        r["flow_error_zz"] = r["mu_zz"] / c["mu_zz"] - 1.0 if c and not r["error"] else float("nan")
     single = {}
     for path in args.friction_csv or [os.path.join(args.out, "friction_bumpiness.csv")]:
         single.update(single_rod_errors(path))
@@ -261,7 +267,8 @@ def main():
 
     cols = ["model", "alpha", "spheres", "rods", "inertial", "mu_p", "I_measured", "pressure", "mu", "mu_err", "phi",
             "phi_err", "S", "S_err", "angle_deg", "angle_err", "mu_drift", "phi_drift", "S_drift", "flow_error",
-            "flow_error_err", "tilt_error", "drag_error", "steady_rows", "error"]
+            "flow_error_err", "mu_zz", "mu_zz_err", "flow_error_zz", "n1", "n2", "tilt_error", "drag_error",
+            "steady_rows", "error"]
     for r in res:
         r["tilt_error"] = single_err("tilt", r)
         r["drag_error"] = single_err("drag", r)
@@ -279,20 +286,23 @@ def main():
     md = [f"Preset `{args.preset}`: rods of {preset['length_d']} d tip to tip, p = {PRESSURE:g} Pa, "
           f"k_n = {STIFFNESS:g} N/m (k_n / (p d) = 1000), e = 0.5, strain {preset['strain']:g}, steady from strain "
           f"{preset['transient']:g}; ± = standard error of 5 block means; drift = the steady part's second half "
-          f"minus its first half (mu, phi, S). "
+          f"minus its first half (mu, phi, S); mu_zz = tau / s_zz, the shear stress over the normal stress on "
+          f"the shear planes, and its error against the spherocylinder's; N1 = s_xx - s_zz, N2 = s_zz - s_yy. "
           f"`verification/shear/shear_study.py --preset {args.preset}"
           f"{' --inertial ' + ' '.join(f'{i:g}' for i in preset['inertial']) if args.inertial else ''}`.", "",
-          "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | drift of mu, phi, S | friction error in flow | single-rod tilt error | single-rod drag error |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+          "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | drift of mu, phi, S | friction error in flow | mu_zz (its error) | N1/p, N2/p | single-rod tilt error | single-rod drag error |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res:
         if r["error"]:
-            md.append(f"| {r['model']} | | | {r['mu_p']} | {r['inertial']:g} | failed: {r['error'][:80]} | | | | | | | |")
+            md.append(f"| {r['model']} | | | {r['mu_p']} | {r['inertial']:g} | failed: {r['error'][:80]} | | | | | | | | | |")
             continue
         md.append(f"| {r['model']} | {r['alpha']:.2f} | {r['rods']} | {r['mu_p']} | {r['inertial']:g} / {r['I_measured']:.3g} | "
                   f"{fmt(r['mu'], r['mu_err'])} | {fmt(r['phi'], r['phi_err'])} | {fmt(r['S'], r['S_err'], 3)} | "
                   f"{fmt(r['angle_deg'], r['angle_err'], 1)}° | "
                   f"{r['mu_drift']:+.3f}, {r['phi_drift']:+.3f}, {r['S_drift']:+.3f} | "
                   f"{flow_cell(r)} | "
+                  f"{r['mu_zz']:.3f} ({'reference' if r['model'] == 'spherocylinder' else pct(r['flow_error_zz'])}) | "
+                  f"{r['n1']:+.2f}, {r['n2']:+.2f} | "
                   f"{pct(r['tilt_error'])} | {pct(r['drag_error'])} |")
     with open(os.path.join(args.out, "shear_flow.md"), "w") as f:
         f.write("\n".join(md) + "\n")
