@@ -226,6 +226,86 @@ def single_rod_errors(path):
     return out
 
 
+def plot(path, preset, res):
+    """Three panels: mu against I (a preset of several I, at its first mu_p) or against alpha (one
+    I, per mu_p); the friction errors in flow and of the single rod against alpha, per mu_p; mu
+    and phi against strain per run (the approach to the steady part)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
+    ok = [r for r in res if not r["error"]]
+    by_alpha = lambda rows: sorted(rows, key=lambda r: r["alpha"])
+    if len(preset["inertial"]) > 1:
+        for m in preset["models"]:
+            pts = [r for r in ok if r["model"] == m and r["mu_p"] == preset["mu"][0]]
+            if pts:
+                ax[0].errorbar([r["I_measured"] for r in pts], [r["mu"] for r in pts], yerr=[r["mu_err"] for r in pts],
+                               marker="o", label=m, capsize=3)
+        ax[0].set_xscale("log"), ax[0].set_xlabel("I"), ax[0].set_title(f"mu(I), mu_p = {preset['mu'][0]}")
+    else:
+        for mu in preset["mu"]:
+            pts = by_alpha([r for r in ok if r["mu_p"] == mu])
+            ax[0].errorbar([r["alpha"] for r in pts], [r["mu"] for r in pts], yerr=[r["mu_err"] for r in pts],
+                           marker="o", label=f"mu_p = {mu:g}", capsize=3)
+        ax[0].set_xlabel("alpha (0 = bumpy, 1 = spherocylinder)"), ax[0].set_title(f"mu at I = {preset['inertial'][0]:g}")
+    ax[0].set_ylabel("mu = tau / p"), ax[0].legend(fontsize=8)
+    for mu, colour in zip(preset["mu"], ["tab:blue", "tab:red", "tab:green"]):
+        pts = by_alpha([r for r in ok if r["model"] != "spherocylinder" and r["mu_p"] == mu])
+        for key, lab, mk, ls in (("flow_error", "flow (this study)", "o", "-"), ("drag_error", "single rod: drag", "^", ":"),
+                                 ("tilt_error", "single rod: tilt", "s", "--")):
+            xy = [(r["alpha"], 100 * r[key]) for r in pts if np.isfinite(r[key])]
+            if xy:
+                ax[1].plot(*zip(*xy), marker=mk, ls=ls, color=colour, lw=1, label=f"{lab}, mu_p = {mu:g}")
+    ax[1].axhline(0, color="k", lw=0.5)
+    ax[1].set_yscale("symlog", linthresh=10)  # the flow errors (a few %) beside the tilt errors (hundreds)
+    ax[1].set_xlabel("alpha (0 = bumpy)"), ax[1].set_ylabel("friction error vs spherocylinder [%]")
+    ax[1].legend(fontsize=7)
+    twin = ax[2].twinx()
+    for r in ok:
+        strain, mu_t, phi_t = (np.asarray(h) for h in r["history"])
+        k = max(1, len(strain) // 100)  # running means over about a hundredth of the run
+        smooth = lambda v: np.convolve(v, np.ones(k) / k, mode="valid")
+        line, = ax[2].plot(smooth(strain), smooth(mu_t), lw=1,
+                           label=f"{r['model']}, I = {r['inertial']:g}, mu_p = {r['mu_p']:g}")
+        twin.plot(smooth(strain), smooth(phi_t), lw=1, ls="--", color=line.get_color())
+    ax[2].axvline(preset["transient"], color="k", lw=0.5)
+    ax[2].set_xlabel("strain"), ax[2].set_ylabel("mu (solid)"), twin.set_ylabel("phi (dashed)")
+    ax[2].set_title("approach to the steady part (right of the line)"), ax[2].legend(fontsize=5, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def markdown(args, preset, res):
+    """The result table's lines, with the preset and command it came from."""
+    fmt = lambda v, e, d=3: "n/a" if not np.isfinite(v) else (f"{v:.{d}f} ± {e:.{d}f}" if np.isfinite(e) else f"{v:.{d}f}")
+    pct = lambda v: "n/a" if not np.isfinite(v) else f"{100 * v:+.1f} %"
+    flow_cell = lambda r: ("(reference)" if r["model"] == "spherocylinder"
+                           else f"{pct(r['flow_error'])} ± {100 * r['flow_error_err']:.1f}")
+    md = [f"Preset `{args.preset}`: rods of {preset['length_d']} d tip to tip, p = {PRESSURE:g} Pa, "
+          f"k_n = {STIFFNESS:g} N/m (k_n / (p d) = 1000), e = 0.5, strain {preset['strain']:g}, steady from strain "
+          f"{preset['transient']:g}; ± = standard error of 5 block means; drift = the steady part's second half "
+          f"minus its first half (mu, phi, S); mu_zz = tau / s_zz, the shear stress over the normal stress on "
+          f"the shear planes, and its error against the spherocylinder's; N1 = s_xx - s_zz, N2 = s_zz - s_yy. "
+          f"`verification/shear/shear_study.py --preset {args.preset}"
+          f"{' --inertial ' + ' '.join(f'{i:g}' for i in preset['inertial']) if args.inertial else ''}`.", "",
+          "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | drift of mu, phi, S | friction error in flow | mu_zz (its error) | N1/p, N2/p | single-rod tilt error | single-rod drag error |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in res:
+        if r["error"]:
+            md.append(f"| {r['model']} | | | {r['mu_p']} | {r['inertial']:g} | failed: {r['error'][:80]} | | | | | | | | | |")
+            continue
+        md.append(f"| {r['model']} | {r['alpha']:.2f} | {r['rods']} | {r['mu_p']} | {r['inertial']:g} / {r['I_measured']:.3g} | "
+                  f"{fmt(r['mu'], r['mu_err'])} | {fmt(r['phi'], r['phi_err'])} | {fmt(r['S'], r['S_err'], 3)} | "
+                  f"{fmt(r['angle_deg'], r['angle_err'], 1)}° | "
+                  f"{r['mu_drift']:+.3f}, {r['phi_drift']:+.3f}, {r['S_drift']:+.3f} | "
+                  f"{flow_cell(r)} | "
+                  f"{r['mu_zz']:.3f} ({'reference' if r['model'] == 'spherocylinder' else pct(r['flow_error_zz'])}) | "
+                  f"{r['n1']:+.2f}, {r['n2']:+.2f} | "
+                  f"{pct(r['tilt_error'])} | {pct(r['drag_error'])} |")
+    return md
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--preset", choices=sorted(PRESETS), default="short")
@@ -279,72 +359,13 @@ def main():
         for r in res:
             w.writerow(r)
     os.replace(os.path.join(args.out, "shear_flow.csv.tmp"), os.path.join(args.out, "shear_flow.csv"))
-    fmt = lambda v, e, d=3: "n/a" if not np.isfinite(v) else (f"{v:.{d}f} ± {e:.{d}f}" if np.isfinite(e) else f"{v:.{d}f}")
-    pct = lambda v: "n/a" if not np.isfinite(v) else f"{100 * v:+.1f} %"
-    flow_cell = lambda r: ("(reference)" if r["model"] == "spherocylinder"
-                           else f"{pct(r['flow_error'])} ± {100 * r['flow_error_err']:.1f}")
-    md = [f"Preset `{args.preset}`: rods of {preset['length_d']} d tip to tip, p = {PRESSURE:g} Pa, "
-          f"k_n = {STIFFNESS:g} N/m (k_n / (p d) = 1000), e = 0.5, strain {preset['strain']:g}, steady from strain "
-          f"{preset['transient']:g}; ± = standard error of 5 block means; drift = the steady part's second half "
-          f"minus its first half (mu, phi, S); mu_zz = tau / s_zz, the shear stress over the normal stress on "
-          f"the shear planes, and its error against the spherocylinder's; N1 = s_xx - s_zz, N2 = s_zz - s_yy. "
-          f"`verification/shear/shear_study.py --preset {args.preset}"
-          f"{' --inertial ' + ' '.join(f'{i:g}' for i in preset['inertial']) if args.inertial else ''}`.", "",
-          "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | drift of mu, phi, S | friction error in flow | mu_zz (its error) | N1/p, N2/p | single-rod tilt error | single-rod drag error |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in res:
-        if r["error"]:
-            md.append(f"| {r['model']} | | | {r['mu_p']} | {r['inertial']:g} | failed: {r['error'][:80]} | | | | | | | | | |")
-            continue
-        md.append(f"| {r['model']} | {r['alpha']:.2f} | {r['rods']} | {r['mu_p']} | {r['inertial']:g} / {r['I_measured']:.3g} | "
-                  f"{fmt(r['mu'], r['mu_err'])} | {fmt(r['phi'], r['phi_err'])} | {fmt(r['S'], r['S_err'], 3)} | "
-                  f"{fmt(r['angle_deg'], r['angle_err'], 1)}° | "
-                  f"{r['mu_drift']:+.3f}, {r['phi_drift']:+.3f}, {r['S_drift']:+.3f} | "
-                  f"{flow_cell(r)} | "
-                  f"{r['mu_zz']:.3f} ({'reference' if r['model'] == 'spherocylinder' else pct(r['flow_error_zz'])}) | "
-                  f"{r['n1']:+.2f}, {r['n2']:+.2f} | "
-                  f"{pct(r['tilt_error'])} | {pct(r['drag_error'])} |")
-    with open(os.path.join(args.out, "shear_flow.md"), "w") as f:
+    md = markdown(args, preset, res)
+    with open(os.path.join(args.out, "shear_flow.md.tmp"), "w") as f:
         f.write("\n".join(md) + "\n")
+    os.replace(os.path.join(args.out, "shear_flow.md.tmp"), os.path.join(args.out, "shear_flow.md"))
     print("\n".join(md))
     try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(1, 3, figsize=(15, 4))
-        for m in preset["models"]:
-            pts = [r for r in res if r["model"] == m and not r["error"] and r["mu_p"] == preset["mu"][0]]
-            if pts:
-                ax[0].errorbar([r["I_measured"] for r in pts], [r["mu"] for r in pts], yerr=[r["mu_err"] for r in pts],
-                               marker="o", label=m, capsize=3)
-        if len(preset["inertial"]) > 1:
-            ax[0].set_xscale("log")
-        else:  # one I: the measured values sit within a fraction of a percent of it
-            ax[0].ticklabel_format(axis="x", useOffset=False)
-        ax[0].set_xlabel("I"), ax[0].set_ylabel("mu = tau / p"), ax[0].legend(fontsize=8)
-        ax[0].set_title(f"mu(I), mu_p = {preset['mu'][0]}")
-        pts = [r for r in res if r["model"] != "spherocylinder" and not r["error"]]
-        for key, lab, mk in (("flow_error", "flow (this study)", "o"), ("tilt_error", "single rod: tilt", "s"),
-                             ("drag_error", "single rod: drag", "^")):
-            ax[1].plot([r["alpha"] for r in pts], [100 * r[key] for r in pts], mk, label=lab)
-        ax[1].axhline(0, color="k", lw=0.5)
-        ax[1].set_xlabel("alpha (0 = bumpy)"), ax[1].set_ylabel("friction error vs capsule [%]"), ax[1].legend(fontsize=8)
-        # The approach to the steady part: mu and phi against strain, per run.
-        twin = ax[2].twinx()
-        for r in res:
-            if r["error"]:
-                continue
-            strain, mu_t, phi_t = (np.asarray(h) for h in r["history"])
-            k = max(1, len(strain) // 100)  # running means over about a hundredth of the run
-            smooth = lambda v: np.convolve(v, np.ones(k) / k, mode="valid")
-            lab = f"{r['model']}, I = {r['inertial']:g}"
-            line, = ax[2].plot(smooth(strain), smooth(mu_t), lw=1, label=lab)
-            twin.plot(smooth(strain), smooth(phi_t), lw=1, ls="--", color=line.get_color())
-        ax[2].axvline(preset["transient"], color="k", lw=0.5)
-        ax[2].set_xlabel("strain"), ax[2].set_ylabel("mu (solid)"), twin.set_ylabel("phi (dashed)")
-        ax[2].set_title("approach to the steady part (right of the line)"), ax[2].legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(os.path.join(args.out, "shear_flow.png"), dpi=120)
+        plot(os.path.join(args.out, "shear_flow.png"), preset, res)
     except ImportError:
         pass
     return 1 if any(r["error"] for r in res) else 0
