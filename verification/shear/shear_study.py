@@ -208,7 +208,8 @@ def run_case(args, preset, model, inertial, mu):
     s_m, s_e = block_mean(s_list)
     a_m, a_e = block_mean(a_list)
     return dict(model=model, alpha=g["alpha"], spheres=g["spheres"], rods=n_rods, inertial=inertial, mu_p=mu,
-                I_measured=i_m, pressure=p_m, mu=mu_m, mu_err=mu_e, mu_zz=mu_zz, mu_zz_err=mu_zz_e, n1=n1, n2=n2, phi=phi_m, phi_err=phi_e, S=s_m, S_err=s_e,
+                I_measured=i_m, pressure=p_m, mu=mu_m, mu_err=mu_e, mu_zz=mu_zz, mu_zz_err=mu_zz_e, n1=n1, n2=n2,
+                phi=phi_m, phi_err=phi_e, S=s_m, S_err=s_e,
                 angle_deg=a_m, angle_err=a_e, mu_drift=mu_d, phi_drift=phi_d, S_drift=drift(s_list),
                 steady_rows=len(steady), history=history, error="")
 
