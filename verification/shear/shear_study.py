@@ -253,7 +253,9 @@ def plot(path, preset, res):
     ax[0].set_ylabel("mu = tau / p"), ax[0].legend(fontsize=8)
     for mu, colour in zip(preset["mu"], ["tab:blue", "tab:red", "tab:green"]):
         pts = by_alpha([r for r in ok if r["model"] != "spherocylinder" and r["mu_p"] == mu])
-        for key, lab, mk, ls in (("flow_error", "flow (this study)", "o", "-"), ("drag_error", "single rod: drag", "^", ":"),
+        several = len(preset["inertial"]) > 1  # (then one flow point per I at each alpha, unjoined)
+        for key, lab, mk, ls in (("flow_error", "flow (this study)", "o", "none" if several else "-"),
+                                 ("drag_error", "single rod: drag", "^", ":"),
                                  ("tilt_error", "single rod: tilt", "s", "--")):
             xy = [(r["alpha"], 100 * r[key]) for r in pts if np.isfinite(r[key])]
             if xy:
