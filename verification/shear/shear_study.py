@@ -16,6 +16,8 @@ single-rod tilt and drag errors of results/friction_bumpiness.csv (3D) are put b
       --friction-csv results/friction_bumpiness.csv                   # mu(I) from I = 0.003 to 0.1 (~1 h)
   verification/shear/shear_study.py --preset models --out results/shear_models \
       --friction-csv results/friction_bumpiness.csv                   # every alpha, mu_p 0.5 and 0.1 (~45 min)
+  verification/shear/shear_study.py --preset friction --out results/shear_friction \
+      --friction-csv results/friction_mu0.1/friction_bumpiness.csv    # mu_p 0.1 at I = 0.1 and 0.01 (~20 min)
   verification/shear/shear_study.py --preset full --out results      # the whole study (days of CPU)
 Writes OUT/shear_flow.csv, OUT/shear_flow.md, OUT/shear_flow.png and OUT/shear_runs/<case>/.
 """
@@ -41,6 +43,8 @@ PRESETS = {
     "models": dict(length_d=4, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
                                        "superposed:0.9", "spherocylinder"],
                    inertial=[0.1], mu=[0.5, 0.1], min_rods=100, strain=20.0, transient=10.0),
+    "friction": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.01],
+                     mu=[0.1], min_rods=100, strain=20.0, transient=10.0),
     "medium": dict(length_d=5, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.1, 0.03],
                    mu=[0.5], min_rods=300, strain=20.0, transient=10.0),
     "full": dict(length_d=5, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
