@@ -3,7 +3,6 @@
 # layers, so that the top layer crosses the bottom one across the sheared faces; with an odd number
 # the two lie parallel and in register there, and a fast pressure control crushes the bumps of one
 # onto the other's as the shear drags them lengthwise (docs/shear.md).
-import math
 import re
 import sys
 
@@ -37,9 +36,7 @@ def test_the_top_layer_crosses_the_bottom_one(length_d, min_rods):
 def fast_control_scene(tmp_path, even):
     """Bumpy rods of 5 d at I = 0.03 with the box-height control relaxing over 5 t_i (a strain
     of 0.16) instead of the study's half strain unit."""
-    text, _, gamma, _ = shear_study.scene("bumpy", 5, 0.03, 0.5, 300, 20.0, even=even)
-    t_i = shear_study.D * math.sqrt(shear_study.RHO / shear_study.PRESSURE)
-    text = re.sub(r"pressure_time = .*", f"pressure_time = {5.0 * t_i:.9g}", text)
+    text = shear_study.scene("bumpy", 5, 0.03, 0.5, 300, 20.0, even=even, control_ti=5.0)[0]
     path = tmp_path / ("even.toml" if even else "odd.toml")
     path.write_text(text)
     return path

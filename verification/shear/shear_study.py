@@ -74,9 +74,10 @@ def geometry(model, length_d):
     return dict(kind="superposed", spheres=intervals + 1, spacing=s, length=0.0, alpha=1.0 - s / D)
 
 
-def scene(model, length_d, inertial, mu, min_rods, strain, seed=1, even=True):
+def scene(model, length_d, inertial, mu, min_rods, strain, seed=1, even=True, control_ti=0.0):
     """The scene's TOML text, the rod geometry, gamma_dot [1/s] and the number of rods. even: an
-    even number of layers (False: the count as computed, for the test that shows why)."""
+    even number of layers (False: the count as computed, for the test that shows why). control_ti:
+    the box-height control's time in inertial times t_i = d sqrt(rho / p) (0: half a strain unit)."""
     g = geometry(model, length_d)
     tip = length_d * D
     # Three rods along each horizontal side: the box just above the smallest periodic length the
@@ -101,16 +102,15 @@ def scene(model, length_d, inertial, mu, min_rods, strain, seed=1, even=True):
     height = layers * pitch
     t_i = D * math.sqrt(RHO / PRESSURE)
     gamma = inertial / t_i
-    # The box-height control relaxes over half a strain unit (5 t_i at I = 0.1): a faster one
-    # compresses the loose log pile faster than slow flows rearrange, and at I = 0.03 a contact
-    # across the sheared faces then deepens past the overlap guard.
+    # The box-height control relaxes over half a strain unit (5 t_i at I = 0.1), slower than the
+    # flow rearranges at every I (with the even pile a control of 5 t_i also runs at I = 0.03).
     duration = strain / gamma
     rng = np.random.default_rng(seed)
     lines = [
         "[simulation]", "dimension = 3", f"duration = {duration:.9g}", "steps_per_contact = 25",
         "periodic = [true, true, true]", "box_min = [0.0, 0.0, 0.0]",
         f"box_max = [{side:.9g}, {side:.9g}, {height:.9g}]", f"shear_rate = {gamma:.9g}", f"pressure = {PRESSURE:.9g}",
-        f"pressure_time = {0.5 / gamma:.9g}", "",
+        f"pressure_time = {control_ti * t_i if control_ti > 0.0 else 0.5 / gamma:.9g}", "",
         "[[material]]", 'name = "rod"', f"density = {RHO}", f"stiffness = {STIFFNESS:.9g}", "restitution = 0.5",
         f"friction = {mu}", "",
     ]

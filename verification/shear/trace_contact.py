@@ -12,9 +12,7 @@ bodies touch with. Stops at the end or when the run stops on a guard (the messag
   ... --write-scene odd.toml      # the scene only (then rodem run odd.toml --set output.stress_every=10)
 """
 import argparse
-import math
 import os
-import re
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -24,11 +22,8 @@ import shear_study  # noqa: E402
 
 
 def scene_text(args):
-    text, _, gamma, n_rods = shear_study.scene(args.model, args.length_d, args.inertial, args.mu, args.min_rods, 20.0,
-                                               even=not args.odd)
-    if args.control_ti:
-        t_i = shear_study.D * math.sqrt(shear_study.RHO / shear_study.PRESSURE)
-        text = re.sub(r"pressure_time = .*", f"pressure_time = {args.control_ti * t_i:.9g}", text)
+    text, _, _, n_rods = shear_study.scene(args.model, args.length_d, args.inertial, args.mu, args.min_rods, 20.0,
+                                           even=not args.odd, control_ti=args.control_ti)
     return text, n_rods
 
 
