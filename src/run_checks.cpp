@@ -60,7 +60,7 @@ double wall_overlap(const Solver<Dim>& s, const WallContact<Dim>& c) {
 template <int Dim>
 double check_initial_overlaps(const Scene& scene, const Solver<Dim>& s) {
     const auto& B = s.bodies();
-    const double tol = RunLimits::overlap_tolerance;
+    const double tol = scene.simulation.start_overlap;
     double largest = 0.0;
     for (const auto& p : s.neighbors().pairs) {
         const double d = std::min(B.sphere_r[p.i], B.sphere_r[p.j]) * 2.0;

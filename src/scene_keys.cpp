@@ -24,6 +24,9 @@ const std::vector<SceneKey> key_table = [] {
          "stability limit is refused unless `rodem run --allow-unstable`."},
         {"simulation", "steps_per_contact", "number", "", "> 0", "50",
          "Steps per shortest contact time, for the automatic time step."},
+        {"simulation", "start_overlap", "number", "", "> 0, < 0.1", "0.02",
+         "Largest overlap of two rods, or a rod and a wall, at the start, a fraction of the smaller diameter: "
+         "a scene that holds a compressed or flowing state (e.g. continuing a sheared run) has its contacts' overlaps."},
         {"simulation", "gravity", dim_vec, "m/s^2", "", "zero", "Gravitational acceleration."},
         {"simulation", "thickness", "number", "m", "> 0", "each rod's own diameter",
          "2D only: out-of-plane thickness of the disks, for masses and inertias."},
@@ -50,6 +53,10 @@ const std::vector<SceneKey> key_table = [] {
          "Lees-Edwards simple shear gamma_dot: flow along x, gradient along the vertical (y in 2D, z in 3D), both "
          "periodic. The images across the vertical faces move by gamma_dot L t; bodies start with the shear profile "
          "(zero at mid-height) added to their velocity."},
+        {"simulation", "shear_offset", "number", "m", "", "0",
+         "With `shear_rate`: x displacement of the image one box up at t = 0. A scene that continues a sheared "
+         "state takes it from that run's `summary.json` (`shear_offset`, with `box_min` and `box_max`), so the "
+         "contacts across the sheared faces are kept."},
         {"simulation", "pressure", "number", "Pa", "> 0", "constant volume",
          "With `shear_rate`: constant pressure by a control of the box height (strain rate (p - pressure) / "
          "(pressure x `pressure_time`)); the bodies' heights follow affinely."},

@@ -48,6 +48,10 @@ void read_box(Reader& r, SimulationSpec& sim) {
         if (!sim.periodic[0] || !sim.periodic[dim - 1])
             r.fail("shear_rate", fmt::format("needs periodic x and {} axes (flow and gradient)", dim == 3 ? "z" : "y"));
     }
+    if (r.has("shear_offset")) {
+        sim.shear_offset = r.number("shear_offset");
+        if (!sim.shear) r.fail("shear_offset", "only with shear_rate");
+    }
     if (r.has("pressure")) {
         sim.pressure = r.positive("pressure");
         if (!sim.shear) r.fail("pressure", "only with shear_rate (the control moves the sheared box's height)");
@@ -269,6 +273,8 @@ void read_simulation(Scene& s, const toml::table& table) {
     sim.line_time_step = r.line("time_step");
     sim.line = r.line(), sim.line_duration = r.line("duration"), sim.line_steps_per_contact = r.line("steps_per_contact");
     sim.steps_per_contact = r.positive("steps_per_contact", 50.0);
+    sim.start_overlap = r.positive("start_overlap", sim.start_overlap);
+    if (sim.start_overlap >= 0.1) r.fail("start_overlap", fmt::format("must be < 0.1, the overlap guard (got {})", sim.start_overlap));
     sim.gravity = r.vector("gravity", sim.dimension, Vec3{0, 0, 0});
     if (sim.dimension == 3 && r.has("thickness")) r.fail("thickness", "only for dimension = 2");
     if (r.has("thickness")) sim.thickness = r.positive("thickness");  // absent: each rod's diameter

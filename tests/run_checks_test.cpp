@@ -55,6 +55,13 @@ BOOST_AUTO_TEST_CASE(overlaps_at_the_start_name_both_bodies) {
     BOOST_TEST(refusal(wall).find("overlaps wall[0]") != std::string::npos, refusal(wall));
     // Touching is not overlapping.
     BOOST_TEST(refusal(simulation(3, 0.01) + material() + rod("[0, 0, 0.5e-3]") + floor_wall(3)).empty());
+    // 0.03 d into the floor: refused at the default tolerance, accepted with start_overlap = 0.05.
+    const std::string pressed = material() + rod("[0, 0, 0.47e-3]") + floor_wall(3);
+    BOOST_TEST(refusal(simulation(3, 0.01) + pressed).find("by 0.03 of its diameter at the start (tolerance 0.02)") !=
+               std::string::npos, refusal(simulation(3, 0.01) + pressed));
+    BOOST_TEST(refusal(simulation(3, 0.01, "start_overlap = 0.05") + pressed).empty());
+    BOOST_TEST(refusal(simulation(3, 0.01, "start_overlap = 0.1") + pressed).find("c.toml:4: simulation.start_overlap: must be < 0.1") == 0u,
+               refusal(simulation(3, 0.01, "start_overlap = 0.1") + pressed));
 }
 
 BOOST_AUTO_TEST_CASE(limits_refuse_unless_forced) {

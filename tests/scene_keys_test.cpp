@@ -25,6 +25,7 @@ dimension = 3
 duration = 1e-3
 time_step = 0
 steps_per_contact = 40
+start_overlap = 0.03
 gravity = [0, 0, -9.81]
 skin = 1e-4
 skin_growth = 4
@@ -115,6 +116,7 @@ periodic = [true, true]
 box_min = [-0.02, -0.02]
 box_max = [0.02, 0.02]
 shear_rate = 1.0
+shear_offset = 1e-3
 pressure = 10.0
 pressure_time = 1e-3
 

@@ -187,9 +187,10 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(sphere_crossing_the_sheared_face, T, Dims) {
 namespace {
 /// Frictional bumpy rods at constant pressure: the control moves the box height.
 template <int D>
-std::string rod_box() {
+std::string rod_box(double restitution = 0.5, double friction = 0.5) {
     std::string t = simulation(D, 1.0, box_keys(D, 20.0, "pressure = 5.0\npressure_time = 2e-3\nsteps_per_contact = 25")) +
-                    "[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 200.0\nrestitution = 0.5\nfriction = 0.5\n";
+                    fmt::format("[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 200.0\nrestitution = {}\n"
+                                "friction = {}\n", restitution, friction);
     // Rods of 3 d along x, three to a row (3.3 mm apart), rows 1.2 mm apart (2D), 2 x 4 rows (3D).
     for (int k = 0; k < 24; ++k) {
         const int row = D == 3 ? k / 6 : k / 3;
@@ -214,6 +215,93 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(restart_is_bit_for_bit, T, Dims) {
     BOOST_TEST(a.periodic().hi[D - 1] != L);  // the pressure control moved the box
     BOOST_TEST(a.neighbors().n_builds > 5);
     BOOST_TEST((a.save_state() == b.save_state()));
+}
+
+namespace {
+template <int D>
+std::string components(const typename Space<D>::Vec& v) {
+    std::string s;
+    for (int a = 0; a < D; ++a) s += fmt::format("{}{:.17g}", a ? ", " : "", v[a]);
+    return "[" + s + "]";
+}
+
+/// A scene holding a's state as it is: its box, the image offset (or `offset`), and each rod's
+/// centre, axis, velocity less the shear profile (the scene adds it back) and angular velocity.
+template <int D>
+std::string continuation(const Solver<D>& a, double offset, double restitution, double friction) {
+    const auto& per = a.periodic();
+    std::string t = simulation(D, 1.0,
+                               fmt::format("periodic = {}\nbox_min = {}\nbox_max = {}\nshear_rate = 20.0\n"
+                                           "shear_offset = {:.17g}\npressure = 5.0\npressure_time = 2e-3\n"
+                                           "steps_per_contact = 25\n",
+                                           D == 3 ? "[true, true, true]" : "[true, true]", components<D>(per.lo),
+                                           components<D>(per.hi), offset)) +
+                    fmt::format("[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 200.0\nrestitution = {}\n"
+                                "friction = {}\n", restitution, friction);
+    const auto& B = a.bodies();
+    for (int i : B.by_id()) {
+        auto x = B.x[i], v = B.v[i], count = Space<D>::Vec::Zero().eval();
+        per.wrap_body(x, v, count);
+        v[0] -= per.profile(x[D - 1]);
+        const Eigen::Vector3d w = Space<D>::angvel_xyz(B.w[i]);
+        t += "[[rod]]\nmaterial = \"m\"\nmodel = \"bumpy\"\ndiameter = 1e-3\nspheres = 3\nspacing = 1e-3\nposition = " +
+             components<D>(x) + "\naxis = " + components<D>(B.axis(i)) + "\nvelocity = " + components<D>(v) +
+             "\nangular_velocity = " +
+             (D == 3 ? fmt::format("[{:.17g}, {:.17g}, {:.17g}]", w[0], w[1], w[2]) : fmt::format("{:.17g}", w[2])) + "\n";
+    }
+    return t;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(a_scene_continues_a_sheared_state, T, Dims) {
+    // Elastic, frictionless rods: the forces are a function of the positions alone, so a scene
+    // written from a sheared state, with summary.json's box and image offset, has the forces the
+    // state had; without the offset the contacts across the sheared faces are other ones.
+    constexpr int D = T::value;
+    std::string text = rod_box<D>(1.0, 0.0);
+    int k = 0;  // (rods moving up and down in turn, so that they meet, also across the faces)
+    for (auto at = text.find("\naxis = "); at != std::string::npos;) {
+        const std::string v = "\nvelocity = " + vec_exact(D, 0.0, 0.0, ++k % 2 ? 0.05 : -0.05);
+        text.insert(at, v);
+        at = text.find("\naxis = ", at + v.size() + 1);
+    }
+    auto a = make_solver<D>(text);
+    // (the last step not one of the pressure control, whose affine move of the heights comes
+    // after the force pass)
+    auto touching = [](const Solver<D>& s) {  // two spheres in contact across the sheared faces
+        const auto& B = s.bodies();
+        const double half = 0.5 * s.periodic().length(D - 1);
+        for (int i = 0; i < B.n_spheres(); ++i)
+            for (int j = i + 1; j < B.n_spheres(); ++j)
+                if (B.sphere_body[i] != B.sphere_body[j] && std::abs(B.sphere_x[j][D - 1] - B.sphere_x[i][D - 1]) > half &&
+                    s.periodic().min_image_of(B.sphere_x[j] - B.sphere_x[i]).norm() < d)
+                    return true;
+        return false;
+    };
+    // (touching for some steps: a contact's first step integrates the force over the part of the
+    // step in contact, from the velocities, which a scene does not hold at that stage of a step)
+    int touched = 0;
+    while (a.steps() < 200000 && !(touched >= 5 && a.steps() % a.pressure_every != 0)) {
+        a.step();
+        touched = touching(a) ? touched + 1 : 0;
+    }
+    BOOST_TEST(a.steps() % a.pressure_every != 0);
+    const double offset = std::remainder(a.periodic().offset, L);
+    BOOST_TEST(std::abs(offset) > 1e-4);
+    auto b = make_solver<D>(continuation(a, offset, 1.0, 0.0));
+    auto c = make_solver<D>(continuation(a, 0.0, 1.0, 0.0));
+    BOOST_TEST(b.periodic().offset == offset);
+    double scale = 0.0, off_b = 0.0, off_c = 0.0;
+    const auto ia = a.bodies().by_id(), ib = b.bodies().by_id(), ic = c.bodies().by_id();
+    for (std::size_t k = 0; k < ia.size(); ++k) {
+        const auto fa = a.bodies().force[ia[k]];
+        scale = std::max(scale, fa.norm());
+        off_b = std::max(off_b, (b.bodies().force[ib[k]] - fa).norm());
+        off_c = std::max(off_c, (c.bodies().force[ic[k]] - fa).norm());
+    }
+    BOOST_TEST(scale > 0.0);
+    BOOST_TEST(off_b <= 1e-6 * scale);
+    BOOST_TEST(off_c > 1e-2 * scale);  // (the test would not show the offset matters otherwise)
 }
 
 BOOST_AUTO_TEST_CASE_TEMPLATE(one_and_two_threads_agree, T, Dims) {

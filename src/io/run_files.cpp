@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "rodem/solver.hpp"
 
 namespace rodem {
@@ -19,6 +21,23 @@ std::string team_json(const TeamChoice& c) {
     return fmt::format("  \"team\": {{\"trials\": {}, \"trials_kept\": {}, \"trials_skipped\": {}, \"sizes\": [{}]}},\n",
                        c.trials(), c.trials_kept(), c.trials_skipped(), sizes);
 }
+
+/// A periodic box's bounds at the end [m], and with shear the image offset reduced into
+/// [-L_x/2, L_x/2]: what a scene continuing this state needs (simulation.shear_offset).
+template <int Dim>
+std::string box_json(const Periodic<Dim>& per) {
+    if (!per.any) return "";
+    auto vec = [](const typename Space<Dim>::Vec& v) {
+        std::string s;
+        for (int a = 0; a < Dim; ++a) s += fmt::format("{}{:.17g}", a ? ", " : "", v[a]);
+        return "[" + s + "]";
+    };
+    std::string s = fmt::format("  \"box_min\": {},\n  \"box_max\": {},\n", vec(per.lo), vec(per.hi));
+    if (per.shear)
+        s += fmt::format("  \"shear_offset\": {:.17g},\n",
+                         std::remainder(per.offset, per.length(Periodic<Dim>::flow)));
+    return s;
+}
 }  // namespace
 
 template <int Dim>
@@ -29,7 +48,8 @@ std::string summary_json(const Solver<Dim>& solver, double wall_seconds, const s
         "  \"contact_time_min\": {:.17g},\n  \"stability_limit\": {:.17g},\n  \"wall_seconds\": {:.6f},\n"
         "  \"n_bodies\": {},\n  \"n_spheres\": {},\n  \"neighbor_builds\": {},\n{}  \"bodies\": [\n",
         Dim, solver.steps(), solver.time(), solver.dt(), solver.contact_time_min(), solver.stability_limit(),
-        wall_seconds, b.n_bodies(), b.n_spheres(), solver.neighbors().n_builds, team_json(solver.team.choice()) + extra);
+        wall_seconds, b.n_bodies(), b.n_spheres(), solver.neighbors().n_builds,
+        team_json(solver.team.choice()) + box_json(solver.periodic()) + extra);
     const std::vector<int> order = b.by_id();
     for (std::size_t k = 0; k < order.size(); ++k) {
         const int i = order[k];

@@ -18,8 +18,6 @@ struct RunLimits {
     static constexpr double max_steps = 1e9;          ///< forceable
     static constexpr double max_bodies = 1e7;         ///< bodies in the scene plus poured; forceable
     static constexpr double max_output_bytes = 20e9;  ///< estimated output; forceable
-    /// Overlap at the start, as a fraction of the smaller diameter (the guard stops at 0.1).
-    static constexpr double overlap_tolerance = 0.02;
     /// Cells the neighbour grid would need at the smallest diameter: beyond, its indices overflow.
     static constexpr double max_grid_cells = 1e15;
 };

@@ -85,6 +85,9 @@ struct SimulationSpec {
     double duration = 0.0;          ///< [s]
     double time_step = 0.0;         ///< dt [s]; 0 = automatic
     double steps_per_contact = 50;  ///< automatic dt = shortest contact time / this
+    /// Largest overlap at the start, a fraction of the smaller diameter (a scene holding a
+    /// compressed state has its contacts' overlaps; the guard stops at 0.1).
+    double start_overlap = 0.02;
     Vec3 gravity{};                 ///< [m/s^2]
     double thickness = 0.0;         ///< 2D disk thickness [m]; 0 = each rod's own diameter
     double skin = -1.0;             ///< neighbour-list skin [m]; negative = 0.2 d_min
@@ -104,6 +107,9 @@ struct SimulationSpec {
     /// Lees-Edwards simple shear: gamma_dot [1/s], flow along x, gradient along the vertical.
     bool shear = false;
     double shear_rate = 0.0;
+    /// x displacement of the image one box up at t = 0 [m]: a scene that continues a sheared
+    /// state (summary.json's `shear_offset`) keeps the contacts across the sheared faces.
+    double shear_offset = 0.0;
     /// Constant pressure [Pa] by a control of the box height (0: constant volume), and the
     /// control's time [s] (0: 20 d sqrt(rho / p) of the thinnest rod).
     double pressure = 0.0, pressure_time = 0.0;

@@ -97,7 +97,7 @@ class Solver {
     const Periodic<Dim>& periodic() const { return periodic_; }
     /// Lees-Edwards shear at gamma_dot [1/s] (flow x, gradient along the vertical axis, both
     /// periodic): mobile bodies get the shear profile's velocity added to theirs.
-    void set_shear(double shear_rate);
+    void set_shear(double shear_rate, double offset = 0.0);
     /// Constant pressure: the box height follows (p - target) / (target time) as a strain rate
     /// [1/s] (a Berendsen control), the bodies' heights scaled with it; target 0 = constant volume.
     void set_pressure_control(double target, double time);

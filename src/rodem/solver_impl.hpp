@@ -115,7 +115,7 @@ Solver<Dim>::Solver(const Scene& scene) {
         periodic_.any = true;
         wrap_bodies();
         neighbors_.set_periodic(periodic_);
-        if (sim.shear) set_shear(sim.shear_rate);
+        if (sim.shear) set_shear(sim.shear_rate, sim.shear_offset);
         if (sim.pressure > 0.0) {
             // Default time of the control: 20 inertial times d sqrt(rho / p) of the thinnest rod.
             const double rho = mats.front().density;
@@ -128,9 +128,10 @@ Solver<Dim>::Solver(const Scene& scene) {
 }
 
 template <int Dim>
-void Solver<Dim>::set_shear(double shear_rate) {
+void Solver<Dim>::set_shear(double shear_rate, double offset) {
     periodic_.shear = true;
     periodic_.shear_rate = shear_rate;
+    periodic_.offset = std::remainder(offset, periodic_.length(Periodic<Dim>::flow));
     constexpr int f = Periodic<Dim>::flow, g = Periodic<Dim>::gradient;
     for (int b : bodies_.mobile) {
         const double u = periodic_.profile(bodies_.x[b][g]);

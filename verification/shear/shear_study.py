@@ -50,6 +50,10 @@ PRESETS = {
     "full": dict(length_d=5, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
                                      "superposed:0.9", "spherocylinder"],
                  inertial=[0.1, 0.03, 0.01, 0.001], mu=[0.5, 0.1], min_rods=500, strain=30.0, transient=12.0),
+    # I = 0.001 continued from the steady flow of the inertial preset's I = 0.003 runs (--start-dir):
+    # the log pile would spend a strain of 10 dilating, at three times the steps per strain.
+    "slow": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.001],
+                 mu=[0.5], min_rods=100, strain=10.0, transient=4.0, start_from=0.003),
 }
 # The log pile starts ordered and denser than the flow: under shear it dilates for a strain of
 # about 10 before mu and phi level off (rods of 4 d at I = 0.1), so the averages start there.
@@ -134,6 +138,61 @@ def scene(model, length_d, inertial, mu, min_rods, strain, seed=1, even=True, co
     return "\n".join(lines), g, gamma, layers * per_layer
 
 
+def last_state(path, side):
+    """The last rows of a sheared run's bodies.csv (one per rod), the box height and the image
+    offset at that time: from the unwrapped centres, zu - z = c H and, for a rod that crossed the
+    sheared faces once (c = +-1), c (xu - x) = the offset (mod L_x)."""
+    with open(path) as f:
+        rows = [dict((k, float(v)) for k, v in r.items()) for r in csv.DictReader(f)]
+    t_end = max(r["t"] for r in rows)
+    rows = [r for r in rows if r["t"] == t_end]
+    guess = max(r["z"] for r in rows)
+    counts = [round((r["zu"] - r["z"]) / guess) for r in rows]
+    heights = [(r["zu"] - r["z"]) / c for r, c in zip(rows, counts) if c]
+    offsets = [math.remainder(c * (r["xu"] - r["x"]), side) for r, c in zip(rows, counts) if abs(c) == 1]
+    if not heights or not offsets:
+        raise RuntimeError(f"{path}: no rod crossed the sheared faces, so the box and offset are unknown")
+    height, offset = float(np.median(heights)), offsets[0]
+    if max(abs(h - height) for h in heights) > 1e-9 * height or max(
+            abs(math.remainder(o - offset, side)) for o in offsets) > 1e-9 * side:
+        raise RuntimeError(f"{path}: the unwrapped centres disagree on the box height or the offset")
+    return rows, t_end, height, offset
+
+
+def continued_scene(start_dir, model, start_inertial, inertial, mu, strain):
+    """scene()'s tuple for a run that continues the state a run at start_inertial ended in: its
+    box, image offset, rods (velocities and spins relative to the shear profile scaled by the
+    ratio of the shear rates), at the new shear rate. The contact histories start afresh."""
+    import tomllib
+    name = f"{model.replace(':', '_')}_I{start_inertial:g}_mu{mu:g}"
+    with open(os.path.join(start_dir, "shear_runs", name, "scene.toml"), "rb") as f:
+        start = tomllib.load(f)
+    side_x, side_y = start["simulation"]["box_max"][0], start["simulation"]["box_max"][1]
+    rows, _, height, offset = last_state(os.path.join(start_dir, "shear_runs", name, "out", "bodies.csv"), side_x)
+    gamma_start = start["simulation"]["shear_rate"]
+    t_i = D * math.sqrt(RHO / PRESSURE)
+    gamma = inertial / t_i
+    ratio = gamma / gamma_start
+    lines = [
+        "[simulation]", "dimension = 3", f"duration = {strain / gamma:.9g}", "steps_per_contact = 25",
+        "start_overlap = 0.05",  # (the flow's deepest contacts: about 0.02 d at this stiffness)
+        "periodic = [true, true, true]", "box_min = [0.0, 0.0, 0.0]",
+        f"box_max = [{side_x!r}, {side_y!r}, {height!r}]", f"shear_rate = {gamma:.9g}",
+        f"shear_offset = {offset!r}", f"pressure = {PRESSURE:.9g}", f"pressure_time = {0.5 / gamma:.9g}", "",
+        "[[material]]", 'name = "rod"', f"density = {RHO}", f"stiffness = {STIFFNESS:.9g}", "restitution = 0.5",
+        f"friction = {mu}", "",
+    ]
+    shape = {k: v for k, v in start["rod"][0].items() if k in ("model", "diameter", "length", "spheres", "spacing")}
+    shape_lines = [f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"' for k, v in shape.items()]
+    for r in rows:
+        vx = (r["vx"] - gamma_start * (r["z"] - 0.5 * height)) * ratio
+        lines += ["[[rod]]", 'material = "rod"', *shape_lines,
+                  f"position = [{r['x']!r}, {r['y']!r}, {r['z']!r}]", f"axis = [{r['ax']!r}, {r['ay']!r}, {r['az']!r}]",
+                  f"velocity = [{vx!r}, {r['vy'] * ratio!r}, {r['vz'] * ratio!r}]",
+                  f"angular_velocity = [{r['wx'] * ratio!r}, {r['wy'] * ratio!r}, {r['wz'] * ratio!r}]", ""]
+    return "\n".join(lines), gamma, len(rows)
+
+
 def block_mean(values, blocks=5):
     v = np.asarray(values, dtype=float)
     if len(v) < blocks:
@@ -163,7 +222,15 @@ def run_case(args, preset, model, inertial, mu):
     name = f"{model.replace(':', '_')}_I{inertial:g}_mu{mu:g}"
     case_dir = os.path.join(args.out, "shear_runs", name)
     os.makedirs(case_dir, exist_ok=True)
-    text, g, gamma, n_rods = scene(model, preset["length_d"], inertial, mu, preset["min_rods"], preset["strain"])
+    if preset.get("start_from"):
+        g = geometry(model, preset["length_d"])
+        try:
+            text, gamma, n_rods = continued_scene(args.start_dir, model, preset["start_from"], inertial, mu,
+                                                  preset["strain"])
+        except (OSError, RuntimeError, KeyError) as e:
+            return dict(model=model, inertial=inertial, mu_p=mu, error=f"start state: {e}"[-300:])
+    else:
+        text, g, gamma, n_rods = scene(model, preset["length_d"], inertial, mu, preset["min_rods"], preset["strain"])
     # stress.csv: 400 rows over the run; bodies.csv (orientations): 40
     path = os.path.join(case_dir, "scene.toml")
     with open(path, "w") as f:
@@ -322,6 +389,8 @@ def main():
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--reuse", action="store_true", help="keep the runs that finished (OUT/shear_runs/*/out/summary.json)")
     ap.add_argument("--inertial", type=float, nargs="*", help="only these inertial numbers of the preset")
+    ap.add_argument("--start-dir", default=os.path.join("results", "shear_inertial"),
+                    help="a preset that continues earlier runs (slow) takes their states from START_DIR/shear_runs")
     ap.add_argument("--friction-csv", nargs="+", default=None,
                     help="single-rod errors, one or more friction_bumpiness.csv (default OUT/friction_bumpiness.csv)")
     args = ap.parse_args()
