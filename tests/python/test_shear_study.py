@@ -49,3 +49,33 @@ def test_a_fast_pressure_control_compresses_the_pile_without_a_runaway(rodem_exe
     assert r.returncode == 0, r.stderr
     odd = run_cli(rodem_exe, fast_control_scene(tmp_path, False), tmp_path / "odd", {"simulation.duration": 0.0154})
     assert odd.returncode != 0 and "overlap" in odd.stderr
+
+
+def test_a_continued_run_starts_from_the_state_it_continues(rodem_exe, tmp_path):
+    # The slow preset continues earlier runs: a scene written from a run's end (its rods, box
+    # height and image offset) starts at that run's pressure (frictionless rods continued at the
+    # same I: no tangential springs to lose, velocities unscaled); with the offset left at zero
+    # the rods across the sheared faces meet other images, and the start is refused or far off.
+    src = tmp_path / "shear_runs" / "src"
+    src.mkdir(parents=True)
+    (src / "scene.toml").write_text(shear_study.scene("bumpy", 4, 0.1, 0.0, 100, 20.0)[0])
+    r = run_cli(rodem_exe, src / "scene.toml", src / "out", {"simulation.duration": 0.03, "output.stress_every": 1})
+    assert r.returncode == 0, r.stderr
+    p_end = float((src / "out" / "stress.csv").read_text().splitlines()[-1].split(",")[7])
+    assert p_end > 50.0  # (compressed: the rods touch, across the sheared faces too)
+
+    def first_pressure(text, name):
+        (tmp_path / f"{name}.toml").write_text(text)
+        run = run_cli(rodem_exe, tmp_path / f"{name}.toml", tmp_path / name,
+                      {"simulation.duration": 1e-4, "output.stress_every": 1})
+        if run.returncode != 0:
+            return None, run.stderr
+        return float((tmp_path / name / "stress.csv").read_text().splitlines()[1].split(",")[7]), ""
+
+    text, _, n_rods = shear_study.continued_scene(tmp_path, "bumpy", 0.1, 0.1, 0.0, 1.0, name="src")
+    assert n_rods == len(shear_study.scene("bumpy", 4, 0.1, 0.0, 100, 20.0)[0].split("[[rod]]")) - 1
+    p, err = first_pressure(text, "kept")
+    assert p is not None, err
+    assert abs(p / p_end - 1.0) < 1e-3, (p, p_end)  # (the damping sees v, not the predicted v)
+    lost, err = first_pressure(re.sub(r"shear_offset = .*", "shear_offset = 0.0", text), "lost")
+    assert lost is None or abs(lost / p_end - 1.0) > 0.3, (lost, p_end)

@@ -23,6 +23,7 @@ Writes OUT/shear_flow.csv, OUT/shear_flow.md, OUT/shear_flow.png and OUT/shear_r
 """
 import argparse
 import csv
+import json
 import math
 import os
 import subprocess
@@ -159,16 +160,29 @@ def last_state(path, side):
     return rows, t_end, height, offset
 
 
-def continued_scene(start_dir, model, start_inertial, inertial, mu, strain):
+def end_state(out, side):
+    """The rods, box height and image offset a sheared run in `out` ended with: final_state.csv
+    and summary.json's box and offset, or (a summary without them) the last rows of bodies.csv."""
+    with open(os.path.join(out, "summary.json")) as f:
+        summary = json.load(f)
+    if "shear_offset" not in summary:
+        rows, _, height, offset = last_state(os.path.join(out, "bodies.csv"), side)
+        return rows, height, offset
+    with open(os.path.join(out, "final_state.csv")) as f:
+        rows = [dict((k, float(v)) for k, v in r.items()) for r in csv.DictReader(f)]
+    return rows, summary["box_max"][2] - summary["box_min"][2], summary["shear_offset"]
+
+
+def continued_scene(start_dir, model, start_inertial, inertial, mu, strain, name=None):
     """scene()'s tuple for a run that continues the state a run at start_inertial ended in: its
     box, image offset, rods (velocities and spins relative to the shear profile scaled by the
     ratio of the shear rates), at the new shear rate. The contact histories start afresh."""
     import tomllib
-    name = f"{model.replace(':', '_')}_I{start_inertial:g}_mu{mu:g}"
+    name = name or f"{model.replace(':', '_')}_I{start_inertial:g}_mu{mu:g}"
     with open(os.path.join(start_dir, "shear_runs", name, "scene.toml"), "rb") as f:
         start = tomllib.load(f)
     side_x, side_y = start["simulation"]["box_max"][0], start["simulation"]["box_max"][1]
-    rows, _, height, offset = last_state(os.path.join(start_dir, "shear_runs", name, "out", "bodies.csv"), side_x)
+    rows, height, offset = end_state(os.path.join(start_dir, "shear_runs", name, "out"), side_x)
     gamma_start = start["simulation"]["shear_rate"]
     t_i = D * math.sqrt(RHO / PRESSURE)
     gamma = inertial / t_i
