@@ -18,6 +18,9 @@ single-rod tilt and drag errors of results/friction_bumpiness.csv (3D) are put b
       --friction-csv results/friction_bumpiness.csv                   # every alpha, mu_p 0.5 and 0.1 (~45 min)
   verification/shear/shear_study.py --preset friction --out results/shear_friction \
       --friction-csv results/friction_mu0.1/friction_bumpiness.csv    # mu_p 0.1 at I = 0.1 and 0.01 (~20 min)
+  verification/shear/shear_study.py --preset slow --out results/shear_slow \
+      --start-dir results/shear_inertial --friction-csv results/friction_bumpiness.csv
+                                     # I = 0.001, continuing the inertial preset's I = 0.003 runs (~1.3 h)
   verification/shear/shear_study.py --preset full --out results      # the whole study (days of CPU)
 Writes OUT/shear_flow.csv, OUT/shear_flow.md, OUT/shear_flow.png and OUT/shear_runs/<case>/.
 """
@@ -375,7 +378,9 @@ def markdown(args, preset, res):
           f"{preset['transient']:g}; ± = standard error of 5 block means; drift = the steady part's second half "
           f"minus its first half (mu, phi, S); mu_zz = tau / s_zz, the shear stress over the normal stress on "
           f"the shear planes, and its error against the spherocylinder's; N1 = s_xx - s_zz, N2 = s_zz - s_yy. "
-          f"`verification/shear/shear_study.py --preset {args.preset}"
+          + (f"Each run continues the end state of the same model's run at I = {preset['start_from']:g} "
+             f"(`--start-dir {args.start_dir}`), the strain counted from there. " if preset.get("start_from") else "")
+          + f"`verification/shear/shear_study.py --preset {args.preset}"
           f"{' --inertial ' + ' '.join(f'{i:g}' for i in preset['inertial']) if args.inertial else ''}`.", "",
           "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | drift of mu, phi, S | friction error in flow | mu_zz (its error) | N1/p, N2/p | single-rod tilt error | single-rod drag error |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
