@@ -345,6 +345,8 @@ BOOST_AUTO_TEST_CASE(scene_errors_name_the_key_and_line) {
                    .find("s.toml:4: simulation.box_min: only with a periodic axis") == 0u);
     BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\npressure = 5.0") + mat + sphere(1e-3))
                    .find("simulation.pressure: only with shear_rate") != std::string::npos);
+    BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\nshear_offset = 1e-3") + mat + sphere(1e-3))
+                   .find("s.toml:7: simulation.shear_offset: only with shear_rate") == 0u);
     BOOST_TEST(error_of(sim("") + "[output]\nstress_every = 10\n" + mat + sphere(1e-3))
                    .find("s.toml:6: output.stress_every: needs a periodic box") == 0u);
     BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\nshear_rate = 1.0") + mat + sphere(1e-3)) == "");
