@@ -24,6 +24,9 @@ single-rod tilt and drag errors of results/friction_bumpiness.csv (3D) are put b
   verification/shear/shear_study.py --preset models_slow --out results/shear_models_slow \
       --start-dir results/shear_models --friction-csv results/friction_bumpiness.csv
                                      # every alpha at I = 0.01, continuing the models preset's I = 0.1 runs
+  verification/shear/shear_study.py --preset friction_slow --out results/shear_friction_slow \
+      --start-dir results/shear_friction --friction-csv results/friction_mu0.1/friction_bumpiness.csv
+                                     # mu_p 0.1 at I = 0.003, continuing the friction preset's I = 0.01 runs
   verification/shear/shear_study.py --preset full --out results      # the whole study (days of CPU)
 Writes OUT/shear_flow.csv, OUT/shear_flow.md, OUT/shear_flow.png and OUT/shear_runs/<case>/.
 """
@@ -65,6 +68,9 @@ PRESETS = {
     "models_slow": dict(length_d=4, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
                                             "superposed:0.9", "spherocylinder"],
                         inertial=[0.01], mu=[0.5], min_rods=100, strain=10.0, transient=4.0, start_from=0.1),
+    # mu_p = 0.1 at I = 0.003, continued from the friction preset's runs at I = 0.01 (--start-dir).
+    "friction_slow": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.003],
+                          mu=[0.1], min_rods=100, strain=10.0, transient=4.0, start_from=0.01),
 }
 # The log pile starts ordered and denser than the flow: under shear it dilates for a strain of
 # about 10 before mu and phi level off (rods of 4 d at I = 0.1), so the averages start there.
