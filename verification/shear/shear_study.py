@@ -394,7 +394,8 @@ def markdown(args, preset, res):
           + (f"Each run continues the end state of the same model's run at I = {preset['start_from']:g} "
              f"(`--start-dir {args.start_dir}`), the strain counted from there. " if preset.get("start_from") else "")
           + f"`verification/shear/shear_study.py --preset {args.preset}"
-          f"{' --inertial ' + ' '.join(f'{i:g}' for i in preset['inertial']) if args.inertial else ''}`.", "",
+          f"{' --inertial ' + ' '.join(f'{i:g}' for i in preset['inertial']) if args.inertial else ''}"
+          f"{' --models ' + ' '.join(preset['models']) if args.models else ''}`.", "",
           "| model | alpha | rods | mu_p | I (nominal / measured) | mu = tau/p | phi | S | angle to flow | drift of mu, phi, S | friction error in flow | mu_zz (its error) | N1/p, N2/p | single-rod tilt error | single-rod drag error |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res:
@@ -421,6 +422,7 @@ def main():
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--reuse", action="store_true", help="keep the runs that finished (OUT/shear_runs/*/out/summary.json)")
     ap.add_argument("--inertial", type=float, nargs="*", help="only these inertial numbers of the preset")
+    ap.add_argument("--models", nargs="*", help="only these models of the preset (e.g. bumpy superposed:0.5)")
     ap.add_argument("--start-dir", default=os.path.join("results", "shear_inertial"),
                     help="a preset that continues earlier runs (slow) takes their states from START_DIR/shear_runs")
     ap.add_argument("--friction-csv", nargs="+", default=None,
@@ -429,6 +431,8 @@ def main():
     preset = dict(PRESETS[args.preset])
     if args.inertial:
         preset["inertial"] = [i for i in preset["inertial"] if any(abs(i - j) < 1e-12 for j in args.inertial)]
+    if args.models:
+        preset["models"] = [m for m in preset["models"] if m in args.models]
     cases = [(m, i, mu) for mu in preset["mu"] for i in preset["inertial"] for m in preset["models"]]
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         res = list(pool.map(lambda c: run_case(args, preset, *c), cases))
