@@ -32,6 +32,13 @@ std::string fixed_scene_text(const Scene& s, double t) {
         "simulation.impact_velocity = {}\nsimulation.sink = {}\nsimulation.scale = {}\n",
         sim.dimension, num(sim.time_step), num(sim.steps_per_contact), vec(sim.gravity), num(sim.thickness),
         num(sim.skin), num(sim.skin_growth), num(sim.impact_velocity), num(sim.sink), num(sim.scale));
+    if (sim.any_periodic())  // (the box's state is the checkpoint's; these keys made it)
+        o += fmt::format(
+            "simulation.periodic = [{}, {}, {}]\nsimulation.box_min = {}\nsimulation.box_max = {}\n"
+            "simulation.shear_rate = {}\nsimulation.shear_offset = {}\nsimulation.pressure = {}\n"
+            "simulation.pressure_time = {}\n",
+            sim.periodic[0], sim.periodic[1], sim.periodic[2], vec(sim.box_min), vec(sim.box_max),
+            sim.shear ? num(sim.shear_rate) : "none", num(sim.shear_offset), num(sim.pressure), num(sim.pressure_time));
     o += fmt::format("material.count = {}\n", s.materials.size());
     for (std::size_t i = 0; i < s.materials.size(); ++i) {
         const auto& m = s.materials[i];
@@ -94,8 +101,8 @@ std::string fixed_scene_differences(const std::string& checkpoint, const std::st
         else if (it->second != v)
             add(k, v, it->second);
     }
-    for (const auto& [k, v] : b)
-        if (!a.count(k)) add(k, "absent", v);
+    // (A key the checkpoint's text lacks was not fixed by the program that wrote it, as the box
+    // keys of an older version's periodic checkpoint: its state is restored as it is.)
     constexpr std::size_t shown = 8;  // one line stays readable
     std::string o;
     for (std::size_t i = 0; i < diffs.size() && i < shown; ++i) o += (i ? "; " : "") + diffs[i];

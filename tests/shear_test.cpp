@@ -378,6 +378,15 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(run_writes_stress_and_unwrapped_centres, T, Dims) 
     BOOST_REQUIRE(!cks.empty());
     run(scene, {b.string(), true, cks.front().string()});
     for (const char* f : {"stress.csv", "bodies.csv", "final_state.csv"}) BOOST_TEST(slurp(a / f) == slurp(b / f), f);
+    // The box keys made the checkpoint's state: a restart at another shear rate is refused.
+    const Scene faster = load_scene_from_string(text, "s.toml", {"simulation.shear_rate=40.0"});
+    std::string refused;
+    try {
+        run(faster, {b.string(), true, cks.front().string()});
+    } catch (const std::exception& e) {
+        refused = e.what();
+    }
+    BOOST_TEST(refused.find("simulation.shear_rate (checkpoint: 20, scene: 40)") != std::string::npos, refused);
 }
 
 BOOST_AUTO_TEST_SUITE_END()
