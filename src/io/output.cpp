@@ -119,7 +119,7 @@ std::string body_rows(const Bodies<Dim>& b, const std::string& prefix, const Per
     Bodies<Dim> w;  // (a copy with the wrapped centres: the row format stays in one place)
     w.id = b.id, w.x = b.x, w.v = b.v, w.w = b.w, w.q = b.q, w.shape = b.shape;
     w.first_sphere = b.first_sphere, w.sphere_x = b.sphere_x;
-    for (std::size_t i = 0; i < w.x.size(); ++i) {  // (with shear a centre moved down a box moves slower)
+    for (std::size_t i = 0; i < w.x.size(); ++i) {  // (with shear, a wrapped centre takes its image's velocity)
         typename Space<Dim>::Vec count = Space<Dim>::Vec::Zero();
         box.wrap_body(w.x[i], w.v[i], count);
     }

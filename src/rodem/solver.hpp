@@ -96,7 +96,8 @@ class Solver {
     void set_periodic(const std::array<bool, Dim>& periodic, const Vec& lo, const Vec& hi);
     const Periodic<Dim>& periodic() const { return periodic_; }
     /// Lees-Edwards shear at gamma_dot [1/s] (flow x, gradient along the vertical axis, both
-    /// periodic): mobile bodies get the shear profile's velocity added to theirs.
+    /// periodic): mobile bodies get the shear profile's velocity added to theirs; offset: the x
+    /// displacement of the image one box up [m] (a continued state's).
     void set_shear(double shear_rate, double offset = 0.0);
     /// Constant pressure: the box height follows (p - target) / (target time) as a strain rate
     /// [1/s] (a Berendsen control), the bodies' heights scaled with it; target 0 = constant volume.
