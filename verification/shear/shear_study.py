@@ -272,7 +272,7 @@ def run_case(args, preset, model, inertial, mu):
         if len(words) > 1 and words[1] == "steps" and words[0].isdigit():
             steps = int(words[0])
     if check.returncode != 0 or steps is None:
-        return dict(model=model, inertial=inertial, mu_p=mu, error=(check.stderr or check.stdout).strip()[-300:])
+        return dict(model=model, inertial=inertial, mu_p=mu, error=((check.stderr or check.stdout).strip() or f"rodem check: exit code {check.returncode}")[-300:])
     stress_every = max(1, steps // 400)
     every = max(1, steps // 40)
     cmd = [args.rodem, "run", path, "--out", os.path.join(case_dir, "out"), "--overwrite", "--quiet", "--force",
@@ -281,7 +281,7 @@ def run_case(args, preset, model, inertial, mu):
     if not (args.reuse and os.path.exists(os.path.join(out, "summary.json"))):
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode != 0:
-            return dict(model=model, inertial=inertial, mu_p=mu, error=(r.stderr or r.stdout).strip()[-300:])
+            return dict(model=model, inertial=inertial, mu_p=mu, error=((r.stderr or r.stdout).strip() or f"rodem run: exit code {r.returncode}")[-300:])
     with open(os.path.join(out, "stress.csv")) as f:
         st = list(csv.DictReader(f))
     t_steady = preset["transient"] / gamma
