@@ -63,14 +63,17 @@ PRESETS = {
     # I = 0.001 continued from the steady flow of the inertial preset's I = 0.003 runs (--start-dir):
     # the log pile would spend a strain of 10 dilating, at three times the steps per strain.
     "slow": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.001],
-                 mu=[0.5], min_rods=100, strain=10.0, transient=4.0, start_from=0.003),
+                 mu=[0.5], min_rods=100, strain=10.0, transient=4.0, start_from=0.003,
+                 start_dir="results/shear_inertial"),
     # Every alpha at I = 0.01, continued from the models preset's runs at I = 0.1 (--start-dir).
     "models_slow": dict(length_d=4, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
                                             "superposed:0.9", "spherocylinder"],
-                        inertial=[0.01], mu=[0.5], min_rods=100, strain=10.0, transient=4.0, start_from=0.1),
+                        inertial=[0.01], mu=[0.5], min_rods=100, strain=10.0, transient=4.0, start_from=0.1,
+                        start_dir="results/shear_models"),
     # mu_p = 0.1 at I = 0.003, continued from the friction preset's runs at I = 0.01 (--start-dir).
     "friction_slow": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.003],
-                          mu=[0.1], min_rods=100, strain=10.0, transient=4.0, start_from=0.01),
+                          mu=[0.1], min_rods=100, strain=10.0, transient=4.0, start_from=0.01,
+                          start_dir="results/shear_friction"),
 }
 # The log pile starts ordered and denser than the flow: under shear it dilates for a strain of
 # about 10 before mu and phi level off (rods of 4 d at I = 0.1), so the averages start there.
@@ -272,7 +275,8 @@ def run_case(args, preset, model, inertial, mu):
         if len(words) > 1 and words[1] == "steps" and words[0].isdigit():
             steps = int(words[0])
     if check.returncode != 0 or steps is None:
-        return dict(model=model, inertial=inertial, mu_p=mu, error=((check.stderr or check.stdout).strip() or f"rodem check: exit code {check.returncode}")[-300:])
+        message = (check.stderr or check.stdout).strip() or f"rodem check: exit code {check.returncode}"
+        return dict(model=model, inertial=inertial, mu_p=mu, error=message[-300:])
     stress_every = max(1, steps // 400)
     every = max(1, steps // 40)
     cmd = [args.rodem, "run", path, "--out", os.path.join(case_dir, "out"), "--overwrite", "--quiet", "--force",
@@ -281,7 +285,8 @@ def run_case(args, preset, model, inertial, mu):
     if not (args.reuse and os.path.exists(os.path.join(out, "summary.json"))):
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode != 0:
-            return dict(model=model, inertial=inertial, mu_p=mu, error=((r.stderr or r.stdout).strip() or f"rodem run: exit code {r.returncode}")[-300:])
+            message = (r.stderr or r.stdout).strip() or f"rodem run: exit code {r.returncode}"  # (a signal: none)
+            return dict(model=model, inertial=inertial, mu_p=mu, error=message[-300:])
     with open(os.path.join(out, "stress.csv")) as f:
         st = list(csv.DictReader(f))
     t_steady = preset["transient"] / gamma
@@ -423,12 +428,14 @@ def main():
     ap.add_argument("--reuse", action="store_true", help="keep the runs that finished (OUT/shear_runs/*/out/summary.json)")
     ap.add_argument("--inertial", type=float, nargs="*", help="only these inertial numbers of the preset")
     ap.add_argument("--models", nargs="*", help="only these models of the preset (e.g. bumpy superposed:0.5)")
-    ap.add_argument("--start-dir", default=os.path.join("results", "shear_inertial"),
-                    help="a preset that continues earlier runs (slow) takes their states from START_DIR/shear_runs")
+    ap.add_argument("--start-dir", default=None,
+                    help="a preset that continues earlier runs (slow, models_slow, friction_slow) takes their "
+                         "states from START_DIR/shear_runs (default: the earlier preset's usual --out)")
     ap.add_argument("--friction-csv", nargs="+", default=None,
                     help="single-rod errors, one or more friction_bumpiness.csv (default OUT/friction_bumpiness.csv)")
     args = ap.parse_args()
     preset = dict(PRESETS[args.preset])
+    args.start_dir = args.start_dir or preset.get("start_dir", "")
     if args.inertial:
         preset["inertial"] = [i for i in preset["inertial"] if any(abs(i - j) < 1e-12 for j in args.inertial)]
     if args.models:
