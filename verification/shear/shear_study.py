@@ -65,10 +65,10 @@ PRESETS = {
     "slow": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.001],
                  mu=[0.5], min_rods=100, strain=10.0, transient=4.0, start_from=0.003,
                  start_dir="results/shear_inertial"),
-    # Every alpha at I = 0.01, continued from the models preset's runs at I = 0.1 (--start-dir).
+    # Every alpha at I = 0.01 and mu_p 0.5 and 0.1, continued from the models preset's runs at I = 0.1.
     "models_slow": dict(length_d=4, models=["bumpy", "superposed:0.25", "superposed:0.5", "superposed:0.75",
                                             "superposed:0.9", "spherocylinder"],
-                        inertial=[0.01], mu=[0.5], min_rods=100, strain=10.0, transient=4.0, start_from=0.1,
+                        inertial=[0.01], mu=[0.5, 0.1], min_rods=100, strain=10.0, transient=4.0, start_from=0.1,
                         start_dir="results/shear_models"),
     # mu_p = 0.1 at I = 0.003, continued from the friction preset's runs at I = 0.01 (--start-dir).
     "friction_slow": dict(length_d=4, models=["bumpy", "superposed:0.5", "spherocylinder"], inertial=[0.003],
