@@ -22,7 +22,7 @@ single-rod tilt and drag errors of results/friction_bumpiness.csv (3D) are put b
       --start-dir results/shear_inertial --friction-csv results/friction_bumpiness.csv
                                      # I = 0.001, continuing the inertial preset's I = 0.003 runs (~1.3 h)
   verification/shear/shear_study.py --preset models_slow --out results/shear_models_slow \
-      --start-dir results/shear_models --friction-csv results/friction_bumpiness.csv
+      --friction-csv results/friction_bumpiness.csv results/friction_mu0.1/friction_bumpiness.csv
                                      # every alpha at I = 0.01, continuing the models preset's I = 0.1 runs
   verification/shear/shear_study.py --preset friction_slow --out results/shear_friction_slow \
       --start-dir results/shear_friction --friction-csv results/friction_mu0.1/friction_bumpiness.csv
