@@ -3,6 +3,8 @@
 # layers, so that the top layer crosses the bottom one across the sheared faces; with an odd number
 # the two lie parallel and in register there, and a fast pressure control crushes the bumps of one
 # onto the other's as the shear drags them lengthwise (docs/shear.md).
+import json
+import math
 import re
 import sys
 
@@ -79,3 +81,18 @@ def test_a_continued_run_starts_from_the_state_it_continues(rodem_exe, tmp_path)
     assert abs(p / p_end - 1.0) < 1e-3, (p, p_end)  # (the damping sees v, not the predicted v)
     lost, err = first_pressure(re.sub(r"shear_offset = .*", "shear_offset = 0.0", text), "lost")
     assert lost is None or abs(lost / p_end - 1.0) > 0.3, (lost, p_end)
+
+    # A run whose summary.json lacks the box and offset is continued from its last bodies.csv
+    # rows: the unwrapped centres give the same height and offset (a row at the last step here;
+    # frictional rods, of which some cross the sheared faces in this time; the same steps).
+    steps = json.loads((src / "out" / "summary.json").read_text())["steps"]
+    (tmp_path / "rows.toml").write_text(shear_study.scene("bumpy", 4, 0.1, 0.5, 100, 20.0)[0])
+    rows_out = tmp_path / "rows"
+    r = run_cli(rodem_exe, tmp_path / "rows.toml", rows_out, {"simulation.duration": 0.03, "output.every": steps})
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((rows_out / "summary.json").read_text())
+    assert summary["steps"] == steps
+    rows, t_end, height, offset = shear_study.last_state(rows_out / "bodies.csv", summary["box_max"][0])
+    assert t_end == summary["time"] and len(rows) == n_rods
+    assert abs(height - (summary["box_max"][2] - summary["box_min"][2])) < 1e-12 * height
+    assert abs(math.remainder(offset - summary["shear_offset"], summary["box_max"][0])) < 1e-12 * summary["box_max"][0]
