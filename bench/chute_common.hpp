@@ -20,7 +20,7 @@
 
 #include "common.hpp"
 #include "rodem/contact/linear_dashpot.hpp"
-#include "rodem/scene.hpp"
+#include "rodem/scene/scene.hpp"
 
 namespace rodem::bench {
 

@@ -18,9 +18,9 @@
 
 #include <fmt/format.h>
 
-#include "rodem/insert.hpp"
-#include "rodem/scene.hpp"
-#include "rodem/scene_toml.hpp"
+#include "rodem/run/insert.hpp"
+#include "rodem/scene/scene.hpp"
+#include "rodem/scene/scene_toml.hpp"
 #include "rodem/solver.hpp"
 
 #ifndef RODEM_SOURCE_DIR

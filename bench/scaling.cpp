@@ -21,7 +21,7 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "rodem/insert.hpp"
+#include "rodem/run/insert.hpp"
 #include "rodem/solver.hpp"
 
 using namespace rodem;

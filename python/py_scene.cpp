@@ -7,7 +7,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "rodem/scene_toml.hpp"
+#include "rodem/scene/scene_toml.hpp"
 
 namespace py = pybind11;
 

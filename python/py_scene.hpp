@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "rodem/scene.hpp"
+#include "rodem/scene/scene.hpp"
 
 namespace rodem::python {
 

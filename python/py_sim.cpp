@@ -12,8 +12,8 @@
 
 #include "rodem/io/output.hpp"
 #include "rodem/io/vtk.hpp"
-#include "rodem/run_outputs.hpp"
-#include "rodem/simulation.hpp"
+#include "rodem/run/run_outputs.hpp"
+#include "rodem/run/simulation.hpp"
 
 namespace py = pybind11;
 

@@ -1,26 +1,28 @@
 # SPDX-License-Identifier: MIT
+# rodem_core: one room per folder of src/rodem/, each with its public headers and their
+# implementation side by side; detail/ folders hold what only the library itself includes.
 add_library(rodem_core
-  mass_properties.cpp
-  contact/laws.cpp
-  scene_toml.cpp
-  scene_tables.cpp
-  scene_keys.cpp
-  scene_box.cpp
-  io/stress.cpp
-  run.cpp
-  run_outputs.cpp
-  simulation.cpp
-  run_checks.cpp
-  restart.cpp
-  run_state.cpp
-  io/output.cpp
-  io/checkpoint.cpp
-  io/out_dir.cpp
-  io/run_files.cpp
-  io/vtk.cpp
-  neighbor/neighbor_list.cpp
-  instantiate_2d.cpp
-  instantiate_3d.cpp)
+  rodem/mass_properties.cpp
+  rodem/instantiate_2d.cpp
+  rodem/instantiate_3d.cpp
+  rodem/contact/laws.cpp
+  rodem/neighbor/neighbor_list.cpp
+  rodem/scene/scene_toml.cpp
+  rodem/scene/scene_tables.cpp
+  rodem/scene/scene_keys.cpp
+  rodem/scene/scene_box.cpp
+  rodem/run/run.cpp
+  rodem/run/run_outputs.cpp
+  rodem/run/simulation.cpp
+  rodem/run/run_checks.cpp
+  rodem/run/restart.cpp
+  rodem/run/run_state.cpp
+  rodem/io/stress_csv.cpp
+  rodem/io/output.cpp
+  rodem/io/checkpoint.cpp
+  rodem/io/out_dir.cpp
+  rodem/io/run_files.cpp
+  rodem/io/vtk.cpp)
 add_library(rodem::core ALIAS rodem_core)
 set_target_properties(rodem_core PROPERTIES EXPORT_NAME core)
 target_include_directories(rodem_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
@@ -38,7 +40,7 @@ if(OpenMP_CXX_FOUND)
   target_link_libraries(rodem_core PUBLIC OpenMP::OpenMP_CXX)
 endif()
 
-add_executable(rodem main.cpp)
+add_executable(rodem cli/main.cpp)
 target_link_libraries(rodem PRIVATE rodem::core CLI11::CLI11 rodem_warnings)
 target_compile_definitions(rodem PRIVATE RODEM_VERSION="${PROJECT_VERSION}")
 set_target_properties(rodem PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -14,7 +14,7 @@
 
 #include "helpers.hpp"
 #include "rodem/io/checkpoint.hpp"
-#include "rodem/run.hpp"
+#include "rodem/run/run.hpp"
 
 using namespace rodem;
 using namespace rodem::test;

@@ -8,7 +8,7 @@
 #include <string>
 #include <type_traits>
 
-#include "rodem/scene_toml.hpp"
+#include "rodem/scene/scene_toml.hpp"
 #include "rodem/solver.hpp"
 
 namespace rodem::test {

@@ -12,9 +12,9 @@
 #include <sstream>
 
 #include "helpers.hpp"
-#include "rodem/insert.hpp"
+#include "rodem/run/insert.hpp"
 #include "rodem/io/vtk.hpp"
-#include "rodem/run.hpp"
+#include "rodem/run/run.hpp"
 #include "rodem/solver.hpp"
 #include "vtk_reader.hpp"
 

@@ -8,7 +8,7 @@
 #include <fstream>
 
 #include "helpers.hpp"
-#include "rodem/run.hpp"
+#include "rodem/run/run.hpp"
 
 using namespace rodem;
 using namespace rodem::test;

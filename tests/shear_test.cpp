@@ -12,7 +12,7 @@
 #include <filesystem>
 
 #include "helpers.hpp"
-#include "rodem/run.hpp"
+#include "rodem/run/run.hpp"
 #include "rodem/stress.hpp"
 
 using namespace rodem;

@@ -20,7 +20,7 @@
 #include "rodem/mass_properties.hpp"
 #include "rodem/neighbor/neighbor_list.hpp"
 #include "rodem/periodic.hpp"
-#include "rodem/scene.hpp"
+#include "rodem/scene/scene.hpp"
 #include "rodem/team.hpp"
 #include "rodem/walls.hpp"
 

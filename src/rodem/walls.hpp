@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "rodem/geometry/facet.hpp"
-#include "rodem/scene.hpp"
+#include "rodem/scene/scene.hpp"
 #include "rodem/space.hpp"
 
 namespace rodem {

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "rodem/io/checkpoint.hpp"
-#include "rodem/scene_toml.hpp"
+#include "rodem/scene/scene_toml.hpp"
 #include "rodem/solver.hpp"
 
 namespace {
@@ -71,7 +71,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         facts.gravity[2] != s.gravity()[2])
         return 0;
     // What the checks let through, the solver's own load may still refuse (a restart then exits
-    // with code 2: src/run_state.cpp); it must not crash.
+    // with code 2: src/rodem/run/run_state.cpp); it must not crash.
     try {
         s.load_state(bytes);
     } catch (const std::runtime_error&) {

@@ -17,15 +17,15 @@ libs=($(pkg-config --libs tomlplusplus) -lfmt -lz)
 case "$target" in
   scene)
     cp "$src"/data/*.toml "$work/corpus_$target/" 2> /dev/null || true
-    sources=("$src/tests/fuzz/scene_fuzz.cpp" "$src/src/scene_toml.cpp" "$src/src/scene_tables.cpp" "$src/src/scene_keys.cpp" "$src/src/scene_box.cpp") ;;
+    sources=("$src/tests/fuzz/scene_fuzz.cpp" "$src/src/rodem/scene/scene_toml.cpp" "$src/src/rodem/scene/scene_tables.cpp" "$src/src/rodem/scene/scene_keys.cpp" "$src/src/rodem/scene/scene_box.cpp") ;;
   checkpoint)
-    sources=("$src/tests/fuzz/checkpoint_fuzz.cpp" "$src/src/scene_toml.cpp" "$src/src/scene_tables.cpp" "$src/src/scene_keys.cpp" "$src/src/scene_box.cpp" "$src/src/io/checkpoint.cpp"
-             "$src/src/instantiate_3d.cpp" "$src/src/neighbor/neighbor_list.cpp" "$src/src/mass_properties.cpp" "$src/src/contact/laws.cpp") ;;
+    sources=("$src/tests/fuzz/checkpoint_fuzz.cpp" "$src/src/rodem/scene/scene_toml.cpp" "$src/src/rodem/scene/scene_tables.cpp" "$src/src/rodem/scene/scene_keys.cpp" "$src/src/rodem/scene/scene_box.cpp" "$src/src/rodem/io/checkpoint.cpp"
+             "$src/src/rodem/instantiate_3d.cpp" "$src/src/rodem/neighbor/neighbor_list.cpp" "$src/src/rodem/mass_properties.cpp" "$src/src/rodem/contact/laws.cpp") ;;
   *) echo "unknown target $target"; exit 2 ;;
 esac
 bin="$work/${target}_fuzz"
 stale=0
-for f in "${sources[@]}" "$src"/src/rodem/*.hpp "$src"/src/rodem/*/*.hpp "$src"/src/neighbor/*.hpp; do [ "$f" -nt "$bin" ] && stale=1; done
+for f in "${sources[@]}" "$src"/src/rodem/*.hpp "$src"/src/rodem/*/*.hpp "$src"/src/rodem/*/*/*.hpp; do [ "$f" -nt "$bin" ] && stale=1; done
 if [ ! -x "$bin" ] || [ "$stale" = 1 ]; then
   # Skipped only where clang has no libFuzzer runtime; a fuzzer that does not build is a failure.
   echo 'extern "C" int LLVMFuzzerTestOneInput(const unsigned char*, unsigned long) { return 0; }' > "$work/probe.cpp"

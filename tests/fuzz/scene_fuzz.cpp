@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "rodem/scene_toml.hpp"
+#include "rodem/scene/scene_toml.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     const std::string text(reinterpret_cast<const char*>(data), size);

@@ -3,7 +3,7 @@
 // wall, print its rebound velocity.   usage: drop_bounce SCENE.toml
 #include <cstdio>
 
-#include "rodem/scene_toml.hpp"
+#include "rodem/scene/scene_toml.hpp"
 #include "rodem/solver.hpp"
 
 int main(int argc, char** argv) {

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "rodem/mass_properties.hpp"
-#include "rodem/scene_toml.hpp"
+#include "rodem/scene/scene_toml.hpp"
 #include "rodem/solver.hpp"
 
 namespace rodem::friction {

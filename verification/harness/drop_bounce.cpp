@@ -16,7 +16,7 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "rodem/scene_toml.hpp"
+#include "rodem/scene/scene_toml.hpp"
 #include "rodem/solver.hpp"
 
 #ifndef RODEM_SOURCE_DIR

@@ -7,7 +7,7 @@
 
 #include "rodem/contact/linear_dashpot.hpp"
 #include "rodem/mass_properties.hpp"
-#include "rodem/scene.hpp"
+#include "rodem/scene/scene.hpp"
 
 namespace rodem::verify {
 

@@ -12,7 +12,7 @@
 #include <string>
 
 #include "rodem/io/output.hpp"
-#include "rodem/scene_toml.hpp"
+#include "rodem/scene/scene_toml.hpp"
 #include "rodem/solver.hpp"
 
 using namespace rodem;

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "rodem/io/output.hpp"
-#include "rodem/scene_toml.hpp"
+#include "rodem/scene/scene_toml.hpp"
 #include "rodem/solver.hpp"
 
 using namespace rodem;

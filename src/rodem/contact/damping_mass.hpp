@@ -2,7 +2,7 @@
 // The damping-mass policies of the contact kernel (MaterialSpec::damping_mass): the mass a
 // contact's dashpot is tuned to. A force pass is compiled for one policy, chosen once per pass.
 #pragma once
-#include "rodem/scene.hpp"
+#include "rodem/scene/scene.hpp"
 
 namespace rodem::damping {
 

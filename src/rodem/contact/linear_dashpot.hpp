@@ -14,7 +14,7 @@
 #include <cmath>
 
 #include "rodem/contact/window.hpp"
-#include "rodem/scene.hpp"
+#include "rodem/scene/scene.hpp"
 
 namespace rodem {
 

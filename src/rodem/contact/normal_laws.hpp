@@ -10,7 +10,7 @@
 
 #include "rodem/contact/hertz.hpp"
 #include "rodem/contact/linear_dashpot.hpp"
-#include "rodem/scene.hpp"
+#include "rodem/scene/scene.hpp"
 
 namespace rodem {
 

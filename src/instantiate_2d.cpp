@@ -1,7 +1,0 @@
-// SPDX-License-Identifier: MIT
-// Explicit instantiation for Dim = 2 (a translation unit of its own: the two build in parallel).
-#include "rodem/solver_impl.hpp"
-
-namespace rodem {
-template class Solver<2>;
-}

@@ -1,0 +1,552 @@
+// SPDX-License-Identifier: MIT
+// Implementation of Solver<Dim>; included only by instantiate_2d.cpp and instantiate_3d.cpp.
+#pragma once
+#include <fmt/format.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+
+#include "rodem/geometry/segment.hpp"
+#include "rodem/io/state_bytes.hpp"
+#include "rodem/solver.hpp"
+#include "rodem/stress.hpp"
+
+namespace rodem {
+
+namespace detail {
+/// f(i) for i in [0, n): on the thread team when `parallel`, else plainly (an OpenMP `if` clause
+/// still pays for a team on every call, which dominates small scenes).
+template <class F>
+void for_each(long n, bool parallel, F&& f) {
+    if (parallel) {
+#pragma omp parallel for schedule(static)
+        for (long i = 0; i < n; ++i) f(i);
+    } else {
+        for (long i = 0; i < n; ++i) f(i);
+    }
+}
+
+/// Like for_each, and returns the largest f(i) (0 if none): a max is exact, so the result does
+/// not depend on the threads.
+template <class F>
+double max_over(long n, bool parallel, F&& f) {
+    double m = 0.0;
+    if (parallel) {
+#pragma omp parallel for schedule(static) reduction(max : m)
+        for (long i = 0; i < n; ++i) m = std::max(m, f(i));
+    } else {
+        for (long i = 0; i < n; ++i) m = std::max(m, f(i));
+    }
+    return m;
+}
+
+template <int Dim>
+typename Space<Dim>::Vec to_vec(const Vec3& a) {
+    return Space<Dim>::from_array(a.data());
+}
+template <int Dim>
+typename Space<Dim>::AngVel to_angvel(const Vec3& a) {
+    return Space<Dim>::angvel_from_array(a.data());
+}
+}  // namespace detail
+
+template <int Dim>
+Solver<Dim>::Solver(const Scene& scene) {
+    const auto& sim = scene.simulation;
+    gravity_ = detail::to_vec<Dim>(sim.gravity);
+    n_materials_ = static_cast<int>(scene.materials.size());
+    const auto& mats = scene.materials;
+
+    // Material-pair tables: each law mixes two materials (Law::mix).
+    damping_mass_ = mats.front().damping_mass;
+    for (const auto& m : mats) frictional_ = frictional_ || m.friction > 0.0;
+    friction_ = pair_table<PairFriction>(mats);
+    normal_ = NormalLaws::table(mats);
+
+    materials_ = scene.materials;
+    thickness_ = sim.thickness;
+    bodies_.first_sphere.push_back(0);
+    for (const auto& rod : scene.rods) add_body(rod);
+
+    for (const auto& ws : scene.walls) {
+        Wall<Dim> w;
+        w.id = static_cast<int>(walls_.size());
+        w.material = ws.material;
+        w.remove_at = ws.remove_at;
+        w.kind = ws.type;
+        if (ws.type == WallKind::plane) {
+            w.point = detail::to_vec<Dim>(ws.point);
+            w.normal = detail::to_vec<Dim>(ws.normal).normalized();
+        } else {
+            for (const auto& v : ws.vertices) w.vertices.push_back(detail::to_vec<Dim>(v));
+            w.point = w.vertices[0];
+            w.normal = S::wall_normal(w.vertices);
+        }
+        walls_.push_back(std::move(w));
+    }
+    mark_seams(walls_);
+
+    // Rods still to come count as present (twice: they will meet each other) while the time
+    // step and skin are chosen.
+    const int n_scene = bodies_.n_bodies();
+    for (int copy = 0; copy < 2; ++copy)
+        for (const auto& rod : scene.expected_rods) add_body(rod);
+    double d_min = 1e300;
+    for (const auto& s : bodies_.shape) d_min = std::min(d_min, s.d);
+    neighbors_.skin = sim.skin >= 0.0 ? sim.skin : 0.2 * d_min;
+    neighbors_.skin_growth = sim.skin_growth;
+    choose_time_step(scene);
+    std::vector<int> expected;
+    for (int b = n_scene; b < bodies_.n_bodies(); ++b) expected.push_back(b);
+    remove_bodies(expected);
+    next_id_ = n_scene;
+    if (sim.any_periodic()) {
+        std::array<bool, Dim> axes{};
+        for (int a = 0; a < Dim; ++a) axes[a] = sim.periodic[a];
+        periodic_.axis = axes;
+        periodic_.lo = detail::to_vec<Dim>(sim.box_min);
+        periodic_.hi = detail::to_vec<Dim>(sim.box_max);
+        periodic_.any = true;
+        wrap_bodies();
+        neighbors_.set_periodic(periodic_);
+        if (sim.shear) set_shear(sim.shear_rate, sim.shear_offset);
+        if (sim.pressure > 0.0) {
+            // Default time of the control: 20 inertial times d sqrt(rho / p) of the thinnest rod.
+            const double rho = mats.front().density;
+            set_pressure_control(sim.pressure, sim.pressure_time > 0.0 ? sim.pressure_time
+                                                                       : 20.0 * d_min * std::sqrt(rho / sim.pressure));
+        }
+    }
+    virial_every = scene.output.stress_every;
+    compute_forces();
+}
+
+template <int Dim>
+void Solver<Dim>::set_shear(double shear_rate, double offset) {
+    periodic_.shear = true;
+    periodic_.shear_rate = shear_rate;
+    periodic_.offset = std::remainder(offset, periodic_.length(Periodic<Dim>::flow));
+    constexpr int f = Periodic<Dim>::flow, g = Periodic<Dim>::gradient;
+    for (int b : bodies_.mobile) {
+        const double u = periodic_.profile(bodies_.x[b][g]);
+        bodies_.v[b][f] += u;
+        v_pred_[b][f] += u;
+    }
+    neighbors_.shear_margin = neighbors_.skin;
+    neighbors_.set_periodic(periodic_);
+}
+
+template <int Dim>
+void Solver<Dim>::set_pressure_control(double target, double time) {
+    target_pressure_ = target;
+    pressure_time_ = time;
+    // The lowest box the images stay meaningful in (as the scene's check): 2 x (the longest
+    // body + skin), and 3 neighbour cells of 2 bounds + skin.
+    const auto& B = bodies_;
+    double longest = 0.0, bound = 0.0;
+    for (int k = 0; k < B.n_spheres(); ++k) {
+        const double b = B.sphere_r[k] + B.sphere_half_length[k];
+        longest = std::max(longest, 2.0 * (std::abs(B.sphere_offset[k]) + b));
+        bound = std::max(bound, b);
+    }
+    min_height_ = std::max(2.0 * (longest + neighbors_.skin), 3.0 * (2.0 * bound + neighbors_.skin)) * (1.0 + 1e-9);
+}
+
+template <int Dim>
+void Solver<Dim>::wrap_bodies() {
+    auto& B = bodies_;
+    for (int b : B.mobile) {
+        const Vec x0 = B.x[b];
+        const double dv = periodic_.wrap_body(B.x[b], B.v[b], unwrap_[b]);
+        if (B.x[b] == x0) continue;
+        if (dv != 0.0) {  // (the force pass about to run uses the predicted velocity)
+            v_pred_[b][Periodic<Dim>::flow] += dv;
+            speed_bound_[b] += std::abs(dv);
+        }
+        if (B.shape[b].is_sphere())
+            B.sphere_x[B.first_sphere[b]] = B.x[b];
+        else
+            B.update_spheres(b);
+    }
+}
+
+template <int Dim>
+void Solver<Dim>::advance_box() {
+    if (!periodic_.shear) return;
+    periodic_.offset += periodic_.image_speed() * dt_;
+    neighbors_.set_box(periodic_);
+    if (neighbors_.offset_expired()) neighbors_.invalidate();
+}
+
+template <int Dim>
+void Solver<Dim>::control_pressure() {
+    // Berendsen: strain rate (p - target) / (target time) over the pressure_every steps since the
+    // last correction, at most 1e-3 at once.
+    const double p = box_stress(*this).pressure;
+    const double span = dt_ * static_cast<double>(pressure_every);
+    double e = std::clamp((p - target_pressure_) / (target_pressure_ * pressure_time_) * span, -1e-3, 1e-3);
+    constexpr int g = Periodic<Dim>::gradient;
+    const double lo = periodic_.lo[g];
+    const double l = std::max(periodic_.length(g) * (1.0 + e), min_height_);  // (the pressure is then not reached)
+    e = l / periodic_.length(g) - 1.0;
+    periodic_.hi[g] = lo + l;
+    // The bodies' heights follow affinely; their spheres follow in the next step's drift.
+    for (int b : bodies_.mobile) bodies_.x[b][g] = lo + (bodies_.x[b][g] - lo) * (1.0 + e);
+}
+
+template <int Dim>
+int Solver<Dim>::add_body(const RodSpec& rod) {
+    auto& B = bodies_;
+    const auto& mat = materials_[rod.material];
+    const RodShape shape = rod.shape();
+    const bool capsule = shape.is_capsule();
+    const double t = thickness_ > 0.0 ? thickness_ : rod.diameter;
+    const MassProperties mp = capsule ? ShapeMass<Dim>::capsule(shape.d, shape.L_core, mat.density, t)
+                                      : ShapeMass<Dim>::rod(shape, mat.density, t, rod.mass_properties);
+    has_capsules_ = has_capsules_ || shape.is_capsule();
+    const int b = B.n_bodies();
+    B.id.push_back(next_id_++);
+    B.x.push_back(detail::to_vec<Dim>(rod.position));
+    B.v.push_back(rod.fixed ? Vec::Zero() : detail::to_vec<Dim>(rod.velocity));
+    B.q.push_back(S::orientation_from_axis(detail::to_vec<Dim>(rod.axis)));
+    B.inertia.push_back(S::principal_inertia(mp.inertia_perp, mp.inertia_axial));
+    B.mass.push_back(mp.mass);
+    B.inv_mass.push_back(rod.fixed ? 0.0 : 1.0 / mp.mass);
+    B.shape.push_back(shape);
+    B.material.push_back(rod.material);
+    B.fixed.push_back(rod.fixed);
+    B.force.push_back(rod.fixed ? Vec::Zero() : Vec(mp.mass * gravity_));
+    B.torque.push_back(S::zero_angvel());
+    B.inv_inertia_world.push_back(S::zero_inv_inertia());
+    B.update_inverse_inertia(b);
+    const AngVel w0 = rod.fixed ? S::zero_angvel() : detail::to_angvel<Dim>(rod.angular_velocity);
+    B.l.push_back(S::angular_momentum(B.q[b], B.inertia[b], w0));
+    B.w.push_back(w0);
+    for (int k = 0; k < shape.N; ++k) {
+        B.sphere_x.push_back(Vec::Zero());
+        B.sphere_r.push_back(shape.r());
+        B.sphere_offset.push_back(capsule ? 0.0 : shape.offset(k));
+        B.sphere_half_length.push_back(0.5 * shape.L_core);
+        B.sphere_body.push_back(b);
+    }
+    B.a.push_back(Vec::Zero());
+    B.first_sphere.push_back(B.n_spheres());
+    B.update_spheres(b);
+    if (!rod.fixed) B.mobile.push_back(b);
+    v_pred_.push_back(B.v[b]);
+    w_pred_.push_back(w0);
+    speed_bound_.push_back(0.0);  // (set by every force pass for a mobile body)
+    spin_bound_.push_back(0.0);
+    ext_force_.push_back(Vec::Zero());
+    ext_torque_.push_back(S::zero_angvel());
+    unwrap_.push_back(Vec::Zero());
+    if (incremental_insertion)
+        neighbors_.add_body(B, b, walls_, t_);
+    else
+        neighbors_.invalidate();
+    return b;
+}
+
+template <int Dim>
+void Solver<Dim>::remove_bodies(const std::vector<int>& indices) {
+    if (indices.empty()) return;
+    std::vector<char> gone(bodies_.n_bodies(), 0);
+    for (int b : indices) gone[b] = 1;
+    std::vector<int> order;
+    for (int b = 0; b < bodies_.n_bodies(); ++b)
+        if (!gone[b]) order.push_back(b);
+    reorder_bodies(order);
+}
+
+template <int Dim>
+void Solver<Dim>::reorder_bodies(const std::vector<int>& order) {
+    pass_.forget_lists();  // (its slots and contacts name bodies and spheres by the old indices)
+    std::vector<int> new_sphere;
+    bodies_.reorder(order, new_sphere);
+    auto gather = [&](auto& field) {
+        std::decay_t<decltype(field)> out;
+        out.reserve(order.size());
+        for (int b : order) out.push_back(field[b]);
+        field = std::move(out);
+    };
+    each_solver_body_field([&](auto& field) { gather(field); });
+    neighbors_.remap(new_sphere);
+}
+
+template <int Dim>
+void Solver<Dim>::sort_bodies() {
+    const auto& B = bodies_;
+    const int nb = B.n_bodies();
+    if (nb < 2) return;
+    double r_max = 0.0;
+    for (int k = 0; k < B.n_spheres(); ++k) r_max = std::max(r_max, B.sphere_r[k]);
+    const double h = 2.0 * r_max + neighbors_.skin;
+    Vec lo = B.x[0], hi = B.x[0];
+    for (int b = 0; b < nb; ++b) lo = lo.cwiseMin(B.x[b]), hi = hi.cwiseMax(B.x[b]);
+    std::array<long, Dim> dims{};
+    for (int a = 0; a < Dim; ++a) dims[a] = static_cast<long>((hi[a] - lo[a]) / h) + 1;
+    std::vector<std::pair<long, int>> key(nb);
+    for (int b = 0; b < nb; ++b) {
+        long idx = 0;
+        for (int a = Dim - 1; a >= 0; --a)
+            idx = idx * dims[a] + std::clamp(static_cast<long>((B.x[b][a] - lo[a]) / h), 0L, dims[a] - 1);
+        key[b] = {idx, b};
+    }
+    std::sort(key.begin(), key.end());
+    std::vector<int> order(nb);
+    for (int b = 0; b < nb; ++b) order[b] = key[b].second;
+    reorder_bodies(order);
+}
+
+template <int Dim>
+bool Solver<Dim>::overlaps_anything(const Vec& x, const Vec& a, double h, double r, double gap) {
+    if (neighbors_.any_within(bodies_, x, a, h, r + gap)) return true;
+    for (const auto& w : walls_) {
+        if (!w.active(t_)) continue;
+        Vec n;
+        const double o = h == 0.0 ? w.overlap(x, r, n) : w.core_overlap(Vec(x - h * a), Vec(2.0 * h * a), r);
+        if (o > -gap) return true;
+    }
+    return false;
+}
+
+template <int Dim>
+void Solver<Dim>::set_periodic(const std::array<bool, Dim>& periodic, const Vec& lo, const Vec& hi) {
+    periodic_.axis = periodic;
+    periodic_.lo = lo;
+    periodic_.hi = hi;
+    periodic_.any = false;
+    for (bool p : periodic) periodic_.any = periodic_.any || p;
+    for (int b = 0; b < bodies_.n_bodies(); ++b) {
+        periodic_.wrap(bodies_.x[b]);
+        bodies_.update_spheres(b);
+    }
+    neighbors_.set_periodic(periodic_);
+    compute_forces();
+}
+
+template <int Dim>
+void Solver<Dim>::set_external_load(int b, const Vec& f, const AngVel& torque) {
+    ext_force_[b] = f;
+    ext_torque_[b] = torque;
+}
+
+template <int Dim>
+void Solver<Dim>::check_guards() {
+    const auto& B = bodies_;
+    for (int b : B.mobile) {
+        const double v2 = B.v[b].squaredNorm();
+        const bool finite = B.x[b].allFinite() && std::isfinite(v2) && std::isfinite(S::dot(B.l[b], B.l[b]));
+        if (!finite || v2 > speed_limit * speed_limit)
+            throw SimulationError(fmt::format(
+                "body {} at t = {:.9g} s (step {}): {}", B.id[b], t_, steps_,
+                finite ? fmt::format("speed {:.4g} m/s exceeds the bound {:.4g} m/s", std::sqrt(v2), speed_limit)
+                       : std::string("non-finite position, velocity or angular momentum")));
+    }
+    if (pass_.max_overlap_ratio() > overlap_limit)
+        throw SimulationError(fmt::format("body {} at t = {:.9g} s (step {}): overlap {:.3g} of the diameter exceeds "
+                                          "the limit {:.3g} (time step too large or bodies inserted overlapping)",
+                                          pass_.max_overlap_body() >= 0 ? B.id[pass_.max_overlap_body()] : -1, t_, steps_,
+                                          pass_.max_overlap_ratio(), overlap_limit));
+}
+
+template <int Dim>
+void Solver<Dim>::set_inertia(int b, const typename S::Inertia& inertia) {
+    auto& B = bodies_;
+    const AngVel w = B.w[b];
+    B.inertia[b] = inertia;
+    B.update_inverse_inertia(b);
+    B.l[b] = S::angular_momentum(B.q[b], inertia, w);
+}
+
+// Per-body pieces of the step, shared by step() and compute_forces() so both give the same bits.
+namespace detail {
+/// Velocities predicted at the force time, the speed of the body's end sphere centres for the
+/// reject margin (returned), the bound on its surface speed, its angular speed (spin), and the
+/// force reset to the body's own loads.
+template <int Dim, class B_, class V_, class W_, class E_, class T_>
+[[gnu::always_inline]] inline double prepare_force(B_& B, int b, double h, const typename Space<Dim>::Vec& gravity,
+                                                   V_& v_pred, W_& w_pred, std::vector<double>& speed_bound,
+                                                   std::vector<double>& spin_bound, double& spin,
+                                                   const E_& ext_force, const T_& ext_torque) {
+    using S = Space<Dim>;
+    v_pred[b] = B.v[b] + (h * B.inv_mass[b]) * B.force[b];
+    w_pred[b] = S::apply(B.inv_inertia_world[b], typename S::AngVel(B.l[b] + h * B.torque[b]));
+    const double lever = 0.5 * B.shape[b].L();
+    const double w_norm = std::sqrt(S::dot(w_pred[b], w_pred[b]));
+    const double speed = v_pred[b].norm() + w_norm * lever;
+    spin_bound[b] = w_norm * (lever + B.shape[b].r());
+    speed_bound[b] = v_pred[b].norm() + spin_bound[b];
+    spin = std::max(spin, w_norm);
+    B.force[b] = B.mass[b] * gravity + ext_force[b];
+    B.torque[b] = ext_torque[b];
+    return speed;
+}
+}  // namespace detail
+
+template <int Dim>
+void Solver<Dim>::step() {
+    const TeamGovernor::Step team_of_step(team);
+    auto& B = bodies_;
+    const double h = 0.5 * dt_;
+    const long n_mobile = static_cast<long>(B.mobile.size());
+    const bool parallel = parallel_sweeps();
+    advance_box();
+    const bool control = target_pressure_ > 0.0 && (steps_ + 1) % pressure_every == 0;
+    virial_on_ = control || (virial_every > 0 && (steps_ + 1) % virial_every == 0);
+    const bool stale = neighbors_.stale(B);
+    // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
+    // finds the fastest body (reject margin) and the furthest moved beyond its half skin
+    // (neighbour rebuild when positive).
+    double over_skin = -std::numeric_limits<double>::infinity();
+    double v_max = 0.0, spin = 0.0;
+    auto sweep = [&](long m, double& vm, double& mv, double& sp) {
+        const int b = B.mobile[m];
+        B.v[b] += (h * B.inv_mass[b]) * B.force[b];
+        B.l[b] += h * B.torque[b];
+        B.x[b] += dt_ * B.v[b];
+        if (B.shape[b].is_sphere()) {
+            // A sphere: isotropic inertia, so its world inverse inertia never changes and its
+            // orientation has no effect on any force (not tracked; its axis stays as given).
+            B.sphere_x[B.first_sphere[b]] = B.x[b];
+        } else {
+            S::free_rotate(B.q[b], B.l[b], B.inertia[b], dt_);
+            B.update_inverse_inertia(b);
+            B.update_spheres(b);
+        }
+        vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, speed_bound_, spin_bound_,
+                                                     sp, ext_force_, ext_torque_));
+        if (!stale) mv = std::max(mv, neighbors_.excess(B, b));
+    };
+    t_ += dt_;  // (the sweep does not read the time; the force pass does)
+    // The closing kick is given in the contact pass when it can; a non-finite or too fast body
+    // raises the flag (the max), and then check_guards finds and names it.
+    bool kicked = false;
+    if (parallel && !stale && pass_parallel()) {
+        // While the lists hold, one thread team for the whole step: the sweep, then the contact
+        // pass with the closing kick, joined by barriers only. Each team start wakes the
+        // sleeping threads, which costs tens of microseconds here: too much for short steps.
+        bool rebuild = false;
+        begin_pass(true);  // (depends on the lists only; redone after a rebuild)
+#pragma omp parallel
+        {
+#pragma omp for schedule(static) reduction(max : v_max, over_skin, spin)
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
+            // After the loop's barrier every thread reads the same reduced values.
+            if (over_skin > 0.0) {
+#pragma omp single nowait
+                rebuild = true;
+            } else {
+                run_pass(v_max, spin);
+            }
+        }
+        kicked = rebuild ? contact_forces(v_max, spin, true, true) : pass_.kicked();
+    } else {
+        if (parallel) {
+#pragma omp parallel for schedule(static) reduction(max : v_max, over_skin, spin)
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
+        } else {
+            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
+        }
+        kicked = contact_forces(v_max, spin, stale || over_skin > 0.0, true);
+    }
+    const double bad =
+        kicked ? pass_.kick_bad() : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
+    ++steps_;
+    if (bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit) check_guards();
+    if (control) control_pressure();
+}
+
+template <int Dim>
+[[gnu::always_inline]] inline double Solver<Dim>::closing_kick(int b) {
+    auto& B = bodies_;
+    const double h = 0.5 * dt_;
+    B.v[b] += (h * B.inv_mass[b]) * B.force[b];
+    B.l[b] += h * B.torque[b];
+    B.w[b] = S::apply(B.inv_inertia_world[b], B.l[b]);
+    const double v2 = B.v[b].squaredNorm();
+    if (!std::isfinite(v2 + S::dot(B.l[b], B.l[b]) + B.x[b].squaredNorm())) return 2.0;
+    return v2 > speed_limit * speed_limit ? 1.0 : 0.0;
+}
+
+template <int Dim>
+void Solver<Dim>::compute_forces() {
+    auto& B = bodies_;
+    const double h = 0.5 * dt_;
+    const long n_mobile = static_cast<long>(B.mobile.size());
+    double v_max = 0.0, spin = 0.0;
+    for (long m = 0; m < n_mobile; ++m)  // (rare: at construction and set-up)
+        v_max = std::max(v_max, detail::prepare_force<Dim>(B, B.mobile[m], h, gravity_, v_pred_, w_pred_, speed_bound_,
+                                                           spin_bound_, spin, ext_force_, ext_torque_));
+    contact_forces(v_max, spin, neighbors_.needs_rebuild(B));
+}
+
+template <int Dim>
+void Solver<Dim>::update_neighbors() {
+    auto& B = bodies_;
+    // A body gone non-finite (an unstable run) cannot be binned: name it before the grid is built.
+    for (int k = 0; k < B.n_spheres(); ++k)
+        if (!B.sphere_x[k].allFinite())
+            throw SimulationError(fmt::format("body {} at t = {:.9g} s (step {}): non-finite position",
+                                              B.id[B.sphere_body[k]], t_, steps_));
+    // Neighbours close in memory: renumber the bodies in cell order now and then (large scenes).
+    if (B.n_spheres() >= sort_threshold && neighbors_.n_builds % sort_every == 0) sort_bodies();
+    if (periodic_.any) {
+        periodic_.reduce_offset();  // (the lists about to be built fix the images' meaning)
+        neighbors_.set_box(periodic_);
+        wrap_bodies();
+    }
+    neighbors_.block_contacts = block_contacts;
+    neighbors_.rod_search = rod_search;
+    neighbors_.build(B, walls_, t_);
+}
+
+template <int Dim>
+bool Solver<Dim>::contact_forces(double v_max, double spin_max, bool rebuild, bool kick) {
+    if (rebuild) {
+        update_neighbors();
+        v_max += periodic_.image_speed();  // (a body wrapped across the sheared faces changed speed)
+    }
+    begin_pass(kick);
+    if (pass_parallel()) {
+#pragma omp parallel
+        run_pass(v_max, spin_max);
+    } else {
+        run_pass(v_max, spin_max);
+    }
+    return pass_.kicked();
+}
+
+template <int Dim>
+double Solver<Dim>::kinetic_energy() const {
+    const auto& B = bodies_;
+    double e = 0.0;
+    for (int b : B.mobile) e += 0.5 * B.mass[b] * B.v[b].squaredNorm() + 0.5 * S::dot(B.w[b], B.l[b]);
+    return e;
+}
+
+template <int Dim>
+typename Solver<Dim>::Vec Solver<Dim>::linear_momentum() const {
+    Vec p = Vec::Zero();
+    for (int b : bodies_.mobile) p += bodies_.mass[b] * bodies_.v[b];
+    return p;
+}
+
+template <int Dim>
+typename Solver<Dim>::AngVel Solver<Dim>::angular_momentum() const {
+    AngVel l = S::zero_angvel();
+    for (int b : bodies_.mobile) l += bodies_.l[b] + S::cross(bodies_.x[b], Vec(bodies_.mass[b] * bodies_.v[b]));
+    return l;
+}
+
+}  // namespace rodem
+
+#include "rodem/detail/force_pass_impl.hpp"
+#include "rodem/detail/solver_state_impl.hpp"
+#include "rodem/detail/time_step_impl.hpp"

@@ -1,0 +1,116 @@
+// SPDX-License-Identifier: MIT
+// `rodem run`: a Simulation with the command line's outputs and progress line attached, stepped
+// to the scene's duration (rodem/run/simulation.hpp has the step's phases).
+#include "rodem/run/run.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "rodem/io/progress.hpp"
+#include "rodem/run/run_outputs.hpp"
+#include "rodem/run/simulation.hpp"
+
+namespace rodem {
+namespace {
+
+/// The progress line, updated after each step (it reads the clock a few times per second).
+template <int Dim>
+struct ProgressObserver : StepObserver<Dim> {
+    Progress progress;
+    ProgressObserver(double t_end, bool quiet) : progress(t_end, quiet) {}
+    void after_step(Simulation<Dim>& sim, bool first) override {
+        const auto& s = sim.solver();
+        if (!first) progress.update(s.time(), s.steps(), s.bodies().n_bodies());
+    }
+};
+
+template <int Dim>
+void print_start(const Simulation<Dim>& sim, long n_steps, const std::string& out_dir) {
+    const auto& s = sim.solver();
+    fmt::print("rodem: {}D, {} bodies ({} spheres), {} steps of dt = {:.4g} s to t = {:.6g} s{}; writing {}\n", Dim,
+               s.bodies().n_bodies(), s.bodies().n_spheres(), n_steps - s.steps(), s.dt(),
+               sim.scene().simulation.duration, sim.restarted() ? fmt::format(" from t = {:.6g} s", s.time()) : "",
+               out_dir);
+    std::fflush(stdout);
+}
+
+template <int Dim>
+RunReport report_of(const Simulation<Dim>& sim, double wall_seconds, const std::string& out_dir) {
+    RunReport rep;
+    rep.out_dir = out_dir;
+    rep.wall_seconds = wall_seconds;
+    rep.steps = sim.solver().steps();
+    rep.time_step = sim.solver().dt();
+    for (const auto& s : sim.state().sources) rep.inserted += s.inserted, rep.dropped += s.dropped;
+    rep.discharged_count = sim.state().discharged_count;
+    rep.discharged_mass = sim.state().discharged_mass;
+    rep.n_bodies = sim.solver().bodies().n_bodies();
+    return rep;
+}
+
+template <int Dim>
+void print_end(const Simulation<Dim>& sim, const RunReport& rep) {
+    const auto& s = sim.solver();
+    fmt::print("rodem: {}D, {} bodies ({} spheres), {} steps of dt = {:.4g} s (t_c,min = {:.4g} s) to t = {:.6g} s "
+               "in {:.3f} s wall; wrote {}/final_state.csv, summary.json{}\n",
+               Dim, s.bodies().n_bodies(), s.bodies().n_spheres(), rep.steps, rep.time_step, s.contact_time_min(),
+               s.time(), rep.wall_seconds, rep.out_dir, sim.scene().output.every > 0 ? ", bodies.csv" : "");
+    if (!sim.scene().sources.empty() || std::isfinite(sim.scene().simulation.sink))
+        fmt::print("rodem: poured {} rods ({} dropped), discharged {} ({:.4g} kg), {} still in the hopper\n",
+                   rep.inserted, rep.dropped, rep.discharged_count, rep.discharged_mass, sim.in_hopper());
+}
+
+/// Steps to n_steps. A physics guard's error leaves the state that went wrong in
+/// checkpoints/abort_t_*.ckpt (restartable with --restart) and names it in the message.
+template <int Dim>
+void step_to(Simulation<Dim>& sim, RunOutputs<Dim>& outputs, long n_steps) {
+    try {
+        sim.advance(n_steps);
+    } catch (const SimulationError& e) {
+        const auto path = outputs.dir() / fmt::format("checkpoints/abort_t_{:011.6f}.ckpt", sim.solver().time());
+        std::filesystem::create_directories(path.parent_path());
+        outputs.save(sim, path);
+        throw SimulationError(std::string(e.what()) + "; state written to " + path.string());
+    }
+}
+
+template <int Dim>
+RunReport run_dim(const Scene& scene, const RunOptions& opt) {
+    // Everything that can refuse the run does so before anything is written.
+    Simulation<Dim> sim(scene, opt.force);
+    const long n_steps = sim.plan().steps;
+    if (!opt.restart.empty()) sim.restore(opt.restart, n_steps);
+    const std::string out_dir = opt.out_dir.empty() ? scene.output.directory : opt.out_dir;
+    RunOutputs<Dim> outputs(sim, out_dir, opt.restart, opt.overwrite);
+    if (!opt.quiet) print_start(sim, n_steps, out_dir);
+    ProgressObserver<Dim> progress(scene.simulation.duration, opt.quiet);
+    sim.observe(outputs);
+    sim.observe(progress);
+    const auto start = std::chrono::steady_clock::now();
+    sim.start();
+    progress.progress.reset(sim.solver().time(), sim.solver().steps());
+    step_to(sim, outputs, n_steps);
+    progress.progress.done();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    outputs.finish(sim, wall);
+    const RunReport rep = report_of(sim, wall, out_dir);
+    if (!opt.quiet) print_end(sim, rep);
+    return rep;
+}
+
+}  // namespace
+
+RunReport run(const Scene& scene, const RunOptions& options) {
+    return scene.simulation.dimension == 2 ? run_dim<2>(scene, options) : run_dim<3>(scene, options);
+}
+
+std::string check(const Scene& scene, const RunOptions& options) {
+    check_scene_size(scene, options.force);
+    if (scene.simulation.dimension == 2) return describe(plan_run(scene, Solver<2>(scene), options.force));
+    return describe(plan_run(scene, Solver<3>(scene), options.force));
+}
+
+}  // namespace rodem

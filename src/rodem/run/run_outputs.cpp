@@ -1,0 +1,165 @@
+// SPDX-License-Identifier: MIT
+#include "rodem/run/run_outputs.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "rodem/io/out_dir.hpp"
+#include "rodem/io/run_files.hpp"
+#include "rodem/io/vtk.hpp"
+
+namespace rodem {
+namespace {
+
+constexpr const char* discharge_header = "t,discharged_mass,discharged_count,in_hopper_count,flow_rate\n";
+constexpr const char* orientation_header =
+    "t,n_rods,order_parameter,director_x,director_y,director_z,mean_angle_to_vertical_deg\n";
+
+/// Where a restart finds the earlier part of a time series it continues, first found first:
+/// `names` in the output directory, then in the directory of the run that wrote the checkpoint
+/// (DIR/checkpoints/t_*.ckpt). None for a fresh run.
+std::vector<std::filesystem::path> restart_sources(const std::filesystem::path& dir, const std::string& restart,
+                                                   std::initializer_list<const char*> names) {
+    if (restart.empty()) return {};
+    const auto run_dir = std::filesystem::path(restart).parent_path().parent_path();
+    std::vector<std::filesystem::path> v;
+    for (const auto& d : {dir, run_dir})
+        for (const char* n : names) v.push_back(d / n);
+    return v;
+}
+
+/// The side of the square a plane wall is drawn as: the largest extent of the finite walls,
+/// the rods and the source regions (0.1 m when there are none).
+double drawing_size(const Scene& scene) {
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    auto add = [&](const Vec3& p) {
+        for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+    };
+    for (const auto& w : scene.walls)
+        for (const auto& v : w.vertices) add(v);
+    for (const auto& r : scene.rods) add(r.position);
+    for (const auto& src : scene.sources) add(src.region_min), add(src.region_max);
+    double size = 0.0;
+    for (int a = 0; a < 3; ++a) size = std::max(size, hi[a] - lo[a]);
+    return size > 0.0 ? 1.2 * size : 0.1;
+}
+
+}  // namespace
+
+template <int Dim>
+RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& dir, const std::string& restart,
+                            bool overwrite)
+    : dir_(dir), restart_(restart), st_(&sim.state()),
+      stress_(dir / "stress.csv", sim.scene().output.stress_every, restart_sources(dir, restart, {"stress.csv"}),
+              sim.solver().time()) {
+    const bool restarted = sim.restarted();
+    const auto& out = sim.scene().output;
+    LoopState& st = sim.state();
+    check_out_dir(dir_, !restarted, overwrite);
+    every_ = out.every;
+    make_out_dir(dir_, !restarted);
+    if (every_ > 0) {
+        series_ = std::make_unique<SeriesFile>(dir_ / "bodies.csv");
+        if (restarted && st.series_every == every_) {
+            const auto earlier = restart_sources(dir_, restart, {"bodies.csv.partial", "bodies.csv"});
+            if (!series_->resume(earlier, st.series_bytes, st.series_crc))
+                throw SceneError(fmt::format("{}: does not hold the rows up to the checkpoint's time ({} bytes), nor "
+                                             "does the checkpoint's run directory: cannot continue bodies.csv",
+                                             (dir_ / "bodies.csv").string(), st.series_bytes));
+        } else {  // a new series (also a restart that turns it on or changes its stride)
+            series_->create();
+            const bool periodic = sim.solver().periodic().any;
+            series_->write(std::string("t,") + body_columns + (periodic ? unwrapped_columns : "") + "\n");
+            series_->write(rows(sim.solver(), fmt::format("{:.17g},", sim.solver().time()), true));
+        }
+    }
+    st.series_every = static_cast<int>(every_);
+    vtk_stride_ = sim.stride(out.vtk_every), ck_stride_ = sim.stride(out.checkpoint_every);
+    stats_stride_ = sim.stride(out.stats_every);
+    for (double t : out.snapshots) snapshot_steps_.push_back(std::lround(t / sim.solver().dt()));
+    if (vtk_stride_ > 0) std::filesystem::create_directories(dir_ / "vtk"), plane_size_ = drawing_size(sim.scene());
+    if (ck_stride_ > 0) std::filesystem::create_directories(dir_ / "checkpoints");
+    if (!snapshot_steps_.empty()) std::filesystem::create_directories(dir_ / "snapshots");
+    write_file_atomic(dir_ / "walls.csv", walls_csv(sim.solver()));
+}
+
+template <int Dim>
+void RunOutputs<Dim>::write_series() const {
+    if (stats_stride_ > 0) {
+        write_file_atomic(dir_ / "discharge.csv", discharge_header + st_->discharge_rows);
+        write_file_atomic(dir_ / "orientation.csv", orientation_header + st_->orientation_rows);
+    }
+    stress_.write();
+}
+
+template <int Dim>
+std::string RunOutputs<Dim>::rows(const Solver<Dim>& solver, const std::string& prefix, bool unwrapped) const {
+    // A periodic box writes wrapped centres, and bodies.csv the unwrapped ones too.
+    if (!solver.periodic().any) return body_rows(solver.bodies(), prefix);
+    return body_rows(solver.bodies(), prefix, solver.periodic(), solver.unwrap_shift(), unwrapped);
+}
+
+template <int Dim>
+void RunOutputs<Dim>::save(Simulation<Dim>& sim, const std::filesystem::path& path) {
+    LoopState& st = sim.state();
+    if (series_) series_->sync(), st.series_bytes = series_->bytes(), st.series_crc = series_->crc();
+    write_file_atomic(path, sim.checkpoint());
+}
+
+template <int Dim>
+void RunOutputs<Dim>::write_frame(Simulation<Dim>& sim) {
+    const auto& solver = sim.solver();
+    LoopState& st = sim.state();
+    const std::string name = fmt::format("vtk/frame_{:06d}.vtp", st.frames.size());
+    write_file_atomic(dir_ / name, vtp_text(solver.bodies()));
+    write_file_atomic(dir_ / walls_frame_name(name), walls_vtp_text(solver.walls(), solver.time(), plane_size_));
+    st.frames.emplace_back(solver.time(), name);
+    write_file_atomic(dir_ / "rods.pvd", pvd_text(st.frames, true));
+}
+
+template <int Dim>
+void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
+    const auto& solver = sim.solver();
+    const auto& out = sim.scene().output;
+    LoopState& st = sim.state();
+    const long s = solver.steps();
+    const double t = solver.time();
+    // Frame k at the step nearest k vtk_every (no drift from a rounded stride).
+    if (vtk_stride_ > 0 && s >= std::lround(static_cast<double>(st.frames.size()) * out.vtk_every / solver.dt()))
+        write_frame(sim);
+    for (std::size_t k = 0; k < snapshot_steps_.size(); ++k)
+        if (s == snapshot_steps_[k])
+            write_file_atomic(dir_ / fmt::format("snapshots/rods_t{:.3f}.csv", out.snapshots[k]),
+                              snapshot_csv(solver.bodies()));
+    if (series_ && !first && s % every_ == 0) series_->write(rows(solver, fmt::format("{:.17g},", t), true));
+    if (stress_.due(s)) stress_.sample(solver);
+    if (ck_stride_ > 0 && s % ck_stride_ == 0 && !first) {
+        save(sim, dir_ / fmt::format("checkpoints/t_{:011.6f}.ckpt", t));
+        write_series();
+    }
+}
+
+template <int Dim>
+void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
+    const auto& solver = sim.solver();
+    const LoopState& st = sim.state();
+    long inserted = 0, dropped = 0;
+    for (const auto& s : st.sources) inserted += s.inserted, dropped += s.dropped;
+    const std::string extra = fmt::format(
+        "  \"restarted_from\": \"{}\",\n  \"inserted\": {},\n  \"dropped\": {},\n  \"discharged_count\": {},\n"
+        "  \"discharged_mass\": {:.17g},\n  \"in_hopper_count\": {},\n",
+        restart_, inserted, dropped, st.discharged_count, st.discharged_mass, sim.in_hopper());
+    // A frame at the end too (unless the last one is of this time).
+    if (vtk_stride_ > 0 && (st.frames.empty() || st.frames.back().first != solver.time())) write_frame(sim);
+    write_file_atomic(dir_ / "final_state.csv", std::string(body_columns) + "\n" + rows(solver, "", false));
+    write_file_atomic(dir_ / "summary.json", summary_json(solver, wall_seconds, extra));
+    write_series();
+    if (series_) series_->commit();
+}
+
+template class RunOutputs<2>;
+template class RunOutputs<3>;
+
+}  // namespace rodem

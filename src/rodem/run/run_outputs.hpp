@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: MIT
+// RunOutputs<Dim>: the output files of `rodem run` (docs/outputs.md) as a step observer of a
+// Simulation: walls.csv at the start; after each step the ParaView frames (vtk/: rods and walls,
+// rods.pvd; frame k at the step nearest k vtk_every, and one at the end), the
+// snapshots, the bodies.csv rows and the checkpoints their [output] periods call for; at the end
+// final_state.csv, summary.json, discharge.csv, orientation.csv and stress.csv. Every file is written whole
+// (atomic), bodies.csv grows as bodies.csv.partial and is renamed at the end.
+#pragma once
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rodem/io/output.hpp"
+#include "rodem/run/simulation.hpp"
+#include "rodem/io/stress_csv.hpp"
+
+namespace rodem {
+
+template <int Dim>
+class RunOutputs : public StepObserver<Dim> {
+  public:
+    /// Checks and prepares `dir` (SceneError: a fresh run into another run's outputs without
+    /// `overwrite`, a path that cannot be a directory); `restart`: the checkpoint the simulation
+    /// was restored from ("" for a fresh run), whose bodies.csv is continued.
+    RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& dir, const std::string& restart, bool overwrite);
+    void after_step(Simulation<Dim>& sim, bool first) override;
+    /// Writes the simulation's checkpoint to `path` (bodies.csv made durable first: the
+    /// checkpoint records its length and CRC-32).
+    void save(Simulation<Dim>& sim, const std::filesystem::path& path);
+    /// The files of the end of a run; `wall_seconds`: the stepping's duration, for summary.json.
+    void finish(Simulation<Dim>& sim, double wall_seconds);
+    const std::filesystem::path& dir() const { return dir_; }
+
+  private:
+    void write_series() const;
+    void write_frame(Simulation<Dim>& sim);
+    /// Body rows (io/output.hpp); in a periodic box with the unwrapped centres when `unwrapped`.
+    std::string rows(const Solver<Dim>& solver, const std::string& prefix, bool unwrapped) const;
+
+    std::filesystem::path dir_;
+    std::string restart_;
+    const LoopState* st_;
+    std::unique_ptr<SeriesFile> series_;
+    StressSeries stress_;  ///< stress.csv ([output] stress_every)
+    long every_ = 0, vtk_stride_ = 0, ck_stride_ = 0, stats_stride_ = 0;
+    double plane_size_ = 0.1;  ///< [m] side of the square a plane wall is drawn as
+    std::vector<long> snapshot_steps_;
+};
+
+extern template class RunOutputs<2>;
+extern template class RunOutputs<3>;
+
+}  // namespace rodem

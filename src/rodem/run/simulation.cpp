@@ -1,0 +1,129 @@
+// SPDX-License-Identifier: MIT
+#include "rodem/run/simulation.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "rodem/run/insert.hpp"
+
+namespace rodem {
+namespace {
+
+/// Order of the rod axes in the hopper: largest eigenvalue of Q = <(Dim u u^T - I)/(Dim - 1)>
+/// (1 aligned, 0 isotropic), its eigenvector, and the mean angle of the axis lines to the vertical.
+template <int Dim>
+std::string orientation_row(const Bodies<Dim>& b, double t, double above) {
+    using Mat = Eigen::Matrix<double, Dim, Dim>;
+    Mat q = Mat::Zero();
+    double angle = 0.0;
+    int n = 0;
+    for (int i = 0; i < b.n_bodies(); ++i) {
+        if (b.fixed[i] || b.shape[i].N < 2 || !(b.x[i][Dim - 1] > above)) continue;
+        const auto u = b.axis(i);
+        q += (Dim * u * u.transpose() - Mat::Identity()) / (Dim - 1.0);
+        angle += std::acos(std::min(1.0, std::abs(u[Dim - 1]))) * 180.0 / std::numbers::pi;
+        ++n;
+    }
+    if (n == 0) return fmt::format("{:.9g},0,0,0,0,0,0\n", t);
+    q /= n;
+    Eigen::SelfAdjointEigenSolver<Mat> es(q);
+    const Eigen::Vector3d dir = Space<Dim>::xyz(es.eigenvectors().col(Dim - 1)).cwiseAbs();
+    return fmt::format("{:.9g},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n", t, n, es.eigenvalues()[Dim - 1], dir[0], dir[1],
+                       dir[2], angle / n);
+}
+
+/// The scene, checked for its size before a solver is built from it.
+Scene checked(Scene scene, bool force) {
+    check_scene_size(scene, force);
+    return scene;
+}
+
+}  // namespace
+
+// The solver's optional speed bound stays off (a body that falls or is thrown freely is no
+// instability): the energy budget guards instead.
+template <int Dim>
+Simulation<Dim>::Simulation(Scene scene, bool force)
+    : scene_(checked(std::move(scene), force)),
+      solver_(std::make_unique<Solver<Dim>>(scene_)),
+      plan_(plan_run(scene_, *solver_, force)) {
+    for (const auto& src : scene_.sources) st_.sources.push_back({Rng(src.seed), 0, 0, 0});
+    stats_stride_ = stride(scene_.output.stats_every);
+}
+
+template <int Dim>
+void Simulation<Dim>::restore(const std::string& path, long n_steps) {
+    restore_checkpoint(path, scene_, n_steps, *solver_, st_);
+    restarted_ = true;
+}
+
+template <int Dim>
+long Simulation<Dim>::stride(double every_s) const {
+    return every_s > 0.0 ? std::max(1L, std::lround(every_s / solver_->dt())) : 0L;
+}
+
+template <int Dim>
+int Simulation<Dim>::in_hopper() const {
+    int n = 0;
+    const auto& b = solver_->bodies();
+    for (int i : b.mobile) n += b.x[i][Dim - 1] > scene_.output.outlet_height;
+    return n;
+}
+
+template <int Dim>
+void Simulation<Dim>::start() {
+    if (!restarted_) after_step(true);
+    st_.energy.overlap = plan_.max_overlap;
+    check_energy(*solver_, st_.energy);  // (the references of the bodies present now)
+}
+
+template <int Dim>
+void Simulation<Dim>::advance(long target) {
+    while (solver_->steps() < target) {
+        solver_->step();
+        if (solver_->steps() % energy_every == 0 || solver_->steps() == target) check_energy(*solver_, st_.energy);
+        after_step(false);
+    }
+}
+
+template <int Dim>
+void Simulation<Dim>::after_step(bool first) {
+    if (std::isfinite(scene_.simulation.sink) && !first) sink();
+    for (std::size_t k = 0; k < scene_.sources.size(); ++k) pour(*solver_, scene_.sources[k], st_.sources[k]);
+    if (stats_stride_ > 0 && solver_->steps() % stats_stride_ == 0) stats_row();
+    for (auto* o : observers_) o->after_step(*this, first);
+}
+
+template <int Dim>
+void Simulation<Dim>::sink() {
+    auto& b = solver_->bodies();
+    std::vector<int> gone;
+    for (int i : b.mobile) {
+        if (b.x[i][Dim - 1] < scene_.simulation.sink) {
+            gone.push_back(i);
+            st_.discharged_mass += b.mass[i];
+            ++st_.discharged_count;
+        }
+    }
+    solver_->remove_bodies(gone);  // may empty the system: the solver handles zero bodies
+}
+
+template <int Dim>
+void Simulation<Dim>::stats_row() {
+    const double t = solver_->time();
+    const double rate =
+        st_.have_stats && t > st_.last_stats_t ? (st_.discharged_mass - st_.last_stats_mass) / (t - st_.last_stats_t) : 0.0;
+    st_.discharge_rows +=
+        fmt::format("{:.9g},{:.9g},{},{},{:.9g}\n", t, st_.discharged_mass, st_.discharged_count, in_hopper(), rate);
+    st_.orientation_rows += orientation_row(solver_->bodies(), t, scene_.output.outlet_height);
+    st_.last_stats_t = t, st_.last_stats_mass = st_.discharged_mass, st_.have_stats = true;
+}
+
+template class Simulation<2>;
+template class Simulation<3>;
+
+}  // namespace rodem

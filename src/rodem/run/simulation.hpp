@@ -1,0 +1,89 @@
+// SPDX-License-Identifier: MIT
+// Simulation<Dim>: a validated scene's solver and run-loop state, advanced step by step with the
+// run's own phases after each step (the sink, the sources, the discharge statistics) and then
+// whatever observers are attached (the command line's output files, its progress line). The one
+// run loop of `rodem run` (run.cpp) and of the Python module (python/).
+//
+// A step, in this order: Solver::step(); the energy guard (every energy_every-th step and at the
+// target step); the sink (rods below simulation.sink leave, their mass counted); the sources pour
+// what they owe; a statistics row when [output] stats_every divides the step; the observers in
+// the order they were attached. A fresh run also runs the phases after the sink at step 0.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rodem/run/run_checks.hpp"
+#include "rodem/run/run_state.hpp"
+#include "rodem/scene/scene.hpp"
+#include "rodem/solver.hpp"
+
+namespace rodem {
+
+template <int Dim>
+class Simulation;
+
+/// Something run at the end of each step, after the simulation's own phases.
+template <int Dim>
+struct StepObserver {
+    virtual ~StepObserver() = default;
+    /// `first`: step 0 of a fresh run, before any step.
+    virtual void after_step(Simulation<Dim>& sim, bool first) = 0;
+};
+
+template <int Dim>
+class Simulation {
+  public:
+    /// Steps between energy checks: an instability grows for many more.
+    static constexpr long energy_every = 16;
+
+    /// Builds the solver of a validated scene and runs every check `rodem run` makes before
+    /// step 1 (SceneError; `force` lifts the forceable limits).
+    Simulation(Scene scene, bool force);
+    // Observers keep references to it (RunOutputs its state): it stays where it was built.
+    Simulation(const Simulation&) = delete;
+    Simulation& operator=(const Simulation&) = delete;
+
+    /// Continues from a checkpoint of this scene instead of step 0 (SceneError when it is not
+    /// one, see restore_checkpoint); `n_steps`: the step the run ends at. Before start().
+    void restore(const std::string& path, long n_steps);
+    /// Runs `observer` after each step from now on (not owned; it outlives the simulation's use).
+    void observe(StepObserver<Dim>& observer) { observers_.push_back(&observer); }
+    /// Step 0: a fresh run's phases after the sink, then the energy guard's references. Once,
+    /// after the observers are attached and before advance().
+    void start();
+    /// Steps until solver().steps() == target (SimulationError from a physics guard).
+    void advance(long target);
+
+    Solver<Dim>& solver() { return *solver_; }
+    const Solver<Dim>& solver() const { return *solver_; }
+    LoopState& state() { return st_; }
+    const LoopState& state() const { return st_; }
+    const Scene& scene() const { return scene_; }
+    const RunPlan& plan() const { return plan_; }
+    bool restarted() const { return restarted_; }
+    /// Steps of an [output] period of `every_s` [s]: at least 1; 0 for a period of 0 (off).
+    long stride(double every_s) const;
+    /// Mobile rods above [output] outlet_height.
+    int in_hopper() const;
+    /// The sealed checkpoint of the state now (rodem/run/run_state.hpp).
+    std::string checkpoint() const { return checkpoint_file(scene_, *solver_, st_); }
+
+  private:
+    void after_step(bool first);
+    void sink();
+    void stats_row();
+
+    Scene scene_;
+    std::unique_ptr<Solver<Dim>> solver_;
+    RunPlan plan_;
+    LoopState st_;
+    std::vector<StepObserver<Dim>*> observers_;
+    long stats_stride_ = 0;
+    bool restarted_ = false;
+};
+
+extern template class Simulation<2>;
+extern template class Simulation<3>;
+
+}  // namespace rodem
