@@ -11,7 +11,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # No program here reads errno after a math function: without it, std::sqrt is one instruction
 # (no test and library call for a negative argument, which gives NaN either way). The same bits
-# come out (silo discharge and harness compared in bench/SOLVER_NOTES.md §7), ~4 % faster.
+# come out (the silo discharge and the verification harness compared), ~4 % faster.
 add_compile_options(-fno-math-errno)
 
 option(RODEM_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
@@ -19,7 +19,7 @@ option(RODEM_BUILD_VERIFICATION "Build the verification harness" ${PROJECT_IS_TO
 option(RODEM_BUILD_PERF "Build the benchmarks (bench/; run by scripts/bench*.sh)" ${PROJECT_IS_TOP_LEVEL})
 option(RODEM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(RODEM_BUILD_PYTHON "Build the Python module (python/) when pybind11 and NumPy are found" ON)
-option(RODEM_PASS_CYCLES "Measurement build: count the force blocks' cycles (one thread), bench/SOLVER_NOTES.md §11" OFF)
+option(RODEM_PASS_CYCLES "Measurement build: count the force blocks' cycles (one thread), printed at exit" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)

@@ -34,12 +34,6 @@ def ratio_by_round(rs, key_round, slow, fast):
     return (statistics.median(ratios), len(ratios)) if ratios else (None, 0)
 
 
-def verdict(value, target, higher=True):
-    if value is None:
-        return "not measured"
-    return "met" if (value >= target if higher else value <= target) else "missed"
-
-
 def count(n):
     return f"{n:,}".replace(",", " ")
 
@@ -51,23 +45,23 @@ def fmt(value, unit="x"):
 lines = []
 
 
-def row(what, value, target_text, ok, note=""):
-    lines.append(f"| {what} | {value} | {target_text} | {ok} | {note} |")
+def row(what, value, target_text, note=""):
+    lines.append(f"| {what} | {value} | {target_text} | {note} |")
 
 
 silo = rows("silo.csv")
 r1, n1 = ratio_by_round(silo, "repeat", lambda r: r["code"] == "liggghts" and r["threads_or_ranks"] == "1",
                         lambda r: r["code"] == "rodem" and r["threads_or_ranks"] == "1")
-row("rod silo discharge: rodem 1 thread vs LIGGGHTS 1 process", fmt(r1), ">= 5x", verdict(r1, 5.0),
+row("rod silo discharge: rodem 1 thread vs LIGGGHTS 1 process", fmt(r1), ">= 5x",
     f"{n1} rounds, `scripts/bench_silo.sh`")
 r2, n2 = ratio_by_round(silo, "repeat", lambda r: r["code"] == "rodem" and r["threads_or_ranks"] == "1",
                         lambda r: r["code"] == "rodem" and r["threads_or_ranks"] == "2")
-row("rod silo discharge: rodem 2 threads vs 1", fmt(r2), ">= 1.8x", verdict(r2, 1.8), f"{n2} rounds")
+row("rod silo discharge: rodem 2 threads vs 1", fmt(r2), ">= 1.8x", f"{n2} rounds")
 
 chute = rows("chute.csv")
 rc, nc = ratio_by_round(chute, "repeat", lambda r: r["code"] == "lammps",
                         lambda r: r["code"] == "rodem" and r["threads"] == "1")
-row("LAMMPS granular chute: rodem 1 thread vs LAMMPS 1 process", fmt(rc), ">= 1.5x", verdict(rc, 1.5),
+row("LAMMPS granular chute: rodem 1 thread vs LAMMPS 1 process", fmt(rc), ">= 1.5x",
     f"{nc} rounds, `scripts/bench.sh`")
 
 threads = rows("threads.csv")
@@ -76,7 +70,7 @@ for machine, target in (("idle", 1.8), ("busy", 1.0)):
                             lambda r, m=machine: r["machine"] == m and r["config"] == "2")
     where = "on an idle machine" if machine == "idle" else "beside a busy loop"
     row(f"rod silo, 2 threads (team sized at run time) vs 1, {where}", fmt(rt), f">= {target:g}x",
-        verdict(rt, target), f"{nt} rounds, `scripts/bench_threads.sh`")
+        f"{nt} rounds, `scripts/bench_threads.sh`")
 
 hopper = [r for r in rows("hopper.csv") if r["threads"] == "1" and r["model"] == "superposed"]
 ns = {int(r["spheres"]): float(r["ns_per_sphere_step"]) for r in hopper}
@@ -86,23 +80,20 @@ if ns:
     spread = max(ns[s] for s in small) / min(ns[s] for s in small) if len(small) > 1 else None
     costs = ", ".join(f"{ns[s]:.0f}" for s in sizes)
     row(f"hopper bed, ns per sphere-step at {', '.join(count(s) for s in sizes)} spheres (1 thread)", costs,
-        "1e3-1e5 within 25 %", verdict(spread, 1.25, higher=False),
-        f"max/min {fmt(spread, '')}, `scripts/bench_rods.sh hopper`")
+        "1e3-1e5 within 25 %", f"max/min {fmt(spread, '')}, `scripts/bench_rods.sh hopper`")
     big = [s for s in sizes if s >= 500000]
     mid = min(sizes, key=lambda s: abs(s - 10000))
     if big:
         r6 = ns[big[-1]] / ns[mid]
-        row(f"hopper bed, {count(big[-1])} vs {count(mid)} spheres, per sphere-step", fmt(r6), "<= 1.5x",
-            verdict(r6, 1.5, higher=False))
+        row(f"hopper bed, {count(big[-1])} vs {count(mid)} spheres, per sphere-step", fmt(r6), "<= 1.5x")
         b6 = [float(r["bytes_per_sphere"]) for r in hopper if int(r["spheres"]) == big[-1]]
-        row(f"hopper bed, memory at {count(big[-1])} spheres", f"{b6[0]:.0f} B per sphere", "<= 1 kB",
-            verdict(b6[0], 1024.0, higher=False))
+        row(f"hopper bed, memory at {count(big[-1])} spheres", f"{b6[0]:.0f} B per sphere", "<= 1 kB")
 else:
-    row("hopper bed, ns per sphere-step", "-", "1e3-1e5 within 25 %", "not measured")
+    row("hopper bed, ns per sphere-step", "not measured", "1e3-1e5 within 25 %")
 
-head = ("| benchmark | measured | target | | how |\n|---|---|---|---|---|")
+head = ("| benchmark | measured | target | how |\n|---|---|---|---|")
 text = ("Medians of alternating runs in one invocation per script, on the machine that ran "
-        "`scripts/bench_all.sh` (docs/performance.md has the full tables and the dated runs).\n\n"
+        "`scripts/bench_all.sh` (docs/performance.md has the full tables and the machine).\n\n"
         + head + "\n" + "\n".join(lines) + "\n")
 tmp = out / "headline.md.tmp"
 tmp.write_text(text)

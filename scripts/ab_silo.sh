@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A/B timing of rodem binaries on the rod silo's discharge (bench/SOLVER_NOTES.md §6): each
+# A/B timing of rodem binaries on the rod silo's discharge (docs/performance.md): each
 # binary restarts the cached fill of scripts/bench_silo.sh (run that once first) and runs its
 # 2000 timed steps; the binaries alternate, REPEATS rounds; prints the loop seconds per binary
 # (summary.json's wall_seconds), the discharge's neighbour rebuilds and the md5 of each final

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# The chute target (docs/performance.md) probed (bench/chute_kernel.cpp, bench/SOLVER_NOTES.md §13): rodem's
+# The chute target (docs/performance.md) probed (bench/chute_kernel.cpp, docs/design.md): rodem's
 # solver, a kernel written for single spheres only with rodem's window-averaged contact law, the
 # same kernel with LAMMPS's midpoint force, and Debian's LAMMPS, one thread each, alternating in
 # one invocation. Writes results/bench/chute_kernel.csv and chute_kernel.md (medians, ratios to

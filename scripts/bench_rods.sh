@@ -28,7 +28,7 @@ OUT=${OUT:-results/bench}
 REPEATS=${REPEATS:-3}
 THREADS=${THREADS:-2}
 STATE_DIR=${STATE_DIR-out/bench_states}
-# Waiting threads spin at most about 2 ms, then sleep (as scripts/bench.sh; bench/SOLVER_NOTES.md §9).
+# Waiting threads spin at most about 2 ms, then sleep (as scripts/bench.sh: a sleep and wake-up costs 40-80 us).
 [ -z "${OMP_WAIT_POLICY:-}" ] && export GOMP_SPINCOUNT=${GOMP_SPINCOUNT:-30000}
 sections=("$@")
 ((${#sections[@]})) || sections=(micro hopper models accuracy)

@@ -55,8 +55,8 @@ struct Config {
     /// steps_per_contact = max(steps_per_contact, steps_per_sqrt_contact * sqrt(n),
     /// steps_per_contact_each * n), n the contacts holding the upper rod: the n springs and
     /// dashpots act on one body together, so its stiffest mode has omega ~ sqrt(n k_n / M) and its
-    /// damping rate ~ n gamma_n / M, which the per-contact automatic time step does not see (see
-    /// SOLVER_NOTES.md; 3D alpha = 0.9 at 4 sqrt(n) slipped 1.2 deg late).
+    /// damping rate ~ n gamma_n / M: the study's own margin on the solver's step (docs/design.md;
+    /// 3D alpha = 0.9 at 4 sqrt(n) slipped 1.2 deg late).
     double steps_per_contact = 20;
     double steps_per_sqrt_contact = 4;
     double steps_per_contact_each = 0.6;

@@ -68,7 +68,7 @@ D_FILL_3D = 0.026  # [m] the fill's front/back floor plates span this (>= every 
 DEMO_WIDTH = {2: 0.041, 3: 0.015}
 # dt = t_c / steps. 2D: 20, as data/hopper_2d.toml; with 10 the dense 2D packings of 11-sphere
 # rods went numerically unstable (rods spun up to ~1000 rad/s and tripped the speed or overlap
-# guard; verification/hopper/SOLVER_REQUESTS.md item 2). 3D: 10 (half of data/hopper_3d.toml's
+# guard; docs/design.md, compound contacts and the time step). 3D: 10 (half of data/hopper_3d.toml's
 # 20, for run time: results/runtime_cheapest.md finds 10 the cheapest setting for 1 % error);
 # the 3D fills settled to a mean speed < 1e-5 m/s and no 3D run tripped a guard.
 STEPS_PER_CONTACT = {2: 20, 3: 10}  # the outlet of the scene file run on its own
@@ -785,7 +785,7 @@ def write_report(a, plan, start, echo=False):
         ab = [(p, f) for p, f in aborted if p[1] == dim]
         if ab:
             report += [f"{dim}D runs stopped by a solver guard (no result; the state is in RUNDIR/checkpoints/; "
-                       "verification/hopper/SOLVER_REQUESTS.md): "
+                       "docs/design.md, why the overlap guard stays): "
                        + ", ".join(f"{p[2]} seed {p[3]} D = {p[4] * 1e3:g} mm ({f})" for p, f in ab) + ".", ""]
     for dim in (2, 3):
         runs = [v for k, v in list(fills.items()) + list(results.items()) if k[0] == dim]
