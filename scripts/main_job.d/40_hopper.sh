@@ -31,3 +31,6 @@ for dim in (2, 3):
 open("results/hopper_headline.md", "w").write("\n".join(rows) + "\n\nPictures: `results/hopper_2d/snapshots.png`, "
                                               "`results/hopper_3d/snapshots.png`; flow: `flow_rate.png`.\n")
 PY
+# Both hoppers must empty (at least 90 % of their rods out by T = 2 s, docs/verification.md): a
+# hopper that arches is a regression, and the main job stops here, naming it.
+"$PY" verification/hopper/check_discharge.py results/hopper_2d results/hopper_3d --min 0.9 | sed 's/^/   /'
