@@ -2,7 +2,7 @@
 // wait_cost: the CPU a waiting OpenMP thread spends per wait, under the wait policy of the
 // environment (OMP_WAIT_POLICY, GOMP_SPINCOUNT). A team of two starts `waits` times and meets
 // at a barrier while the first thread sleeps `sleep_us` before it; the process's CPU time per
-// wait is then the second thread's spinning, or its sleep and wake-up (why the scripts spin ~2 ms: docs/design.md):
+// wait is then the second thread's spinning, or its sleep and wake-up (docs/design.md):
 //   for s in 0 1000 3000 10000 30000; do GOMP_SPINCOUNT=$s build/bench/bench_wait_cost; done
 #include <omp.h>
 

@@ -82,7 +82,7 @@ bool two_ended(int n, int& taken, F&& f) {
 #ifdef RODEM_PASS_CYCLES
 /// Measurement build only (cmake -DRODEM_PASS_CYCLES=ON, one thread): time-stamp counts of the
 /// force blocks' three parts, printed at exit, for the cycles per pair and per candidate quoted
-/// in docs/design.md (where the time goes).
+/// in bench/README.md (the hopper sizes).
 struct PassCycles {
     double sweep = 0, contacts = 0, walls = 0, pairs = 0, candidates = 0;
     void add(double s, double c, double w, double p, double n) {
