@@ -54,9 +54,9 @@ struct Config {
     double tangential_damping_ratio = 0.5;   ///< gamma_t / gamma_n (damps axial ringing)
     /// steps_per_contact = max(steps_per_contact, steps_per_sqrt_contact * sqrt(n),
     /// steps_per_contact_each * n), n the contacts holding the upper rod: the n springs and
-    /// dashpots act on one body together, so its stiffest mode has omega ~ sqrt(n k_n / M) and its
-    /// damping rate ~ n gamma_n / M: the study's own margin on the solver's step (docs/design.md;
-    /// 3D alpha = 0.9 at 4 sqrt(n) slipped 1.2 deg late).
+    /// dashpots act on one body together, so its stiffest mode has omega ~ sqrt(n k_n / M): a
+    /// margin on the solver's step, which counts that compound contact and suffices alone for the
+    /// alpha = 0.9 tilts (within 0.03 deg, 2D and 3D; docs/design.md).
     double steps_per_contact = 20;
     double steps_per_sqrt_contact = 4;
     double steps_per_contact_each = 0.6;
