@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Hopper discharge (the paper's Sec. 4): the 2D and 3D hoppers at their default size, with the
 # paper's Fig. 8 snapshots, the flow-rate plot and the ParaView series, into results/hopper_2d and
-# results/hopper_3d. About 1 min (2D) + 3-4 min (3D) on 2 cores. The Beverloo study is
-# scripts/beverloo.sh (not run here).
+# results/hopper_3d. About 1 min (2D) + 3-4 min (3D) on 2 cores. Both must empty (checked at the
+# end). The Beverloo study is scripts/beverloo.sh (not run here).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 RODEM=${RODEM:-build/rodem}
