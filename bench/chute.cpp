@@ -5,7 +5,7 @@
 // kinetic energy every 100 steps (translational and rotational, as LAMMPS's thermo `ke` and
 // `c_1` with `norm no`) for the physics check against LAMMPS's log.
 //
-//   bench_chute [data=/path/data.chute] steps=1000 csv=results/bench/chute_rodem.csv [skin_growth=16] [block_contacts=4096]
+//   bench_chute [data=/path/data.chute] steps=1000 csv=results/bench/chute_rodem.csv [skin_growth=16] [block_contacts=4096] [dt=1e-4]
 // Without data=, the data file is $RODEM_CHUTE_DIR/data.chute (bench/README.md).
 #include <cmath>
 #include <fstream>
@@ -30,7 +30,7 @@ int main(int argc, char** argv) try {
     Scene scene;
     scene.path = path;
     scene.simulation.dimension = 3;
-    scene.simulation.time_step = 1e-4;
+    scene.simulation.time_step = args.num("dt", 1e-4);  // (dt=: the error-cost sweep, bench/error_cost)
     scene.simulation.skin = 0.1;
     scene.simulation.skin_growth = args.num("skin_growth", scene.simulation.skin_growth);  // (1: LAMMPS's uniform skin)
     scene.simulation.gravity = bench::chute_gravity();
