@@ -24,7 +24,11 @@ D, N, S, RHO, K_N, E, V = 1e-3, 21, 0.5e-3, 2500.0, 2.0e5, 0.8, 2.0
 R, L = 0.5 * D, (N - 1) * S
 PITCH = 12e-3     # m between rods (> L + d = 11 mm)
 G_MAX = 20e-6     # m: largest starting gap
-DURATION = G_MAX / V + 1.0e-4
+# LIGGGHTS places a template by its bounding sphere, whose centre is not exactly the rod's centre
+# of mass: rods placed at rodem's heights start overlapping the wall by up to a few um (and rebound
+# faster than e V-, whatever the step). Its rods start this much higher; the duration covers it.
+LIGGGHTS_MARGIN = 0.1e-3
+DURATION = (G_MAX + LIGGGHTS_MARGIN) / V + 1.0e-4
 # Steps per contact of this case count the end-on impact's contact time, pi sqrt(M / k_n) with the
 # rod's exact union mass (docs/model.md): rodem's automatic step counts the shortest contact the
 # rod can make (lying flat on the wall: 21 springs at once), 10 times shorter, which no impact
@@ -129,7 +133,7 @@ def liggghts_inputs(folder, rods, betas, mass, dt, steps, seed):
     for i, b in enumerate(betas):
         n_b = sum(1 for r in rods if r[0] == b)
         h = math.radians(b) / 2.0
-        zc = R + 0.5 * L * math.cos(math.radians(b))
+        zc = R + 0.5 * L * math.cos(math.radians(b)) + LIGGGHTS_MARGIN
         ins.append(f"region r{i} block {i * side!r} {(i + 1) * side - PITCH!r} 0.0 {side - PITCH!r} "
                    f"{zc!r} {zc + G_MAX!r} units box\n"
                    f"fix i{i} all insert/pack seed {primes[i]} distributiontemplate pdd insert_every once "
@@ -222,13 +226,13 @@ def run_code(a, d, code, rods, mass, dt, steps, seed):
 
 def run(a, work, rows, log):
     rods = layout(a.rods, a.betas, a.seed)
-    finest = max(a.spc)
+    finest = max(a.drop_spc)
     ref_spc = [finest * a.ref_factor / 2.0, finest * a.ref_factor]
     results = {c: {} for c in ("rodem", "lammps", "liggghts")}
     timing = {}
     side = None
-    for spc in list(a.spc) + ref_spc:
-        reps = a.repeats if spc in a.spc else 1
+    for spc in list(a.drop_spc) + ref_spc:
+        reps = a.repeats if spc in a.drop_spc else 1
         d = Path(work) / f"drop_spc{spc:g}"
         for sub in ("lammps", "liggghts"):
             (d / sub).mkdir(parents=True, exist_ok=True)
@@ -262,7 +266,7 @@ def run(a, work, rows, log):
             lim_lines.append(f"{code},{b:g},{ref[b]:.8g},{order[b]:.3g},"
                              f"{statistics.fmean(v for bb, v in res[finest] if bb == b):.8g},"
                              f"{eq23(b, mass, inertia):.8g}")
-        for spc in a.spc:
+        for spc in a.drop_spc:
             dt, steps, loops, procs = timing[spc]
             errs = [(v - ref[b]) / V for b, v in res[spc]]
             rows.append(csv_row("drop", "paper rod", code, spc, dt, steps, len(rods), rms(errs),

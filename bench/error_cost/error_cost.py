@@ -28,8 +28,11 @@ def main():
     p.add_argument("--seed", type=int, default=2024)
     p.add_argument("--pairs", type=int, default=5000, help="binary: sphere pairs per run")
     p.add_argument("--e", type=float, nargs="+", default=[0.3, 0.5, 0.7, 0.9], help="binary: restitutions")
-    p.add_argument("--spc", type=float, nargs="+", default=[4, 5.66, 8, 11.3, 16, 22.6, 32, 45.3, 64, 90.5, 128],
-                   help="binary, drop: steps per contact (rodem's automatic dt; the peers get the same dt)")
+    p.add_argument("--spc", type=float, nargs="+",
+                   default=[4, 5.66, 8, 11.3, 16, 22.6, 32, 45.3, 64, 90.5, 128, 181, 256, 362, 512, 724, 1024],
+                   help="binary: steps per contact (rodem's automatic dt; LAMMPS gets the same dt)")
+    p.add_argument("--drop-spc", type=float, nargs="+", default=[4, 5.66, 8, 11.3, 16, 22.6, 32, 45.3, 64, 90.5, 128],
+                   help="drop: steps per end-on contact (every code gets the same dt)")
     p.add_argument("--rods", type=int, default=900, help="drop: rods per run (spread over the angles)")
     p.add_argument("--betas", type=float, nargs="+", default=[0, 10, 20, 30, 40, 50, 60, 70, 80],
                    help="drop: impact angles [deg]")
@@ -37,9 +40,9 @@ def main():
                    help="drop, chute: the reference steps are this many times finer than the finest of the sweep")
     p.add_argument("--chute-dir", default="", help="chute: folder with LAMMPS's in.chute and data.chute")
     p.add_argument("--bench-chute", default="build/bench/bench_chute")
-    p.add_argument("--chute-time", type=float, default=0.1, help="chute: simulated time (LJ units) averaged over")
+    p.add_argument("--chute-time", type=float, default=0.05, help="chute: simulated time (LJ units) averaged over")
     p.add_argument("--chute-sample", type=float, default=0.01, help="chute: time between kinetic-energy samples")
-    p.add_argument("--chute-per-sample", type=int, nargs="+", default=[16, 23, 32, 45, 64, 91, 128, 181, 256],
+    p.add_argument("--chute-per-sample", type=int, nargs="+", default=[16, 32, 64, 128, 256],
                    help="chute: steps per sample interval (dt = chute_sample / this; 100 is the chute's 1e-4)")
     a = p.parse_args()
     unknown = [c for c in a.cases if c not in CASES]

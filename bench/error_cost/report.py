@@ -31,10 +31,10 @@ def load(out):
     return rows
 
 
-def reach(points, tol, key):
-    """The `key` (wall time or steps per contact) where the error falls to tol and stays there:
-    log-log interpolation between the last point above tol and the first below, the points in
-    order of cost. None where no point of the sweep is below tol."""
+def reach(points, tol):
+    """Steps per contact where the error falls to tol and stays there: log-log interpolation
+    between the last point above tol and the first below, the points in order of steps. None
+    where no point of the sweep is below tol."""
     pts = sorted(points, key=lambda r: r["steps_per_contact"])
     idx = None
     for i in range(len(pts) - 1, -1, -1):
@@ -44,12 +44,30 @@ def reach(points, tol, key):
     if idx is None:
         return None, "not reached"
     if idx == 0:
-        return pts[0][key], "coarsest step already below"
+        return pts[0]["steps_per_contact"], "coarsest step already below"
     a, b = pts[idx - 1], pts[idx]
-    if b["error_rms"] <= 0 or a["error_rms"] <= 0:
-        return b[key], ""
+    if b["error_rms"] <= 0:
+        return b["steps_per_contact"], ""
     f = (math.log(tol) - math.log(a["error_rms"])) / (math.log(b["error_rms"]) - math.log(a["error_rms"]))
-    return math.exp(math.log(a[key]) + f * (math.log(b[key]) - math.log(a[key]))), ""
+    la, lb = math.log(a["steps_per_contact"]), math.log(b["steps_per_contact"])
+    return math.exp(la + f * (lb - la)), ""
+
+
+def cost_model(points):
+    """Loop seconds = c0 + c1 steps, least squares over the sweep (c0 clamped at >= 0: the set-up a
+    loop carries, such as rodem's first neighbour build in bench_chute), and steps per unit of
+    steps per contact. The error is deterministic, the times noisy: a time at a tolerance comes
+    from this fit at the steps the tolerance needs, not from the two noisy points beside it."""
+    xs = [float(r["steps"]) for r in points]
+    ys = [r["loop_s"] for r in points]
+    n, mx, my = len(xs), sum(xs) / len(xs), sum(ys) / len(ys)
+    sxx = sum((x - mx) ** 2 for x in xs)
+    c1 = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else my / mx
+    c0 = my - c1 * mx
+    if c0 < 0 or c1 <= 0:
+        c0, c1 = 0.0, sum(x * y for x, y in zip(xs, ys)) / sum(x * x for x in xs)
+    per_spc = sum(float(r["steps"]) / r["steps_per_contact"] for r in points) / n
+    return c0, c1, per_spc
 
 
 def groups(rows):
@@ -72,12 +90,15 @@ def figure(gs, path):
         for code, pts in codes.items():
             pts = sorted(pts, key=lambda r: r["steps_per_contact"])
             c, m = STYLE.get(code, ("k", "x"))
-            ax.loglog([r["loop_s"] for r in pts], [max(r["error_rms"], 1e-9) for r in pts], marker=m, color=c,
-                      label=code, ms=4)
+            err = [max(r["error_rms"], 1e-9) for r in pts]
+            # Markers: the measured loop times; line: the least-squares cost line at each step.
+            c0, c1, _ = cost_model(pts)
+            ax.loglog([r["loop_s"] for r in pts], err, ls="none", marker=m, color=c, ms=3.5, alpha=0.45)
+            ax.loglog([c0 + c1 * float(r["steps"]) for r in pts], err, marker=m, color=c, ms=3.5, label=code)
         for tol in TOLS:
             ax.axhline(tol, color="0.6", lw=0.7, ls=":")
         ax.set_title(f"{TITLE.get(case, case)}, {variant}", fontsize=9)
-        ax.set_xlabel("wall time of the run loop [s]", fontsize=8)
+        ax.set_xlabel("wall time of the run loop [s] (faint: measured; line: fitted)", fontsize=8)
         ax.set_ylabel("rms relative error", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.legend(fontsize=7)
@@ -90,35 +111,40 @@ def figure(gs, path):
 
 
 def table(gs):
-    lines = ["| case | code | bodies | t at 1 % [s] | t at 0.1 % [s] | vs rodem at 1 % | vs rodem at 0.1 % | "
-             "steps/contact at 1 % | at 0.1 % | error at the coarsest step | reference |",
+    lines = ["| case | code | bodies | steps/contact at 1 % | at 0.1 % | loop ms per step | t at 1 % [s] | "
+             "t at 0.1 % [s] | peer / rodem at 1 % | at 0.1 % | error at the coarsest step |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    refs = []
     for (case, variant), codes in gs.items():
-        rt = {tol: reach(codes.get("rodem", []), tol, "loop_s")[0] for tol in TOLS}
+        t_at = {}
         for code, pts in codes.items():
-            cells = []
-            for key in ("loop_s",):
-                for tol in TOLS:
-                    v, note = reach(pts, tol, key)
-                    cells.append(f"{v:.3g}" + (f" ({note})" if note else "") if v is not None else note)
+            c0, c1, per_spc = cost_model(pts)
             for tol in TOLS:
-                v = reach(pts, tol, "loop_s")[0]
+                spc, note = reach(pts, tol)
+                t_at[code, tol] = (spc, note, None if spc is None else c0 + c1 * spc * per_spc)
+        for code, pts in codes.items():
+            c0, c1, _ = cost_model(pts)
+            cells = []
+            for tol in TOLS:
+                spc, note, _ = t_at[code, tol]
+                cells.append(f"{spc:.3g}" + (" (coarsest)" if note.startswith("coarsest") else "") if spc else note)
+            cells.append(f"{1e3 * c1:.3g}")
+            for tol in TOLS:
+                t = t_at[code, tol][2]
+                cells.append(f"{t:.3g}" if t is not None else "-")
+            for tol in TOLS:
+                t, tr = t_at[code, tol][2], t_at.get(("rodem", tol), (None, "", None))[2]
                 if code == "rodem":
                     cells.append("1")
-                elif v is not None and rt[tol] is not None:
-                    cells.append(f"**{v / rt[tol]:.2g}x**")
-                elif rt[tol] is not None:
-                    cells.append("peer never reaches it")
+                elif t is not None and tr is not None:
+                    cells.append(f"**{t / tr:.2g}x**")
                 else:
-                    cells.append("rodem never reaches it")
-            for tol in TOLS:
-                v, _ = reach(pts, tol, "steps_per_contact")
-                cells.append(f"{v:.3g}" if v is not None else "-")
+                    cells.append("-")
             coarse = min(pts, key=lambda r: r["steps_per_contact"])
             cells.append(f"{100 * coarse['error_rms']:.3g} % at {coarse['steps_per_contact']:.3g}")
-            lines.append(f"| {TITLE.get(case, case)}, {variant} | {code} | {pts[0]['bodies']} | " + " | ".join(cells)
-                         + f" | {pts[0]['reference']} |")
-    return "\n".join(lines)
+            lines.append(f"| {TITLE.get(case, case)}, {variant} | {code} | {pts[0]['bodies']} | " + " | ".join(cells) + " |")
+            refs.append(f"{case}/{code}: {pts[0]['reference']}")
+    return "\n".join(lines), sorted(set(refs))
 
 
 def main():
@@ -135,12 +161,16 @@ def main():
     md = ["### Cost at equal error (`results/bench/error_cost.md`)", ""]
     if a.note:
         md += [a.note, ""]
-    md += [table(gs), "",
+    tab, refs = table(gs)
+    md += [tab, "", "References: " + "; ".join(refs) + ".", "",
            "Wall time: the run loop (rodem `summary.json` `wall_seconds` / `bench_chute` loop; LAMMPS's and "
-           "LIGGGHTS's `Loop time`), median of the repeats, set-up excluded. \"vs rodem\": the peer's time over "
-           "rodem's at the same error (> 1: rodem is faster). Steps per contact: per the case's contact time "
-           "(bench/error_cost/README.md). A time is interpolated (log-log) between the last sweep point above the "
-           "tolerance and the first below it, the error staying below at every finer step."]
+           "LIGGGHTS's `Loop time`), median of the repeats, set-up excluded. Steps per contact: per the case's "
+           "contact time (bench/error_cost/README.md), interpolated (log-log) between the last sweep point above "
+           "the tolerance and the first below it, the error staying below at every finer step. Loop ms per step: "
+           "the slope of a least-squares line through the loop times against the steps; the time at a tolerance "
+           "is that line at the steps the tolerance needs. \"peer / rodem\": the peer's time over rodem's at the "
+           "same error (> 1: rodem is faster); it is the ratio of the steps needed times the ratio of the cost "
+           "per step."]
     write_atomic(Path(a.out) / "error_cost.md", "\n".join(md) + "\n")
     print("\n".join(md))
     return 0
