@@ -34,10 +34,12 @@ def gamma_per_mass(k, m_eff, e):
 
 
 def run_timed(cmd, cwd, log):
-    """Runs cmd, output to log; returns the process wall seconds. Raises with the log's tail."""
+    """Runs cmd on one thread (OMP_NUM_THREADS=1: bench_chute and LAMMPS would otherwise take every
+    core), output to log; returns the process wall seconds. Raises with the log's tail."""
+    env = dict(os.environ, OMP_NUM_THREADS="1")
     t0 = time.perf_counter()
     with open(log, "w") as f:
-        rc = subprocess.call(cmd, cwd=cwd, stdout=f, stderr=subprocess.STDOUT)
+        rc = subprocess.call(cmd, cwd=cwd, stdout=f, stderr=subprocess.STDOUT, env=env)
     wall = time.perf_counter() - t0
     if rc != 0:
         tail = Path(log).read_text(errors="replace").strip().splitlines()[-5:]

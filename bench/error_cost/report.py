@@ -14,7 +14,7 @@ from atomic_write import write_atomic  # noqa: E402
 
 TOLS = (0.01, 0.001)
 STYLE = {"rodem": ("C0", "o"), "lammps": ("C3", "s"), "liggghts": ("C2", "^")}
-TITLE = {"binary": "(b) binary sphere impacts", "drop": "(a) drop-and-bounce", "chute": "(c) chute <ke>",
+TITLE = {"binary": "(b) binary sphere impacts", "drop": "(a) drop-and-bounce", "chute": "(c) chute",
          "silo": "(d) silo discharge"}
 
 
