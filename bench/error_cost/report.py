@@ -54,19 +54,22 @@ def reach(points, tol):
 
 
 def cost_model(points):
-    """Loop seconds = c0 + c1 steps, least squares over the sweep (c0 clamped at >= 0: the set-up a
-    loop carries, such as rodem's first neighbour build in bench_chute), and steps per unit of
-    steps per contact. The error is deterministic, the times noisy: a time at a tolerance comes
-    from this fit at the steps the tolerance needs, not from the two noisy points beside it."""
+    """Loop seconds = c0 + c1 steps, fitted to the sweep by least squares of the relative
+    residuals (each point weighs the same, short runs as much as long ones; c0 clamped at >= 0:
+    the set-up a loop carries, such as rodem's first neighbour build in bench_chute), and steps per
+    unit of steps per contact. The error is deterministic, the times noisy: a time at a tolerance
+    comes from this fit at the steps the tolerance needs, not from the two noisy points beside it."""
     xs = [float(r["steps"]) for r in points]
     ys = [r["loop_s"] for r in points]
-    n, mx, my = len(xs), sum(xs) / len(xs), sum(ys) / len(ys)
-    sxx = sum((x - mx) ** 2 for x in xs)
-    c1 = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else my / mx
-    c0 = my - c1 * mx
+    w = [1.0 / (y * y) for y in ys]
+    sw, sx, sy = sum(w), sum(a * x for a, x in zip(w, xs)), sum(a * y for a, y in zip(w, ys))
+    sxx, sxy = sum(a * x * x for a, x in zip(w, xs)), sum(a * x * y for a, x, y in zip(w, xs, ys))
+    det = sw * sxx - sx * sx
+    c1 = (sw * sxy - sx * sy) / det if det > 0 else sy / sx
+    c0 = (sy - c1 * sx) / sw if det > 0 else 0.0
     if c0 < 0 or c1 <= 0:
-        c0, c1 = 0.0, sum(x * y for x, y in zip(xs, ys)) / sum(x * x for x in xs)
-    per_spc = sum(float(r["steps"]) / r["steps_per_contact"] for r in points) / n
+        c0, c1 = 0.0, sxy / sxx
+    per_spc = sum(float(r["steps"]) / r["steps_per_contact"] for r in points) / len(points)
     return c0, c1, per_spc
 
 
@@ -167,7 +170,8 @@ def main():
            "LIGGGHTS's `Loop time`), median of the repeats, set-up excluded. Steps per contact: per the case's "
            "contact time (bench/error_cost/README.md), interpolated (log-log) between the last sweep point above "
            "the tolerance and the first below it, the error staying below at every finer step. Loop ms per step: "
-           "the slope of a least-squares line through the loop times against the steps; the time at a tolerance "
+           "the slope of a line through the loop times against the steps (least squares of the relative "
+           "residuals); the time at a tolerance "
            "is that line at the steps the tolerance needs. \"peer / rodem\": the peer's time over rodem's at the "
            "same error (> 1: rodem is faster); it is the ratio of the steps needed times the ratio of the cost "
            "per step."]
