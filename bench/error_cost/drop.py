@@ -18,7 +18,7 @@ import statistics
 from pathlib import Path
 
 from common import (csv_row, gamma_per_mass, loop_time, read_dump, read_rodem_state, rms, rodem_run,
-                    run_timed, write_atomic, zeta_unclipped)
+                    run_timed, write_atomic)
 
 D, N, S, RHO, K_N, E, V = 1e-3, 21, 0.5e-3, 2500.0, 2.0e5, 0.8, 2.0
 R, L = 0.5 * D, (N - 1) * S
@@ -213,7 +213,7 @@ def limits(levels, formal):
     return ref, order
 
 
-def run_code(a, d, code, rods, mass, dt, steps, seed):
+def run_code(a, d, code):
     if code == "lammps":
         proc = run_timed([a.lmp, "-in", "in.rods", "-log", "log.lammps", "-screen", "none"], d / "lammps", d / "lmp.out")
         (d / "lammps" / "final.dump").replace(d / "lammps.dump")
@@ -251,7 +251,7 @@ def run(a, work, rows, log):
                 side = liggghts_inputs(d / "liggghts", rods, a.betas, mass, dt, steps, a.seed)
                 results["rodem"][spc] = rebounds(a, d, "rodem", rods, side)
             for code in ("lammps", "liggghts"):
-                loop, proc = run_code(a, d, code, rods, mass, dt, steps, a.seed)
+                loop, proc = run_code(a, d, code)
                 loops[code].append(loop)
                 procs[code].append(proc)
                 if rep == 0:
