@@ -22,7 +22,9 @@
 
 namespace {
 
-/// A finite number > 0 (CLI11's PositiveNumber lets nan through and prints a long range).
+/// A finite number > 0 (CLI11's PositiveNumber lets nan through and prints a long range). Every
+/// numeric option is read by strtod, so `1e3` and `1000` are one value; the text passed on is that
+/// value (for an integer, its digits).
 struct FinitePositive : CLI::Validator {
     explicit FinitePositive(bool integer) {
         name_ = integer ? "POSITIVE INTEGER" : "POSITIVE";
@@ -34,6 +36,7 @@ struct FinitePositive : CLI::Validator {
                 return fmt::format("must be a finite number > 0 (got {})", s);
             if (integer && (v != std::floor(v) || v > 4096))
                 return fmt::format("must be a whole number from 1 to 4096 (got {})", s);
+            s = integer ? fmt::format("{}", static_cast<int>(v)) : fmt::format("{:.17g}", v);
             return "";
         };
     }
@@ -71,12 +74,12 @@ void define_run(CLI::App& app, CommandLine& c) {
     run->add_option("--restart", c.restart, "continue from a checkpoint file (OUTDIR/checkpoints/*.ckpt)");
     run->add_option("--scale", c.scale, "make the scene larger: sources pour scale times more rods into a container "
                                         "scale^(1/dim) times wider (sets simulation.scale)")
-        ->check(FinitePositive(false));
+        ->transform(FinitePositive(false));
     run->add_flag("--allow-unstable", c.allow_unstable, "accept a time step above the stability limit");
     run->add_option("--threads", c.threads,
                     "most OpenMP threads (default: OMP_NUM_THREADS if set, else the cores this process may use; "
                     "results are bit-identical for any count)")
-        ->check(FinitePositive(true));
+        ->transform(FinitePositive(true));
     run->add_flag("--fixed-threads", c.fixed_threads,
                   "always run the full thread count (default: fewer while fewer run faster, as on a busy machine)");
     run->add_flag("--force", c.force, "run past the limits on steps, bodies, output size and memory");
@@ -88,7 +91,7 @@ void define_check_and_keys(CLI::App& app, CommandLine& c) {
                                           "stability limit, steps, bodies, spheres and estimated output");
     c.check->add_option("scene", c.scene_path, "scene file (TOML)")->required();
     c.check->add_option("--set", c.overrides, "override a scene key");
-    c.check->add_option("--scale", c.scale, "as for run")->check(FinitePositive(false));
+    c.check->add_option("--scale", c.scale, "as for run")->transform(FinitePositive(false));
     c.check->add_flag("--allow-unstable", c.allow_unstable, "as for run");
     c.check->add_flag("--force", c.force, "as for run");
     c.keys = app.add_subcommand("keys", "list every scene key (type, unit, range, default, meaning)");

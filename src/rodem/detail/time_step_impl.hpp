@@ -63,9 +63,15 @@ void Solver<Dim>::choose_time_step(const Scene& scene) {
                 for (int c = 0; c < n_materials_; ++c) {
                     if (!used[a] || !partner[c]) continue;
                     const auto& law = table[a * n_materials_ + c];
-                    t_c_single_ = std::min(t_c_single_, law.contact_time(m_contact, v_est, 0.5 * r_min));
-                    if (m_compound < 1e300)
-                        t_c_compound_ = std::min(t_c_compound_, law.contact_time(m_compound, v_est, 0.5 * r_min));
+                    const double single = law.contact_time(m_contact, v_est, 0.5 * r_min);
+                    const double compound = m_compound < 1e300 ? law.contact_time(m_compound, v_est, 0.5 * r_min) : 1e300;
+                    if (!(single > 0.0 && compound > 0.0 && std::isfinite(single) && std::isfinite(compound)))
+                        scene.fail(scene.materials[a].line, fmt::format("material[{}]", a),
+                                   fmt::format("its contact with material[{}] lasts {:.4g} s: the density, stiffness "
+                                               "and sizes are beyond double precision",
+                                               c, std::abs(std::isfinite(single) && single > 0.0 ? compound : single)));
+                    t_c_single_ = std::min(t_c_single_, single);
+                    t_c_compound_ = std::min(t_c_compound_, compound);
                 }
         },
         normal_);

@@ -68,10 +68,12 @@ void check_out_dir(const fs::path& dir, bool fresh, bool overwrite) {
         if (!fs::is_directory(st)) bad(dir, "not a directory");
         if (::access(dir.c_str(), W_OK | X_OK) != 0) bad(dir, fmt::format("not writable ({})", std::strerror(errno)));
     } else {
-        // The nearest existing ancestor must be a writable directory.
-        fs::path p = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
-        while (!p.empty() && !fs::exists(p, ec) && p.has_parent_path() && p != p.parent_path()) p = p.parent_path();
-        if (p.empty()) p = ".";
+        // The nearest existing ancestor must be a writable directory (the missing ones are made,
+        // as mkdir -p makes them; a relative path ends at the working directory).
+        fs::path p = dir;
+        do {
+            p = p.has_parent_path() && p.parent_path() != p ? p.parent_path() : fs::path(".");
+        } while (!fs::exists(p, ec) && p != ".");
         if (!fs::is_directory(p, ec)) bad(dir, fmt::format("cannot be created: {} is not a directory", p.string()));
         if (::access(p.c_str(), W_OK | X_OK) != 0)
             bad(dir, fmt::format("cannot be created in {} ({})", p.string(), std::strerror(errno)));

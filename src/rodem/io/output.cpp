@@ -4,18 +4,29 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <memory>
 #include <stdexcept>
+#include <system_error>
 
 #include "rodem/io/checkpoint.hpp"
 
 namespace rodem {
+namespace {
+
+/// The failure of an operation on `path`, with the reason errno gives (std::system_error:
+/// Python raises it as OSError).
+[[noreturn]] void io_failed(const char* what, const std::filesystem::path& path, int err) {
+    throw std::system_error(err ? err : EIO, std::generic_category(), fmt::format("{} {}", what, path.string()));
+}
+
+}  // namespace
 
 AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)) {
     tmp_ = target_;
     tmp_ += fmt::format(".tmp.{}", ::getpid());
     f_ = std::fopen(tmp_.c_str(), "wb");
-    if (!f_) throw std::runtime_error(fmt::format("cannot write {}", tmp_.string()));
+    if (!f_) io_failed("cannot write", target_, errno);
 }
 
 AtomicFile::~AtomicFile() {
@@ -27,17 +38,25 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::write(std::string_view text) {
-    if (std::fwrite(text.data(), 1, text.size(), f_) != text.size())
-        throw std::runtime_error(fmt::format("write failed: {}", tmp_.string()));
+    if (std::fwrite(text.data(), 1, text.size(), f_) != text.size()) io_failed("write failed:", tmp_, errno);
 }
 
 void AtomicFile::commit() {
-    if (std::fflush(f_) != 0 || ::fsync(::fileno(f_)) != 0 || std::fclose(f_) != 0) {
-        f_ = nullptr;
-        throw std::runtime_error(fmt::format("write failed: {}", tmp_.string()));
-    }
+    // On any failure the temporary goes (the target keeps what it held).
+    std::error_code ec;
+    int err = 0;
+    if (std::fflush(f_) != 0 || ::fsync(::fileno(f_)) != 0) err = errno;
+    if (std::fclose(f_) != 0 && err == 0) err = errno;
     f_ = nullptr;
-    std::filesystem::rename(tmp_, target_);
+    if (err == 0 && ::rename(tmp_.c_str(), target_.c_str()) != 0) {
+        err = errno;
+        std::filesystem::remove(tmp_, ec);
+        io_failed("cannot write", target_, err);
+    }
+    if (err != 0) {
+        std::filesystem::remove(tmp_, ec);
+        io_failed("write failed:", tmp_, err);
+    }
 }
 
 void write_file_atomic(const std::filesystem::path& target, std::string_view text) {
@@ -50,7 +69,7 @@ SeriesFile::SeriesFile(std::filesystem::path target) : target_(std::move(target)
 
 void SeriesFile::create() {
     f_ = std::fopen(partial().c_str(), "wb");
-    if (!f_) throw std::runtime_error(fmt::format("cannot write {}", partial().string()));
+    if (!f_) io_failed("cannot write", partial(), errno);
 }
 
 std::filesystem::path SeriesFile::partial() const {
@@ -82,22 +101,21 @@ SeriesFile::~SeriesFile() {
 }
 
 void SeriesFile::write(std::string_view text) {
-    if (std::fwrite(text.data(), 1, text.size(), f_) != text.size())
-        throw std::runtime_error(fmt::format("write failed: {}", partial().string()));
+    if (std::fwrite(text.data(), 1, text.size(), f_) != text.size()) io_failed("write failed:", partial(), errno);
     bytes_ += text.size();
     crc_ = crc32_of(text, crc_);
 }
 
 void SeriesFile::sync() {
-    if (std::fflush(f_) != 0 || ::fsync(::fileno(f_)) != 0)
-        throw std::runtime_error(fmt::format("write failed: {}", partial().string()));
+    if (std::fflush(f_) != 0 || ::fsync(::fileno(f_)) != 0) io_failed("write failed:", partial(), errno);
 }
 
 void SeriesFile::commit() {
     sync();
-    std::fclose(f_);
+    const int closed = std::fclose(f_);
     f_ = nullptr;
-    std::filesystem::rename(partial(), target_);
+    if (closed != 0) io_failed("write failed:", partial(), errno);
+    if (::rename(partial().c_str(), target_.c_str()) != 0) io_failed("cannot write", target_, errno);
 }
 
 template <int Dim>

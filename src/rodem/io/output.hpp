@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Output files written whole: content goes to a temporary file beside the target, which is renamed
-// over it once complete, so a reader (or a crash) never sees a half-written file.
+// over it once complete, so a reader (or a crash) never sees a half-written file. A failed write
+// throws std::system_error (the reason errno gave) and leaves no temporary behind.
 #pragma once
 #include <cstdint>
 #include <cstdio>

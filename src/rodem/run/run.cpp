@@ -79,7 +79,9 @@ void step_to(Simulation<Dim>& sim, RunOutputs<Dim>& outputs, long n_steps) {
 
 template <int Dim>
 RunReport run_dim(const Scene& scene, const RunOptions& opt) {
-    // Everything that can refuse the run does so before anything is written.
+    // Everything that can refuse the run does so before anything is written: a fresh run takes
+    // its first step on a copy first, as `rodem check` does.
+    if (opt.restart.empty()) check_first_step<Dim>(scene, opt.force);
     Simulation<Dim> sim(scene, opt.force);
     const long n_steps = sim.plan().steps;
     if (!opt.restart.empty()) sim.restore(opt.restart, n_steps);
@@ -108,9 +110,8 @@ RunReport run(const Scene& scene, const RunOptions& options) {
 }
 
 std::string check(const Scene& scene, const RunOptions& options) {
-    check_scene_size(scene, options.force);
-    if (scene.simulation.dimension == 2) return describe(plan_run(scene, Solver<2>(scene), options.force));
-    return describe(plan_run(scene, Solver<3>(scene), options.force));
+    if (scene.simulation.dimension == 2) return describe(check_first_step<2>(scene, options.force));
+    return describe(check_first_step<3>(scene, options.force));
 }
 
 }  // namespace rodem

@@ -39,8 +39,9 @@ struct RunReport {
 RunReport run(const Scene& scene, const RunOptions& options);
 
 /// What `rodem check` prints: the time step and its limit, the steps, bodies and spheres, the
-/// estimated output and memory; refuses (SceneError) what run() refuses before step 1, except
-/// what depends on the output directory or a checkpoint.
+/// estimated output and memory; refuses (SceneError) what run() refuses before step 1 or would
+/// stop on at step 1 (check_first_step), except what depends on the output directory or a
+/// checkpoint.
 std::string check(const Scene& scene, const RunOptions& options);
 
 }  // namespace rodem

@@ -87,6 +87,96 @@ double check_initial_overlaps(const Scene& scene, const Solver<Dim>& s) {
     return largest;
 }
 
+/// The finest length of a rod's geometry [m]: its sphere spacing, or its diameter.
+double finest(const RodSpec& r) {
+    return r.spheres > 1 && r.model != RodModel::spherocylinder ? std::min(r.diameter, r.spacing) : r.diameter;
+}
+
+/// Positions beyond 1e9 of the finest length: their rounding error reaches the geometry.
+constexpr double precision_ratio = 1e9;
+
+double magnitude(const Vec3& x, int dim) {
+    double m = 0.0;
+    for (int a = 0; a < dim; ++a) m = std::max(m, std::abs(x[a]));
+    return m;
+}
+
+void check_precision(const Scene& scene, const Vec3& x, double fine, int line, const std::string& key) {
+    const double m = magnitude(x, scene.simulation.dimension);
+    if (m > precision_ratio * fine)
+        scene.fail(line, key,
+                   fmt::format("a coordinate of {:.4g} m is more than {:.0e} times the finest length of the rods ({:.4g} "
+                               "m, a sphere spacing or diameter): double precision loses the geometry there; is a "
+                               "coordinate in the wrong unit?",
+                               m, precision_ratio, fine));
+}
+
+/// Every coordinate of the scene within the precision of the rods' geometry.
+void check_scales(const Scene& scene) {
+    const auto& sim = scene.simulation;
+    double fine = 1e300;
+    for (std::size_t i = 0; i < scene.rods.size(); ++i) {
+        const auto& r = scene.rods[i];
+        fine = std::min(fine, finest(r));
+        check_precision(scene, r.position, finest(r), r.line, fmt::format("rod[{}].position", i));
+    }
+    for (std::size_t i = 0; i < scene.sources.size(); ++i) {
+        const auto& src = scene.sources[i];
+        fine = std::min(fine, finest(src.rod));
+        check_precision(scene, src.region_min, finest(src.rod), src.line, fmt::format("source[{}].region_min", i));
+        check_precision(scene, src.region_max, finest(src.rod), src.line, fmt::format("source[{}].region_max", i));
+    }
+    for (std::size_t i = 0; i < scene.walls.size(); ++i) {
+        const auto& w = scene.walls[i];
+        check_precision(scene, w.point, fine, w.line, fmt::format("wall[{}].point", i));
+        for (const auto& v : w.vertices) check_precision(scene, v, fine, w.line, fmt::format("wall[{}].vertices", i));
+    }
+    if (sim.any_periodic()) {
+        check_precision(scene, sim.box_min, fine, sim.line_box_min, "simulation.box_min");
+        check_precision(scene, sim.box_max, fine, sim.line_box_max, "simulation.box_max");
+        check_precision(scene, Vec3{sim.shear_offset, 0.0, 0.0}, fine, sim.line_shear_rate, "simulation.shear_offset");
+    }
+}
+
+/// A source that can place no rod at all: one starting at or after the end of the run, or whose
+/// region of rod centres lies wholly where every rod overlaps a plane wall present while it
+/// pours (behind it, or closer to it than a sphere's radius), or wholly outside the periodic box.
+void check_sources_can_pour(const Scene& scene) {
+    const auto& sim = scene.simulation;
+    const int dim = sim.dimension;
+    const char* names = "xyz";
+    for (std::size_t k = 0; k < scene.sources.size(); ++k) {
+        const auto& src = scene.sources[k];
+        if (src.start >= sim.duration)
+            scene.fail(src.line, fmt::format("source[{}].start", k),
+                       fmt::format("{:.6g} s is not before simulation.duration = {:.6g} s: the source would pour no rod",
+                                   src.start, sim.duration));
+        for (std::size_t j = 0; j < scene.walls.size(); ++j) {
+            const auto& w = scene.walls[j];
+            if (w.type != WallKind::plane || w.remove_at < std::min(src.stop, sim.duration)) continue;
+            double nn = 0.0, reach = -1e300;
+            for (int a = 0; a < dim; ++a) nn += w.normal[a] * w.normal[a];
+            for (int corner = 0; corner < (1 << dim); ++corner) {
+                double d = 0.0;  // signed distance of the corner to the wall's plane, times |n|
+                for (int a = 0; a < dim; ++a)
+                    d += ((corner >> a & 1 ? src.region_max[a] : src.region_min[a]) - w.point[a]) * w.normal[a];
+                reach = std::max(reach, d / std::sqrt(nn));
+            }
+            if (reach < 0.5 * src.rod.diameter)
+                scene.fail(src.line, fmt::format("source[{}].region_min", k),
+                           fmt::format("the region lies wholly behind wall[{}] (or within a sphere radius of it): "
+                                       "every rod it pours would overlap the wall, so it would pour none",
+                                       j));
+        }
+        for (int a = 0; a < dim; ++a)
+            if (sim.periodic[a] && (src.region_max[a] < sim.box_min[a] || src.region_min[a] >= sim.box_max[a]))
+                scene.fail(src.line, fmt::format("source[{}].region_min", k),
+                           fmt::format("the region [{:.6g}, {:.6g}] along {} lies wholly outside the periodic box "
+                                       "[{:.6g}, {:.6g})",
+                                       src.region_min[a], src.region_max[a], names[a], sim.box_min[a], sim.box_max[a]));
+    }
+}
+
 double physical_memory() {
     const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
     return pages > 0 && size > 0 ? static_cast<double>(pages) * static_cast<double>(size) : 1e300;
@@ -98,6 +188,8 @@ std::string gb(double bytes) { return fmt::format("{:.3g} GB", bytes * 1e-9); }
 
 void check_scene_size(const Scene& scene, bool force) {
     const int dim = scene.simulation.dimension;
+    check_scales(scene);
+    check_sources_can_pour(scene);
     double bodies = static_cast<double>(scene.rods.size());
     int largest = -1;
     double most = 0.0;
@@ -155,6 +247,10 @@ RunPlan plan_run(const Scene& scene, const Solver<Dim>& solver, bool force) {
     p.dt = solver.dt(), p.stability_limit = solver.stability_limit(), p.contact_time_min = solver.contact_time_min();
     p.duration = sim.duration;
     const double steps = std::ceil(sim.duration / solver.dt() - 1e-9);
+    if (!(sim.duration / solver.dt() >= 1.0 - 1e-9))
+        scene.fail(sim.line_duration, "simulation.duration",
+                   fmt::format("{:.4g} s is shorter than one time step ({:.4g} s): the run would take no step",
+                               sim.duration, solver.dt()));
     if (steps > RunLimits::max_steps && !force)
         scene.fail(sim.line_duration, "simulation.duration",
                    fmt::format("{:.4g} s at dt = {:.4g} s is {:.4g} steps, beyond the limit {:.0e}; {}", sim.duration,
@@ -198,6 +294,19 @@ RunPlan plan_run(const Scene& scene, const Solver<Dim>& solver, bool force) {
         scene.fail(sim.line, "simulation",
                    fmt::format("{:.4g} bodies of {:.4g} spheres need about {} of memory, more than this machine has ({}); {}",
                                bodies, spheres, gb(p.memory_bytes), gb(physical_memory()), force_hint));
+    if (sim.shear) {
+        // Images sliding a diameter or more per step: no contact across the sheared faces resolves.
+        double d_min = 1e300;
+        for (const auto& r : scene.rods) d_min = std::min(d_min, r.diameter);
+        for (const auto& src : scene.sources) d_min = std::min(d_min, src.rod.diameter);
+        const int z = Dim - 1;
+        const double slide = std::abs(sim.shear_rate) * (sim.box_max[z] - sim.box_min[z]) * solver.dt();
+        if (!(slide < 0.5 * d_min))
+            scene.fail(sim.line_shear_rate, "simulation.shear_rate",
+                       fmt::format("the sheared faces slide {:.4g} m per time step ({:.4g} s), more than half the "
+                                   "smallest diameter {:.4g} m",
+                                   slide, solver.dt(), d_min));
+    }
     p.max_overlap = check_initial_overlaps(scene, solver);
     return p;
 }
@@ -235,7 +344,9 @@ void check_energy(const Solver<Dim>& solver, EnergyBudget& e) {
         const double v = w * std::max(e.overlap, 1e-3 * d);
         const double allowed = e.ref[2 * id + 1] + B.mass[b] * (0.5 * v * v + gn * d);
         energy += mine, budget += allowed;
-        if (mine - allowed > worst) worst = mine - allowed, worst_id = B.id[b];
+        // (a body gone non-finite is the one to name: inf - inf compares false)
+        const double excess = std::isfinite(mine) && std::isfinite(allowed) ? mine - allowed : 1e308;
+        if (excess > worst || worst_id < 0) worst = excess, worst_id = B.id[b];
     }
     if (energy > 2.0 * budget || !std::isfinite(energy))
         throw SimulationError(fmt::format(

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 // What `rodem run` refuses before step 1, and `rodem check` with it: a scene too large for the
 // neighbour grid or the memory, more bodies, steps or output than the documented limits (unless
-// forced), and bodies that overlap each other or a wall at the start. Also the run's energy
+// forced), bodies that overlap each other or a wall at the start, what cannot be meant (a duration
+// shorter than one time step, coordinates beyond 1e9 times the rods' sphere spacing, a source
+// that can pour no rod). Also the run's energy
 // guard, which stops a run whose energy grows beyond what its initial state, gravity and the
 // sources supply.
 #pragma once

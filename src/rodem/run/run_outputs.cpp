@@ -46,6 +46,13 @@ double drawing_size(const Scene& scene) {
     return size > 0.0 ? 1.2 * size : 0.1;
 }
 
+/// checkpoints/t_TIME.ckpt at the time asked for (k checkpoint_every, not the step's k stride dt,
+/// which rounding moves off it): 6 decimals, more for a finer period.
+std::string checkpoint_name(double t_requested, double every) {
+    const int decimals = every >= 1e-6 ? 6 : std::min(17, static_cast<int>(std::ceil(-std::log10(every))) + 1);
+    return fmt::format("checkpoints/t_{:0{}.{}f}.ckpt", t_requested, decimals + 5, decimals);
+}
+
 }  // namespace
 
 template <int Dim>
@@ -136,7 +143,7 @@ void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
     if (series_ && !first && s % every_ == 0) series_->write(rows(solver, fmt::format("{:.17g},", t), true));
     if (stress_.due(s)) stress_.sample(solver);
     if (ck_stride_ > 0 && s % ck_stride_ == 0 && !first) {
-        save(sim, dir_ / fmt::format("checkpoints/t_{:011.6f}.ckpt", t));
+        save(sim, dir_ / checkpoint_name(static_cast<double>(s / ck_stride_) * out.checkpoint_every, out.checkpoint_every));
         write_series();
     }
 }

@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "rodem/run/insert.hpp"
@@ -42,7 +43,44 @@ Scene checked(Scene scene, bool force) {
     return scene;
 }
 
+/// The SceneError of a guard's SimulationError ("body ID at t = T s (step K): problem") in a
+/// fresh run: the body named by its rod, or by the source that poured it at step 0.
+template <int Dim>
+SceneError first_step_error(const Simulation<Dim>& sim, const std::string& what) {
+    const Scene& scene = sim.scene();
+    long id = -1;
+    int used = 0;
+    if (std::sscanf(what.c_str(), "body %ld at t = %*s s (step %*d): %n", &id, &used) < 1 || used == 0) used = 0;
+    const std::string problem = what.substr(static_cast<std::size_t>(used));
+    const std::string when = fmt::format("the run would stop at step {} (t = {:.6g} s): ", sim.solver().steps(),
+                                         sim.solver().time());
+    const auto n_rods = static_cast<long>(scene.rods.size());
+    if (id >= 0 && id < n_rods)
+        return SceneError(fmt::format("{}:{}: rod[{}]: {}{}", scene.path, scene.rods[id].line, id, when, problem));
+    long first = n_rods;  // (the sources pour at step 0 in order, ids counting on from the rods)
+    for (std::size_t k = 0; k < scene.sources.size() && id >= 0; ++k) {
+        const long n = sim.state().sources[k].inserted;
+        if (id < first + n)
+            return SceneError(fmt::format("{}:{}: source[{}]: the rod it poured as body {}: {}{}", scene.path,
+                                          scene.sources[k].line, k, id, when, problem));
+        first += n;
+    }
+    return SceneError(fmt::format("{}:{}: simulation: {}{}", scene.path, scene.simulation.line, when, what));
+}
+
 }  // namespace
+
+template <int Dim>
+RunPlan check_first_step(const Scene& scene, bool force) {
+    Simulation<Dim> sim(scene, force);
+    try {
+        sim.start();
+        sim.advance(1);
+    } catch (const SimulationError& e) {
+        throw first_step_error(sim, e.what());
+    }
+    return sim.plan();
+}
 
 // The solver's optional speed bound stays off (a body that falls or is thrown freely is no
 // instability): the energy budget guards instead.
@@ -125,5 +163,7 @@ void Simulation<Dim>::stats_row() {
 
 template class Simulation<2>;
 template class Simulation<3>;
+template RunPlan check_first_step<2>(const Scene&, bool);
+template RunPlan check_first_step<3>(const Scene&, bool);
 
 }  // namespace rodem

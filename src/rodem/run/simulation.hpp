@@ -86,4 +86,11 @@ class Simulation {
 extern template class Simulation<2>;
 extern template class Simulation<3>;
 
+/// Step 1 of a fresh run of `scene`, taken on a simulation of its own that writes nothing: what
+/// the run would stop on by then (a physics guard, the energy budget) is refused as a SceneError
+/// naming the body by its rod or source, as are the constructor's checks. Returns the run's plan.
+/// `rodem check` is this; `rodem run` takes it before it writes anything.
+template <int Dim>
+RunPlan check_first_step(const Scene& scene, bool force);
+
 }  // namespace rodem

@@ -114,6 +114,7 @@ void read_material(Scene& s, Reader& r) {
     MaterialSpec m;
     m.line = r.line();
     m.name = r.string("name");
+    if (m.name.empty()) r.fail("name", "must not be empty");
     for (const auto& o : s.materials)
         if (o.name == m.name) r.fail("name", fmt::format("duplicate material name \"{}\"", m.name));
     m.density = r.positive("density");
@@ -248,7 +249,7 @@ void read_wall(Scene& s, Reader& r) {
         if (!vn) r.fail("vertices", "missing (required)");
         const toml::array* va = vn->as_array();
         if (!va) r.fail("vertices", "expected an array of points");
-        for (const auto& e : *va) w.vertices.push_back(r.as_vector(e, r.key("vertices"), dim));
+        for (const auto& e : *va) w.vertices.push_back(r.as_vector(e, "vertices", dim));
         if (type == "segment") {
             if (w.vertices.size() != 2) r.fail("vertices", "a segment has exactly 2 vertices");
             if (norm(sub(w.vertices[1], w.vertices[0])) == 0.0) r.fail("vertices", "degenerate segment (zero length)");
@@ -312,6 +313,8 @@ void read_output(Scene& s, const toml::table& table) {
             if (!e.is_number()) r.fail("snapshots", "times must be numbers");
             const double t = as_double(e);
             if (!(t >= 0.0) || !std::isfinite(t)) r.fail("snapshots", fmt::format("times must be >= 0 (got {})", t));
+            if (t > s.simulation.duration)
+                r.fail("snapshots", fmt::format("{} s is beyond simulation.duration = {} s", t, s.simulation.duration));
             s.output.snapshots.push_back(t);
         }
     }
@@ -330,7 +333,7 @@ void read_each(Scene& s, const std::vector<const toml::table*>& tables, const ch
 }  // namespace
 
 void read_materials(Scene& s, const std::vector<const toml::table*>& tables) {
-    if (tables.empty()) s.fail(1, "material", "at least one [[material]] is required");
+    if (tables.empty()) s.fail(0, "material", "at least one [[material]] is required");  // (no line)
     read_each(s, tables, "material", read_material);
 }
 void read_rods(Scene& s, const std::vector<const toml::table*>& tables) { read_each(s, tables, "rod", read_rod); }

@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -29,12 +31,15 @@ void apply_override(toml::table& root, const std::string& ov) {
     if (eq == std::string::npos || eq == 0)
         throw SceneError(fmt::format("--set {}: expected key=value", ov));
     const std::string key = ov.substr(0, eq);
+    if (ov.find_first_of("\n\r") != std::string::npos)
+        throw SceneError(fmt::format("--set {}: the value must be on one line", key));
     toml::table value_table;
     try {
         value_table = toml::parse("v = " + ov.substr(eq + 1));
     } catch (const toml::parse_error& e) {
         throw SceneError(fmt::format("--set {}: the value is not TOML: {}", ov, e.description()));
     }
+    if (value_table.size() != 1) throw SceneError(fmt::format("--set {}: expected one TOML value", ov));
     std::vector<std::string> parts;
     std::stringstream ss(key);
     for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
@@ -53,6 +58,9 @@ void apply_override(toml::table& root, const std::string& ov) {
                 throw SceneError(fmt::format("--set {}: no such table", ov));
             t = arr.get(idx)->as_table();
         } else {
+            const std::string& next = parts[i + 1];
+            if (!n && i + 2 < parts.size() && !next.empty() && std::all_of(next.begin(), next.end(), ::isdigit))
+                throw SceneError(fmt::format("--set {}: the scene has no [[{}]] tables", ov, parts[i]));
             if (!n) n = t->insert(parts[i], toml::table{}).first->second.as_table();
             if (!n->is_table()) throw SceneError(fmt::format("--set {}: {} is not a table", ov, parts[i]));
             t = n->as_table();
@@ -90,14 +98,14 @@ Scene parse(const toml::table& root, const std::string& path) {
         if (!known) s.fail(line_of(v), std::string(k.str()), "unknown table or key");
     }
     const toml::table* sim_t = table_of(s, root, "simulation");
-    if (!sim_t) s.fail(1, "simulation", "missing [simulation] table");
+    if (!sim_t) s.fail(0, "simulation", "missing [simulation] table");  // (no line: override_message)
     read_simulation(s, *sim_t);
     if (const toml::table* out_t = table_of(s, root, "output")) read_output(s, *out_t);
     read_materials(s, tables_of(s, root, "material"));
     read_rods(s, tables_of(s, root, "rod"));
     read_sources(s, tables_of(s, root, "source"));
     read_walls(s, tables_of(s, root, "wall"));
-    if (s.rods.empty() && s.sources.empty()) s.fail(1, "rod", "the scene has no [[rod]] and no [[source]]");
+    if (s.rods.empty() && s.sources.empty()) s.fail(0, "rod", "the scene has no [[rod]] and no [[source]]");
     if (std::isinf(s.output.outlet_height)) s.output.outlet_height = s.simulation.sink;
     check_box(s);
     apply_scale(s);
@@ -137,8 +145,11 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     const auto size = std::filesystem::file_size(path, ec);
     if (!ec && size > scene_max_bytes)
         throw SceneError(fmt::format("{}: {} bytes: larger than a scene may be ({} MiB)", path, size, scene_max_bytes >> 20));
+    errno = 0;
     std::ifstream in(path, std::ios::binary);
-    if (!in) throw SceneError(fmt::format("{}: cannot open the scene file", path));
+    if (!in)
+        throw SceneError(fmt::format("{}: cannot open the scene file: {}", path,
+                                     std::strerror(errno ? errno : EIO)));
     std::string text(static_cast<std::size_t>(ec ? 0 : size), '\0');
     in.read(text.data(), static_cast<std::streamsize>(text.size()));
     if (static_cast<std::size_t>(in.gcount()) != text.size() || in.peek() != std::char_traits<char>::eof())
@@ -148,22 +159,33 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 
 std::string override_message(const std::string& message, const std::string& path,
                              const std::vector<std::string>& overrides) {
-    const std::string no_line = path + ":0: ";
-    if (message.compare(0, no_line.size(), no_line) != 0) return message;
-    const std::string rest = message.substr(no_line.size());
+    // path:LINE: key: problem
+    const std::size_t at = path.size() + 1;
+    if (message.compare(0, at, path + ":") != 0) return message;
+    std::size_t end = at;
+    while (end < message.size() && std::isdigit(static_cast<unsigned char>(message[end]))) ++end;
+    if (end == at || message.compare(end, 2, ": ") != 0) return message;
+    const bool no_line = message.compare(at, end - at, "0") == 0;
+    const std::string rest = message.substr(end + 2);
     const std::string key = rest.substr(0, rest.find(": "));
-    for (const auto& ov : overrides) {
+    // The last override of a key is the one that holds.
+    for (auto ov = overrides.rbegin(); ov != overrides.rend(); ++ov) {
         // material.0.friction is material[0].friction in messages
-        std::string k = ov.substr(0, ov.find('='));
         std::string named;
-        std::stringstream ss(k);
+        std::stringstream ss(ov->substr(0, ov->find('=')));
         for (std::string part; std::getline(ss, part, '.');)
             named += !part.empty() && std::all_of(part.begin(), part.end(), ::isdigit) ? "[" + part + "]"
                                                                                        : (named.empty() ? "" : ".") + part;
-        if (key == named || key.rfind(named + ".", 0) == 0 || named.rfind(key + ".", 0) == 0)
-            return "--set " + ov + ": " + rest;
+        // The override gave the key (at whatever line the file had it), or made the node.
+        if (key == named || key.rfind(named + ".", 0) == 0 || (no_line && named.rfind(key + ".", 0) == 0))
+            return "--set " + *ov + ": " + rest;
     }
-    return message;
+    if (!no_line) return message;
+    // Else an override of the same table (it made the node), or no line at all (a table missing).
+    auto table = [](const std::string& k) { return k.substr(0, k.find_first_of(".[=")); };
+    for (auto ov = overrides.rbegin(); ov != overrides.rend(); ++ov)
+        if (table(*ov) == table(key)) return "--set " + *ov + ": " + rest;
+    return path + ": " + rest;
 }
 
 }  // namespace rodem

@@ -24,8 +24,9 @@ Scene load_scene_from_string(const std::string& text, const std::string& path,
 /// Largest scene file read [bytes].
 inline constexpr std::uintmax_t scene_max_bytes = std::uintmax_t{64} << 20;
 
-/// `message` (a SceneError's) with a key that came from an override, which has no line in the
-/// file (`path:0: key: problem`), reported as `--set KEY=VALUE: key: problem`.
+/// `message` (a SceneError's, `path:LINE: key: problem`) with a key that came from an override
+/// (which has no line in the file: LINE 0; or one it replaced) reported as `--set KEY=VALUE: key:
+/// problem`; one of no line and no override (a table missing) as `path: key: problem`.
 std::string override_message(const std::string& message, const std::string& path,
                              const std::vector<std::string>& overrides);
 
