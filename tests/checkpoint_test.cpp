@@ -11,9 +11,14 @@
 #include <fstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <cerrno>
+#include <system_error>
 
 #include "helpers.hpp"
 #include "rodem/io/checkpoint.hpp"
+#include "rodem/io/output.hpp"
 #include "rodem/run/run.hpp"
 
 using namespace rodem;
@@ -173,6 +178,39 @@ BOOST_AUTO_TEST_CASE(restart_continues_every_series_byte_for_byte) {
     BOOST_TEST(slurp(a / "bodies.csv").size() > 1000u);
     for (const auto& e : fs::recursive_directory_iterator(b)) BOOST_TEST(e.path().string().find(".tmp") == std::string::npos);
     BOOST_TEST(!fs::exists(b / "bodies.csv.partial"));
+}
+
+BOOST_AUTO_TEST_CASE(checkpoints_are_named_by_the_time_asked_for) {
+    // dt = 3 us: the step nearest 0.01 s is 3333, at 0.009999 s.
+    const fs::path dir = fresh_dir("rodem_ck_names");
+    const std::string text = simulation(3, 0.021, "time_step = 3e-6\ngravity = [0.0, 0.0, -9.81]") +
+                             "[output]\ncheckpoint_every = 0.01\n" +
+                             "[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 1e3\nrestitution = 0.5\n" +
+                             "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nposition = [0, 0, 0.6e-3]\n" + floor_wall(3);
+    run(load_scene_from_string(text, "ck.toml"), {dir.string(), true, ""});
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir / "checkpoints")) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    BOOST_TEST(names == (std::vector<std::string>{"t_0000.010000.ckpt", "t_0000.020000.ckpt"}), fmt::format("{}", fmt::join(names, " ")));
+}
+
+BOOST_AUTO_TEST_CASE(a_failed_write_gives_the_reason_and_leaves_no_temporary) {
+    const fs::path dir = fresh_dir("rodem_ck_failed_write");
+    fs::create_directories(dir / "target");
+    auto reason = [](const fs::path& target) {
+        try {
+            write_file_atomic(target, "text");
+        } catch (const std::system_error& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    const std::string onto_dir = reason(dir / "target");
+    BOOST_TEST(onto_dir.find("cannot write " + (dir / "target").string() + ": ") == 0u, onto_dir);
+    BOOST_TEST(onto_dir.find(std::strerror(EISDIR)) != std::string::npos, onto_dir);
+    const std::string missing = reason(dir / "none" / "f.csv");
+    BOOST_TEST(missing.find(std::strerror(ENOENT)) != std::string::npos, missing);
+    for (const auto& e : fs::recursive_directory_iterator(dir)) BOOST_TEST(e.path().string().find(".tmp") == std::string::npos);
 }
 
 BOOST_AUTO_TEST_CASE(output_directory_of_another_run) {

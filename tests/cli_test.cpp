@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <algorithm>
 
@@ -123,6 +124,69 @@ BOOST_AUTO_TEST_CASE(check_refuses_what_run_refuses) {
     BOOST_TEST(run("check " RODEM_SOURCE_DIR "/data/drop_bounce_3d.toml --set simulation.duration=1e6", err) == 2);
     BOOST_TEST(err.find("simulation.duration") != std::string::npos, err);
     BOOST_TEST(run("check " RODEM_SOURCE_DIR "/data/drop_bounce_3d.toml --set simulation.duration=1e6 --force", err) == 0);
+}
+
+BOOST_AUTO_TEST_CASE(readme_quick_start_runs_as_written) {
+    // The README's Quick start from an empty working directory: its scene with the four side walls
+    // it describes, then the commands of its block, build/rodem being this build's.
+    const std::string readme = rodem::test::slurp(RODEM_SOURCE_DIR "/README.md");
+    const auto quick = readme.find("## Quick start");
+    BOOST_REQUIRE(quick != std::string::npos);
+    const auto toml_at = readme.find("```toml\n", quick) + 8;
+    std::string scene = readme.substr(toml_at, readme.find("```", toml_at) - toml_at);
+    BOOST_REQUIRE(readme.find("`point = [-0.005, 0, 0]`, `normal = [1, 0, 0]`", toml_at) != std::string::npos);
+    for (const char* pn : {"[-0.005, 0, 0]\nnormal = [1, 0, 0]", "[0.005, 0, 0]\nnormal = [-1, 0, 0]",
+                           "[0, -0.005, 0]\nnormal = [0, 1, 0]", "[0, 0.005, 0]\nnormal = [0, -1, 0]"})
+        scene += std::string("\n[[wall]]\ntype = \"plane\"\nmaterial = \"glass\"\npoint = ") + pn + "\n";
+    const fs::path dir = fs::temp_directory_path() / "rodem_cli_quick_start";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    std::ofstream(dir / "scene.toml") << scene;
+    const auto sh_at = readme.find("```sh\n", toml_at) + 6;
+    std::stringstream block(readme.substr(sh_at, readme.find("```", sh_at) - sh_at));
+    int commands = 0;
+    for (std::string line; std::getline(block, line);) {
+        line = line.substr(0, line.find('#'));
+        BOOST_REQUIRE(line.rfind("build/rodem ", 0) == 0u);
+        const std::string cmd = "cd " + dir.string() + " && " + RODEM_EXE + line.substr(11) + " > log.txt 2>&1";
+        const int status = std::system(cmd.c_str());
+        BOOST_TEST((WIFEXITED(status) && WEXITSTATUS(status) == 0), line << ": " << rodem::test::slurp(dir / "log.txt"));
+        ++commands;
+    }
+    BOOST_TEST(commands == 2);
+    const std::string log = rodem::test::slurp(dir / "log.txt");
+    BOOST_TEST(log.find("poured 100 rods (0 dropped)") != std::string::npos, log);
+    for (const char* f : {"out/x/rods.pvd", "out/x/final_state.csv", "out/x/summary.json"}) BOOST_TEST(fs::exists(dir / f), f);
+}
+
+BOOST_AUTO_TEST_CASE(messages_name_their_origin) {
+    const std::string scene = RODEM_SOURCE_DIR "/data/drop_bounce_3d.toml";
+    const fs::path out = fs::temp_directory_path() / "rodem_cli_origin";
+    fs::remove_all(out);
+    std::string err;
+    auto refused = [&](const std::string& args, const std::string& starts) {
+        BOOST_TEST(run(args + " --out " + out.string(), err) == 2, args);
+        BOOST_TEST(std::count(err.begin(), err.end(), '\n') == 1, err);
+        BOOST_TEST(err.find(starts) == 0u, err);
+        BOOST_TEST(!fs::exists(out));
+    };
+    refused("run " + scene + " --set source.0.rate=10", "--set source.0.rate=10: the scene has no [[source]] tables");
+    refused("run " + scene + " --set \"$(printf 'simulation.duration=0.002\\n[foo]')\"", "--set simulation.duration: the value must be on one line");
+    refused("run " + scene + " --set 'wall.0.type=\"polygon\"' --set 'wall.0.vertices=[[0, 0, nan], [1, 0, 0], [1, 1, 0]]'",
+            "--set wall.0.vertices=[[0, 0, nan], [1, 0, 0], [1, 1, 0]]: wall[0].vertices: components must be finite");
+    refused("run " + scene + " --set material.0.density=1e-300", scene + ":15: material[0]: its contact with material[0] lasts");
+    refused("run " + scene + " --set 'rod.0.velocity=[1e200, 0, 0]'", scene + ":24: rod[0]: the run would stop at step 0");
+    refused("run " + scene + " --threads 1e9", "--threads: must be a whole number from 1 to 4096 (got 1e9)");
+    refused("run " + scene + " --threads 2.5", "--threads: must be a whole number from 1 to 4096 (got 2.5)");
+    refused("run " + scene + " --scale 1e400", "--scale: must be a finite number > 0 (got 1e400)");
+    // Every numeric option reads any decimal notation.
+    BOOST_TEST(run("run " + scene + " --quiet --threads 2e0 --out " + out.string(), err) == 0, err);
+    // --out makes the missing parents, as mkdir -p does.
+    BOOST_TEST(run("run " + scene + " --quiet --out " + (out / "a/b/c").string(), err) == 0, err);
+    BOOST_TEST(fs::exists(out / "a/b/c/final_state.csv"));
+    // A path's problem gives the reason.
+    BOOST_TEST(run("check " + scene + "/x.toml", err) == 2);
+    BOOST_TEST(err.find("Not a directory") != std::string::npos, err);
 }
 
 BOOST_AUTO_TEST_CASE(first_progress_line_at_once) {

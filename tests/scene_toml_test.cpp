@@ -2,6 +2,7 @@
 // Scene errors: each bad input gives `file:line: key: problem` (docs/scenes.md).
 #include <boost/test/unit_test.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "helpers.hpp"
@@ -121,6 +122,41 @@ BOOST_AUTO_TEST_CASE(polygon_walls_are_checked) {
     BOOST_TEST(error_of(poly("[[0,0,0],[1,0,0],[1,1,0],[0,1,1]]")).find("not in the polygon's plane") != std::string::npos);
     BOOST_TEST(error_of(poly("[[0,0,0],[2,0,0],[2,2,0],[1,0.5,0]]")).find("not convex") != std::string::npos);
     BOOST_TEST(error_of(poly("[[0,0],[1,0],[1,1]]")).find("expected 3 components") != std::string::npos);
+    // (the key once, at its line)
+    BOOST_TEST(error_of(poly("[[0,0,nan],[1,0,0],[1,1,0]]")) == "bad.toml:23: wall[0].vertices: components must be finite",
+               error_of(poly("[[0,0,nan],[1,0,0],[1,1,0]]")));
+}
+
+BOOST_AUTO_TEST_CASE(what_cannot_be_meant_names_its_key) {
+    BOOST_TEST(error_of(replace(good_3d, "name = \"glass\"", "name = \"\"")) == "bad.toml:7: material[0].name: must not be empty");
+    const std::string late = replace(good_3d, "[[material]]", "[output]\nsnapshots = [0.5]\n[[material]]");
+    BOOST_TEST(error_of(late) == "bad.toml:7: output.snapshots: 0.5 s is beyond simulation.duration = 0.0001 s",
+               error_of(late));
+    // A contact time out of double range names the material, not the time step.
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"density = 2500.0", "density = 1e-300"},
+                                   {"stiffness = 2.0e5", "stiffness = 1e308"}}) {
+        const std::string m = error_of(replace(good_3d, from, to));
+        BOOST_TEST(m.find("bad.toml:6: material[0]: its contact with material[0] lasts") == 0u, m);
+    }
+}
+
+BOOST_AUTO_TEST_CASE(overrides_name_their_origin) {
+    auto message = [](const std::string& text, const std::vector<std::string>& ov) {
+        try {
+            (void)load_scene_from_string(text, "x.toml", ov);
+        } catch (const SceneError& e) {
+            return override_message(e.what(), "x.toml", ov);
+        }
+        return std::string();
+    };
+    BOOST_TEST(message(good_3d, {"source.0.rate=10"}) == "--set source.0.rate=10: the scene has no [[source]] tables");
+    BOOST_TEST(message(good_3d, {"simulation.duration=0.002\n[foo]"}) == "--set simulation.duration: the value must be on one line");
+    BOOST_TEST(message(good_3d, {"simulation.duration=0.002 [foo]"}).find("--set simulation.duration=0.002 [foo]: the value is not TOML") == 0u);
+    // A value given by --set over one in the file is the override's, not the file line's.
+    BOOST_TEST(message(good_3d, {"rod.0.spheres=0"}) == "--set rod.0.spheres=0: rod[0].spheres: must be >= 1 (got 0)");
+    BOOST_TEST(message(good_3d, {"simulation.duration=1", "simulation.duration=-1"}).find("--set simulation.duration=-1: ") == 0u);
+    // No line at all: none printed.
+    BOOST_TEST(message("[output]\nevery = 1\n", {}) == "x.toml: simulation: missing [simulation] table");
 }
 
 BOOST_AUTO_TEST_CASE(overrides_replace_keys) {

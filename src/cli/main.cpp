@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
-// rodem command line: `rodem run SCENE.toml [--out DIR] [--set key=value]... [--quiet] [--scale S]
-// [--restart CHECKPOINT] [--threads N] [--fixed-threads]`, `rodem check SCENE.toml`, `rodem keys [--markdown]`.
+// rodem command line: `rodem run SCENE.toml [--out DIR] [--set key=value]... [--scale S] [--threads N]
+// [--fixed-threads] [--restart CHECKPOINT] [--allow-unstable] [--force] [--overwrite] [--quiet]`,
+// `rodem check SCENE.toml [--set key=value]... [--scale S] [--allow-unstable] [--force]`,
+// `rodem keys [--markdown]` (README, "The command line").
 #include <fmt/format.h>
 
 #ifdef _OPENMP

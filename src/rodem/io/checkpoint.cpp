@@ -91,7 +91,8 @@ std::string read_checkpoint(const std::string& path, int dim) {
     if (!f) throw SceneError(path + ": cannot open the checkpoint: " + std::strerror(errno));
     std::string bytes(static_cast<std::size_t>(st.st_size), '\0');
     if (!bytes.empty() && std::fread(bytes.data(), 1, bytes.size(), f.get()) != bytes.size())
-        throw SceneError(path + ": cannot read the checkpoint");
+        throw SceneError(path + ": cannot read the checkpoint: " +
+                         (std::ferror(f.get()) ? std::strerror(errno) : "it shrank while it was read"));
     if (std::fgetc(f.get()) != EOF) throw SceneError(path + ": the checkpoint changed while it was read");
     return unseal_checkpoint(bytes, dim, path);
 }

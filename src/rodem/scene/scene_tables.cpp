@@ -314,7 +314,9 @@ void read_output(Scene& s, const toml::table& table) {
             const double t = as_double(e);
             if (!(t >= 0.0) || !std::isfinite(t)) r.fail("snapshots", fmt::format("times must be >= 0 (got {})", t));
             if (t > s.simulation.duration)
-                r.fail("snapshots", fmt::format("{} s is beyond simulation.duration = {} s", t, s.simulation.duration));
+                r.fail("snapshots", fmt::format("{} s is beyond simulation.duration = {} s (a shorter run: set "
+                                                "output.snapshots too)",
+                                                t, s.simulation.duration));
             s.output.snapshots.push_back(t);
         }
     }

@@ -159,14 +159,19 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 
 std::string override_message(const std::string& message, const std::string& path,
                              const std::vector<std::string>& overrides) {
-    // path:LINE: key: problem
+    // path:LINE: key: problem, or path: key: problem (no line)
+    if (message.compare(0, path.size() + 1, path + ":") != 0) return message;
     const std::size_t at = path.size() + 1;
-    if (message.compare(0, at, path + ":") != 0) return message;
     std::size_t end = at;
     while (end < message.size() && std::isdigit(static_cast<unsigned char>(message[end]))) ++end;
-    if (end == at || message.compare(end, 2, ": ") != 0) return message;
-    const bool no_line = message.compare(at, end - at, "0") == 0;
-    const std::string rest = message.substr(end + 2);
+    bool no_line = true;
+    std::string rest;
+    if (end > at && message.compare(end, 2, ": ") == 0)
+        no_line = message.compare(at, end - at, "0") == 0, rest = message.substr(end + 2);
+    else if (end == at && message.compare(at, 1, " ") == 0)
+        rest = message.substr(at + 1);
+    else
+        return message;
     const std::string key = rest.substr(0, rest.find(": "));
     // The last override of a key is the one that holds.
     for (auto ov = overrides.rbegin(); ov != overrides.rend(); ++ov) {
