@@ -186,7 +186,7 @@ BOOST_AUTO_TEST_CASE(checkpoints_are_named_by_the_time_asked_for) {
     const std::string text = simulation(3, 0.021, "time_step = 3e-6\ngravity = [0.0, 0.0, -9.81]") +
                              "[output]\ncheckpoint_every = 0.01\n" +
                              "[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 1e3\nrestitution = 0.5\n" +
-                             "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nposition = [0, 0, 0.6e-3]\n" + floor_wall(3);
+                             "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 1\nposition = [0, 0, 0.6e-3]\n" + floor_wall(3);
     run(load_scene_from_string(text, "ck.toml"), {dir.string(), true, ""});
     std::vector<std::string> names;
     for (const auto& e : fs::directory_iterator(dir / "checkpoints")) names.push_back(e.path().filename().string());

@@ -61,12 +61,14 @@ BOOST_AUTO_TEST_CASE(bad_scene_exits_2_and_writes_nothing) {
 
 BOOST_AUTO_TEST_CASE(guard_abort_reports_and_keeps_the_state) {
     // A time step far above the limit, forced: a guard (speed or overlap) stops the run, names the body,
-    // time and step, and leaves the offending state as a checkpoint.
+    // time and step, and leaves the offending state as a checkpoint. (The rod starts half a
+    // millimetre up, so it lands after step 1: what stops step 1 is refused as bad input.)
     const fs::path out = fs::temp_directory_path() / "rodem_cli_guard";
     fs::remove_all(out);
     std::string err;
     const int rc = run("run " RODEM_SOURCE_DIR "/data/drop_bounce_3d.toml --out " + out.string() +
-                           " --allow-unstable --set simulation.time_step=1e-4",
+                           " --allow-unstable --set simulation.time_step=1e-4 --set simulation.duration=1e-3"
+                           " --set 'rod.0.position=[0, 0, 0.0045]'",
                        err);
     BOOST_TEST(rc == 1);
     BOOST_TEST(err.find("body 0 at t = ") != std::string::npos);

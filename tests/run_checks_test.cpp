@@ -102,9 +102,9 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(check_refuses_what_the_first_step_stops_on, D, Dim
 BOOST_AUTO_TEST_CASE_TEMPLATE(what_cannot_be_meant_is_refused, D, Dims) {
     constexpr int dim = D::value;
     const std::string base = simulation(dim, 0.01) + material();
-    auto source = [&](const std::string& lo, const std::string& hi, const std::string& extra = "") {
-        return "[[source]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 1\nrate = 100\nstop = 0.01\nregion_min = " +
-               lo + "\nregion_max = " + hi + "\n" + extra + "\n";
+    auto source = [&](const std::string& lo, const std::string& hi, const std::string& times = "stop = 0.01") {
+        return "[[source]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 1\nrate = 100\n" + times + "\nregion_min = " +
+               lo + "\nregion_max = " + hi + "\n";
     };
     const std::string side = "[[wall]]\ntype = \"plane\"\nmaterial = \"m\"\npoint = " + vec(dim, -0.005, 0.0) +
                              "\nnormal = " + vec(dim, 1.0, 0.0) + "\n";
@@ -114,7 +114,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(what_cannot_be_meant_is_refused, D, Dims) {
     const std::vector<Case> cases = {
         {"[simulation]\ndimension = " + std::to_string(dim) + "\nduration = 1e-300\n" + material() + lone_rod(dim, "") + floor_wall(dim),
          "simulation.duration: 1e-300 s is shorter than one time step"},
-        {base + "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-300\nposition = " + vec(dim, 0.0, 0.01) + "\n",
+        {base + "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-300\nspheres = 1\nposition = " + vec(dim, 0.0, 0.01) + "\n",
          "rod[0].position: a coordinate of 0.01 m is more than 1e+09 times the finest length"},
         {base + "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 5\nspacing = 0.5e-3\nposition = " +
              vecg(dim, 1e300, 0.0) + "\n",
@@ -142,14 +142,15 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(what_cannot_be_meant_is_refused, D, Dims) {
     BOOST_TEST(refusal(base + source(vec(dim, -0.004, -0.01), vec(dim, 0.004, 0.01)) + floor_wall(dim) + side).empty());
     // A periodic box or shear offset beyond the rods' precision.
     const std::string box = dim == 3 ? "periodic = [true, true, true]\n" : "periodic = [true, true]\n";
+    auto all = [&](double v) { return dim == 3 ? fmt::format("[{0}, {0}, {0}]", v) : fmt::format("[{0}, {0}]", v); };
     auto periodic = [&](const std::string& lo, const std::string& hi, const std::string& extra) {
         return simulation(dim, 0.01, box + "box_min = " + lo + "\nbox_max = " + hi + "\n" + extra) + material() +
                lone_rod(dim, "");
     };
-    BOOST_TEST(refusal(periodic(vecg(dim, -1e300, -1e300), vecg(dim, 1e300, 1e300), ""))
+    BOOST_TEST(refusal(periodic(all(-1e300), all(1e300), ""))
                        .find("simulation.box_min: a coordinate of 1e+300 m") != std::string::npos,
-               refusal(periodic(vecg(dim, -1e300, -1e300), vecg(dim, 1e300, 1e300), "")));
-    const std::string sheared = periodic(vec(dim, -0.01, -0.01), vec(dim, 0.01, 0.01), "shear_rate = 1.0\nshear_offset = 1e300");
+               refusal(periodic(all(-1e300), all(1e300), "")));
+    const std::string sheared = periodic(all(-0.01), all(0.01), "shear_rate = 1.0\nshear_offset = 1e300");
     BOOST_TEST(refusal(sheared).find("simulation.shear_offset: a coordinate of 1e+300 m") != std::string::npos,
                refusal(sheared));
 }
