@@ -4,7 +4,9 @@
 #include <sys/wait.h>
 
 #include <boost/test/unit_test.hpp>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -189,6 +191,23 @@ BOOST_AUTO_TEST_CASE(messages_name_their_origin) {
     // A path's problem gives the reason.
     BOOST_TEST(run("check " + scene + "/x.toml", err) == 2);
     BOOST_TEST(err.find("Not a directory") != std::string::npos, err);
+}
+
+BOOST_AUTO_TEST_CASE(a_full_disk_gives_the_reason_and_leaves_no_temporary) {
+    // A file size limit (SIGXFSZ ignored, so the write fails with EFBIG) stops the first checkpoint.
+    const fs::path out = fs::temp_directory_path() / "rodem_cli_full";
+    fs::remove_all(out);
+    const fs::path log = fs::temp_directory_path() / "rodem_cli_full.err";
+    const std::string cmd = "sh -c \"trap '' XFSZ; ulimit -f 4; exec " + std::string(RODEM_EXE) + " run " RODEM_SOURCE_DIR
+                            "/data/drop_bounce_3d.toml --quiet --out " + out.string() +
+                            " --set output.every=0 --set output.checkpoint_every=2e-5\" 2> " + log.string();
+    const int status = std::system(cmd.c_str());
+    const std::string err = rodem::test::slurp(log);
+    BOOST_TEST((WIFEXITED(status) && WEXITSTATUS(status) == 1), err);
+    BOOST_TEST(err == "rodem: error: write failed: " + (out / "checkpoints/t_0000.000020.ckpt").string() + ": " +
+                          std::strerror(EFBIG) + "\n",
+               err);
+    for (const auto& e : fs::recursive_directory_iterator(out)) BOOST_TEST(e.path().string().find(".tmp") == std::string::npos);
 }
 
 BOOST_AUTO_TEST_CASE(first_progress_line_at_once) {

@@ -38,7 +38,7 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::write(std::string_view text) {
-    if (std::fwrite(text.data(), 1, text.size(), f_) != text.size()) io_failed("write failed:", tmp_, errno);
+    if (std::fwrite(text.data(), 1, text.size(), f_) != text.size()) io_failed("write failed:", target_, errno);
 }
 
 void AtomicFile::commit() {
@@ -55,7 +55,7 @@ void AtomicFile::commit() {
     }
     if (err != 0) {
         std::filesystem::remove(tmp_, ec);
-        io_failed("write failed:", tmp_, err);
+        io_failed("write failed:", target_, err);
     }
 }
 
