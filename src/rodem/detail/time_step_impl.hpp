@@ -64,7 +64,8 @@ void Solver<Dim>::choose_time_step(const Scene& scene) {
                     if (!used[a] || !partner[c]) continue;
                     const auto& law = table[a * n_materials_ + c];
                     const double single = law.contact_time(m_contact, v_est, 0.5 * r_min);
-                    const double compound = m_compound < 1e300 ? law.contact_time(m_compound, v_est, 0.5 * r_min) : 1e300;
+                    const double compound =
+                        m_compound < 1e300 ? law.contact_time(m_compound, v_est, 0.5 * r_min) : 1e300;
                     if (!(single > 0.0 && compound > 0.0 && std::isfinite(single) && std::isfinite(compound)))
                         scene.fail(scene.materials[a].line, fmt::format("material[{}]", a),
                                    fmt::format("its contact with material[{}] lasts {:.4g} s: the density, stiffness "

@@ -105,9 +105,9 @@ void check_precision(const Scene& scene, const Vec3& x, double fine, int line, c
     const double m = magnitude(x, scene.simulation.dimension);
     if (m > precision_ratio * fine)
         scene.fail(line, key,
-                   fmt::format("a coordinate of {:.4g} m is more than {:.0e} times the finest length of the rods ({:.4g} "
-                               "m, a sphere spacing or diameter): double precision loses the geometry there; is a "
-                               "coordinate in the wrong unit?",
+                   fmt::format("a coordinate of {:.4g} m is more than {:.0e} times the finest length of the rods "
+                               "({:.4g} m, a sphere spacing or diameter): double precision loses the geometry "
+                               "there; is a coordinate in the wrong unit?",
                                m, precision_ratio, fine));
 }
 
@@ -149,7 +149,8 @@ void check_sources_can_pour(const Scene& scene) {
         const auto& src = scene.sources[k];
         if (src.start >= sim.duration)
             scene.fail(src.line, fmt::format("source[{}].start", k),
-                       fmt::format("{:.6g} s is not before simulation.duration = {:.6g} s: the source would pour no rod",
+                       fmt::format("{:.6g} s is not before simulation.duration = {:.6g} s: the source would pour "
+                                   "no rod",
                                    src.start, sim.duration));
         for (std::size_t j = 0; j < scene.walls.size(); ++j) {
             const auto& w = scene.walls[j];

@@ -143,7 +143,8 @@ void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
     if (series_ && !first && s % every_ == 0) series_->write(rows(solver, fmt::format("{:.17g},", t), true));
     if (stress_.due(s)) stress_.sample(solver);
     if (ck_stride_ > 0 && s % ck_stride_ == 0 && !first) {
-        save(sim, dir_ / checkpoint_name(static_cast<double>(s / ck_stride_) * out.checkpoint_every, out.checkpoint_every));
+        const double asked = static_cast<double>(s / ck_stride_) * out.checkpoint_every;
+        save(sim, dir_ / checkpoint_name(asked, out.checkpoint_every));
         write_series();
     }
 }
