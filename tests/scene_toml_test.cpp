@@ -130,9 +130,12 @@ BOOST_AUTO_TEST_CASE(polygon_walls_are_checked) {
 BOOST_AUTO_TEST_CASE(what_cannot_be_meant_names_its_key) {
     BOOST_TEST(error_of(replace(good_3d, "name = \"glass\"", "name = \"\"")) == "bad.toml:7: material[0].name: must not be empty");
     const std::string late = replace(good_3d, "[[material]]", "[output]\nsnapshots = [0.5]\n[[material]]");
-    BOOST_TEST(error_of(late) == "bad.toml:7: output.snapshots: 0.5 s is beyond simulation.duration = 0.0001 s (a shorter run: set "
-                                     "output.snapshots too)",
+    BOOST_TEST(error_of(late) == "bad.toml:7: output.snapshots: 0.5 s is beyond simulation.duration = 0.0001 s",
                error_of(late));
+    // A run shortened on the command line leaves the file's later snapshots unwritten; snapshots
+    // given there are checked.
+    BOOST_CHECK_NO_THROW(load_scene_from_string(late, "x.toml", {"simulation.duration=2e-4"}));
+    BOOST_CHECK_THROW(load_scene_from_string(good_3d, "x.toml", {"output.snapshots=[0.5]"}), SceneError);
     // A contact time out of double range names the material, not the time step.
     for (const auto& [from, to] : {std::pair<std::string, std::string>{"density = 2500.0", "density = 1e-300"},
                                    {"stiffness = 2.0e5", "stiffness = 1e308"}}) {

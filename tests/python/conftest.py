@@ -11,7 +11,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 # A short 2D pour whose sink (just under the pouring box) removes rods as they fall: sources,
 # sink and statistics in 0.05 s.
-HOPPER_SETS = {"simulation.duration": 0.05, "output.snapshots": [], "simulation.sink": 0.06, "source.0.rate": 2000.0,
+HOPPER_SETS = {"simulation.duration": 0.05, "simulation.sink": 0.06, "source.0.rate": 2000.0,
                "source.0.stop": 0.04, "output.stats_every": 0.005}
 
 

@@ -77,10 +77,10 @@ const std::vector<SceneKey> key_table = [] {
          "Steps between rows of `stress.csv` (a periodic box): `t, sxx, syy, szz, sxy, sxz, syz, pressure, mu, I, "
          "packing_fraction`, the Love-Weber stress (contacts and velocity fluctuations) [Pa], compression positive; "
          "mu = -sxz / pressure (sxy in 2D), I = gamma_dot d / sqrt(pressure / rho); 0 = none."},
-        {"output", "snapshots", "array of numbers", "s", "each >= 0", "none",
-         "Times of rod snapshots (`snapshots/rods_t*.csv`)."},
+        {"output", "snapshots", "array of numbers", "s", "each in [0, duration]", "none",
+         "Times of rod snapshots (`snapshots/rods_t*.csv`); those beyond a duration shortened by `--set` are not written."},
 
-        {"material", "name", "string", "", "unique", "required", "Name that rods, sources and walls refer to."},
+        {"material", "name", "string", "", "unique, not empty", "required", "Name that rods, sources and walls refer to."},
         {"material", "density", "number", "kg/m^3", "> 0", "required", "Density of the rods."},
         {"material", "contact", "string", "", "\"linear\", \"hertz\"", "\"linear\"",
          "Normal contact law; every material of a scene uses the same one."},
@@ -134,7 +134,7 @@ const std::vector<SceneKey> key_table = [] {
     k.insert(k.end(), {
         {"source", "rate", "number", "rods/s", "> 0", "required",
          "Rods poured per second (times `simulation.scale`); (stop - start) x rate, rounded, rods in all."},
-        {"source", "start", "number", "s", ">= 0", "0", "Time the pouring starts."},
+        {"source", "start", "number", "s", ">= 0, < duration", "0", "Time the pouring starts."},
         {"source", "stop", "number", "s", "> start", "required", "Time the pouring stops."},
         {"source", "region_min", dim_vec, "m", "", "required", "Lower corner of the box of the rod centres."},
         {"source", "region_max", dim_vec, "m", ">= region_min", "required", "Upper corner of that box."},

@@ -313,10 +313,9 @@ void read_output(Scene& s, const toml::table& table) {
             if (!e.is_number()) r.fail("snapshots", "times must be numbers");
             const double t = as_double(e);
             if (!(t >= 0.0) || !std::isfinite(t)) r.fail("snapshots", fmt::format("times must be >= 0 (got {})", t));
-            if (t > s.simulation.duration)
-                r.fail("snapshots", fmt::format("{} s is beyond simulation.duration = {} s (a shorter run: set "
-                                                "output.snapshots too)",
-                                                t, s.simulation.duration));
+            // (A duration shortened by --set, line 0, leaves the file's later snapshots unwritten.)
+            if (t > s.simulation.duration && (s.simulation.line_duration > 0 || r.line("snapshots") == 0))
+                r.fail("snapshots", fmt::format("{} s is beyond simulation.duration = {} s", t, s.simulation.duration));
             s.output.snapshots.push_back(t);
         }
     }
