@@ -161,6 +161,10 @@ BOOST_AUTO_TEST_CASE(readme_quick_start_runs_as_written) {
     const std::string log = rodem::test::slurp(dir / "log.txt");
     BOOST_TEST(log.find("poured 100 rods (0 dropped)") != std::string::npos, log);
     for (const char* f : {"out/x/rods.pvd", "out/x/final_state.csv", "out/x/summary.json"}) BOOST_TEST(fs::exists(dir / f), f);
+    // check counts what is poured by the end of the run: at 1000 rods/s, 51 by t = 0.05 s.
+    std::system(("cd " + dir.string() + " && " + RODEM_EXE + " check scene.toml --set simulation.duration=0.05 > log.txt")
+                    .c_str());
+    BOOST_TEST(rodem::test::slurp(dir / "log.txt").find("1 sources pouring 51 rods") != std::string::npos);
 }
 
 BOOST_AUTO_TEST_CASE(messages_name_their_origin) {

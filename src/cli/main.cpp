@@ -130,8 +130,12 @@ int run_or_check(CommandLine& c) {
         scene.allow_unstable = c.allow_unstable;
         const rodem::RunOptions options{c.out_dir, c.quiet, c.restart, c.force, c.overwrite};
         if (c.check->parsed()) {
-            long poured = 0;
-            for (const auto& src : scene.sources) poured += src.total();
+            long poured = 0;  // (by the end of the run: a source may stop after it)
+            for (const auto& src : scene.sources) {
+                const double due = std::floor((scene.simulation.duration - src.start) * src.rate) + 1.0;
+                poured += scene.simulation.duration >= src.stop ? src.total()
+                                                                 : std::min(src.total(), static_cast<long>(due));
+            }
             const std::string plan = rodem::check(scene, options);
             fmt::print("{}: valid {}D scene, {} rods, {} walls, {} sources pouring {} rods\n{}", c.scene_path,
                        scene.simulation.dimension, scene.rods.size(), scene.walls.size(), scene.sources.size(), poured,
