@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
-// rodem command line: `rodem run SCENE.toml [--out DIR] [--set key=value]... [--quiet] [--scale S]
-// [--restart CHECKPOINT] [--threads N] [--fixed-threads]`, `rodem check SCENE.toml`, `rodem keys [--markdown]`.
+// rodem command line: `rodem run SCENE.toml [--out DIR] [--set key=value]... [--scale S] [--threads N]
+// [--fixed-threads] [--restart CHECKPOINT] [--allow-unstable] [--force] [--overwrite] [--quiet]`,
+// `rodem check SCENE.toml [--set key=value]... [--scale S] [--allow-unstable] [--force]`,
+// `rodem keys [--markdown]` (README, "The command line").
 #include <fmt/format.h>
 
 #ifdef _OPENMP
@@ -22,7 +24,9 @@
 
 namespace {
 
-/// A finite number > 0 (CLI11's PositiveNumber lets nan through and prints a long range).
+/// A finite number > 0 (CLI11's PositiveNumber lets nan through and prints a long range). Every
+/// numeric option is read by strtod, so `1e3` and `1000` are one value; the text passed on is that
+/// value (for an integer, its digits).
 struct FinitePositive : CLI::Validator {
     explicit FinitePositive(bool integer) {
         name_ = integer ? "POSITIVE INTEGER" : "POSITIVE";
@@ -34,6 +38,7 @@ struct FinitePositive : CLI::Validator {
                 return fmt::format("must be a finite number > 0 (got {})", s);
             if (integer && (v != std::floor(v) || v > 4096))
                 return fmt::format("must be a whole number from 1 to 4096 (got {})", s);
+            s = integer ? fmt::format("{}", static_cast<int>(v)) : fmt::format("{:.17g}", v);
             return "";
         };
     }
@@ -71,12 +76,12 @@ void define_run(CLI::App& app, CommandLine& c) {
     run->add_option("--restart", c.restart, "continue from a checkpoint file (OUTDIR/checkpoints/*.ckpt)");
     run->add_option("--scale", c.scale, "make the scene larger: sources pour scale times more rods into a container "
                                         "scale^(1/dim) times wider (sets simulation.scale)")
-        ->check(FinitePositive(false));
+        ->transform(FinitePositive(false));
     run->add_flag("--allow-unstable", c.allow_unstable, "accept a time step above the stability limit");
     run->add_option("--threads", c.threads,
                     "most OpenMP threads (default: OMP_NUM_THREADS if set, else the cores this process may use; "
                     "results are bit-identical for any count)")
-        ->check(FinitePositive(true));
+        ->transform(FinitePositive(true));
     run->add_flag("--fixed-threads", c.fixed_threads,
                   "always run the full thread count (default: fewer while fewer run faster, as on a busy machine)");
     run->add_flag("--force", c.force, "run past the limits on steps, bodies, output size and memory");
@@ -88,7 +93,7 @@ void define_check_and_keys(CLI::App& app, CommandLine& c) {
                                           "stability limit, steps, bodies, spheres and estimated output");
     c.check->add_option("scene", c.scene_path, "scene file (TOML)")->required();
     c.check->add_option("--set", c.overrides, "override a scene key");
-    c.check->add_option("--scale", c.scale, "as for run")->check(FinitePositive(false));
+    c.check->add_option("--scale", c.scale, "as for run")->transform(FinitePositive(false));
     c.check->add_flag("--allow-unstable", c.allow_unstable, "as for run");
     c.check->add_flag("--force", c.force, "as for run");
     c.keys = app.add_subcommand("keys", "list every scene key (type, unit, range, default, meaning)");
@@ -125,8 +130,12 @@ int run_or_check(CommandLine& c) {
         scene.allow_unstable = c.allow_unstable;
         const rodem::RunOptions options{c.out_dir, c.quiet, c.restart, c.force, c.overwrite};
         if (c.check->parsed()) {
-            long poured = 0;
-            for (const auto& src : scene.sources) poured += src.total();
+            long poured = 0;  // (by the end of the run: a source may stop after it)
+            for (const auto& src : scene.sources) {
+                const double due = std::floor((scene.simulation.duration - src.start) * src.rate) + 1.0;
+                poured += scene.simulation.duration >= src.stop ? src.total()
+                                                                 : std::min(src.total(), static_cast<long>(due));
+            }
             const std::string plan = rodem::check(scene, options);
             fmt::print("{}: valid {}D scene, {} rods, {} walls, {} sources pouring {} rods\n{}", c.scene_path,
                        scene.simulation.dimension, scene.rods.size(), scene.walls.size(), scene.sources.size(), poured,
