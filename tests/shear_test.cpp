@@ -10,6 +10,8 @@
 #include <boost/test/unit_test.hpp>
 #include <algorithm>
 #include <filesystem>
+#include <map>
+#include <sstream>
 
 #include "helpers.hpp"
 #include "rodem/run/run.hpp"
@@ -32,8 +34,9 @@ std::string box_keys(int dim, double shear_rate, const std::string& extra = "") 
                        vec_exact(dim, 0, 0, 0), vec_exact(dim, L, L, L), shear_rate, extra);
 }
 
-/// n^dim spheres on a lattice (2D: the y coordinate of vec_exact is unused), velocities of
-/// +-v0 in pairs: zero total momentum exactly.
+/// n^dim spheres on a lattice (2D: the y coordinate of vec_exact is unused), velocities relative
+/// to the shear profile of +-v0 in pairs: zero total peculiar momentum exactly. The scene's
+/// velocities are lab-frame: the profile is added here.
 std::string gas(int dim, int n, double shear_rate, double e, double friction, const std::string& sim_extra = "",
                 const std::string& shape = "model = \"sphere\"") {
     std::string t = simulation(dim, 1.0, box_keys(dim, shear_rate, sim_extra)) +
@@ -55,7 +58,8 @@ std::string gas(int dim, int n, double shear_rate, double e, double friction, co
         const int i = k % n, j = (k / n) % n, l = dim == 3 ? k / (n * n) : j;
         const double x = (i + 0.5) * h, y = dim == 3 ? (j + 0.5) * h : 0.0, z = (l + 0.5) * h;
         t += "[[rod]]\nmaterial = \"m\"\n" + shape + "\ndiameter = 1e-3\naxis = " + vec_exact(dim, 1.0, 0.0, 0.0) +
-             "\nposition = " + vec_exact(dim, x, y, z) + "\nvelocity = " + vec_exact(dim, v[k][0], v[k][1], v[k][2]) + "\n";
+             "\nposition = " + vec_exact(dim, x, y, z) + "\nvelocity = " +
+             vec_exact(dim, v[k][0] + shear_rate * (z - 0.5 * L), v[k][1], v[k][2]) + "\n";
     }
     return t;
 }
@@ -167,7 +171,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(sphere_crossing_the_sheared_face, T, Dims) {
     auto s = make_solver<D>(t);
     const int b = s.bodies().id[0] == 0 ? 0 : 1;
     const double vx0 = s.bodies().v[b][0];
-    BOOST_TEST(vx0 == 0.01 + gamma * (9.5e-3 - 5e-3), boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(vx0 == 0.01);  // (lab-frame: the scene's velocity as it is)
     while (s.time() < 2e-3) s.step();  // crosses z = 10 mm at t = 0.5 ms
     const auto& x = s.bodies().x[b];
     BOOST_TEST(s.unwrap_shift()[b][D - 1] == 1.0);
@@ -226,7 +230,7 @@ std::string components(const typename Space<D>::Vec& v) {
 }
 
 /// A scene holding a's state as it is: its box, the image offset (or `offset`), and each rod's
-/// centre, axis, velocity less the shear profile (the scene adds it back) and angular velocity.
+/// centre, axis, velocity (lab-frame, as the outputs write it) and angular velocity.
 template <int D>
 std::string continuation(const Solver<D>& a, double offset, double restitution, double friction) {
     const auto& per = a.periodic();
@@ -242,7 +246,6 @@ std::string continuation(const Solver<D>& a, double offset, double restitution, 
     for (int i : B.by_id()) {
         auto x = B.x[i], v = B.v[i], count = Space<D>::Vec::Zero().eval();
         per.wrap_body(x, v, count);
-        v[0] -= per.profile(x[D - 1]);
         const Eigen::Vector3d w = Space<D>::angvel_xyz(B.w[i]);
         t += "[[rod]]\nmaterial = \"m\"\nmodel = \"bumpy\"\ndiameter = 1e-3\nspheres = 3\nspacing = 1e-3\nposition = " +
              components<D>(x) + "\naxis = " + components<D>(B.axis(i)) + "\nvelocity = " + components<D>(v) +
@@ -343,8 +346,15 @@ BOOST_AUTO_TEST_CASE(scene_errors_name_the_key_and_line) {
                    .find("s.toml:7: simulation.shear_rate: needs periodic x and z axes") == 0u);
     BOOST_TEST(error_of(sim("box_min = [0.0, 0.0, 0.0]") + mat + sphere(1e-3))
                    .find("s.toml:4: simulation.box_min: only with a periodic axis") == 0u);
-    BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\npressure = 5.0") + mat + sphere(1e-3))
-                   .find("simulation.pressure: only with shear_rate") != std::string::npos);
+    BOOST_TEST(error_of(sim("periodic = [true, true, false]\nbox_min = [0.0, 0.0, 0.0]\nbox_max = [1e-2, 1e-2, 1e-2]\n"
+                            "pressure = 5.0") + mat + sphere(1e-3))
+                   .find("s.toml:7: simulation.pressure: only with shear_rate") == 0u);
+    BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\npressure = 5.0") + mat + sphere(1e-3)) == "");
+    BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\nshear_rate = 1.0\npressure = 5.0\npressure_axes = \"each\"") +
+                        mat + sphere(1e-3))
+                   .find("s.toml:9: simulation.pressure_axes: only with pressure and without shear_rate") == 0u);
+    BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\npressure = 5.0\npressure_axes = \"x\"") + mat + sphere(1e-3))
+                   .find("s.toml:8: simulation.pressure_axes: \"x\" is not one of") == 0u);
     BOOST_TEST(error_of(sim(box + "box_max = [1e-2, 1e-2, 1e-2]\nshear_offset = 1e-3") + mat + sphere(1e-3))
                    .find("s.toml:7: simulation.shear_offset: only with shear_rate") == 0u);
     BOOST_TEST(error_of(sim("") + "[output]\nstress_every = 10\n" + mat + sphere(1e-3))
@@ -387,6 +397,130 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(run_writes_stress_and_unwrapped_centres, T, Dims) 
         refused = e.what();
     }
     BOOST_TEST(refused.find("simulation.shear_rate (checkpoint: 20, scene: 40)") != std::string::npos, refused);
+}
+
+namespace {
+/// The rows of a CSV file with a header, by column name.
+std::vector<std::map<std::string, double>> read_csv(const std::filesystem::path& p) {
+    std::istringstream in(slurp(p));
+    std::string line;
+    std::vector<std::string> names;
+    std::getline(in, line);
+    for (std::istringstream h(line); std::getline(h, line, ',');) names.push_back(line);
+    std::vector<std::map<std::string, double>> rows;
+    while (std::getline(in, line)) {
+        std::istringstream r(line);
+        std::map<std::string, double> row;
+        std::string cell;
+        for (std::size_t k = 0; k < names.size() && std::getline(r, cell, ','); ++k) row[names[k]] = std::stod(cell);
+        rows.push_back(std::move(row));
+    }
+    return rows;
+}
+
+/// The number after `"key": ` in a JSON text.
+double json_number(const std::string& text, const std::string& key) {
+    const auto at = text.find("\"" + key + "\": ");
+    BOOST_REQUIRE(at != std::string::npos);
+    return std::stod(text.substr(at + key.size() + 4));
+}
+
+/// The scene a user writes to continue a run: the scene's [simulation] and material with the
+/// image offset of summary.json, and final_state.csv's rows as [[rod]] entries (spheres).
+std::string continued_from_outputs(int dim, double gamma, const std::filesystem::path& out) {
+    const double offset = json_number(slurp(out / "summary.json"), "shear_offset");
+    std::string t = simulation(dim, 1.0, box_keys(dim, gamma, fmt::format("shear_offset = {:.17g}\n", offset))) +
+                    "[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = 200.0\nrestitution = 1\nfriction = 0\n";
+    for (const auto& r : read_csv(out / "final_state.csv"))
+        t += "[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = 1e-3\naxis = " + vec_exact(dim, 1.0, 0.0, 0.0) +
+             "\nposition = " + vec_exact(dim, r.at("x"), r.at("y"), dim == 3 ? r.at("z") : r.at("y")) +
+             "\nvelocity = " + vec_exact(dim, r.at("vx"), r.at("vy"), dim == 3 ? r.at("vz") : r.at("vy")) + "\n";
+    return t;
+}
+
+/// Least-squares slope of the bodies' x velocity over their height [1/s].
+template <int D>
+double measured_shear_rate(const Solver<D>& s) {
+    const auto& B = s.bodies();
+    double n = 0.0, z = 0.0, v = 0.0, zz = 0.0, zv = 0.0;
+    for (int b : B.mobile) {
+        const double h = B.x[b][D - 1], u = B.v[b][0];
+        n += 1.0, z += h, v += u, zz += h * h, zv += h * u;
+    }
+    return (zv - z * v / n) / (zz - z * z / n);
+}
+}  // namespace
+
+// Velocities in a scene are lab-frame, as the outputs write them: a sheared run written out
+// (final_state.csv and summary.json's image offset), turned into [[rod]] entries and run on
+// continues the uninterrupted run. Elastic, frictionless spheres: the forces depend on the
+// positions alone, so only round-off (sums in another order, the reduced offset) separates them.
+BOOST_AUTO_TEST_CASE_TEMPLATE(final_state_round_trip_continues_the_flow, T, Dims) {
+    constexpr int D = T::value;
+    const double gamma = 60.0;
+    std::string text = gas(D, 5, gamma, 1.0, 0.0);
+    const auto at = text.find("duration = ");
+    text.replace(at, text.find('\n', at) - at, "duration = 0.01");
+    const auto out = std::filesystem::temp_directory_path() / ("rodem_shear_round_trip_" + std::to_string(D));
+    std::filesystem::remove_all(out);
+    const RunReport first = run(load_scene_from_string(text, "s.toml"), {out.string(), true, ""});
+    auto a = make_solver<D>(text);  // the uninterrupted run
+    while (a.steps() < first.steps) a.step();
+    auto c = make_solver<D>(continued_from_outputs(D, gamma, out));
+    BOOST_TEST(c.dt() == a.dt());
+    const long more = 2000;
+    for (long n = 0; n < more; ++n) a.step(), c.step();
+    double dx = 0.0, dv = 0.0, v_scale = 0.0;
+    int crossed = 0;
+    const auto ia = a.bodies().by_id(), ic = c.bodies().by_id();
+    for (std::size_t k = 0; k < ia.size(); ++k) {
+        auto xa = a.bodies().x[ia[k]], va = a.bodies().v[ia[k]], xc = c.bodies().x[ic[k]], vc = c.bodies().v[ic[k]];
+        auto count = Space<D>::Vec::Zero().eval();
+        a.periodic().wrap_body(xa, va, count), c.periodic().wrap_body(xc, vc, count);
+        // (the two boxes' offsets may differ by whole box lengths along x: the same images)
+        dx = std::max(dx, a.periodic().min_image_of(xc - xa).norm());
+        dv = std::max(dv, (vc - va).norm());
+        v_scale = std::max(v_scale, va.norm());
+        crossed += c.unwrap_shift()[ic[k]][D - 1] != 0.0;
+    }
+    BOOST_TEST_MESSAGE(D << "D round trip: position difference " << dx / d << " d, velocity " << dv / v_scale
+                         << " of the fastest, " << crossed << " spheres crossed the sheared faces after the restart");
+    BOOST_TEST(crossed > 0);
+    BOOST_TEST(c.n_active_contacts() > 0);
+    BOOST_TEST(dx <= 1e-9 * d);
+    BOOST_TEST(dv <= 1e-9 * v_scale);
+}
+
+// Rods given the lab-frame profile (as `velocity ramp` gives it) start exactly as rods given no
+// velocity, and shear at the imposed rate; a rod given a zero velocity starts at rest.
+BOOST_AUTO_TEST_CASE_TEMPLATE(rods_given_the_lab_profile_shear_at_the_imposed_rate, T, Dims) {
+    constexpr int D = T::value;
+    const double gamma = 20.0;  // (rod_box's)
+    const std::string plain = rod_box<D>();
+    std::string ramp = plain, still = plain;
+    for (std::size_t at = ramp.find("\nposition = "); at != std::string::npos; at = ramp.find("\nposition = ", at + 1)) {
+        const std::size_t open = at + 13, close = ramp.find(']', open);
+        std::vector<double> x;
+        for (std::istringstream in(ramp.substr(open, close - open)); in;) {
+            double c = 0.0;
+            char comma = 0;
+            if (in >> c) x.push_back(c);
+            in >> comma;
+        }
+        const std::string v = "\nvelocity = " + vec_exact(D, gamma * (x.back() - 0.5 * (0.0 + L)), 0.0, 0.0);
+        ramp.insert(close + 1, v);
+    }
+    still.insert(still.find("\naxis = "), "\nvelocity = " + vec_exact(D, 0.0, 0.0, 0.0));
+    auto a = make_solver<D>(plain), b = make_solver<D>(ramp), c = make_solver<D>(still);
+    BOOST_TEST(measured_shear_rate(a) == gamma, boost::test_tools::tolerance(1e-9));
+    BOOST_TEST((a.save_state() == b.save_state()));
+    const int first = c.bodies().by_id()[0];
+    BOOST_TEST(c.bodies().v[first].norm() == 0.0);
+    BOOST_TEST(a.bodies().v[a.bodies().by_id()[0]][0] != 0.0);  // (the rod below mid-height moves)
+    for (int n = 0; n < 2000; ++n) a.step(), b.step();
+    BOOST_TEST((a.save_state() == b.save_state()));
+    BOOST_TEST_MESSAGE(D << "D: measured shear rate " << measured_shear_rate(b) << " 1/s after " << b.time() << " s");
+    BOOST_TEST(measured_shear_rate(b) == gamma, boost::test_tools::tolerance(0.25));
 }
 
 BOOST_AUTO_TEST_SUITE_END()

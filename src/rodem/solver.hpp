@@ -96,12 +96,17 @@ class Solver {
     void set_periodic(const std::array<bool, Dim>& periodic, const Vec& lo, const Vec& hi);
     const Periodic<Dim>& periodic() const { return periodic_; }
     /// Lees-Edwards shear at gamma_dot [1/s] (flow x, gradient along the vertical axis, both
-    /// periodic): mobile bodies get the shear profile's velocity added to theirs; offset: the x
-    /// displacement of the image one box up [m] (a continued state's).
+    /// periodic); offset: the x displacement of the image one box up [m] (a continued state's).
+    /// Velocities are lab-frame and stay as they are: a scene's bodies given no velocity start on
+    /// the shear profile (the constructor), as do bodies added later without one.
     void set_shear(double shear_rate, double offset = 0.0);
     /// Constant pressure: the box height follows (p - target) / (target time) as a strain rate
     /// [1/s] (a Berendsen control), the bodies' heights scaled with it; target 0 = constant volume.
-    void set_pressure_control(double target, double time);
+    /// Without shear (a box periodic on every axis) every length follows that strain rate
+    /// (isotropic), or with each_axis its own normal stress's, the centres scaled affinely.
+    void set_pressure_control(double target, double time, bool each_axis = false);
+    /// The pressure control's target [Pa]; 0 without one.
+    double target_pressure() const { return target_pressure_; }
     /// Per body, its periodic wraps counted per axis (Periodic::unwrapped gives the unwrapped centre).
     const std::vector<Vec>& unwrap_shift() const { return unwrap_; }
     /// Sum over the pair contacts of f (x_j - x_i)^T at the last force pass that summed it [N m]
@@ -189,9 +194,12 @@ class Solver {
     std::vector<Vec> unwrap_;  ///< per body, see unwrap_shift()
     bool virial_on_ = true;    ///< this force pass sums the pair moments
     double target_pressure_ = 0.0, pressure_time_ = 0.0;  ///< [Pa], [s]
-    double min_height_ = 0.0;  ///< the pressure control keeps the box at least this high [m]
+    double min_height_ = 0.0;  ///< the pressure control keeps the box at least this high (every controlled length) [m]
+    bool pressure_each_axis_ = false;  ///< without shear: each axis by its own normal stress
     /// Wraps the mobile bodies into the box (with their Lees-Edwards velocity jumps).
     void wrap_bodies();
+    /// Adds the shear profile's velocity at body b's height to its velocity (mobile bodies).
+    void start_on_profile(int b);
     /// Lees-Edwards and the pressure control: the box of the step about to run.
     void advance_box();
     void control_pressure();

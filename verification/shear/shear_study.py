@@ -194,8 +194,9 @@ def end_state(out, side):
 
 def continued_scene(start_dir, model, start_inertial, inertial, mu, strain, name=None):
     """scene()'s tuple for a run that continues the state a run at start_inertial ended in: its
-    box, image offset, rods (velocities and spins relative to the shear profile scaled by the
-    ratio of the shear rates), at the new shear rate. The contact histories start afresh."""
+    box, image offset, rods (velocities and spins scaled by the ratio of the shear rates: the
+    outputs' lab-frame velocities, which a scene takes as they are, then hold the new profile plus
+    the old fluctuations scaled alike), at the new shear rate. The contact histories start afresh."""
     import tomllib
     name = name or f"{model.replace(':', '_')}_I{start_inertial:g}_mu{mu:g}"
     with open(os.path.join(start_dir, "shear_runs", name, "scene.toml"), "rb") as f:
@@ -218,10 +219,9 @@ def continued_scene(start_dir, model, start_inertial, inertial, mu, strain, name
     shape = {k: v for k, v in start["rod"][0].items() if k in ("model", "diameter", "length", "spheres", "spacing")}
     shape_lines = [f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"' for k, v in shape.items()]
     for r in rows:
-        vx = (r["vx"] - gamma_start * (r["z"] - 0.5 * height)) * ratio
         lines += ["[[rod]]", 'material = "rod"', *shape_lines,
                   f"position = [{r['x']!r}, {r['y']!r}, {r['z']!r}]", f"axis = [{r['ax']!r}, {r['ay']!r}, {r['az']!r}]",
-                  f"velocity = [{vx!r}, {r['vy'] * ratio!r}, {r['vz'] * ratio!r}]",
+                  f"velocity = [{r['vx'] * ratio!r}, {r['vy'] * ratio!r}, {r['vz'] * ratio!r}]",
                   f"angular_velocity = [{r['wx'] * ratio!r}, {r['wy'] * ratio!r}, {r['wz'] * ratio!r}]", ""]
     return "\n".join(lines), gamma, len(rows)
 

@@ -115,12 +115,17 @@ Solver<Dim>::Solver(const Scene& scene) {
         periodic_.any = true;
         wrap_bodies();
         neighbors_.set_periodic(periodic_);
-        if (sim.shear) set_shear(sim.shear_rate, sim.shear_offset);
+        if (sim.shear) {
+            set_shear(sim.shear_rate, sim.shear_offset);
+            for (int b = 0; b < n_scene; ++b)
+                if (!scene.rods[b].velocity_given) start_on_profile(b);
+        }
         if (sim.pressure > 0.0) {
             // Default time of the control: 20 inertial times d sqrt(rho / p) of the thinnest rod.
             const double rho = mats.front().density;
-            set_pressure_control(sim.pressure, sim.pressure_time > 0.0 ? sim.pressure_time
-                                                                       : 20.0 * d_min * std::sqrt(rho / sim.pressure));
+            set_pressure_control(sim.pressure,
+                                 sim.pressure_time > 0.0 ? sim.pressure_time : 20.0 * d_min * std::sqrt(rho / sim.pressure),
+                                 sim.pressure_each_axis);
         }
     }
     virial_every = scene.output.stress_every;
@@ -132,20 +137,24 @@ void Solver<Dim>::set_shear(double shear_rate, double offset) {
     periodic_.shear = true;
     periodic_.shear_rate = shear_rate;
     periodic_.offset = std::remainder(offset, periodic_.length(Periodic<Dim>::flow));
-    constexpr int f = Periodic<Dim>::flow, g = Periodic<Dim>::gradient;
-    for (int b : bodies_.mobile) {
-        const double u = periodic_.profile(bodies_.x[b][g]);
-        bodies_.v[b][f] += u;
-        v_pred_[b][f] += u;
-    }
     neighbors_.shear_margin = neighbors_.skin;
     neighbors_.set_periodic(periodic_);
 }
 
 template <int Dim>
-void Solver<Dim>::set_pressure_control(double target, double time) {
+void Solver<Dim>::start_on_profile(int b) {
+    if (bodies_.fixed[b]) return;
+    constexpr int f = Periodic<Dim>::flow, g = Periodic<Dim>::gradient;
+    const double u = periodic_.profile(bodies_.x[b][g]);
+    bodies_.v[b][f] += u;
+    v_pred_[b][f] += u;
+}
+
+template <int Dim>
+void Solver<Dim>::set_pressure_control(double target, double time, bool each_axis) {
     target_pressure_ = target;
     pressure_time_ = time;
+    pressure_each_axis_ = each_axis;
     // The lowest box the images stay meaningful in (as the scene's check): 2 x (the longest
     // body + skin), and 3 neighbour cells of 2 bounds + skin.
     const auto& B = bodies_;
@@ -188,9 +197,27 @@ template <int Dim>
 void Solver<Dim>::control_pressure() {
     // Berendsen: strain rate (p - target) / (target time) over the pressure_every steps since the
     // last correction, at most 1e-3 at once.
-    const double p = box_stress(*this).pressure;
+    const BoxStress<Dim> st = box_stress(*this);
+    const double p = st.pressure;
     const double span = dt_ * static_cast<double>(pressure_every);
-    double e = std::clamp((p - target_pressure_) / (target_pressure_ * pressure_time_) * span, -1e-3, 1e-3);
+    auto strain = [&](double p_now) {
+        return std::clamp((p_now - target_pressure_) / (target_pressure_ * pressure_time_) * span, -1e-3, 1e-3);
+    };
+    if (!periodic_.shear) {
+        // Every axis periodic: each length scaled by the mean pressure's strain (isotropic) or by
+        // its own normal stress's, the bodies' centres affinely about the lower corner.
+        const auto sig = st.total();
+        for (int a = 0; a < Dim; ++a) {
+            const double l0 = periodic_.length(a);
+            const double l = std::max(l0 * (1.0 + strain(pressure_each_axis_ ? sig(a, a) : p)), min_height_);
+            const double lo = periodic_.lo[a], k = l / l0;
+            periodic_.hi[a] = lo + l;
+            for (int b : bodies_.mobile) bodies_.x[b][a] = lo + (bodies_.x[b][a] - lo) * k;
+        }
+        neighbors_.set_box(periodic_);  // (the image shifts follow the lengths)
+        return;
+    }
+    double e = strain(p);
     constexpr int g = Periodic<Dim>::gradient;
     const double lo = periodic_.lo[g];
     const double l = std::max(periodic_.length(g) * (1.0 + e), min_height_);  // (the pressure is then not reached)
@@ -246,6 +273,7 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     ext_force_.push_back(Vec::Zero());
     ext_torque_.push_back(S::zero_angvel());
     unwrap_.push_back(Vec::Zero());
+    if (periodic_.shear && !rod.velocity_given) start_on_profile(b);  // (a body poured during the run)
     if (incremental_insertion)
         neighbors_.add_body(B, b, walls_, t_);
     else

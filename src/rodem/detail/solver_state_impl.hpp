@@ -80,10 +80,12 @@ void Solver<Dim>::load_state(std::string_view bytes) {
     double offset = 0.0, turns = 0.0;
     r.get(lo), r.get(hi), r.get(offset), r.get(turns), r.get(neighbors_.built_offset), r.get(neighbors_.built_height), r.get(unwrap_);
     if (periodic_.any) {
-        // The axes and the fixed bounds are the scene's; a pressure control moves the top.
+        // The axes and the fixed bounds are the scene's; a pressure control moves the top (every
+        // upper bound without shear).
         constexpr int g = Periodic<Dim>::gradient;
         for (int a = 0; a < Dim; ++a)
-            if (lo[a] != periodic_.lo[a] || (hi[a] != periodic_.hi[a] && !(target_pressure_ > 0.0 && a == g)) ||
+            if (lo[a] != periodic_.lo[a] ||
+                (hi[a] != periodic_.hi[a] && !(target_pressure_ > 0.0 && (a == g || !periodic_.shear))) ||
                 !(hi[a] > lo[a]))
                 throw std::runtime_error("state has another periodic box than the scene");
         if (!std::isfinite(offset) || !std::isfinite(turns)) throw std::runtime_error("state has a bad shear offset");

@@ -39,6 +39,8 @@ std::string fixed_scene_text(const Scene& s, double t) {
             "simulation.pressure_time = {}\n",
             sim.periodic[0], sim.periodic[1], sim.periodic[2], vec(sim.box_min), vec(sim.box_max),
             sim.shear ? num(sim.shear_rate) : "none", num(sim.shear_offset), num(sim.pressure), num(sim.pressure_time));
+    if (sim.pressure > 0.0 && !sim.shear)  // (a control of every length: none before it existed)
+        o += fmt::format("simulation.pressure_axes = {}\n", sim.pressure_each_axis ? "each" : "isotropic");
     o += fmt::format("material.count = {}\n", s.materials.size());
     for (std::size_t i = 0; i < s.materials.size(); ++i) {
         const auto& m = s.materials[i];

@@ -214,8 +214,9 @@ std::string describe(const RunPlan& p) {
 
 template <int Dim>
 void check_energy(const Solver<Dim>& solver, EnergyBudget& e) {
-    // A sheared box is heated by its boundaries: no budget to hold it to.
-    if (solver.periodic().shear) return;
+    // A sheared box is heated by its boundaries, a pressure-controlled one worked on by them: no
+    // budget to hold it to.
+    if (solver.periodic().shear || solver.target_pressure() > 0.0) return;
     const auto& B = solver.bodies();
     const auto g = solver.gravity();
     const double gn = g.norm();

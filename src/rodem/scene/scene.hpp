@@ -56,6 +56,9 @@ struct RodSpec {
     double length = 0.0;    ///< spherocylinder core length L [m]
     MassModel mass_properties = MassModel::union_;
     Vec3 position{}, axis{0, 0, 1}, velocity{}, angular_velocity{};
+    /// `velocity` was given (lab frame, as the outputs write it); without it a body in a sheared
+    /// box starts on the shear profile.
+    bool velocity_given = false;
     bool fixed = false;
     int line = 0;
 
@@ -110,9 +113,13 @@ struct SimulationSpec {
     /// x displacement of the image one box up at t = 0 [m]: a scene that continues a sheared
     /// state (summary.json's `shear_offset`) keeps the contacts across the sheared faces.
     double shear_offset = 0.0;
-    /// Constant pressure [Pa] by a control of the box height (0: constant volume), and the
-    /// control's time [s] (0: 20 d sqrt(rho / p) of the thinnest rod).
+    /// Constant pressure [Pa] by a control of the box height (with shear) or of every box length
+    /// (without: isotropic) (0: constant volume), and the control's time [s] (0: 20 d sqrt(rho / p)
+    /// of the thinnest rod).
     double pressure = 0.0, pressure_time = 0.0;
+    /// Without shear (every axis periodic): each box length by its own normal stress, not the
+    /// mean pressure (`pressure_axes = "each"`).
+    bool pressure_each_axis = false;
     int line_periodic = 0, line_box_min = 0, line_box_max = 0, line_shear_rate = 0, line_pressure = 0;
     bool any_periodic() const { return periodic[0] || periodic[1] || periodic[2]; }
 };

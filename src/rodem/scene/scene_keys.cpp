@@ -51,15 +51,20 @@ const std::vector<SceneKey> key_table = [] {
         {"simulation", "box_max", dim_vec, "m", "> box_min", "required with periodic", "Upper corner of the periodic box."},
         {"simulation", "shear_rate", "number", "1/s", "", "no shear",
          "Lees-Edwards simple shear gamma_dot: flow along x, gradient along the vertical (y in 2D, z in 3D), both "
-         "periodic. The images across the vertical faces move by gamma_dot L t; bodies start with the shear profile "
-         "(zero at mid-height) added to their velocity."},
+         "periodic. The images across the vertical faces move by gamma_dot L t. Velocities are lab-frame: a rod "
+         "given no `velocity` starts on the shear profile gamma_dot (z - z_mid), one given a velocity starts with "
+         "exactly it (a `final_state.csv` continues as it is)."},
         {"simulation", "shear_offset", "number", "m", "", "0",
          "With `shear_rate`: x displacement of the image one box up at t = 0. A scene that continues a sheared "
          "state takes it from that run's `summary.json` (`shear_offset`, with `box_min` and `box_max`), so the "
          "contacts across the sheared faces are kept."},
         {"simulation", "pressure", "number", "Pa", "> 0", "constant volume",
-         "With `shear_rate`: constant pressure by a control of the box height (strain rate (p - pressure) / "
-         "(pressure x `pressure_time`)); the bodies' heights follow affinely."},
+         "Constant pressure by a Berendsen control, strain rate (p - pressure) / (pressure x `pressure_time`). With "
+         "`shear_rate`: of the box height, the bodies' heights following affinely. Without, in a box periodic on "
+         "every axis: of every box length (isotropic, or see `pressure_axes`), the centres following affinely."},
+        {"simulation", "pressure_axes", "string", "", "\"isotropic\", \"each\"", "\"isotropic\"",
+         "With `pressure` and no `shear_rate`: every length by the mean pressure p = tr(sigma) / dimension "
+         "(isotropic), or each by its own normal stress (each)."},
         {"simulation", "pressure_time", "number", "s", "> 0", "20 d sqrt(rho / pressure)",
          "Time of the pressure control (d: the thinnest rod, rho: the first material's density)."},
 
@@ -125,7 +130,8 @@ const std::vector<SceneKey> key_table = [] {
             k.insert(k.end(), {
                 {"rod", "position", dim_vec, "m", "", "required", "Centre of mass."},
                 {"rod", "axis", dim_vec, "", "not zero", "[0, 0, 1] (3D), [1, 0] (2D)", "Axis direction (any length)."},
-                {"rod", "velocity", dim_vec, "m/s", "", "zero", "Velocity of the centre of mass."},
+                {"rod", "velocity", dim_vec, "m/s", "", "zero (sheared box: the shear profile)",
+                 "Velocity of the centre of mass, lab frame (as the outputs write it)."},
                 {"rod", "angular_velocity", "3 numbers (3D), a number (2D)", "rad/s", "", "zero", "Angular velocity."},
                 {"rod", "fixed", "boolean", "", "", "false", "Immobile body (fixed bodies never touch each other)."},
             });
@@ -139,7 +145,8 @@ const std::vector<SceneKey> key_table = [] {
         {"source", "region_min", dim_vec, "m", "", "required", "Lower corner of the box of the rod centres."},
         {"source", "region_max", dim_vec, "m", ">= region_min", "required", "Upper corner of that box."},
         {"source", "seed", "integer", "", ">= 0", "1", "Seed of the random centres and orientations."},
-        {"source", "velocity", dim_vec, "m/s", "", "zero", "Velocity of each poured rod."},
+        {"source", "velocity", dim_vec, "m/s", "", "zero (sheared box: the shear profile)",
+         "Velocity of each poured rod, lab frame."},
         {"source", "axis", dim_vec, "", "not zero", "[0, 0, 1] (3D), [0, 1] (2D)",
          "Preferred axis direction (see `max_angle`)."},
         {"source", "max_angle", "number", "deg", "[0, 90]", "90",

@@ -54,7 +54,15 @@ void read_box(Reader& r, SimulationSpec& sim) {
     }
     if (r.has("pressure")) {
         sim.pressure = r.positive("pressure");
-        if (!sim.shear) r.fail("pressure", "only with shear_rate (the control moves the sheared box's height)");
+        bool every_axis = true;
+        for (int a = 0; a < dim; ++a) every_axis = every_axis && sim.periodic[a];
+        if (!sim.shear && !every_axis)
+            r.fail("pressure", "only with shear_rate (the control moves the sheared box's height) or a box periodic "
+                               "on every axis (the control moves every length)");
+    }
+    if (r.has("pressure_axes")) {
+        sim.pressure_each_axis = r.choice("pressure_axes", {"isotropic", "each"}) == "each";
+        if (!(sim.pressure > 0.0) || sim.shear) r.fail("pressure_axes", "only with pressure and without shear_rate");
     }
     if (r.has("pressure_time")) {
         sim.pressure_time = r.positive("pressure_time");
@@ -158,6 +166,7 @@ void read_rod(Scene& s, Reader& r) {
     rod.position = r.vector("position", dim);
     rod.axis = r.vector("axis", dim, dim == 3 ? Vec3{0, 0, 1} : Vec3{1, 0, 0});
     if (norm(rod.axis) == 0.0) r.fail("axis", "must not be the zero vector");
+    rod.velocity_given = r.has("velocity");
     rod.velocity = r.vector("velocity", dim, Vec3{0, 0, 0});
     if (dim == 3) {
         rod.angular_velocity = r.vector("angular_velocity", 3, Vec3{0, 0, 0});
@@ -190,6 +199,7 @@ void read_source(Scene& s, Reader& r) {
     const long seed = r.integer("seed", 1);
     if (seed < 0) r.fail("seed", fmt::format("must be >= 0 (got {})", seed));
     src.seed = static_cast<std::uint64_t>(seed);
+    src.rod.velocity_given = r.has("velocity");
     src.rod.velocity = r.vector("velocity", dim, Vec3{0, 0, 0});
     src.axis = r.vector("axis", dim, dim == 3 ? Vec3{0, 0, 1} : Vec3{0, 1, 0});
     if (norm(src.axis) == 0.0) r.fail("axis", "must not be the zero vector");
