@@ -21,15 +21,15 @@ constexpr double target = 2000.0;     // [Pa]: p d / k_n = 1e-2, overlaps of abo
 
 /// Frictionless bidisperse spheres (d and 1.4 d, half each) on a jittered lattice filling a box
 /// of n cells per axis (the x side `stretch` times longer), random velocities, at a pressure
-/// target. The control's time, 0.5 s, makes its response to the bulk modulus (about 0.3 k_n / d)
-/// slow against the sound's crossing of the box (a few contact times of 1.8e-4 s): 0.5 s x p /
-/// (dimension x modulus), about 30 contact times.
+/// target. The control's time, 0.1 s, makes its response to the bulk modulus (about 0.3 k_n / d)
+/// slower than the sound's crossing of the box (a few contact times of 1.8e-4 s): 0.1 s x p /
+/// (dimension x modulus), about 6 contact times; the loose box compresses at 1 / (0.1 s).
 std::string box(int dim, int n, double stretch, const std::string& axes) {
     const double h = 1.6 * d, lx = stretch * n * h, l = n * h;
     const std::string p = dim == 3 ? "[true, true, true]" : "[true, true]";
     const std::string hi = dim == 3 ? fmt::format("[{:.17g}, {:.17g}, {:.17g}]", lx, l, l) : fmt::format("[{:.17g}, {:.17g}]", lx, l);
     std::string t = simulation(dim, 1.0,
-                               fmt::format("periodic = {}\nbox_min = {}\nbox_max = {}\npressure = {}\npressure_time = 0.5\n"
+                               fmt::format("periodic = {}\nbox_min = {}\nbox_max = {}\npressure = {}\npressure_time = 0.1\n"
                                            "steps_per_contact = 25\n{}",
                                            p, dim == 3 ? "[0.0, 0.0, 0.0]" : "[0.0, 0.0]", hi, target, axes)) +
                     fmt::format("[[material]]\nname = \"m\"\ndensity = 2500.0\nstiffness = {}\nrestitution = 0.2\n",

@@ -228,10 +228,32 @@ BOOST_AUTO_TEST_CASE(command_line_prints_the_docs_page) {
 }
 
 BOOST_AUTO_TEST_CASE(every_listed_key_is_accepted) {
+    // (a pressure control of every box length: only without shear, so not in the 2D scene)
+    const std::string scene_box = R"([simulation]
+dimension = 3
+duration = 1e-3
+periodic = [true, true, true]
+box_min = [0, 0, 0]
+box_max = [1e-2, 1e-2, 1e-2]
+pressure = 10.0
+pressure_axes = "each"
+[[material]]
+name = "m"
+density = 2500.0
+stiffness = 2.0e5
+restitution = 0.5
+[[rod]]
+material = "m"
+model = "sphere"
+diameter = 1e-3
+position = [5e-3, 5e-3, 5e-3]
+)";
     BOOST_REQUIRE_NO_THROW(load_scene_from_string(scene_3d, "keys_3d.toml"));
     BOOST_REQUIRE_NO_THROW(load_scene_from_string(scene_2d, "keys_2d.toml"));
+    BOOST_REQUIRE_NO_THROW(load_scene_from_string(scene_box, "keys_box.toml"));
     KeySet used = keys_in(scene_3d);
     for (const auto& k : keys_in(scene_2d)) used.insert(k);
+    for (const auto& k : keys_in(scene_box)) used.insert(k);
     const KeySet listed = table_keys();
     for (const auto& k : listed)
         BOOST_TEST(used.count(k) == 1u, "the test scenes do not use " << k.first << "." << k.second);

@@ -519,8 +519,17 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(rods_given_the_lab_profile_shear_at_the_imposed_ra
     BOOST_TEST(a.bodies().v[a.bodies().by_id()[0]][0] != 0.0);  // (the rod below mid-height moves)
     for (int n = 0; n < 2000; ++n) a.step(), b.step();
     BOOST_TEST((a.save_state() == b.save_state()));
-    BOOST_TEST_MESSAGE(D << "D: measured shear rate " << measured_shear_rate(b) << " 1/s after " << b.time() << " s");
-    BOOST_TEST(measured_shear_rate(b) == gamma, boost::test_tools::tolerance(0.25));
+    // At constant volume (the pressure control squeezes the heights, not the velocities) the
+    // rods keep shearing at the imposed rate; with the profile added twice they would at 2 gamma.
+    auto constant_volume = [](std::string t) {
+        const std::string keys = "pressure = 5.0\npressure_time = 2e-3\n";
+        return t.replace(t.find(keys), keys.size(), "");
+    };
+    auto e = make_solver<D>(constant_volume(ramp));
+    BOOST_TEST(measured_shear_rate(e) == gamma, boost::test_tools::tolerance(1e-9));
+    while (e.time() < 0.05) e.step();  // a strain of 1
+    BOOST_TEST_MESSAGE(D << "D: measured shear rate " << measured_shear_rate(e) << " 1/s after a strain of 1");
+    BOOST_TEST(measured_shear_rate(e) == gamma, boost::test_tools::tolerance(0.1));
 }
 
 BOOST_AUTO_TEST_SUITE_END()

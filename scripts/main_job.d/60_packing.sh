@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Random jammed packings of frictionless rods (docs/verification.md, "Jammed packings"): spheres,
-# spherocylinders of L/D = 0.45 and 1, superposed rods (alpha 0.5) and bumpy rods, 3 packings each
-# of about 100 bodies, compressed by the isotropic pressure control down to p d / k_n = 1e-4 (the
-# `quick` preset; `./scripts/main_job.sh --full` runs the whole study). Writes
-# results/packing.{csv,md,png} and results/packing_runs/.
+# and at L/D = 0.45 spherocylinders and superposed rods of alpha 0.55 (dimers) and 0.775, 3
+# packings each of 100-180 bodies, compressed by the isotropic pressure control down to
+# p d / k_n = 1e-4 (the `quick` preset, about 2-3 min on 2 cores; `./scripts/main_job.sh --full`
+# runs the whole study). Writes results/packing.{csv,md,png} and results/packing_runs/.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 mkdir -p results

@@ -55,7 +55,9 @@ def test_quick_preset_writes_the_table_and_figure(rodem_exe, tmp_path):
                         "--out", str(tmp_path), "--rodem", rodem_exe, "--jobs", "2"], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "packing.csv")))
-    assert len(rows) == len(packing_study.PRESETS["quick"]["models"])
+    assert len(rows) == len(packing_study.PRESETS["quick"]["models"])  # (no two of the same shape)
+    assert [r["kind"] for r in rows][:2] == ["sphere", "spherocylinder"]
+    assert all(r["packing_error"] not in ("", "nan") for r in rows if r["kind"] == "superposed")
     for row in rows:
         assert not row["error"], row
         phi = float(row["phi_j"])

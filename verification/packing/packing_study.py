@@ -40,13 +40,24 @@ T0 = math.sqrt(RHO * D ** 3 / K_N)  # time unit [s] (a sphere's contact time is 
 # (3 x modulus): pressure_time = CONTROL x T0 x k_n / (p d) keeps it about CONTROL T0 at every p,
 # slow against the sound's crossing of the box (a few T0), so the box does not ring.
 CONTROL = 15.0
+MAX_EXTENSIONS = 4
 
 # Models: (kind, aspect L/D, alpha) with L the core length between the end sphere centres (cap
 # centres for a spherocylinder), so the tip-to-tip length is (1 + L/D) d.
 PRESETS = {
-    "quick": dict(models=[("sphere", 0.0, None), ("spherocylinder", 0.45, None), ("spherocylinder", 1.0, None),
-                          ("superposed", 0.45, 0.5), ("superposed", 1.0, 0.5), ("bumpy", 1.0, None)],
+    # Spheres, and at L/D = 0.45 (the published maximum) the spherocylinder and two superposed rods
+    # (alpha 0.5 rounds to the dimer of alpha 0.55, 0.75 to three spheres, alpha 0.775).
+    "quick": dict(models=[("sphere", 0.0, None), ("spherocylinder", 0.45, None), ("superposed", 0.45, 0.5),
+                          ("superposed", 0.45, 0.75)],
                   packings=3, min_bodies=100, stages=[1e-2, 1e-3, 1e-4]),
+    # What this machine ran (docs/verification.md): L/D up to 1, the sphere models at L/D = 1
+    # (alpha 0 = bumpy, 0.5, 0.75, 0.9) and 0.45, dimers, 3 packings down to p d / k_n = 1e-4.
+    "medium": dict(models=[("sphere", 0.0, None)]
+                   + [("spherocylinder", a, None) for a in (0.25, 0.45, 0.75, 1.0)]
+                   + [("superposed", 0.45, al) for al in (0.5, 0.75)]
+                   + [("superposed", 1.0, al) for al in (0.5, 0.75, 0.9)]
+                   + [("bumpy", 1.0, None)] + [("dimer", a, None) for a in (0.25, 0.75)],
+                   packings=3, min_bodies=100, stages=[1e-2, 1e-3, 1e-4]),
     "full": dict(models=[("sphere", 0.0, None)]
                  + [("spherocylinder", a, None) for a in (0.25, 0.45, 0.75, 1.0, 1.5, 2.0)]
                  + [("superposed", a, al) for a in (0.45, 1.0, 2.0) for al in (0.25, 0.5, 0.75, 0.9)]
@@ -263,27 +274,36 @@ def packing(args, preset, g, n, seed, case_dir):
         p = p_star * K_N / D
         t_i = D * math.sqrt(RHO / p)
         if k == 0:  # compression from PHI_START at the control's rate 1 / pressure_time
-            duration = 1.5 * math.log(0.75 / phi_prev) / 3.0 * CONTROL * T0 / p_star + 400 * T0
-        else:
-            duration = 400 * T0 + 5 * t_i
-        out = run_stage(args, case_dir, f"stage{k}_p{p_star:g}", scene_text(g, box, rods, p_star, duration))
-        with open(os.path.join(out, "summary.json")) as f:
-            summary = json.load(f)
-        box = summary["box_max"][0]
-        final = read_rows(os.path.join(out, "final_state.csv"))
-        rods = [dict(x=[r["x"], r["y"], r["z"]], a=[r["ax"], r["ay"], r["az"]], v=[r["vx"], r["vy"], r["vz"]],
-                     w=[r["wx"], r["wy"], r["wz"]]) for r in final]
-        st = read_rows(os.path.join(out, "stress.csv"))
-        tail = st[int(0.8 * len(st)):]  # the last fifth of the stage: settled?
-        phi = float(np.mean([s["packing_fraction"] for s in tail]))
-        p_ratio = float(np.mean([s["pressure"] for s in tail])) / p
-        p_spread = float(np.std([s["pressure"] for s in tail])) / p
+            duration = 1.2 * math.log(0.75 / phi_prev) / 3.0 * CONTROL * T0 / p_star + args.settle * 200 * T0
+        else:  # (the box settles within about 100 T0; rearrangements take a few inertial times t_i)
+            duration = args.settle * (200 * T0 + 3 * t_i)
+        # A stage is run on (a run continuing the last) until settled over its last fifth: the mean
+        # pressure within 2 % of the target, its spread under 2 %, the kinetic energy per body under
+        # 1e-4 p d^3; at most MAX_EXTENSIONS more runs of 200 T0 + 3 t_i.
+        for extension in range(MAX_EXTENSIONS + 1):
+            name = f"stage{k}_p{p_star:g}" + (f"_more{extension}" if extension else "")
+            out = run_stage(args, case_dir, name, scene_text(g, box, rods, p_star, duration))
+            with open(os.path.join(out, "summary.json")) as f:
+                summary = json.load(f)
+            box = summary["box_max"][0]
+            final = read_rows(os.path.join(out, "final_state.csv"))
+            rods = [dict(x=[r["x"], r["y"], r["z"]], a=[r["ax"], r["ay"], r["az"]], v=[r["vx"], r["vy"], r["vz"]],
+                         w=[r["wx"], r["wy"], r["wz"]]) for r in final]
+            st = read_rows(os.path.join(out, "stress.csv"))
+            tail = st[int(0.8 * len(st)):]
+            phi = float(np.mean([s["packing_fraction"] for s in tail]))
+            p_ratio = float(np.mean([s["pressure"] for s in tail])) / p
+            p_spread = float(np.std([s["pressure"] for s in tail])) / p
+            ke = sum(0.5 * mass * (r["v"][0] ** 2 + r["v"][1] ** 2 + r["v"][2] ** 2) for r in rods) / n
+            if abs(p_ratio - 1.0) < 0.02 and p_spread < 0.02 and ke < 1e-4 * p * D ** 3:
+                break
+            duration = 200 * T0 + 3 * t_i
         xs = np.array([r["x"] for r in rods])
         axs = np.array([r["a"] for r in rods])
-        ke = sum(0.5 * mass * (r["v"][0] ** 2 + r["v"][1] ** 2 + r["v"][2] ** 2) for r in rods) / n
         z, pairs = contacts(g, xs, axs / np.linalg.norm(axs, axis=1)[:, None], box)
         keep, zz = non_rattlers(z, pairs, dof + 1)
         stages.append(dict(p_star=p_star, phi=phi, p_ratio=p_ratio, p_spread=p_spread, ke=ke / (p * D ** 3),
+                           extensions=extension,
                            z=float(z.mean()), z_nr=float(zz[keep].mean()) if keep.any() else float("nan"),
                            rattlers=float(1.0 - keep.mean()), box=box))
         phi_prev = phi
@@ -316,6 +336,7 @@ def run_case(args, preset, model):
     res["phi_j"] = float(pj.mean())
     res["phi_j_err"] = float(pj.std(ddof=1) / math.sqrt(len(pj))) if len(pj) > 1 else float("nan")
     last = [p["stages"][-1] for p in res["packings"]]
+    res["extensions"] = int(sum(s["extensions"] for p in res["packings"] for s in p["stages"]))
     for key in ("z", "z_nr", "rattlers", "ke", "p_ratio", "p_spread"):
         res[key] = float(np.mean([s[key] for s in last]))
     res["phi_low"] = float(np.mean([s["phi"] for s in last]))
@@ -393,7 +414,7 @@ def markdown(args, preset, res):
             ref = f"0.721 (published maximum): {r['phi_j'] - 0.721:+.4f}"
         elif r["kind"] == "dimer" or (r["kind"] == "superposed" and r["spheres"] == 2):
             ref = f"0.707 (mean-field dimer maximum): {r['phi_j'] - 0.707:+.4f}"
-        err = ("(reference)" if r["kind"] == "spherocylinder" else
+        err = ("(reference)" if r["kind"] in ("spherocylinder", "sphere") else
                f"{100 * r['packing_error']:+.2f} % ± {100 * r['packing_error_err']:.2f}" if "packing_error" in r else "")
         md.append(f"| {r['label']} | {r['aspect']:g} | {r['alpha']:.2f} | {r['spheres']} | {r['bodies']} | "
                   f"{f3(r['phi_j'], r['phi_j_err'])} | {r['phi_low']:.4f} | {r['p_ratio']:.3f}, {r['p_spread']:.3f} | "
@@ -410,6 +431,8 @@ def main():
     ap.add_argument("--packings", type=int, help="packings per model (default: the preset's)")
     ap.add_argument("--min-bodies", type=int, help="bodies per packing at least (default: the preset's)")
     ap.add_argument("--reuse", action="store_true", help="keep the stages that finished")
+    ap.add_argument("--settle", type=float, default=1.0, help="stage durations times this (the settling test)")
+    ap.add_argument("--models", nargs="*", help="only these models of the preset, by label (e.g. 'sphere')")
     ap.add_argument("--shear-csv", default=None, help="the shear study's shear_flow.csv, for its friction errors")
     args = ap.parse_args()
     preset = dict(PRESETS[args.preset])
@@ -417,17 +440,27 @@ def main():
         preset["packings"] = args.packings
     if args.min_bodies:
         preset["min_bodies"] = args.min_bodies
+    models, shapes = [], set()
+    if args.models:
+        preset["models"] = [m for m in preset["models"] if geometry(*m)["label"] in args.models]
+    for m in preset["models"]:  # (e.g. alpha 0.25 at L/D = 1 rounds to the bumpy dimer: run once)
+        g = geometry(*m)
+        key = (g["model"], g["spheres"], round(g["spacing"] / D, 9), round(g["length"] / D, 9))
+        if key not in shapes:
+            shapes.add(key)
+            models.append(m)
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        res = list(pool.map(lambda m: run_case(args, preset, m), preset["models"]))
+        res = list(pool.map(lambda m: run_case(args, preset, m), models))
     ref = {r["aspect"]: r for r in res if r["kind"] in ("spherocylinder", "sphere") and not r["error"]}
     for r in res:
         c = ref.get(r["aspect"])
-        if c and not r["error"]:
+        if c and not r["error"] and r["kind"] not in ("spherocylinder", "sphere"):
             r["packing_error"] = r["phi_j"] / c["phi_j"] - 1.0
             r["packing_error_err"] = (r["phi_j"] / c["phi_j"]) * math.hypot(r["phi_j_err"] / r["phi_j"], c["phi_j_err"] / c["phi_j"])
     os.makedirs(args.out, exist_ok=True)
     cols = ["label", "kind", "aspect", "alpha", "spheres", "bodies", "phi_j", "phi_j_err", "phi_low", "p_star_low",
-            "p_ratio", "p_spread", "ke", "z", "z_nr", "rattlers", "packing_error", "packing_error_err", "error"]
+            "p_ratio", "p_spread", "ke", "extensions", "z", "z_nr", "rattlers", "packing_error", "packing_error_err",
+            "error"]
     tmp = os.path.join(args.out, "packing.csv.tmp")
     with open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
