@@ -51,13 +51,18 @@ def test_volumes_and_rattlers():
 
 
 def test_quick_preset_writes_the_table_and_figure(rodem_exe, tmp_path):
+    # The quick preset's spheres and dimers, 3 packings each (about 1 min on 2 cores; the
+    # spherocylinders, 180 of them, would double it: the main job runs the whole preset).
+    models = ["sphere", "superposed 0.5 at 0.45"]
     r = subprocess.run([sys.executable, str(ROOT / "verification" / "packing" / "packing_study.py"), "--preset", "quick",
-                        "--out", str(tmp_path), "--rodem", rodem_exe, "--jobs", "2"], capture_output=True, text=True)
+                        "--out", str(tmp_path), "--rodem", rodem_exe, "--jobs", "2", "--models", *models],
+                       capture_output=True, text=True)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "packing.csv")))
-    assert len(rows) == len(packing_study.PRESETS["quick"]["models"])  # (no two of the same shape)
-    assert [r["kind"] for r in rows][:2] == ["sphere", "spherocylinder"]
-    assert all(r["packing_error"] not in ("", "nan") for r in rows if r["kind"] == "superposed")
+    assert [r["label"] for r in rows] == models
+    sphere = rows[0]
+    assert abs(float(sphere["phi_j"]) - 0.64) < 0.015, sphere  # (0.636 ± 0.004 at 116 spheres)
+    assert 5.5 < float(sphere["z_nr"]) < 6.5, sphere  # isostatic
     for row in rows:
         assert not row["error"], row
         phi = float(row["phi_j"])

@@ -34,7 +34,7 @@ D = 1e-3          # rod diameter [m]
 RHO = 1000.0      # density [kg/m^3]
 K_N = 100.0       # normal stiffness [N/m]: k_n / d = 1e5 Pa
 E_REST = 0.2      # restitution: the contacts dissipate the kinetic energy
-PHI_START = 0.25  # random placement
+PHI_START = 0.25  # random placement (bumpy rods: lower, see packing())
 T0 = math.sqrt(RHO * D ** 3 / K_N)  # time unit [s] (a sphere's contact time is 1.6 T0)
 # The control's response time to the bulk modulus (a few tenths of k_n / d) is pressure_time x p /
 # (3 x modulus): pressure_time = CONTROL x T0 x k_n / (p d) keeps it about CONTROL T0 at every p,
@@ -163,14 +163,14 @@ def shape_lines(g):
     return lines
 
 
-def scene_text(g, box, rods, p_star, duration):
+def scene_text(g, box, rods, p_star, duration, slower=1.0):
     """A stage's scene: the box [0, box)^3, its rods (dicts with x, a and, continuing, v, w) and the
-    target pressure p = p_star k_n / d."""
+    target pressure p = p_star k_n / d; slower: the control's time times this."""
     p = p_star * K_N / D
     lines = ["[simulation]", "dimension = 3", f"duration = {duration:.9g}", "steps_per_contact = 25",
              "start_overlap = 0.09",  # (a compressed state's contacts overlap by about p d / k_n)
              "periodic = [true, true, true]", "box_min = [0.0, 0.0, 0.0]", f"box_max = [{box!r}, {box!r}, {box!r}]",
-             f"pressure = {p!r}", f"pressure_time = {CONTROL * T0 / p_star!r}", "",
+             f"pressure = {p!r}", f"pressure_time = {slower * CONTROL * T0 / p_star!r}", "",
              "[[material]]", 'name = "rod"', f"density = {RHO}", f"stiffness = {K_N}", f"restitution = {E_REST}", ""]
     shape = shape_lines(g)
     for r in rods:
@@ -263,7 +263,11 @@ def packing(args, preset, g, n, seed, case_dir):
     """One packing through every stage: per stage p*, phi, p / target, kinetic energy per body over
     p d^3, contacts per body (all, and without rattlers) and the rattler fraction."""
     mass = RHO * body_volume(g)
-    side = (n * body_volume(g) / PHI_START) ** (1.0 / 3.0)
+    # (a bumpy rod's capsule hull is a third larger than the rod: the placement keeps the hulls,
+    # 0.05 d apart, at most at phi 0.3, where random placement still succeeds)
+    half = 0.5 * ((g["spheres"] - 1) * g["spacing"] if g["model"] != "spherocylinder" else g["length"])
+    hull = math.pi * (0.5 * 1.05 * D) ** 2 * 2 * half + math.pi / 6 * (1.05 * D) ** 3
+    side = max(n * body_volume(g) / PHI_START, n * hull / 0.3) ** (1.0 / 3.0)
     rng = np.random.default_rng(seed)
     x, a = random_packing(g, n, side, rng)
     rods = [dict(x=x[k], a=a[k]) for k in range(n)]
@@ -273,8 +277,10 @@ def packing(args, preset, g, n, seed, case_dir):
     for k, p_star in enumerate(preset["stages"]):
         p = p_star * K_N / D
         t_i = D * math.sqrt(RHO / p)
-        if k == 0:  # compression from PHI_START at the control's rate 1 / pressure_time
-            duration = 1.2 * math.log(0.75 / phi_prev) / 3.0 * CONTROL * T0 / p_star + args.settle * 200 * T0
+        if k == 0:  # compression from the start at the control's rate 1 / pressure_time
+            phi_prev = n * body_volume(g) / side ** 3
+            duration = (1.2 * math.log(0.75 / phi_prev) / 3.0 * args.compression * CONTROL * T0 / p_star
+                        + args.settle * 200 * T0)
         else:  # (the box settles within about 100 T0; rearrangements take a few inertial times t_i)
             duration = args.settle * (200 * T0 + 3 * t_i)
         # A stage is run on (a run continuing the last) until settled over its last fifth: the mean
@@ -282,7 +288,8 @@ def packing(args, preset, g, n, seed, case_dir):
         # 1e-4 p d^3; at most MAX_EXTENSIONS more runs of 200 T0 + 3 t_i.
         for extension in range(MAX_EXTENSIONS + 1):
             name = f"stage{k}_p{p_star:g}" + (f"_more{extension}" if extension else "")
-            out = run_stage(args, case_dir, name, scene_text(g, box, rods, p_star, duration))
+            slower = args.compression if k == 0 else 1.0
+            out = run_stage(args, case_dir, name, scene_text(g, box, rods, p_star, duration, slower))
             with open(os.path.join(out, "summary.json")) as f:
                 summary = json.load(f)
             box = summary["box_max"][0]
@@ -394,13 +401,16 @@ def plot(path, res, shear_csv):
 def markdown(args, preset, res):
     f3 = lambda v, e: "n/a" if not np.isfinite(v) else (f"{v:.4f} ± {e:.4f}" if np.isfinite(e) else f"{v:.4f}")
     md = [f"Preset `{args.preset}`: frictionless rods of diameter d in a periodic cube, linear contacts, e = {E_REST}, "
-          f"random at phi = {PHI_START}, compressed by the isotropic pressure control to p d / k_n = "
+          f"random at phi = {PHI_START} (bumpy rods: their hulls at 0.3), compressed by the isotropic pressure control to p d / k_n = "
           f"{preset['stages'][0]:g}, then held at p d / k_n = {', '.join(f'{p:g}' for p in preset['stages'][1:])}; "
           f"phi_J: the linear fit of phi over p d / k_n <= 1e-3, at p = 0; ± = standard error over "
           f"{preset['packings']} packings; Z: contacts per body at the lowest pressure, Z_nr without the rattlers "
           f"(fewer than dof + 1 contacts: 4 for spheres, 6 for rods), isostatic 6 (spheres) and 10 (rods); "
-          f"packing error: phi_J / phi_J(spherocylinder of the same L/D) - 1. "
-          f"`verification/packing/packing_study.py --preset {args.preset}`.", "",
+          f"packing error: phi_J / phi_J(spherocylinder of the same L/D) - 1; KE: translational, per body. "
+          + (f"The first compression {args.compression:g} times slower. " if args.compression != 1.0 else "")
+          + f"`verification/packing/packing_study.py --preset {args.preset}"
+          + (f" --compression {args.compression:g}" if args.compression != 1.0 else "")
+          + (" --models " + " ".join(f"'{m}'" for m in args.models) if args.models else "") + "`.", "",
           "| model | L/D | alpha | spheres | bodies | phi_J | phi at lowest p | p / target, spread | KE / (p d^3) | Z | Z_nr | rattlers | packing error | reference |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res:
@@ -419,6 +429,15 @@ def markdown(args, preset, res):
         md.append(f"| {r['label']} | {r['aspect']:g} | {r['alpha']:.2f} | {r['spheres']} | {r['bodies']} | "
                   f"{f3(r['phi_j'], r['phi_j_err'])} | {r['phi_low']:.4f} | {r['p_ratio']:.3f}, {r['p_spread']:.3f} | "
                   f"{r['ke']:.2g} | {r['z']:.2f} | {r['z_nr']:.2f} | {100 * r['rattlers']:.1f} % | {err} | {ref} |")
+    sc = sorted([r for r in res if r["kind"] in ("sphere", "spherocylinder") and not r["error"]], key=lambda r: r["aspect"])
+    if len(sc) >= 3:
+        k = max(1, min(len(sc) - 2, int(np.argmax([r["phi_j"] for r in sc]))))
+        three = sc[k - 1:k + 2]  # (the highest point and its neighbours)
+        c = np.polyfit([r["aspect"] for r in three], [r["phi_j"] for r in three], 2)
+        at = -c[1] / (2 * c[0]) if c[0] < 0 else float("nan")
+        md += ["", f"Spherocylinders' maximum (the parabola through the highest point and its neighbours): "
+                   f"phi_J = {np.polyval(c, at):.4f} at L/D = {at:.2f} (published: 0.721 ± 0.001 at 0.45 ± 0.05)."
+               if np.isfinite(at) else "Spherocylinders: no maximum inside the aspect ratios run."]
     return md
 
 
@@ -432,6 +451,8 @@ def main():
     ap.add_argument("--min-bodies", type=int, help="bodies per packing at least (default: the preset's)")
     ap.add_argument("--reuse", action="store_true", help="keep the stages that finished")
     ap.add_argument("--settle", type=float, default=1.0, help="stage durations times this (the settling test)")
+    ap.add_argument("--compression", type=float, default=1.0,
+                    help="the first compression's control time (so its duration) times this: a slower quench")
     ap.add_argument("--models", nargs="*", help="only these models of the preset, by label (e.g. 'sphere')")
     ap.add_argument("--shear-csv", default=None, help="the shear study's shear_flow.csv, for its friction errors")
     args = ap.parse_args()
