@@ -345,7 +345,7 @@ def run_case(args, preset, model):
     last = [p["stages"][-1] for p in res["packings"]]
     res["extensions"] = int(sum(s["extensions"] for p in res["packings"] for s in p["stages"]))
     for key in ("z", "z_nr", "rattlers", "ke", "p_ratio", "p_spread"):
-        res[key] = float(np.mean([s[key] for s in last]))
+        res[key] = float(np.nanmean([s[key] for s in last]))  # (z_nr: nan where every body rattles)
     res["phi_low"] = float(np.mean([s["phi"] for s in last]))
     res["p_star_low"] = last[0]["p_star"]
     return res
@@ -388,7 +388,9 @@ def plot(path, res, shear_csv):
             ax[1].plot(*zip(*pts), marker="x", ls="--", label=f"friction error in flow, mu_p = {mu} (shear study)")
     ax[1].axhline(0, color="k", lw=0.5)
     ax[1].set_xlabel("alpha (0 = bumpy, 1 = spherocylinder)"), ax[1].set_ylabel("error vs spherocylinder [%]")
-    ax[1].legend(fontsize=7), ax[1].set_title("packing error of the sphere models")
+    if ax[1].get_legend_handles_labels()[0]:
+        ax[1].legend(fontsize=7)
+    ax[1].set_title("packing error of the sphere models")
     for r in ok:
         p0 = r["packings"][0]["stages"]
         ax[2].plot([s["p_star"] for s in p0], [s["phi"] for s in p0], marker=".", label=r["label"])
