@@ -44,10 +44,11 @@ Scene shear_scene(const Scene& hopper, double d, long spheres, double pressure, 
     Rng rng(11);
     for (int k = 0; k < n * n * n; ++k) {
         const double x = (k % n + 0.5) * pitch, y = ((k / n) % n + 0.5) * pitch, z = (k / (n * n) + 0.5) * pitch;
+        // (lab-frame velocities: the shear profile plus a small random part)
+        const double vx = 0.01 * (rng.uniform() - 0.5), vy = 0.01 * (rng.uniform() - 0.5), vz = 0.01 * (rng.uniform() - 0.5);
         t += fmt::format("[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = {:.17g}\nposition = [{:.17g}, "
-                         "{:.17g}, {:.17g}]\nvelocity = [{:.6g}, {:.6g}, {:.6g}]\n",
-                         d, x, y, z, 0.01 * (rng.uniform() - 0.5), 0.01 * (rng.uniform() - 0.5),
-                         0.01 * (rng.uniform() - 0.5));
+                         "{:.17g}, {:.17g}]\nvelocity = [{:.17g}, {:.6g}, {:.6g}]\n",
+                         d, x, y, z, gamma * (z - 0.5 * L) + vx, vy, vz);
     }
     return load_scene_from_string(t, "shear_box.toml");
 }
