@@ -12,8 +12,11 @@ the kinetic energy and the pressure have settled: phi and the contacts per rod. 
 fit of phi against p d / k_n over the stages at p d / k_n <= 1e-3 extrapolated to p = 0 (linear
 contacts: phi - phi_J is proportional to p), its error the standard error over the packings.
 
-  verification/packing/packing_study.py --preset quick --out results     # main job (~2 min on 2 cores)
-  verification/packing/packing_study.py --preset full --out results/packing_full   # the whole study
+  verification/packing/packing_study.py --preset quick --out results     # main job (~3 min on 2 cores)
+  verification/packing/packing_study.py --preset medium --out results/packing_medium   # L/D <= 1 (~12 min)
+  verification/packing/packing_study.py --preset full --out results/packing_full   # the whole study (10-20 h)
+Options: --models (a subset, by label), --packings, --min-bodies, --compression (a slower first
+quench), --settle (longer stages), --reuse (keep the stages that finished).
 Writes OUT/packing.csv, OUT/packing.md, OUT/packing.png and OUT/packing_runs/<case>/<packing>/.
 """
 import argparse
