@@ -2,7 +2,7 @@
 # Random jammed packings of frictionless rods (docs/verification.md, "Jammed packings"): spheres,
 # and at L/D = 0.45 spherocylinders and superposed rods of alpha 0.55 (dimers) and 0.775, 3
 # packings each of 100-180 bodies, compressed by the isotropic pressure control down to
-# p d / k_n = 1e-4 (the `quick` preset, about 2-3 min on 2 cores; `./scripts/main_job.sh --full`
+# p d / k_n = 1e-4 (the `quick` preset, about 1.5 min on 2 cores; `./scripts/main_job.sh --full`
 # runs the whole study). Writes results/packing.{csv,md,png} and results/packing_runs/.
 set -euo pipefail
 cd "$(dirname "$0")/../.."

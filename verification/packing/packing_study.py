@@ -52,7 +52,7 @@ PRESETS = {
     # (alpha 0.5 rounds to the dimer of alpha 0.55, 0.75 to three spheres, alpha 0.775).
     "quick": dict(models=[("sphere", 0.0, None), ("spherocylinder", 0.45, None), ("superposed", 0.45, 0.5),
                           ("superposed", 0.45, 0.75)],
-                  packings=3, min_bodies=100, stages=[1e-2, 1e-3, 1e-4]),
+                  packings=3, min_bodies=100, stages=[1e-2, 1e-3, 1e-4], settle=0.5),
     # What this machine ran (docs/verification.md): L/D up to 1, the sphere models at L/D = 1
     # (alpha 0 = bumpy, 0.5, 0.75, 0.9) and 0.45, dimers, 3 packings down to p d / k_n = 1e-4.
     "medium": dict(models=[("sphere", 0.0, None)]
@@ -412,6 +412,7 @@ def markdown(args, preset, res):
           f"{preset['packings']} packings; Z: contacts per body at the lowest pressure, Z_nr without the rattlers "
           f"(fewer than dof + 1 contacts: 4 for spheres, 6 for rods), isostatic 6 (spheres) and 10 (rods); "
           f"packing error: phi_J / phi_J(spherocylinder of the same L/D) - 1; KE: translational, per body. "
+          + (f"Stages {args.settle:g} times the medium preset's length. " if args.settle != 1.0 else "")
           + (f"The first compression {args.compression:g} times slower. " if args.compression != 1.0 else "")
           + f"`verification/packing/packing_study.py --preset {args.preset}"
           + (f" --compression {args.compression:g}" if args.compression != 1.0 else "")
@@ -455,7 +456,8 @@ def main():
     ap.add_argument("--packings", type=int, help="packings per model (default: the preset's)")
     ap.add_argument("--min-bodies", type=int, help="bodies per packing at least (default: the preset's)")
     ap.add_argument("--reuse", action="store_true", help="keep the stages that finished")
-    ap.add_argument("--settle", type=float, default=1.0, help="stage durations times this (the settling test)")
+    ap.add_argument("--settle", type=float, default=None,
+                    help="stage durations times this (default: the preset's, 0.5 for quick, else 1)")
     ap.add_argument("--compression", type=float, default=1.0,
                     help="the first compression's control time (so its duration) times this: a slower quench")
     ap.add_argument("--models", nargs="*", help="only these models of the preset, by label (e.g. 'sphere')")
@@ -466,6 +468,8 @@ def main():
         preset["packings"] = args.packings
     if args.min_bodies:
         preset["min_bodies"] = args.min_bodies
+    if args.settle is None:  # (the quick preset's stages are half as long: the settling test extends them)
+        args.settle = preset.get("settle", 1.0)
     models, shapes = [], set()
     if args.models:
         preset["models"] = [m for m in preset["models"] if geometry(*m)["label"] in args.models]
