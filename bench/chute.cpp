@@ -38,7 +38,7 @@ int main(int argc, char** argv) try {
         MaterialSpec mat;
         mat.name = k == 0 ? "mobile" : "base";
         mat.density = 1.0;
-        mat.contact = NormalLawKind::linear;
+        mat.contact = "linear";
         mat.stiffness = cm.k_n;
         mat.restitution = k == 0 ? cm.e_mobile : cm.e_base;
         mat.friction = cm.mu;

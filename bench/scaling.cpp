@@ -67,7 +67,7 @@ int main(int argc, char** argv) try {
     MaterialSpec mat;
     mat.name = "rod";
     mat.density = 2500;
-    mat.contact = NormalLawKind::hertz;
+    mat.contact = "hertz";
     mat.youngs_modulus = 1e7;
     mat.poisson_ratio = 0.3;
     mat.restitution = 0.5;

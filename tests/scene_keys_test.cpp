@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "helpers.hpp"
+#include "rodem/contact/normal_laws.hpp"
+#include "rodem/run/restart.hpp"
 
 using namespace rodem;
 using rodem::test::slurp;
@@ -258,3 +260,38 @@ BOOST_AUTO_TEST_CASE(every_unlisted_key_is_rejected) {
 }
 
 BOOST_AUTO_TEST_SUITE_END()
+
+// A normal law declares its own material keys: the key table lists each (as the law's), the
+// loader reads them for that law only, and a checkpoint's fixed scene holds every one.
+BOOST_AUTO_TEST_CASE(each_law_declares_its_keys) {
+    const std::string base = "[simulation]\ndimension = 3\nduration = 1e-3\n[[material]]\nname = \"m\"\n"
+                             "density = 1000.0\nrestitution = 0.5\n";
+    NormalLaws::each([&](auto law) {
+        using Law = typename decltype(law)::type;
+        std::string own;
+        for (const LawParam& p : Law::params) {
+            BOOST_TEST_CONTEXT(Law::keyword << " " << p.key) {
+                BOOST_TEST(is_scene_key("material", p.key));
+                for (const auto& k : scene_keys())
+                    if (k.table == "material" && k.name == p.key)
+                        BOOST_TEST(k.meaning.find(std::string("(") + Law::keyword + " only)") != std::string_view::npos);
+            }
+            if (p.is_required()) own += fmt::format("{} = 2.0\n", p.key);
+        }
+        const Scene s = load_scene_from_string(base + fmt::format("contact = \"{}\"\n", Law::keyword) + own, "law.toml");
+        BOOST_TEST(s.materials.front().contact == Law::keyword);
+        const std::string fixed = fixed_scene_text(s, 0.0);
+        NormalLaws::each([&](auto other) {
+            for (const LawParam& p : decltype(other)::type::params) {
+                BOOST_TEST(fixed.find(fmt::format("material[0].{} = ", p.key)) != std::string::npos);
+                const bool foreign = std::string_view(decltype(other)::type::keyword) != Law::keyword;
+                if (foreign && p.is_required())  // another law's key is refused at its line
+                    BOOST_CHECK_THROW(load_scene_from_string(base + fmt::format("contact = \"{}\"\n", Law::keyword) + own +
+                                                          fmt::format("{} = 3.0\n", p.key),
+                                                      "law.toml"),
+                                      SceneError);
+            }
+        });
+    });
+    BOOST_CHECK_THROW(load_scene_from_string(base + "contact = \"nonesuch\"\n", "law.toml"), SceneError);
+}

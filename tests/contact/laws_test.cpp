@@ -143,7 +143,7 @@ BOOST_AUTO_TEST_CASE(laws_mix_two_materials) {
     a.restitution = 0.9, b.restitution = 0.4;
     a.friction = 0.5, b.friction = 0.2;
     a.tangential_damping_ratio = 0.3, b.tangential_damping_ratio = 0.1;
-    a.contact = b.contact = NormalLawKind::hertz;
+    a.contact = b.contact = "hertz";
     // Springs in series, the geometric mean of e (so the pair's e is between the two).
     const LinearDashpot l = LinearDashpot::mix(a, b);
     BOOST_TEST(l.k_n == 2.0 / (1.0 / 1e4 + 1.0 / 3e4), boost::test_tools::tolerance(1e-15));
@@ -173,7 +173,7 @@ BOOST_AUTO_TEST_CASE(the_table_holds_the_law_the_materials_name) {
     BOOST_TEST_REQUIRE(t.size() == 4u);
     BOOST_TEST(t[0 * 2 + 1].k_n == LinearDashpot::mix(m[0], m[1]).k_n);  // pair (a, b) at a * n + b
     BOOST_TEST(t[1 * 2 + 1].k_n == 2e4, boost::test_tools::tolerance(1e-15));
-    for (auto& x : m) x.contact = NormalLawKind::hertz;
+    for (auto& x : m) x.contact = "hertz";
     BOOST_TEST(std::holds_alternative<std::vector<Hertz>>(NormalLaws::table(m)));
 }
 

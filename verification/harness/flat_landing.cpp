@@ -75,7 +75,7 @@ struct Landing {
     RodShape mob, tgt;
     bool wall = true;
     V2 c_t = V2::Zero();  ///< target rod centre (axis along +h)
-    NormalLawKind law = NormalLawKind::linear;
+    std::string law = "linear";
     LinearDashpot linear;
     Hertz hertz;
 
@@ -87,7 +87,7 @@ struct Landing {
     double reach() const { return 0.5 * mob.L(); }
     double contact_time(double m_eff, double v_n) const {
         const double r_star = wall ? r() : 0.5 * r();
-        return law == NormalLawKind::linear ? linear.contact_time(m_eff) : hertz.contact_time(m_eff, v_n, r_star);
+        return law == "linear" ? linear.contact_time(m_eff) : hertz.contact_time(m_eff, v_n, r_star);
     }
 
     Touch touch(const Rigid& s, const Feature& f) const {
@@ -215,7 +215,7 @@ Landing landing_of(const Solver<Dim>& solver, const Scene& scene) {
     g.e = m.restitution;
     g.law = m.contact;
     g.linear = LinearDashpot::from_restitution(m.stiffness, m.restitution);
-    if (m.contact == NormalLawKind::hertz)
+    if (m.contact == "hertz")
         g.hertz = Hertz::from_restitution(m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio)),
                                           m.restitution);
     return g;
@@ -329,7 +329,7 @@ const char* land_model_name(LandModel m) {
     return "?";
 }
 const char* land_target_name(LandTarget t) { return t == LandTarget::wall ? "wall" : "rod"; }
-const char* law_name(NormalLawKind k) { return k == NormalLawKind::linear ? "linear" : "hertz"; }
+const char* law_name(const std::string& k) { return k.c_str(); }
 
 Scene make_land_scene(const LandCase& c) {
     const DropCase d = drop_case(c);
@@ -343,9 +343,9 @@ Scene make_land_scene(const LandCase& c) {
     }
     if (c.restitution > 0.0)
         for (auto& m : s.materials) m.restitution = c.restitution;
-    if (c.law == NormalLawKind::hertz)
+    if (c.law == "hertz")
         for (auto& m : s.materials) {
-            m.contact = NormalLawKind::hertz;
+            m.contact = "hertz";
             m.stiffness = 0.0;
             m.youngs_modulus = c.youngs_modulus;
             m.poisson_ratio = land_poisson_ratio;

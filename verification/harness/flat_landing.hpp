@@ -23,7 +23,7 @@ struct LandCase {
     double alpha = 0.5;  ///< superposed only (bumpy: 0; spherocylinder: unused)
     LandTarget target = LandTarget::wall;
     DampingMassKind damping_mass = DampingMassKind::contact;
-    NormalLawKind law = NormalLawKind::linear;
+    std::string law = "linear";
     double beta_deg = 90.0;
     double steps_per_contact = 50;
     /// The study's linear stiffness (the paper's) and Hertz modulus: E = 1e8 Pa gives a flat
@@ -74,7 +74,7 @@ LandResult simulate_landing(const LandCase& c);
 
 const char* land_model_name(LandModel m);
 const char* land_target_name(LandTarget t);
-const char* law_name(NormalLawKind k);
+const char* law_name(const std::string& k);
 /// V- [m/s], restitution and the rod's L (end sphere centres or cap centres) [m] of a case.
 struct LandScale {
     double v_in, e, L;

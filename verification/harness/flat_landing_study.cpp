@@ -89,7 +89,7 @@ void summarise(const Run& r, FlatLandingSummary& s) {
     ++s.runs;
     if (c.damping_mass != DampingMassKind::contact) return;
     if (r.ref.regime == "flat") {
-        if (c.law == NormalLawKind::linear)
+        if (c.law == "linear")
             worst(r.V_err_rel, c, s.flat_V_linear, s.where_V_linear);
         else
             worst(r.V_err_rel, c, s.flat_V_hertz, s.where_V_hertz);
@@ -116,7 +116,7 @@ struct ModelChoice {
 
 /// The 90-deg rows of one (dim, model, target): V+ / V- per law and damping mass.
 void restitution_rows(const std::vector<Run>& runs, Table& csv, Table& md) {
-    for (NormalLawKind law : {NormalLawKind::linear, NormalLawKind::hertz}) {
+    for (const char* law : {"linear", "hertz"}) {
         std::vector<std::string> cells;
         int touching = 0;
         const Run* any = nullptr;
@@ -165,7 +165,7 @@ std::vector<Run> group_runs(int dim, const ModelChoice& m, LandTarget target) {
         c.damping_mass = dm;
         runs.push_back(run(c));
     }
-    c.law = NormalLawKind::hertz;
+    c.law = "hertz";
     for (DampingMassKind dm : {DampingMassKind::contact, DampingMassKind::isolated, DampingMassKind::body}) {
         c.damping_mass = dm;
         runs.push_back(run(c));
@@ -221,7 +221,7 @@ void hertz_modulus_scan(const std::string& out, FlatLandingSummary& s) {
                 for (std::size_t i = 0; i < s.hertz_E.size(); ++i) {
                     LandCase c;
                     c.dim = dim, c.model = m.model, c.alpha = m.alpha, c.target = target;
-                    c.law = NormalLawKind::hertz, c.youngs_modulus = s.hertz_E[i];
+                    c.law = "hertz", c.youngs_modulus = s.hertz_E[i];
                     const Run r = run(c);
                     const LandScale sc = land_scale(c);
                     t.row().add(dim).add(land_model_name(m.model)).add(m.alpha).add(land_target_name(target))
@@ -258,13 +258,13 @@ void study_flat_landing(const std::string& out, FlatLandingSummary& s) {
                     if (r.c.damping_mass != DampingMassKind::contact) continue;
                     const LandScale sc = land_scale(r.c);
                     const double x = r.sim.rebound.V / (sc.e * sc.v_in);
-                    if (r.ref.regime == "flat") (r.c.law == NormalLawKind::linear ? flat_lin : flat_h) = x;
+                    if (r.ref.regime == "flat") (r.c.law == "linear" ? flat_lin : flat_h) = x;
                     if (r.ref.regime == "separate") sep = std::max(sep, r.V_err);
                 }
                 restitution_rows(runs, rest, rest_md);
                 if (dim == 3 && m.model == LandModel::superposed && m.alpha == 0.5 && target == LandTarget::wall)
                     for (const Run& r : runs)
-                        if (r.c.beta_deg == 90.0 && r.c.law == NormalLawKind::linear) {
+                        if (r.c.beta_deg == 90.0 && r.c.law == "linear") {
                             const LandScale sc = land_scale(r.c);
                             const double x = r.sim.rebound.V / (sc.e * sc.v_in);
                             (r.c.damping_mass == DampingMassKind::contact    ? s.paper_rod_contact

@@ -11,13 +11,25 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rodem/contact/law_params.hpp"
 #include "rodem/contact/window.hpp"
 #include "rodem/scene/scene.hpp"
 
 namespace rodem {
 
 struct Hertz {
-    static constexpr NormalLawKind kind = NormalLawKind::hertz;  ///< what material.contact selects
+    static constexpr const char* keyword = "hertz";  ///< what material.contact selects
+    /// The material keys it reads (and a restart fixes).
+    static constexpr LawParam params[] = {
+        {"youngs_modulus", &MaterialSpec::youngs_modulus, "Pa", 0.0, LawParam::unbounded, LawParam::required,
+         "Young's modulus E"},
+        {"poisson_ratio", &MaterialSpec::poisson_ratio, "", -1.0, 0.5, 0.3, "Poisson's ratio nu"},
+    };
+    /// k_t / k_n without the material's own: Mindlin's ratio for the tangent normal stiffness.
+    static double default_tangential_ratio(const MaterialSpec& m) {
+        return 2.0 * (1 - m.poisson_ratio) / (2 - m.poisson_ratio);
+    }
+    static constexpr const char* default_tangential_ratio_text = "2(1-nu)/(2-nu)";
     /// Largest dt / t_c accepted (verification/stability: repeated elastic impacts stay bounded
     /// up to dt = 0.1 t_c; the stiffness grows as sqrt(delta), so Hertz tolerates less).
     static constexpr double stable_fraction = 0.08;

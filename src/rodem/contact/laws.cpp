@@ -9,6 +9,7 @@
 #include "rodem/contact/hertz.hpp"
 #include "rodem/contact/kernel.hpp"
 #include "rodem/contact/linear_dashpot.hpp"
+#include "rodem/contact/normal_laws.hpp"
 #include "rodem/scene/scene.hpp"
 
 namespace rodem {
@@ -27,11 +28,10 @@ double invert_decreasing(F&& e_of, double e, double lo, double hi) {
 
 double pair_restitution(const MaterialSpec& a, const MaterialSpec& b) { return std::sqrt(a.restitution * b.restitution); }
 
-/// k_t / k_n: the material's own, else 2/7 (linear: tangential and normal periods of a sphere
-/// match) or Mindlin's 2 (1 - nu) / (2 - nu) (Hertz).
+/// k_t / k_n: the material's own, else its law's default.
 double tangential_ratio(const MaterialSpec& m) {
     if (m.tangential_stiffness_ratio >= 0.0) return m.tangential_stiffness_ratio;
-    return m.contact == NormalLawKind::linear ? 2.0 / 7.0 : 2.0 * (1 - m.poisson_ratio) / (2 - m.poisson_ratio);
+    return NormalLaws::default_tangential_ratio(m);
 }
 }  // namespace
 

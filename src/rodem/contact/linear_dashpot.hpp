@@ -13,13 +13,22 @@
 #pragma once
 #include <cmath>
 
+#include "rodem/contact/law_params.hpp"
 #include "rodem/contact/window.hpp"
 #include "rodem/scene/scene.hpp"
 
 namespace rodem {
 
 struct LinearDashpot {
-    static constexpr NormalLawKind kind = NormalLawKind::linear;  ///< what material.contact selects
+    static constexpr const char* keyword = "linear";  ///< what material.contact selects
+    /// The material keys it reads (and a restart fixes).
+    static constexpr LawParam params[] = {
+        {"stiffness", &MaterialSpec::stiffness, "N/m", 0.0, LawParam::unbounded, LawParam::required,
+         "k_n of the linear spring"},
+    };
+    /// k_t / k_n without the material's own: the tangential and normal periods of a sphere match.
+    static double default_tangential_ratio(const MaterialSpec&) { return 2.0 / 7.0; }
+    static constexpr const char* default_tangential_ratio_text = "2/7";
     /// Largest dt / t_c accepted: below the smallest blow-up point of the stability map
     /// (verification/stability: repeated elastic impacts stay bounded up to dt = 0.3 t_c).
     static constexpr double stable_fraction = 0.25;

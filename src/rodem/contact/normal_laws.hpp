@@ -1,10 +1,14 @@
 // SPDX-License-Identifier: MIT
 // The normal laws a scene can name (material `contact`), registered once: a law is a header in
-// contact/ (its force, coefficients, tangent stiffness, force exponent, contact time, stable
-// fraction and mix of two materials; see linear_dashpot.hpp) plus its entry in NormalLaws. The
-// solver keeps one table of material pairs for the scene's law and compiles its force pass once
-// per law (std::visit), so the contact loop never branches on the law.
+// contact/ (its keyword, its material keys, force, coefficients, tangent stiffness, force
+// exponent, contact time, stable fraction and mix of two materials; see linear_dashpot.hpp) plus
+// its entry in NormalLaws. The loader's `contact` choice, the laws' keys in the key table, the
+// material reader and the restart contract all come from this list. The solver keeps one table
+// of material pairs for the scene's law and compiles its force pass once per law (std::visit),
+// so the contact loop never branches on the law.
 #pragma once
+#include <string_view>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -34,8 +38,27 @@ struct LawList {
     /// law per scene).
     static Table table(const std::vector<MaterialSpec>& mats) {
         Table t;
-        ((mats.front().contact == Laws::kind ? (t = pair_table<Laws>(mats), 0) : 0), ...);
+        ((mats.front().contact == Laws::keyword ? (t = pair_table<Laws>(mats), 0) : 0), ...);
         return t;
+    }
+    /// Calls f(std::type_identity<Law>{}) for each law, in the list's order.
+    template <class F>
+    static void each(F&& f) {
+        (f(std::type_identity<Laws>{}), ...);
+    }
+    /// The keywords, in the list's order.
+    static std::vector<std::string_view> keywords() { return {Laws::keyword...}; }
+    /// The position of a keyword in the list (what checkpoints write), -1 for none.
+    static int index_of(std::string_view keyword) {
+        int i = 0, found = -1;
+        ((keyword == Laws::keyword ? found = i : 0, ++i), ...);
+        return found;
+    }
+    /// k_t / k_n of a material that gives none: its law's default.
+    static double default_tangential_ratio(const MaterialSpec& m) {
+        double r = 0.0;
+        ((m.contact == Laws::keyword ? r = Laws::default_tangential_ratio(m) : 0.0), ...);
+        return r;
     }
 };
 

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <vector>
 
+#include "rodem/contact/normal_laws.hpp"
+
 namespace rodem {
 namespace {
 
@@ -43,10 +45,13 @@ std::string fixed_scene_text(const Scene& s, double t) {
     for (std::size_t i = 0; i < s.materials.size(); ++i) {
         const auto& m = s.materials[i];
         const std::string k = fmt::format("material[{}]", i);
-        o += fmt::format("{}.name = {}\n{}.density = {}\n{}.contact = {}\n{}.stiffness = {}\n", k, m.name, k,
-                         num(m.density), k, static_cast<int>(m.contact), k, num(m.stiffness));
-        o += fmt::format("{}.youngs_modulus = {}\n{}.poisson_ratio = {}\n{}.restitution = {}\n{}.friction = {}\n", k,
-                         num(m.youngs_modulus), k, num(m.poisson_ratio), k, num(m.restitution), k, num(m.friction));
+        o += fmt::format("{}.name = {}\n{}.density = {}\n{}.contact = {}\n", k, m.name, k, num(m.density), k,
+                         NormalLaws::index_of(m.contact));
+        // Every law's parameters (a material holds them all; the unused keep their defaults).
+        NormalLaws::each([&](auto law) {
+            for (const LawParam& p : decltype(law)::type::params) o += fmt::format("{}.{} = {}\n", k, p.key, num(m.*p.field));
+        });
+        o += fmt::format("{}.restitution = {}\n{}.friction = {}\n", k, num(m.restitution), k, num(m.friction));
         o += fmt::format("{}.damping_mass = {}\n{}.tangential_stiffness_ratio = {}\n{}.tangential_damping_ratio = {}\n",
                          k, static_cast<int>(m.damping_mass), k, num(m.tangential_stiffness_ratio), k,
                          num(m.tangential_damping_ratio));

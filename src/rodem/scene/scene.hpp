@@ -21,7 +21,6 @@ struct SceneError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-enum class NormalLawKind { linear, hertz };
 /// The mass a contact's damping is tuned to: `contact`, the effective mass at the contact point,
 /// shared by the contacts two bodies have at once (compound contacts); `body`, the bodies' own
 /// masses, as most codes do; `isolated`, the effective mass at the contact point with every sphere
@@ -31,7 +30,7 @@ enum class DampingMassKind { contact, body, isolated };
 struct MaterialSpec {
     std::string name;
     double density = 0.0;  ///< [kg/m^3]
-    NormalLawKind contact = NormalLawKind::linear;
+    std::string contact = "linear";  ///< the normal law's keyword (contact/normal_laws.hpp)
     double stiffness = 0.0;       ///< linear k_n [N/m]
     double youngs_modulus = 0.0;  ///< Hertz E [Pa]
     double poisson_ratio = 0.3;   ///< Hertz nu

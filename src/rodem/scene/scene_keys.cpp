@@ -3,9 +3,13 @@
 // checks), and docs/scenes.md is generated from it (`rodem keys --markdown`).
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <deque>
 #include <stdexcept>
+#include <string>
 #include <string_view>
 
+#include "rodem/contact/normal_laws.hpp"
 #include "rodem/scene/scene_toml.hpp"
 
 namespace rodem {
@@ -14,6 +18,48 @@ namespace {
 // The keys a scene may hold: the loader accepts no other (Reader checks every key it reads
 // against this table), and docs/scenes.md is generated from it. A new key goes here first.
 constexpr std::string_view dim_vec = "array of dimension numbers";
+
+/// A text the key table keeps for the program's life (its entries are views).
+std::string_view kept(std::string text) {
+    static std::deque<std::string> texts;
+    return texts.emplace_back(std::move(text));
+}
+
+/// What the key table says of the normal laws, from their own declarations (normal_laws.hpp).
+struct LawTexts {
+    std::string choices;             ///< "\"linear\", \"hertz\""
+    std::string tangential_default;  ///< "2/7 (linear), ..."
+};
+LawTexts law_texts() {
+    LawTexts t;
+    NormalLaws::each([&](auto law) {
+        using Law = typename decltype(law)::type;
+        const bool first = t.choices.empty();
+        t.choices += fmt::format("{}\"{}\"", first ? "" : ", ", Law::keyword);
+        t.tangential_default += fmt::format("{}{} ({})", first ? "" : ", ", Law::default_tangential_ratio_text,
+                                            Law::keyword);
+    });
+    return t;
+}
+
+/// The [[material]] keys of the laws: `contact`, then each law's parameters.
+std::vector<SceneKey> law_keys() {
+    std::vector<SceneKey> k = {{"material", "contact", "string", "", kept(law_texts().choices),
+                                kept(fmt::format("\"{}\"", NormalLaws::keywords().front())),
+                                "Normal contact law; every material of a scene uses the same one."}};
+    NormalLaws::each([&](auto law) {
+        using Law = typename decltype(law)::type;
+        for (const LawParam& p : Law::params) {
+            const std::string range = p.hi == LawParam::unbounded ? fmt::format("> {}", p.lo)
+                                                                  : fmt::format("({}, {})", p.lo, p.hi);
+            const std::string def = p.is_required() ? fmt::format("required with {}", Law::keyword)
+                                                    : fmt::format("{}", p.fallback);
+            k.push_back({"material", p.key, "number", p.unit, kept(range), kept(def),
+                         kept(fmt::format("{} ({} only).", p.doc, Law::keyword))});
+        }
+    });
+    return k;
+}
 const std::vector<SceneKey> key_table = [] {
     std::vector<SceneKey> k = {
         {"simulation", "dimension", "integer", "", "2 or 3", "required",
@@ -82,12 +128,6 @@ const std::vector<SceneKey> key_table = [] {
 
         {"material", "name", "string", "", "unique", "required", "Name that rods, sources and walls refer to."},
         {"material", "density", "number", "kg/m^3", "> 0", "required", "Density of the rods."},
-        {"material", "contact", "string", "", "\"linear\", \"hertz\"", "\"linear\"",
-         "Normal contact law; every material of a scene uses the same one."},
-        {"material", "stiffness", "number", "N/m", "> 0", "required with linear",
-         "k_n of the linear spring (linear only)."},
-        {"material", "youngs_modulus", "number", "Pa", "> 0", "required with hertz", "Young's modulus E (hertz only)."},
-        {"material", "poisson_ratio", "number", "", "(-1, 0.5)", "0.3", "Poisson's ratio nu (hertz only)."},
         {"material", "restitution", "number", "", "(0, 1]", "required",
          "Coefficient of restitution e; the normal damping is derived from it. A pair of materials uses the "
          "geometric mean."},
@@ -98,10 +138,15 @@ const std::vector<SceneKey> key_table = [] {
          "two bodies have at once (compound contacts, docs/model.md); the bodies' reduced mass; or the contact "
          "point's with every sphere contact tuned alone (for comparison). Every material of a scene uses the "
          "same one."},
-        {"material", "tangential_stiffness_ratio", "number", "", "> 0", "2/7 (linear), 2(1-nu)/(2-nu) (hertz)",
+        {"material", "tangential_stiffness_ratio", "number", "", "> 0", kept(law_texts().tangential_default),
          "k_t / k_n of the tangential spring."},
         {"material", "tangential_damping_ratio", "number", "", ">= 0", "0", "gamma_t / gamma_n."},
     };
+    const auto density = std::find_if(k.begin(), k.end(), [](const SceneKey& e) {
+        return e.table == "material" && e.name == "density";
+    });
+    const std::vector<SceneKey> laws = law_keys();
+    k.insert(density + 1, laws.begin(), laws.end());
     // The shape of a rod: the same keys for [[rod]] and [[source]].
     for (const std::string_view t : {"rod", "source"}) {
         const std::vector<SceneKey> shape = {

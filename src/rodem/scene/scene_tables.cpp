@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "rodem/contact/normal_laws.hpp"
 #include "rodem/scene/detail/scene_reader.hpp"
 
 namespace rodem::scene_detail {
@@ -110,6 +111,45 @@ void read_rod_shape(const Scene& s, Reader& r, RodSpec& rod) {
     }
 }
 
+/// One parameter of the material's law, in its range.
+double read_law_param(Reader& r, const LawParam& p) {
+    const double v = r.number(p.key, p.is_required() ? std::nullopt : std::optional<double>(p.fallback));
+    if (p.hi == LawParam::unbounded) {
+        if (!(v > p.lo)) r.fail(p.key, fmt::format("must be > {} (got {})", p.lo, v));
+    } else if (!(v > p.lo && v < p.hi)) {
+        r.fail(p.key, fmt::format("must be in ({}, {}) (got {})", p.lo, p.hi, v));
+    }
+    return v;
+}
+
+/// The material's normal law (`contact`) and the keys that law declares; another law's keys are
+/// refused.
+void read_law(Reader& r, MaterialSpec& m) {
+    const auto keywords = NormalLaws::keywords();
+    m.contact = r.string("contact", std::string(keywords.front()));
+    if (NormalLaws::index_of(m.contact) < 0) {
+        std::string list;
+        for (const auto k : keywords) list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", k);
+        r.fail("contact", fmt::format("\"{}\" is not one of {}", m.contact, list));
+    }
+    std::string own;  // the chosen law's required keys, for the refusal of another's
+    NormalLaws::each([&](auto law) {
+        using Law = typename decltype(law)::type;
+        if (m.contact != Law::keyword) return;
+        for (const LawParam& p : Law::params) {
+            m.*p.field = read_law_param(r, p);
+            if (p.is_required()) own += (own.empty() ? "" : ", ") + std::string(p.key);
+        }
+    });
+    NormalLaws::each([&](auto law) {
+        using Law = typename decltype(law)::type;
+        if (m.contact == Law::keyword) return;
+        for (const LawParam& p : Law::params)
+            if (r.has(p.key) && !r.used(p.key))
+                r.fail(p.key, fmt::format("not used by contact = \"{}\" (give {})", m.contact, own));
+    });
+}
+
 void read_material(Scene& s, Reader& r) {
     MaterialSpec m;
     m.line = r.line();
@@ -117,19 +157,7 @@ void read_material(Scene& s, Reader& r) {
     for (const auto& o : s.materials)
         if (o.name == m.name) r.fail("name", fmt::format("duplicate material name \"{}\"", m.name));
     m.density = r.positive("density");
-    m.contact = r.choice("contact", {"linear", "hertz"}, "linear") == "linear" ? NormalLawKind::linear
-                                                                               : NormalLawKind::hertz;
-    if (m.contact == NormalLawKind::linear) {
-        m.stiffness = r.positive("stiffness");
-        for (const char* k : {"youngs_modulus", "poisson_ratio"})
-            if (r.has(k)) r.fail(k, "not used by contact = \"linear\" (give stiffness)");
-    } else {
-        m.youngs_modulus = r.positive("youngs_modulus");
-        m.poisson_ratio = r.number("poisson_ratio", 0.3);
-        if (!(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5))
-            r.fail("poisson_ratio", fmt::format("must be in (-1, 0.5) (got {})", m.poisson_ratio));
-        if (r.has("stiffness")) r.fail("stiffness", "not used by contact = \"hertz\" (give youngs_modulus)");
-    }
+    read_law(r, m);
     m.restitution = r.number("restitution");
     if (!(m.restitution > 0.0 && m.restitution <= 1.0))
         r.fail("restitution", fmt::format("must be in (0, 1] (got {})", m.restitution));

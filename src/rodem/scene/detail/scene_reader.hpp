@@ -40,6 +40,8 @@ class Reader {
         scene_.fail(n ? line_of(*n) : line(), key(k), problem);
     }
     bool has(const std::string& k) const { return t_.contains(checked(k)); }
+    /// Whether k has been read already.
+    bool used(const std::string& k) const { return used_.count(k) > 0; }
     int line(const std::string& k) const {
         const toml::node* n = t_.get(k);
         return n ? line_of(*n) : line();
