@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -77,12 +78,11 @@ class SimImpl final : public SimBase {
         const double s = std::ceil(t / solver().dt() - 1e-9);
         return s < 9e18 ? static_cast<long>(s) : std::numeric_limits<long>::max();
     }
-    void advance(long target) override {
-        Changing c(*this);
-        py::gil_scoped_release free;
-        sim_.advance(target);
+    void advance(long target) override;
+    void save(const std::string& path) const override {
+        check_not_finished("save()");
+        write_file_atomic(path, sim_.checkpoint());
     }
-    void save(const std::string& path) const override { write_file_atomic(path, sim_.checkpoint()); }
     int add_rod(const py::dict& keys) override;
     void remove_bodies(const std::vector<int>& ids) override;
     int n_bodies() const override { return solver().bodies().n_bodies(); }
@@ -104,8 +104,14 @@ class SimImpl final : public SimBase {
     py::dict counters() const override;
     py::dict series() const override;
     void finish_outputs(double wall_seconds) override {
-        if (!outputs_) throw std::runtime_error("finish(): this simulation writes no outputs (no out_dir)");
+        if (!outputs_) throw SimulationError("finish(): this simulation writes no outputs (no out_dir)");
+        if (finished_ == Finish::done) return;
+        if (finished_ == Finish::failed)
+            throw SimulationError("finish(): an earlier finish() failed (its error said why): the outputs are closed");
+        // (bodies.csv is closed on the way: whatever happens, the outputs cannot take another step)
+        finished_ = Finish::failed;
         outputs_->finish(sim_, wall_seconds);
+        finished_ = Finish::done;
     }
 
   private:
@@ -122,6 +128,31 @@ class SimImpl final : public SimBase {
     std::map<std::string, std::vector<std::pair<double, std::string>>> vtk_frames_;
     long recorded_from_ = 0;  ///< contacts() lists the passes of the steps after this one
 };
+
+template <int Dim>
+void SimImpl<Dim>::advance(long target) {
+    check_not_finished("step()");
+    Changing c(*this);
+    // Chunks of whole steps of about 0.1 s of wall time, the GIL released during each, signals
+    // taken between them. Chunks of 16 steps or more end on a multiple of 16, the steps the energy
+    // guard checks anyway (Simulation::advance also checks at its target).
+    constexpr long every = Simulation<Dim>::energy_every;
+    long chunk = every;
+    while (steps() < target) {
+        long next = steps() + chunk;
+        if (chunk >= every) next -= next % every;
+        next = std::min(next, target);
+        const auto t0 = std::chrono::steady_clock::now();
+        {
+            py::gil_scoped_release free;
+            sim_.advance(next);
+        }
+        const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+        if (took < 0.05 && chunk < (1L << 40)) chunk *= 2;
+        else if (took > 0.2 && chunk > 1) chunk /= 2;
+    }
+}
 
 template <int Dim>
 template <class E, class T>
@@ -302,6 +333,12 @@ py::dict SimImpl<Dim>::series() const {
 }
 
 }  // namespace
+
+void SimBase::check_not_finished(const char* what) const {
+    if (finished_ != Finish::no)
+        throw SimulationError(fmt::format("{}: finish() has written the end-of-run files: this simulation is over "
+                                          "(save() before finish() to continue it later)", what));
+}
 
 SimBase::Changing::Changing(SimBase& s) {
     auto& w = s.pins_;

@@ -38,6 +38,8 @@ class SimBase {
     virtual double dt() const = 0;
     virtual long steps() const = 0;
     virtual long steps_at(double t) const = 0;  ///< the step of time t [s]
+    /// Steps to `target`, in whole steps, taking signals about every 0.1 s of wall time (Ctrl-C:
+    /// KeyboardInterrupt, raised between steps with the state whole: stepping may continue).
     virtual void advance(long target) = 0;
     virtual void save(const std::string& path) const = 0;
     virtual int add_rod(const pybind11::dict& keys) = 0;
@@ -56,8 +58,11 @@ class SimBase {
     virtual void write_state(const std::string& path) const = 0;
     virtual pybind11::dict counters() const = 0;
     virtual pybind11::dict series() const = 0;
+    /// The end-of-run files; once (a second call does nothing).
     virtual void finish_outputs(double wall_seconds) = 0;
     const PyScene& scene() const { return scene_; }
+    /// SimulationError once finish() has run: `what` (step, run, save) would need the outputs open.
+    void check_not_finished(const char* what) const;
 
     /// Pins the live views for the duration of a changing call.
     struct Changing {
@@ -69,6 +74,7 @@ class SimBase {
   protected:
     PyScene scene_;
     std::vector<std::weak_ptr<Pin>> pins_;
+    enum class Finish { no, done, failed } finished_ = Finish::no;
 };
 
 /// The simulation of a scene (2D or 3D by its dimension); `checkpoint` (a path, or "") to
