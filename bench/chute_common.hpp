@@ -36,8 +36,8 @@ struct Data {
 };
 
 /// Where LAMMPS's chute data file is: the `data=PATH` argument, else $RODEM_CHUTE_DIR/data.chute
-/// (the folder `bench/` of a LAMMPS source tree, which holds in.chute and data.chute), else a
-/// copy at ../shared/bench/lammps_chute beside the source tree when there is one.
+/// (a folder holding in.chute and data.chute, such as the `bench/` folder of a LAMMPS source
+/// tree), else the copy in this repository, bench/lammps_chute/.
 inline std::string chute_data_path(const Args& args) {
     std::string path = args.str("data", "");
     if (path.empty()) {
@@ -45,16 +45,14 @@ inline std::string chute_data_path(const Args& args) {
             path = std::string(dir) + "/data.chute";
         } else {
 #ifdef RODEM_SOURCE_DIR
-            const std::string fallback = RODEM_SOURCE_DIR "/../shared/bench/lammps_chute/data.chute";
-            if (std::filesystem::exists(fallback)) path = fallback;
+            path = RODEM_SOURCE_DIR "/bench/lammps_chute/data.chute";
 #endif
         }
     }
     if (path.empty())
         throw std::runtime_error(
             "no LAMMPS chute data: give data=PATH/data.chute or set RODEM_CHUTE_DIR to a folder holding "
-            "LAMMPS's in.chute and data.chute (the bench/ folder of a LAMMPS source tree, "
-            "https://github.com/lammps/lammps/tree/develop/bench)");
+            "LAMMPS's in.chute and data.chute (bench/lammps_chute/ of the rodem source tree)");
     if (!std::filesystem::exists(path)) throw std::runtime_error("LAMMPS chute data not found: " + path);
     return path;
 }

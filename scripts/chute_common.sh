@@ -3,18 +3,14 @@
 # They read RODEM_CHUTE_DIR and CHUTE_STEPS.
 
 # The LAMMPS chute benchmark's folder: RODEM_CHUTE_DIR, a folder holding LAMMPS's in.chute and
-# data.chute (the bench/ folder of a LAMMPS source tree:
-# https://github.com/lammps/lammps/tree/develop/bench); else a copy at ../shared/bench/lammps_chute
-# beside this checkout, when there is one. Sets CHUTE_SRC, or stops with what to do.
+# data.chute, else this repository's copy, bench/lammps_chute/. Sets CHUTE_SRC, or stops with
+# what to do.
 chute_source() {
-  local fallback
-  fallback="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/../shared/bench/lammps_chute"
-  CHUTE_SRC=${RODEM_CHUTE_DIR:-}
-  if [ -z "$CHUTE_SRC" ] && [ -f "$fallback/data.chute" ]; then CHUTE_SRC=$fallback; fi
+  CHUTE_SRC=${RODEM_CHUTE_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/bench/lammps_chute}
   if [ -z "$CHUTE_SRC" ] || [ ! -f "$CHUTE_SRC/data.chute" ] || [ ! -f "$CHUTE_SRC/in.chute" ]; then
     echo "chute benchmark: no LAMMPS chute data${CHUTE_SRC:+ in $CHUTE_SRC}." >&2
-    echo "  Set RODEM_CHUTE_DIR to a folder holding LAMMPS's in.chute and data.chute, e.g." >&2
-    echo "  git clone --depth 1 https://github.com/lammps/lammps && export RODEM_CHUTE_DIR=\$PWD/lammps/bench" >&2
+    echo "  Set RODEM_CHUTE_DIR to a folder holding LAMMPS's in.chute and data.chute (bench/lammps_chute/" >&2
+    echo "  of the rodem source tree, or the bench/ folder of a LAMMPS source tree)." >&2
     return 1
   fi
 }

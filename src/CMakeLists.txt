@@ -24,6 +24,8 @@ add_library(rodem_core
   rodem/io/run_files.cpp
   rodem/io/vtk.cpp)
 add_library(rodem::core ALIAS rodem_core)
+# Its headers are C++20 (std::numbers, concepts): a consumer gets the standard with the target.
+target_compile_features(rodem_core PUBLIC cxx_std_20)
 set_target_properties(rodem_core PROPERTIES EXPORT_NAME core)
 target_include_directories(rodem_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -51,7 +51,8 @@ set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 900)
 if(TARGET rodem_python)
   execute_process(COMMAND ${Python3_EXECUTABLE} -c "import pytest" RESULT_VARIABLE rodem_no_pytest OUTPUT_QUIET ERROR_QUIET)
   set(rodem_py_env "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "RODEM_EXE=$<TARGET_FILE:rodem>" "MPLBACKEND=Agg"
-                   "RODEM_BUILD_DIR=${PROJECT_BINARY_DIR}" "RODEM_CMAKE=${CMAKE_COMMAND}" "PYTHONDONTWRITEBYTECODE=1")
+                   "RODEM_BUILD_DIR=${PROJECT_BINARY_DIR}" "RODEM_CMAKE=${CMAKE_COMMAND}" "PYTHONDONTWRITEBYTECODE=1"
+                   "RODEM_PYTHON_INSTALL_DIR=${RODEM_PYTHON_INSTALL_DIR}")
   if(rodem_no_pytest)
     message(STATUS "rodem: no pytest for ${Python3_EXECUTABLE}: the Python tests are not registered")
   else()

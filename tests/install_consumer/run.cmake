@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 # CTest install.consumer: installs the build tree BUILD_DIR into PREFIX, builds the consumer
-# project against it and runs it on data/drop_bounce_3d.toml.
+# project against it (every installed header compiled on its own, no C++ standard set by the
+# consumer) and runs it on data/drop_bounce_3d.toml.
 #   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... [-DCXX=...] [-DBUILD_TYPE=...] [-DEXTRA_FLAGS=...] -P run.cmake
 function(step)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE out)
@@ -18,6 +19,11 @@ foreach(f bin/rodem include/rodem/solver.hpp)
     message(FATAL_ERROR "not installed: ${f}")
   endif()
 endforeach()
+# Internal headers (detail/ folders) stay out of the package.
+file(GLOB_RECURSE internal LIST_DIRECTORIES true ${prefix}/include/rodem/*detail*)
+if(internal)
+  message(FATAL_ERROR "internal headers installed: ${internal}")
+endif()
 set(args -S ${SOURCE_DIR}/tests/install_consumer -B ${WORK_DIR}/build -DCMAKE_PREFIX_PATH=${prefix})
 if(CXX)
   list(APPEND args -DCMAKE_CXX_COMPILER=${CXX})
