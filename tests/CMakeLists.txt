@@ -18,33 +18,41 @@ foreach(src ${test_sources})
   set_tests_properties(unit.${suite} PROPERTIES LABELS unit)
 endforeach()
 
-# The scene loader under libFuzzer (clang, ASan, UBSan) for 20 s; skipped without clang.
+# The fuzzers (label long: building one with clang takes minutes; scripts/test.sh leaves them to
+# `ctest -L long`, which CI runs). The scene loader under libFuzzer (clang, ASan, UBSan) for
+# 20 s; skipped without clang.
 add_test(NAME fuzz.scene_loader
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_CURRENT_BINARY_DIR}/fuzz 20)
-set_tests_properties(fuzz.scene_loader PROPERTIES LABELS fuzz SKIP_RETURN_CODE 77 TIMEOUT 600)
+set_tests_properties(fuzz.scene_loader PROPERTIES LABELS "fuzz;long" SKIP_RETURN_CODE 77 TIMEOUT 600)
 # The checkpoint's state checks and the solver's load under libFuzzer for 20 s (inputs that pass
 # the checksums: a hand-made file); skipped without clang.
 add_test(NAME fuzz.checkpoint_loader
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_CURRENT_BINARY_DIR}/fuzz 20 checkpoint)
 # Each accepted input is also stepped, so states the checks let through must not crash the solver.
-set_tests_properties(fuzz.checkpoint_loader PROPERTIES LABELS fuzz SKIP_RETURN_CODE 77 TIMEOUT 900)
+set_tests_properties(fuzz.checkpoint_loader PROPERTIES LABELS "fuzz;long" SKIP_RETURN_CODE 77 TIMEOUT 900)
 
 # SIGKILL at a random moment, then --restart: outputs whole, final state bit for bit.
 add_test(NAME unit.kill_restart COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_restart.sh $<TARGET_FILE:rodem> ${PROJECT_SOURCE_DIR})
 set_tests_properties(unit.kill_restart PROPERTIES LABELS unit TIMEOUT 300)
 
 # The installed package: `cmake --install` of this build into a scratch prefix, then a small
-# project (install_consumer/) found through find_package(rodem CONFIG) runs a drop-and-bounce.
+# project (install_consumer/, no C++ standard of its own) found through find_package(rodem CONFIG)
+# runs a drop-and-bounce; install.headers also compiles each installed header on its own (label
+# long: a few minutes).
 set(consumer_flags "")
 if(RODEM_SANITIZE)
   set(consumer_flags "-fsanitize=address,undefined -fno-omit-frame-pointer")
 endif()
-add_test(NAME install.consumer
-         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer -DCXX=${CMAKE_CXX_COMPILER}
-                 -DBUILD_TYPE=${CMAKE_BUILD_TYPE} "-DEXTRA_FLAGS=${consumer_flags}"
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.cmake)
+foreach(what consumer headers)
+  add_test(NAME install.${what}
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_${what} -DCXX=${CMAKE_CXX_COMPILER}
+                   -DBUILD_TYPE=${CMAKE_BUILD_TYPE} "-DEXTRA_FLAGS=${consumer_flags}"
+                   -DEACH_HEADER=$<STREQUAL:${what},headers>
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.cmake)
+endforeach()
 set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 900)
+set_tests_properties(install.headers PROPERTIES LABELS "install;long" TIMEOUT 1800)
 
 # The Python module (python/): the pytest suites of tests/python, one CTest entry per file, and
 # the examples of examples/python in their quick form, with the interpreter the module was built for.

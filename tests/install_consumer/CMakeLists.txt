@@ -7,8 +7,12 @@ find_package(rodem 0.1 CONFIG REQUIRED)
 add_executable(drop_bounce drop_bounce.cpp)
 target_link_libraries(drop_bounce PRIVATE rodem::core)
 
-# Every installed header compiles on its own (and twice: include guards): one translation unit
-# per header found under the package's include directory.
+# With EACH_HEADER: every installed header compiles on its own (and twice: include guards), one
+# translation unit per header found under the package's include directory (~40, a few seconds each).
+option(EACH_HEADER "compile each installed header on its own" OFF)
+if(NOT EACH_HEADER)
+  return()
+endif()
 get_target_property(rodem_includes rodem::core INTERFACE_INCLUDE_DIRECTORIES)
 foreach(dir ${rodem_includes})
   if(EXISTS ${dir}/rodem/solver.hpp)

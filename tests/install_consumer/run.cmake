@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: MIT
 # CTest install.consumer: installs the build tree BUILD_DIR into PREFIX, builds the consumer
-# project against it (every installed header compiled on its own, no C++ standard set by the
-# consumer) and runs it on data/drop_bounce_3d.toml.
-#   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... [-DCXX=...] [-DBUILD_TYPE=...] [-DEXTRA_FLAGS=...] -P run.cmake
+# project against it (no C++ standard set by the consumer; with EACH_HEADER=ON also every
+# installed header compiled on its own) and runs it on data/drop_bounce_3d.toml.
+#   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... [-DCXX=...] [-DBUILD_TYPE=...] [-DEXTRA_FLAGS=...]
+#         [-DEACH_HEADER=ON] -P run.cmake
 function(step)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE out)
   if(NOT rc EQUAL 0)
@@ -20,7 +21,8 @@ foreach(f bin/rodem include/rodem/solver.hpp)
   endif()
 endforeach()
 # Internal headers (detail/ folders) stay out of the package.
-file(GLOB_RECURSE internal LIST_DIRECTORIES true ${prefix}/include/rodem/*detail*)
+file(GLOB_RECURSE internal ${prefix}/include/rodem/*)
+list(FILTER internal INCLUDE REGEX "/detail/")
 if(internal)
   message(FATAL_ERROR "internal headers installed: ${internal}")
 endif()
@@ -30,6 +32,9 @@ if(CXX)
 endif()
 if(BUILD_TYPE)
   list(APPEND args -DCMAKE_BUILD_TYPE=${BUILD_TYPE})
+endif()
+if(EACH_HEADER)
+  list(APPEND args -DEACH_HEADER=ON)
 endif()
 if(EXTRA_FLAGS)
   list(APPEND args "-DCMAKE_CXX_FLAGS=${EXTRA_FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${EXTRA_FLAGS}")
