@@ -11,8 +11,8 @@ set(rodem_py_files __init__.py __init__.pyi py.typed)
 foreach(f ${rodem_py_files})
   configure_file(rodem/${f} ${rodem_py_dir}/${f} COPYONLY)
 endforeach()
-# A module built here before it was a package (BUILD/python/rodem.*.so) would shadow nothing (a
-# package directory comes first) but is stale: removed.
+# A BUILD/python/rodem.*.so is no file of this build (the package directory would be imported
+# first anyway): removed.
 file(GLOB rodem_py_stale ${PROJECT_BINARY_DIR}/python/rodem.*.so)
 if(rodem_py_stale)
   file(REMOVE ${rodem_py_stale})
