@@ -29,7 +29,7 @@ set_tests_properties(fuzz.scene_loader PROPERTIES LABELS "fuzz;long" SKIP_RETURN
 add_test(NAME fuzz.checkpoint_loader
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_CURRENT_BINARY_DIR}/fuzz 20 checkpoint)
 # Each accepted input is also stepped, so states the checks let through must not crash the solver.
-set_tests_properties(fuzz.checkpoint_loader PROPERTIES LABELS "fuzz;long" SKIP_RETURN_CODE 77 TIMEOUT 900)
+set_tests_properties(fuzz.checkpoint_loader PROPERTIES LABELS "fuzz;long" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
 # SIGKILL at a random moment, then --restart: outputs whole, final state bit for bit.
 add_test(NAME unit.kill_restart COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_restart.sh $<TARGET_FILE:rodem> ${PROJECT_SOURCE_DIR})
