@@ -27,10 +27,15 @@ PRELUDE = textwrap.dedent("""\
     """)
 
 
+# The children run in a scratch directory: a relative PYTHONPATH made absolute.
+ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(os.path.abspath(p) for p in
+                                                  os.environ.get("PYTHONPATH", "").split(os.pathsep) if p))
+
+
 def child(root, tmp_path, body, timeout=60):
     """Runs PRELUDE + body in a child interpreter in tmp_path; asserts it ended by itself with 0."""
     p = subprocess.run([sys.executable, "-c", PRELUDE + textwrap.dedent(body), str(root / "data" / "drop_bounce_2d.toml")],
-                       cwd=tmp_path, capture_output=True, text=True, timeout=timeout)
+                       cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=timeout)
     assert p.returncode >= 0, f"killed by signal {-p.returncode}: {p.stderr}"
     assert p.returncode == 0, p.stdout + p.stderr
     return p.stdout
@@ -175,7 +180,7 @@ def test_sigint_stops_between_steps_and_stepping_goes_on(root, tmp_path, call):
         print("continued", n, flush=True)
         """)
     p = subprocess.Popen([sys.executable, "-c", code, str(root / "data" / "drop_bounce_2d.toml")], cwd=tmp_path,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert p.stdout.readline().strip() == "ready"
         time.sleep(1.0)
