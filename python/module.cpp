@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <system_error>
@@ -59,8 +60,6 @@ void write_or_raise(const std::string& path, F&& write) {
     }
 }
 
-/// sim.run(): steps to `until` [s] (default: the scene's duration), calling callback(sim) every
-/// `every` [s] of simulated time and at the end; a callback returning False stops the run.
 /// A time [s] or period given to run(): finite, and within the steps a run can count.
 double time_arg(const SimBase& s, const py::object& v, const char* name) {
     const double t = v.cast<double>();
@@ -70,6 +69,8 @@ double time_arg(const SimBase& s, const py::object& v, const char* name) {
     return t;
 }
 
+/// sim.run(): steps to `until` [s] (default: the scene's duration), calling callback(sim) every
+/// `every` [s] of simulated time and at the end; a callback returning False stops the run.
 void run(const py::object& self, const py::object& until, const py::object& every, const py::object& callback) {
     auto& s = self.cast<SimBase&>();
     s.check_not_finished("run()");
