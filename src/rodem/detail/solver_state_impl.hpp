@@ -39,7 +39,7 @@ inline void get_field(ByteReader& r, std::vector<RodShape>& shapes) {
 
 template <int Dim>
 std::string Solver<Dim>::save_state() const {
-    // The layout is read back by load_state and checked field by field by src/io/checkpoint.cpp.
+    // The layout is read back by load_state and checked field by field by io/checkpoint.cpp.
     ByteWriter w;
     const auto& B = bodies_;
     w.bytes = "RODEMST6";

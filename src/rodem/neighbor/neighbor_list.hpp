@@ -150,7 +150,7 @@ class NeighborList {
     /// second sphere's tangential displacement relative to the first).
     void remap(const std::vector<int>& new_index);
 
-    /// The lists and their reference positions, for checkpoints (src/neighbor/neighbor_state.hpp).
+    /// The lists and their reference positions, for checkpoints (neighbor/detail/neighbor_state.hpp).
     void save(ByteWriter& out) const;
     /// Restores what save wrote, checking what the force pass and the next build index by.
     void load(ByteReader& in);
@@ -418,7 +418,7 @@ class NeighborList {
     void build_walls(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, double t);
 };
 
-// The build's phases are compiled once per dimension (src/neighbor/neighbor_list.cpp).
+// The build's phases are compiled once per dimension (neighbor/neighbor_list.cpp).
 extern template class NeighborList<2>;
 extern template class NeighborList<3>;
 }  // namespace rodem

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The scene loader's internals (src/scene_toml.cpp, src/scene_tables.cpp): a Reader for one TOML
+// The scene loader's internals (scene_toml.cpp, scene_tables.cpp): a Reader for one TOML
 // table, which checks the type and range of each key it reads and reports what it did not read as
 // unknown, and the readers of the scene's tables.
 #pragma once
