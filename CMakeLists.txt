@@ -28,6 +28,7 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenMP)
 find_package(ZLIB REQUIRED)  # the checkpoints' CRC-32
+find_package(assimp REQUIRED)  # mesh walls (STL, OBJ)
 
 # The Python module needs an interpreter with NumPy: Debian's (/usr/bin/python3, where
 # python3-numpy and python3-pybind11 install) unless Python3_EXECUTABLE names another.

@@ -28,7 +28,11 @@ add_executable(bench_shear shear.cpp)
 target_link_libraries(bench_shear PRIVATE rodem::core rodem_warnings)
 target_compile_definitions(bench_shear PRIVATE RODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-set(rodem_bench_targets bench_chute bench_chute_kernel bench_scaling bench_hopper bench_wait_cost bench_shear)
+# A wall contact on a flat mesh of 1e5 triangles against one on a plane (docs/walls.md).
+add_executable(bench_mesh mesh.cpp)
+target_link_libraries(bench_mesh PRIVATE rodem::core rodem_warnings)
+
+set(rodem_bench_targets bench_mesh bench_chute bench_chute_kernel bench_scaling bench_hopper bench_wait_cost bench_shear)
 
 # Google Benchmark micro-benchmarks (Debian: libbenchmark-dev); skipped when it is missing.
 find_package(benchmark QUIET)

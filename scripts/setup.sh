@@ -3,7 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PKGS="libeigen3-dev libboost-test-dev libgsl-dev libfmt-dev libtomlplusplus-dev libcli11-dev zlib1g-dev \
-python3-matplotlib python3-numpy python3-dev python3-pybind11 pybind11-dev python3-pytest pkg-config make clang \
+libassimp-dev python3-matplotlib python3-numpy python3-dev python3-pybind11 pybind11-dev python3-pytest pkg-config make clang \
 libclang-rt-14-dev"
 if [ "$(id -u)" = 0 ]; then
   export DEBIAN_FRONTEND=noninteractive

@@ -11,6 +11,7 @@ add_library(rodem_core
   rodem/scene/scene_tables.cpp
   rodem/scene/scene_keys.cpp
   rodem/scene/scene_box.cpp
+  rodem/mesh/mesh_file.cpp
   rodem/run/run.cpp
   rodem/run/run_outputs.cpp
   rodem/run/simulation.cpp
@@ -22,14 +23,15 @@ add_library(rodem_core
   rodem/io/checkpoint.cpp
   rodem/io/out_dir.cpp
   rodem/io/run_files.cpp
-  rodem/io/vtk.cpp)
+  rodem/io/vtk.cpp
+  rodem/io/wall_forces_csv.cpp)
 add_library(rodem::core ALIAS rodem_core)
 set_target_properties(rodem_core PROPERTIES EXPORT_NAME core)
 target_include_directories(rodem_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # The warning flags are for this tree only (BUILD_INTERFACE: not part of the installed package).
 target_link_libraries(rodem_core PUBLIC Eigen3::Eigen fmt::fmt PkgConfig::TOMLPP
-                      PRIVATE ZLIB::ZLIB $<BUILD_INTERFACE:rodem_warnings>)
+                      PRIVATE ZLIB::ZLIB assimp::assimp $<BUILD_INTERFACE:rodem_warnings>)
 if(TARGET pybind11::module)
   # Linked into the Python module too. Without semantic interposition the compiler may inline
   # and call directly as in code that is not position-independent.

@@ -208,6 +208,14 @@ class Solver {
         f(v_pred_), f(w_pred_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_), f(unwrap_);
     }
     void check_guards();
+    /// Moves the moving walls to their pose at time t [s].
+    void place_walls(double t);
+    /// Whether the lists are rebuilt before the force pass of step `step` for the moving walls:
+    /// they are rebuilt at a fixed period of steps (a function of the step number alone, so a
+    /// restart rebuilds where the run did), short enough that no wall comes nearer a body by
+    /// more than its half skin between builds.
+    bool walls_due(long step) const;
+    double wall_speed_max_ = 0.0;  ///< the fastest moving wall's speed_max [m/s], 0 with none
     /// Keeps the bodies order[0], order[1], ... (old indices) as the new 0, 1, ...
     void reorder_bodies(const std::vector<int>& order);
     void sort_bodies();

@@ -1,13 +1,17 @@
 // SPDX-License-Identifier: MIT
 // Walls<Dim>: infinite planes (3D) / lines (2D), and finite convex polygons (3D) / segments (2D),
-// each optionally removed at a given time (a hopper outlet that opens).
+// and the triangles of meshes, each optionally removed at a given time (a hopper outlet that
+// opens) and each optionally moving (a prescribed Motion: conveyor belts, drums, paddles).
 #pragma once
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "rodem/geometry/facet.hpp"
+#include "rodem/mesh/mesh.hpp"
+#include "rodem/motion.hpp"
 #include "rodem/scene/scene.hpp"
 #include "rodem/space.hpp"
 
@@ -35,8 +39,48 @@ struct Wall {
     /// before: the tiles of one floor push a body as one compound contact.
     int floor = -1;
     int floor_id() const { return floor >= 0 ? floor : id; }
+    /// The scene's wall this one comes from (a mesh gives one wall per triangle).
+    int spec = 0;
+    /// A mesh triangle: its mesh's topology and its index there (else null, -1).
+    std::shared_ptr<const MeshTopology> mesh;
+    int tri = -1;
+
+    /// The prescribed motion, and the geometry at t = 0 that it moves (place()).
+    Motion<Dim> motion;
+    bool moving = false;
+    Vec point0 = Vec::Zero(), normal0 = Vec::Zero();
+    std::vector<Vec> vertices0;
+    /// A bound on the speed of the wall's surface where bodies can touch it [m/s]; infinite for
+    /// a turning plane (its far parts move without bound: every sphere lists it).
+    double speed_max = 0.0;
 
     bool active(double t) const { return t < remove_at; }
+
+    /// Records the geometry as the pose at t = 0 and sets speed_max.
+    void set_motion(const Motion<Dim>& m) {
+        motion = m;
+        moving = m.moving();
+        point0 = point, normal0 = normal, vertices0 = vertices;
+        double rho = 0.0;
+        for (const Vec& v : vertices) rho = std::max(rho, (v - m.center).norm());
+        const bool turns = Turn<Dim>::rate(m.angular_velocity) > 0.0;
+        speed_max = kind == WallKind::plane && turns ? std::numeric_limits<double>::infinity() : m.speed_bound(rho);
+        if (!moving) speed_max = 0.0;
+    }
+    /// Moves the geometry to its pose at time t [s] (from the pose at t = 0: nothing drifts).
+    void place(double t) {
+        if (!moving) return;
+        const auto r = motion.rotation(t);
+        const Vec c = motion.center_at(t);
+        auto at = [&](const Vec& x0) { return Vec(c + r * (x0 - motion.center)); };
+        point = at(point0);
+        normal = r * normal0;
+        for (std::size_t k = 0; k < vertices.size(); ++k) vertices[k] = at(vertices0[k]);
+    }
+    /// The velocity of the wall's surface at the point c [m/s] at time t (zero standing still).
+    Vec surface_velocity(const Vec& c, double t) const { return moving ? motion.velocity_at(c, t) : Vec::Zero(); }
+    /// Whether every sphere lists this wall (a turning plane: see speed_max).
+    bool unbounded() const { return speed_max == std::numeric_limits<double>::infinity(); }
 
     /// Whether a sphere centred at x is left to a coplanar neighbour: x lies strictly beyond a
     /// shared edge (on the neighbour's side) and this wall's closest point is on that edge.
@@ -45,11 +89,47 @@ struct Wall {
     /// are indexed by id; a neighbour removed at time t takes no contact over.
     template <class Walls>
     bool defers(const Vec& x, const Walls& walls, double t) const {
+        if (mesh) return mesh_defers(x, walls, t);
         for (const Seam& sm : seams) {
             if (!walls[sm.wall].active(t)) continue;
             // beyond > 0: on the neighbour's side; exactly on the seam, the higher id defers.
             auto past = [&](double beyond) { return beyond > 0.0 || (beyond == 0.0 && sm.wall < id); };
             if (Facet<Dim>::beyond_seam(*this, sm, x, past)) return true;
+        }
+        return false;
+    }
+
+    /// A mesh triangle's share of the contacts of a sphere at x: its closest point q is kept
+    /// unless q lies on an edge or vertex (within the mesh's tolerance) that another active
+    /// triangle holding it reaches closer (then q is no local minimum of the distance to the
+    /// mesh: that triangle's contact is the one), or reaches at the same point and has a lower
+    /// id (one contact per point). So a flat mesh pushes as a plane and a convex edge or corner
+    /// pushes once.
+    template <class Walls>
+    bool mesh_defers(const Vec& x, const Walls& walls, double t) const {
+        const MeshTopology& m = *mesh;
+        const Vec q = closest_point(x);
+        auto other = [&](int o) {  // 1: defer, 0: same point with a higher id, -1: not there
+            const auto& w = walls[m.first_wall + o];
+            if (!w.active(t)) return -1;
+            if ((w.closest_point(x) - q).squaredNorm() > m.tol * m.tol) return 1;
+            return w.id < id ? 1 : 0;
+        };
+        const auto& tv = m.triangles[tri];
+        for (int k = 0; k < 3; ++k)
+            if ((q - vertices[k]).squaredNorm() <= m.tol * m.tol) {
+                const int v = tv[k];
+                for (int e = m.fan_first[v]; e < m.fan_first[v + 1]; ++e)
+                    if (m.fan[e] != tri && other(m.fan[e]) == 1) return true;
+                return false;
+            }
+        for (int k = 0; k < 3; ++k) {
+            const Vec& a = vertices[k];
+            const Vec ab = vertices[(k + 1) % 3] - a;
+            const Vec off = (q - a) - ((q - a).dot(ab) / ab.squaredNorm()) * ab;
+            if (off.squaredNorm() > m.tol * m.tol) continue;
+            const int o = m.edge_neighbor[tri][k];
+            return o >= 0 && other(o) == 1;
         }
         return false;
     }
@@ -106,16 +186,19 @@ void mark_seams(std::vector<Wall<Dim>>& walls) {
     constexpr double tol = 1e-9;
     for (auto& w : walls) {
         w.seams.clear();
-        if (w.kind != WallKind::facet) continue;
+        if (w.kind != WallKind::facet || w.mesh) continue;
         for (const auto& o : walls) {
-            if (o.id == w.id || o.kind != WallKind::facet) continue;
+            if (o.id == w.id || o.kind != WallKind::facet || o.mesh || !w.motion.same_as(o.motion)) continue;
             if (std::abs(std::abs(w.normal.dot(o.normal)) - 1.0) > tol) continue;
             Facet<Dim>::add_seams(w, o, tol);
         }
         w.has_seam = !w.seams.empty();
     }
+    // Mesh triangles: the mesh's own neighbours and coplanar patches.
+    for (auto& w : walls)
+        if (w.mesh) w.has_seam = true;
     // Floors: tiles joined through seams, named by their lowest id (walls are indexed by id).
-    for (auto& w : walls) w.floor = w.id;
+    for (auto& w : walls) w.floor = w.mesh ? w.mesh->first_wall + w.mesh->patch[w.tri] : w.id;
     for (bool changed = true; changed;) {
         changed = false;
         for (auto& w : walls)

@@ -178,7 +178,7 @@ RODEM_SWEEP
 // inverse mass (by the damping-mass policy); the contact is staged when its window reaches a
 // positive overlap (else the law gives no force: its spring is forgotten at once). Without
 // compound contacts the force follows at once. xj_body is the second body's centre in the
-// image of the contact (unused for a wall).
+// image of the contact (unused for a wall); vj_image the image's velocity (a wall: its surface's).
 RODEM_SWEEP
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::stage(Staging& st, int bi, int bj, int si, int sj,
                                                         const Vec& xj_body, const Vec& vj_image, const Vec& c,
@@ -192,6 +192,8 @@ RODEM_SWEEP
         rb = c - xj_body;
         vb = s_.v_pred_[bj] + S::cross(s_.w_pred_[bj], rb);
         if (sheared) vb += vj_image;
+    } else {
+        vb = vj_image;  // a wall's surface velocity at c
     }
     const Vec v_rel = vb - va;
     const double delta_dot = -v_rel.dot(n);
@@ -319,8 +321,9 @@ RODEM_SWEEP
     const double r = B.sphere_r[sphere];
     const double delta = w.overlap(x, r, n);
     const int b = B.sphere_body[sphere];
-    // (The walls stand still: the body's own bound is the relative speed's, as for a pair.)
-    if (delta <= -reject_margin || -delta >= r * 1e-12 + bound_scale * speed_bound[b] ||
+    // The relative speed is bounded by the body's own bound and the wall's (zero standing still).
+    if (delta <= -(reject_margin + 2.0 * dt * w.speed_max) ||
+        -delta >= r * 1e-12 + bound_scale * (speed_bound[b] + w.speed_max) ||
         (w.has_seam && w.defers(x, s_.walls_, s_.t_))) {
         if constexpr (Frictional) xi = Vec::Zero();
         return;
@@ -328,7 +331,8 @@ RODEM_SWEEP
     const Vec c = x - (r - 0.5 * delta) * n;
     // The sphere's body is the first body and the wall (-1) the second, so the normal passed
     // points from the sphere into the wall.
-    stage(st, b, -1, sphere, static_cast<int>(&w - s_.walls_.data()), Vec::Zero(), Vec::Zero(), c, Vec(-n), delta, r, r,
+    stage(st, b, -1, sphere, static_cast<int>(&w - s_.walls_.data()), Vec::Zero(), w.surface_velocity(c, s_.t_), c,
+          Vec(-n), delta, r, r,
           B.material[b] * nm + w.material, detail::wall_key(b, w.floor_id()), xi, nullptr, g);
 }
 

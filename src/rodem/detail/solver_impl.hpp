@@ -16,6 +16,7 @@
 #include "rodem/io/state_bytes.hpp"
 #include "rodem/solver.hpp"
 #include "rodem/stress.hpp"
+#include "rodem/wall_build.hpp"
 
 namespace rodem {
 
@@ -74,23 +75,9 @@ Solver<Dim>::Solver(const Scene& scene) {
     bodies_.first_sphere.push_back(0);
     for (const auto& rod : scene.rods) add_body(rod);
 
-    for (const auto& ws : scene.walls) {
-        Wall<Dim> w;
-        w.id = static_cast<int>(walls_.size());
-        w.material = ws.material;
-        w.remove_at = ws.remove_at;
-        w.kind = ws.type;
-        if (ws.type == WallKind::plane) {
-            w.point = detail::to_vec<Dim>(ws.point);
-            w.normal = detail::to_vec<Dim>(ws.normal).normalized();
-        } else {
-            for (const auto& v : ws.vertices) w.vertices.push_back(detail::to_vec<Dim>(v));
-            w.point = w.vertices[0];
-            w.normal = S::wall_normal(w.vertices);
-        }
-        walls_.push_back(std::move(w));
-    }
-    mark_seams(walls_);
+    walls_ = make_walls<Dim>(scene.walls);
+    for (const auto& w : walls_)
+        if (w.moving && !w.unbounded()) wall_speed_max_ = std::max(wall_speed_max_, w.speed_max);
 
     // Rods still to come count as present (twice: they will meet each other) while the time
     // step and skin are chosen.
@@ -400,7 +387,8 @@ void Solver<Dim>::step() {
     advance_box();
     const bool control = target_pressure_ > 0.0 && (steps_ + 1) % pressure_every == 0;
     virial_on_ = control || (virial_every > 0 && (steps_ + 1) % virial_every == 0);
-    const bool stale = neighbors_.stale(B);
+    place_walls(t_ + dt_);
+    const bool stale = neighbors_.stale(B) || walls_due(steps_ + 1);
     // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
     // finds the fastest body (reject margin) and the furthest moved beyond its half skin
     // (neighbour rebuild when positive).
@@ -481,10 +469,25 @@ void Solver<Dim>::compute_forces() {
     const double h = 0.5 * dt_;
     const long n_mobile = static_cast<long>(B.mobile.size());
     double v_max = 0.0, spin = 0.0;
+    place_walls(t_);
     for (long m = 0; m < n_mobile; ++m)  // (rare: at construction and set-up)
         v_max = std::max(v_max, detail::prepare_force<Dim>(B, B.mobile[m], h, gravity_, v_pred_, w_pred_, speed_bound_,
                                                            spin_bound_, spin, ext_force_, ext_torque_));
     contact_forces(v_max, spin, neighbors_.needs_rebuild(B));
+}
+
+template <int Dim>
+void Solver<Dim>::place_walls(double t) {
+    for (auto& w : walls_) w.place(t);
+}
+
+template <int Dim>
+bool Solver<Dim>::walls_due(long step) const {
+    if (!(wall_speed_max_ > 0.0)) return false;
+    // A wall may come 0.4 skin closer between builds: every body's half skin is at least skin / 2.
+    const double steps = std::floor(0.4 * neighbors_.skin / (wall_speed_max_ * dt_));
+    const long every = steps >= 1.0 ? (steps < 1e15 ? static_cast<long>(steps) : 1000000000000000L) : 1;
+    return step % every == 0;
 }
 
 template <int Dim>

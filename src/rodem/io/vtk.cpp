@@ -2,6 +2,8 @@
 #include "rodem/io/vtk.hpp"
 
 #include <fmt/format.h>
+
+#include <map>
 #include <zlib.h>
 
 #include <algorithm>
@@ -139,6 +141,50 @@ std::string walls_vtp_text(const std::vector<Wall<Dim>>& walls, double t, double
     return o + "</Piece>\n</PolyData>\n" + ap.tail() + "</VTKFile>\n";
 }
 
+template <int Dim>
+std::string contacts_vtp_text(const Bodies<Dim>& b, const std::vector<ContactRecord<Dim>>& contacts) {
+    using S = Space<Dim>;
+    using Vec = typename S::Vec;
+    // One line per pair of bodies (or body and wall), in the order of their first contact.
+    struct Line {
+        Vec a, b, f = Vec::Zero();
+        double fn = 0.0, ft = 0.0;
+    };
+    std::map<std::pair<int, int>, int> index;
+    std::vector<Line> lines;
+    for (const auto& c : contacts) {
+        const int other = c.body_j >= 0 ? c.body_j : -1 - c.sphere_j;
+        const auto [it, fresh] = index.try_emplace({c.body_i, other}, static_cast<int>(lines.size()));
+        if (fresh) lines.push_back({b.x[c.body_i], c.body_j >= 0 ? b.x[c.body_j] : c.point});
+        Line& l = lines[it->second];
+        l.f += c.normal_force + c.tangential_force;
+        l.fn += c.normal_force.norm(), l.ft += c.tangential_force.norm();
+    }
+    std::vector<float> x, fn, ft, f;
+    std::vector<std::vector<std::int32_t>> cells_;
+    for (const auto& l : lines) {
+        const int n = static_cast<int>(x.size() / 3);
+        push_xyz(x, S::xyz(l.a)), push_xyz(x, S::xyz(l.b));
+        cells_.push_back({n, n + 1});
+        fn.push_back(static_cast<float>(l.fn)), ft.push_back(static_cast<float>(l.ft));
+        push_xyz(f, S::xyz(l.f));
+    }
+    Appended ap;
+    std::string o = file_head(static_cast<int>(x.size() / 3), 0, static_cast<int>(lines.size()), 0);
+    o += "<Points>\n" + ap.array("Points", 3, x) + "</Points>\n";
+    o += "<CellData Scalars=\"normal_force\" Vectors=\"force\">\n" + ap.array("normal_force", 1, fn) +
+         ap.array("tangential_force", 1, ft) + ap.array("force", 3, f) + "</CellData>\n";
+    o += cells(ap, "Lines", cells_);
+    return o + "</Piece>\n</PolyData>\n" + ap.tail() + "</VTKFile>\n";
+}
+
+std::string contacts_frame_name(const std::string& rods_frame) {
+    std::string s = rods_frame;
+    const auto at = s.rfind("frame_");
+    if (at != std::string::npos) s.replace(at, 6, "contacts_");
+    return s;
+}
+
 std::string walls_frame_name(const std::string& rods_frame) {
     std::string s = rods_frame;
     const auto at = s.rfind("frame_");
@@ -146,13 +192,16 @@ std::string walls_frame_name(const std::string& rods_frame) {
     return s;
 }
 
-std::string pvd_text(const std::vector<std::pair<double, std::string>>& frames, bool with_walls) {
+std::string pvd_text(const std::vector<std::pair<double, std::string>>& frames, bool with_walls, bool with_contacts) {
     std::string o = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
                     "<Collection>\n";
     for (const auto& [t, file] : frames) {
         o += fmt::format("<DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", t, file);
         if (with_walls)
             o += fmt::format("<DataSet timestep=\"{:.9g}\" group=\"\" part=\"1\" file=\"{}\"/>\n", t, walls_frame_name(file));
+        if (with_contacts)
+            o += fmt::format("<DataSet timestep=\"{:.9g}\" group=\"\" part=\"2\" file=\"{}\"/>\n", t,
+                             contacts_frame_name(file));
     }
     return o + "</Collection>\n</VTKFile>\n";
 }
@@ -161,5 +210,7 @@ template std::string vtp_text<2>(const Bodies<2>&);
 template std::string vtp_text<3>(const Bodies<3>&);
 template std::string walls_vtp_text<2>(const std::vector<Wall<2>>&, double, double);
 template std::string walls_vtp_text<3>(const std::vector<Wall<3>>&, double, double);
+template std::string contacts_vtp_text<2>(const Bodies<2>&, const std::vector<ContactRecord<2>>&);
+template std::string contacts_vtp_text<3>(const Bodies<3>&, const std::vector<ContactRecord<3>>&);
 
 }  // namespace rodem

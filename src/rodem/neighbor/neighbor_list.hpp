@@ -36,6 +36,7 @@
 #include "rodem/bodies.hpp"
 #include "rodem/geometry/segment.hpp"
 #include "rodem/periodic.hpp"
+#include "rodem/neighbor/wall_grid.hpp"
 #include "rodem/walls.hpp"
 
 namespace rodem {
@@ -313,6 +314,11 @@ class NeighborList {
     std::vector<int> pair_first_;
     bool pair_first_valid_ = false;
     std::vector<std::vector<int>> thread_near_;
+    WallGrid<Dim> wall_grid_;  ///< the walls' boxes, when there are many (rebuilt with the lists)
+    std::vector<std::vector<char>> thread_seen_;  ///< per thread, the grid search's flags
+    std::vector<std::vector<int>> thread_cand_;   ///< per thread, its candidates
+    std::vector<int> grid_found_;  ///< scratch of add_body's grid search
+    std::vector<char> grid_seen_;
     /// The rod search (search_rods): a body's centre, unit axis, furthest sphere centre from
     /// it along the axis E [m], sphere bound (radius plus capsule half length) [m], spheres
     /// [first, first + N) spaced 1 / inv_s [m] apart.

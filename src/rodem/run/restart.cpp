@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include <functional>
+
 #include <map>
 #include <sstream>
 #include <vector>
@@ -61,7 +63,18 @@ std::string fixed_scene_text(const Scene& s, double t) {
                          k, w.material, k, vec(w.point), k, vec(w.normal));
         std::string v;
         for (const auto& p : w.vertices) v += (v.empty() ? "" : ", ") + vec(p);
+        if (w.is_mesh()) v = fmt::format("{} mesh vertices, hash {}", w.vertices.size(), std::hash<std::string>{}(v));
         o += fmt::format("{}.vertices = [{}]\n", k, v);
+        // (Only for moving and mesh walls: the contract of other walls is as it was.)
+        if (w.moves())
+            o += fmt::format("{}.motion = {} {} {} {} {}\n", k, vec(w.velocity), vec(w.angular_velocity), vec(w.center),
+                             vec(w.oscillation_amplitude), num(w.oscillation_frequency));
+        if (w.is_mesh()) {
+            std::string tris;
+            for (const auto& t : w.triangles) tris += fmt::format("{} {} {};", t[0], t[1], t[2]);
+            o += fmt::format("{}.mesh = {} scale {} offset {} triangles {}\n", k, w.file, num(w.scale), vec(w.offset),
+                             std::hash<std::string>{}(tris));
+        }
         // A wall still acting at t may be removed at any later time; one already removed stays so.
         o += fmt::format("{}.remove_at = {}\n", k, t < w.remove_at ? fmt::format("later than {}", num(t)) : num(w.remove_at));
     }

@@ -53,7 +53,10 @@ RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& d
                             bool overwrite)
     : dir_(dir), restart_(restart), st_(&sim.state()),
       stress_(dir / "stress.csv", sim.scene().output.stress_every, restart_sources(dir, restart, {"stress.csv"}),
-              sim.solver().time()) {
+              sim.solver().time()),
+      wall_forces_(dir / "wall_forces.csv", sim.scene().output.wall_forces_every,
+                   restart_sources(dir, restart, {"wall_forces.csv"}), sim.solver().time()),
+      contacts_(sim.scene().output.contact_forces) {
     const bool restarted = sim.restarted();
     const auto& out = sim.scene().output;
     LoopState& st = sim.state();
@@ -83,6 +86,17 @@ RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& d
     if (ck_stride_ > 0) std::filesystem::create_directories(dir_ / "checkpoints");
     if (!snapshot_steps_.empty()) std::filesystem::create_directories(dir_ / "snapshots");
     write_file_atomic(dir_ / "walls.csv", walls_csv(sim.solver()));
+    sim.solver().record_contacts = records_at(sim, sim.solver().steps() + 1);
+}
+
+template <int Dim>
+bool RunOutputs<Dim>::records_at(const Simulation<Dim>& sim, long s) const {
+    if (wall_forces_.due(s)) return true;
+    if (!contacts_) return false;
+    const auto& st = sim.state();
+    const double dt = sim.solver().dt();
+    return s >= sim.plan().steps ||
+           (vtk_stride_ > 0 && s >= std::lround(static_cast<double>(st.frames.size()) * sim.scene().output.vtk_every / dt));
 }
 
 template <int Dim>
@@ -92,6 +106,7 @@ void RunOutputs<Dim>::write_series() const {
         write_file_atomic(dir_ / "orientation.csv", orientation_header + st_->orientation_rows);
     }
     stress_.write();
+    wall_forces_.write();
 }
 
 template <int Dim>
@@ -115,8 +130,10 @@ void RunOutputs<Dim>::write_frame(Simulation<Dim>& sim) {
     const std::string name = fmt::format("vtk/frame_{:06d}.vtp", st.frames.size());
     write_file_atomic(dir_ / name, vtp_text(solver.bodies()));
     write_file_atomic(dir_ / walls_frame_name(name), walls_vtp_text(solver.walls(), solver.time(), plane_size_));
+    if (contacts_)
+        write_file_atomic(dir_ / contacts_frame_name(name), contacts_vtp_text(solver.bodies(), solver.recorded_contacts()));
     st.frames.emplace_back(solver.time(), name);
-    write_file_atomic(dir_ / "rods.pvd", pvd_text(st.frames, true));
+    write_file_atomic(dir_ / "rods.pvd", pvd_text(st.frames, true, contacts_));
 }
 
 template <int Dim>
@@ -135,6 +152,8 @@ void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
                               snapshot_csv(solver.bodies()));
     if (series_ && !first && s % every_ == 0) series_->write(rows(solver, fmt::format("{:.17g},", t), true));
     if (stress_.due(s)) stress_.sample(solver);
+    if (wall_forces_.due(s) && !first) wall_forces_.add(wall_force_rows(solver, static_cast<int>(sim.scene().walls.size())));
+    sim.solver().record_contacts = records_at(sim, s + 1);
     if (ck_stride_ > 0 && s % ck_stride_ == 0 && !first) {
         save(sim, dir_ / fmt::format("checkpoints/t_{:011.6f}.ckpt", t));
         write_series();
@@ -155,6 +174,7 @@ void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
     if (vtk_stride_ > 0 && (st.frames.empty() || st.frames.back().first != solver.time())) write_frame(sim);
     write_file_atomic(dir_ / "final_state.csv", std::string(body_columns) + "\n" + rows(solver, "", false));
     write_file_atomic(dir_ / "summary.json", summary_json(solver, wall_seconds, extra));
+    if (contacts_) write_file_atomic(dir_ / "contacts.csv", contacts_header + contact_rows(solver));
     write_series();
     if (series_) series_->commit();
 }

@@ -3,7 +3,8 @@
 // Simulation: walls.csv at the start; after each step the ParaView frames (vtk/: rods and walls,
 // rods.pvd; frame k at the step nearest k vtk_every, and one at the end), the
 // snapshots, the bodies.csv rows and the checkpoints their [output] periods call for; at the end
-// final_state.csv, summary.json, discharge.csv, orientation.csv and stress.csv. Every file is written whole
+// final_state.csv, summary.json, discharge.csv, orientation.csv, stress.csv, wall_forces.csv and
+// contacts.csv. The force pass records its contacts only on the steps that write them. Every file is written whole
 // (atomic), bodies.csv grows as bodies.csv.partial and is renamed at the end.
 #pragma once
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include "rodem/io/output.hpp"
 #include "rodem/run/simulation.hpp"
 #include "rodem/io/stress_csv.hpp"
+#include "rodem/io/wall_forces_csv.hpp"
 
 namespace rodem {
 
@@ -43,6 +45,10 @@ class RunOutputs : public StepObserver<Dim> {
     const LoopState* st_;
     std::unique_ptr<SeriesFile> series_;
     StressSeries stress_;  ///< stress.csv ([output] stress_every)
+    WallForceSeries wall_forces_;  ///< wall_forces.csv ([output] wall_forces_every)
+    bool contacts_ = false;        ///< [output] contact_forces
+    /// Whether step s writes something from the contacts: its force pass records them.
+    bool records_at(const Simulation<Dim>& sim, long s) const;
     long every_ = 0, vtk_stride_ = 0, ck_stride_ = 0, stats_stride_ = 0;
     double plane_size_ = 0.1;  ///< [m] side of the square a plane wall is drawn as
     std::vector<long> snapshot_steps_;

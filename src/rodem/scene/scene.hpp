@@ -68,7 +68,7 @@ struct RodSpec {
 };
 
 /// A wall is an infinite plane (a line in 2D) or a finite convex facet: a polygon in 3D, a
-/// segment in 2D (Space<Dim>::facet_kind names it).
+/// segment in 2D (Space<Dim>::facet_kind names it); a mesh (3D) is a set of triangle facets.
 enum class WallKind { plane, facet };
 
 struct WallSpec {
@@ -78,6 +78,22 @@ struct WallSpec {
     int material = 0;
     double remove_at = std::numeric_limits<double>::infinity();  ///< [s]
     int line = 0;
+    /// Prescribed motion (motion.hpp): translation [m/s], angular velocity [rad/s] (2D: the
+    /// z component), the centre it turns about [m], a sinusoidal oscillation's amplitude [m] and
+    /// frequency [Hz].
+    Vec3 velocity{}, angular_velocity{}, center{}, oscillation_amplitude{};
+    double oscillation_frequency = 0.0;
+    bool moves() const {
+        auto nz = [](const Vec3& v) { return v[0] != 0.0 || v[1] != 0.0 || v[2] != 0.0; };
+        return nz(velocity) || nz(angular_velocity) || (nz(oscillation_amplitude) && oscillation_frequency > 0.0);
+    }
+    /// A mesh: the file (as written in the scene), and its triangles after scale and offset
+    /// (`vertices` then holds the mesh's vertices, `triangles` their indices).
+    std::string file;
+    double scale = 1.0;
+    Vec3 offset{};
+    std::vector<std::array<int, 3>> triangles;
+    bool is_mesh() const { return !file.empty(); }
 };
 
 struct SimulationSpec {
@@ -146,6 +162,8 @@ struct OutputSpec {
     double outlet_height = -std::numeric_limits<double>::infinity();
     int stress_every = 0;  ///< steps between rows of stress.csv (periodic boxes); 0 = none
     int line_stress_every = 0;
+    int wall_forces_every = 0;    ///< steps between rows of wall_forces.csv; 0 = none
+    bool contact_forces = false;  ///< contacts in the VTK frames and contacts.csv
     int line = 0, line_every = 0, line_vtk_every = 0, line_checkpoint_every = 0, line_stats_every = 0;  ///< for messages
 };
 

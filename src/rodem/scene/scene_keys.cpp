@@ -79,6 +79,13 @@ const std::vector<SceneKey> key_table = [] {
          "mu = -sxz / pressure (sxy in 2D), I = gamma_dot d / sqrt(pressure / rho); 0 = none."},
         {"output", "snapshots", "array of numbers", "s", "each >= 0", "none",
          "Times of rod snapshots (`snapshots/rods_t*.csv`)."},
+        {"output", "wall_forces_every", "integer", "steps", ">= 0", "0 (none)",
+         "Steps between rows of `wall_forces.csv` (`t,wall,fx,fy,fz,tx,ty,tz`): per wall of the scene (a mesh is one "
+         "wall, numbered as in the scene), the force the bodies exert on it and its torque about its `center` [N, N m]."},
+        {"output", "contact_forces", "boolean", "", "", "false",
+         "Adds the contacts to each ParaView frame (`vtk/contacts_*.vtp`: one line per touching body pair, or body and "
+         "wall, with its normal and tangential force), and writes `contacts.csv` (`a,b,x,y,z,nx,ny,nz,fn,ft`, body ids, "
+         "b = -1 - wall for a wall) at the end."},
 
         {"material", "name", "string", "", "unique", "required", "Name that rods, sources and walls refer to."},
         {"material", "density", "number", "kg/m^3", "> 0", "required", "Density of the rods."},
@@ -149,15 +156,33 @@ const std::vector<SceneKey> key_table = [] {
          "Random places tried per rod and step; a rod that finds none waits for a later step, and is dropped "
          "(counted) if the source stops first."},
 
-        {"wall", "type", "string", "", "\"plane\", \"polygon\", \"segment\"", "required",
+        {"wall", "type", "string", "", "\"plane\", \"polygon\", \"segment\", \"mesh\"", "required",
          "plane: infinite plane (3D) or line (2D), pushing towards `normal`; polygon: finite convex polygon (3D); "
-         "segment: finite segment (2D)."},
+         "segment: finite segment (2D); mesh: the triangles of a mesh file (3D), acting from both sides."},
         {"wall", "material", "string", "", "a material's name", "required", "Material of the wall."},
         {"wall", "remove_at", "number", "s", ">= 0", "never", "The wall stops acting at t >= remove_at (an outlet that opens)."},
         {"wall", "point", dim_vec, "m", "", "required for plane", "A point of the plane (plane only)."},
         {"wall", "normal", dim_vec, "", "not zero", "required for plane", "Normal, towards the bodies (plane only)."},
         {"wall", "vertices", "array of points", "m", "polygon: >= 3, planar, convex, in order; segment: 2, distinct",
          "required for polygon and segment", "Corners (polygon, segment only)."},
+        {"wall", "file", "string", "", "an STL (ASCII or binary) or OBJ file", "required for mesh",
+         "Mesh file, relative to the scene file's folder (mesh only). Vertices at equal coordinates are joined; a "
+         "missing, unreadable or empty file, a degenerate triangle, or a mesh outside 1 um to 10 km across is refused."},
+        {"wall", "scale", "number", "", "> 0", "1", "Factor on the mesh file's coordinates (0.001: a CAD file in mm)."},
+        {"wall", "offset", "array of 3 numbers", "m", "", "zero", "Added to the scaled mesh coordinates."},
+        {"wall", "velocity", dim_vec, "m/s", "", "zero",
+         "Translation velocity of the wall (any type). A plane moving in its own plane is a conveyor belt: the wall's "
+         "surface velocity at the contact enters the damping and the friction. Moving walls are prescribed: the bodies "
+         "never move them."},
+        {"wall", "angular_velocity", "number (2D), array of 3 numbers (3D)", "rad/s", "", "zero",
+         "Rotation of the wall about `center` (3D: the axis through it times the rate). The pose at time t is computed "
+         "from t (nothing accumulates; a restart continues it bit for bit)."},
+        {"wall", "center", dim_vec, "m", "", "the origin",
+         "The point the wall turns about at t = 0 (carried along by the translation); also the point of the torque in "
+         "`wall_forces.csv`."},
+        {"wall", "oscillation_amplitude", dim_vec, "m", "", "none",
+         "Amplitude A of a sinusoidal oscillation A sin(2 pi f t) added to the translation (a vibrated bed)."},
+        {"wall", "oscillation_frequency", "number", "Hz", ">= 0", "none", "Its frequency f (with the amplitude)."},
     });
     return k;
 }();

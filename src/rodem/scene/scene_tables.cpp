@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 
+#include "rodem/mesh/mesh_file.hpp"
 #include "rodem/scene/detail/scene_reader.hpp"
 
 namespace rodem::scene_detail {
@@ -228,18 +230,61 @@ void check_polygon(Reader& r, const std::vector<Vec3>& vertices) {
     }
 }
 
+/// A wall's prescribed motion (all optional: a wall stands still by default).
+void read_motion(Reader& r, WallSpec& w, int dim) {
+    const Vec3 zero{0, 0, 0};
+    w.velocity = r.vector("velocity", dim, zero);
+    if (dim == 2) {
+        if (r.has("angular_velocity")) w.angular_velocity[2] = r.number("angular_velocity");
+    } else {
+        w.angular_velocity = r.vector("angular_velocity", 3, zero);
+    }
+    w.center = r.vector("center", dim, zero);
+    w.oscillation_amplitude = r.vector("oscillation_amplitude", dim, zero);
+    w.oscillation_frequency = r.non_negative("oscillation_frequency", 0.0);
+    if (r.has("oscillation_amplitude") != r.has("oscillation_frequency"))
+        r.fail(r.has("oscillation_amplitude") ? "oscillation_frequency" : "oscillation_amplitude",
+               "missing (an oscillation needs both its amplitude and its frequency)");
+    for (const Vec3* v : {&w.velocity, &w.angular_velocity, &w.center, &w.oscillation_amplitude})
+        for (double c : *v)
+            if (!std::isfinite(c)) r.fail("velocity", "motion values must be finite");
+}
+
+/// A mesh wall: its triangles from `file` (relative to the scene's folder), scaled and offset.
+void read_mesh(Scene& s, Reader& r, WallSpec& w) {
+    w.file = r.string("file");
+    if (w.file.empty()) r.fail("file", "must not be empty");
+    w.scale = r.positive("scale", 1.0);
+    if (!std::isfinite(w.scale)) r.fail("scale", "must be finite");
+    w.offset = r.vector("offset", 3, Vec3{0, 0, 0});
+    std::filesystem::path p(w.file);
+    if (p.is_relative()) p = std::filesystem::path(s.path).parent_path() / p;
+    try {
+        MeshData m = read_mesh_file(p.string(), w.scale, w.offset);
+        w.vertices = std::move(m.vertices);
+        w.triangles = std::move(m.triangles);
+    } catch (const std::runtime_error& e) {
+        r.fail("file", fmt::format("{}: {}", w.file, e.what()));
+    }
+}
+
 void read_wall(Scene& s, Reader& r) {
     const int dim = s.simulation.dimension;
     WallSpec w;
     w.line = r.line();
-    const std::string type = r.choice("type", {"plane", "polygon", "segment"});
+    const std::string type = r.choice("type", {"plane", "polygon", "segment", "mesh"});
     w.material = material_index(s, r);
     if (r.has("remove_at")) w.remove_at = r.non_negative("remove_at");
+    read_motion(r, w, dim);
     if (type == "plane") {
         w.type = WallKind::plane;
         w.point = r.vector("point", dim);
         w.normal = r.vector("normal", dim);
         if (norm(w.normal) == 0.0) r.fail("normal", "must not be the zero vector");
+    } else if (type == "mesh") {
+        w.type = WallKind::facet;
+        if (dim != 3) r.fail("type", "mesh walls are for dimension = 3");
+        read_mesh(s, r, w);
     } else {
         w.type = WallKind::facet;
         if (type == "polygon" && dim != 3) r.fail("type", "polygon walls are for dimension = 3 (use segment)");
@@ -304,6 +349,10 @@ void read_output(Scene& s, const toml::table& table) {
     if (stress_every < 0) r.fail("stress_every", "must be >= 0");
     s.output.stress_every = static_cast<int>(stress_every);
     s.output.line_stress_every = r.line("stress_every");
+    const long wall_forces_every = r.integer("wall_forces_every", 0);
+    if (wall_forces_every < 0) r.fail("wall_forces_every", "must be >= 0");
+    s.output.wall_forces_every = static_cast<int>(wall_forces_every);
+    s.output.contact_forces = r.boolean("contact_forces", false);
     if (r.has("outlet_height")) s.output.outlet_height = r.number("outlet_height");
     if (const toml::node* n = r.node("snapshots")) {
         const toml::array* a = n->as_array();
@@ -347,7 +396,7 @@ if (s.simulation.scale != 1.0) {
     const double f = std::pow(s.simulation.scale, 1.0 / dim);
     auto stretch = [&](Vec3& v) { for (auto& c : v) c *= f; };
     for (auto& w : s.walls) {
-        stretch(w.point);
+        stretch(w.point), stretch(w.center);
         for (auto& v : w.vertices) stretch(v);
     }
     for (auto& src : s.sources) {

@@ -69,6 +69,7 @@ void NeighborList<Dim>::sort_with_xi2(Less less) {
 template <int Dim>
 bool NeighborList<Dim>::wall_listed(const Bodies<Dim>& b, int k, const Wall<Dim>& w, double t) const {
     if (!w.active(t)) return false;
+    if (w.unbounded()) return true;
     Vec nrm;
     return w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) > -2.0 * half_skin_[b.sphere_body[k]];
 }

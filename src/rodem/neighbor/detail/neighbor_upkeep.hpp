@@ -84,8 +84,15 @@ void NeighborList<Dim>::add_body(const Bodies<Dim>& b, int k, const std::vector<
         }
         for (int j = n_built_spheres_; j < b.first_sphere[k]; ++j) consider(j);  // added since
         if (b.fixed[k]) continue;  // fixed bodies meet no wall (as in build_walls)
-        for (const auto& w : walls)
-            if (wall_listed(b, s, w, t)) extra_walls.push_back({s, w.id, Vec::Zero(), Vec::Zero()});
+        if (wall_grid_.valid()) {
+            // (A wall has moved less than 0.4 skin since the grid was built.)
+            wall_grid_.gather(x, b.sphere_r[s] + b.sphere_half_length[s] + 2.0 * sigma_k + skin, grid_found_, grid_seen_);
+            for (int q : grid_found_)
+                if (wall_listed(b, s, walls[q], t)) extra_walls.push_back({s, q, Vec::Zero(), Vec::Zero()});
+        } else {
+            for (const auto& w : walls)
+                if (wall_listed(b, s, w, t)) extra_walls.push_back({s, w.id, Vec::Zero(), Vec::Zero()});
+        }
     }
 }
 
@@ -272,6 +279,17 @@ void NeighborList<Dim>::build_walls(const Bodies<Dim>& b, const std::vector<Wall
     const int n_threads = team_size(b.n_spheres());
     thread_walls_.resize(n_threads);
     thread_near_.resize(n_threads);
+    // Many walls (a mesh): the candidates of a body from a grid of their boxes.
+    double body_size = 0.0;
+    for (long m = 0; m < nm; ++m) {
+        const int k = b.mobile[m];
+        body_size = std::max(body_size, reach_[k] + 2.0 * half_skin_[k]);
+    }
+    for (int k = 0; k < b.n_spheres(); ++k) body_size = std::max(body_size, reach_[b.sphere_body[k]] + b.sphere_r[k]);
+    wall_grid_.build(walls, t, 2.0 * body_size);
+    thread_seen_.resize(n_threads);
+    thread_cand_.resize(n_threads);
+    grid_seen_.assign(walls.size(), 0);
     thread_wall_offset_.assign(n_threads + 1, 0);
 #pragma omp parallel num_threads(n_threads) if (n_threads > 1)
     {
@@ -282,6 +300,9 @@ void NeighborList<Dim>::build_walls(const Bodies<Dim>& b, const std::vector<Wall
     out.clear();
     const long m0 = nm * th / n_threads, m1 = nm * (th + 1) / n_threads;
     auto& near = thread_near_[th];  // the walls a body's bounding sphere comes within its skin of
+    auto& seen = thread_seen_[th];
+    seen.assign(wall_grid_.valid() ? walls.size() : 0, 0);
+    auto& grid_cand = thread_cand_[th];
     // Old entries are ordered by (sphere, wall): merge, from the run's first sphere.
     std::size_t o = 0;
     if (m0 < m1) {
@@ -299,11 +320,18 @@ void NeighborList<Dim>::build_walls(const Bodies<Dim>& b, const std::vector<Wall
         for (int k = b.first_sphere[body]; k < b.first_sphere[body + 1]; ++k)
             R = std::max(R, std::abs(b.sphere_offset[k]) + b.sphere_r[k] + b.sphere_half_length[k]);
         near.clear();
-        for (std::size_t q = 0; q < walls.size(); ++q) {
-            if (!walls[q].active(t)) continue;
+        auto consider = [&](std::size_t q) {
+            if (!walls[q].active(t)) return;
             Vec nrm;
-            if (walls[q].overlap(b.x[body], R, nrm) > -(2.0 * half_skin_[body]) * (1.0 + 1e-9) - 1e-12 * R)
+            if (walls[q].unbounded() ||
+                walls[q].overlap(b.x[body], R, nrm) > -(2.0 * half_skin_[body]) * (1.0 + 1e-9) - 1e-12 * R)
                 near.push_back(static_cast<int>(q));
+        };
+        if (wall_grid_.valid()) {
+            wall_grid_.gather(b.x[body], R + 2.0 * half_skin_[body] * (1.0 + 1e-6), grid_cand, seen);
+            for (int q : grid_cand) consider(static_cast<std::size_t>(q));
+        } else {
+            for (std::size_t q = 0; q < walls.size(); ++q) consider(q);
         }
         if (near.empty()) continue;
         for (int k = b.first_sphere[body]; k < b.first_sphere[body + 1]; ++k)

@@ -1,0 +1,167 @@
+// SPDX-License-Identifier: MIT
+// Moving walls against closed forms: a rod on a conveyor belt slides at mu g t until it rides at
+// the belt's speed, the belt feeling mu M g meanwhile; a frictionless rotating paddle sends a
+// resting sphere off at (1 + e) omega R along its normal. And the bits: a restart continues a
+// moving wall's run exactly, and one or two threads give the same state.
+#include <omp.h>
+
+#include <boost/test/unit_test.hpp>
+#include <cmath>
+#include <numbers>
+
+#include "helpers.hpp"
+#include "rodem/io/wall_forces_csv.hpp"
+
+using namespace rodem;
+using namespace rodem::test;
+
+namespace {
+
+constexpr double g = 9.81, mu = 0.4, belt = 0.05;
+constexpr double d = 1e-3;
+
+/// A rod of 5 spheres lying along x on a belt (the floor moving at `belt` along x).
+template <int D>
+Solver<D> belt_scene() {
+    const std::string t = simulation(D, 1.0, "gravity = " + vec(D, 0.0, -g)) + material("friction = " + std::to_string(mu)) +
+                          "[[wall]]\ntype = \"plane\"\nmaterial = \"m\"\npoint = " + vec(D, 0, 0) + "\nnormal = " +
+                          vec(D, 0, 1) + "\nvelocity = " + vec(D, belt, 0) + "\n" +
+                          "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 5\nspacing = 0.5e-3\nposition = " +
+                          vec(D, 0.0, 0.5 * d - 2e-6) + "\naxis = " + vec(D, 1.0, 0.0) + "\n";
+    return make_solver<D>(t);
+}
+
+/// The force on the walls [N] from the contacts the last pass recorded.
+template <int D>
+typename Solver<D>::Vec wall_force(const Solver<D>& s) {
+    typename Solver<D>::Vec f = Solver<D>::Vec::Zero();
+    for (const auto& c : s.recorded_contacts())
+        if (c.body_j < 0) f += c.normal_force + c.tangential_force;
+    return f;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(moving_walls)
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(rod_on_a_belt_slides_then_rides, T, Dims) {
+    constexpr int D = T::value;
+    auto s = belt_scene<D>();
+    const double m = s.bodies().mass[0];
+    // Settle the rod's bounce first (it starts at rest, 2 um deep: a few contact times).
+    const double t_slip = belt / (mu * g);  // ~ 12.7 ms
+    s.record_contacts = true;
+    double checked = 0.0;
+    while (s.time() < 0.8 * t_slip) {
+        s.step();
+        if (s.time() > 0.3 * t_slip && checked < 1.0) {
+            // Slipping: v = mu g t (from the first contact's spring, a contact time late),
+            // and the belt is pulled back by mu M g.
+            const double v = s.bodies().v[0][0];
+            BOOST_TEST(v == mu * g * s.time(), boost::test_tools::tolerance(0.02));
+            const auto f = wall_force<D>(s);
+            BOOST_TEST(-f[0] == mu * m * g, boost::test_tools::tolerance(0.02));
+            BOOST_TEST(-f[D - 1] == m * g, boost::test_tools::tolerance(0.02));
+            checked = 1.0;
+        }
+    }
+    BOOST_TEST(checked == 1.0);
+    while (s.time() < 2.0 * t_slip) s.step();
+    // Riding: at the belt's speed, and no pull on it.
+    BOOST_TEST(s.bodies().v[0][0] == belt, boost::test_tools::tolerance(1e-3));
+    BOOST_TEST(std::abs(wall_force<D>(s)[0]) < 1e-3 * mu * m * g);
+    // The belt's geometry does not change as it moves in its own plane: the rod rests.
+    BOOST_TEST(std::abs(s.bodies().v[0][D - 1]) < 1e-4);
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(paddle_strikes_a_resting_sphere, T, Dims) {
+    constexpr int D = T::value;
+    const double e = 0.7, omega = 10.0, R = 0.01, r = 0.5 * d, gap = 0.1 * r;
+    // The paddle: from the axis (z, through the origin) out to 2 R along x, in the x-z plane
+    // (2D: a segment along x), turning towards +y; the sphere rests at (R, r + gap).
+    std::string paddle = D == 3 ? "type = \"polygon\"\nvertices = [[0.0, 0.0, -0.002], [0.02, 0.0, -0.002], "
+                                  "[0.02, 0.0, 0.002], [0.0, 0.0, 0.002]]\nangular_velocity = [0.0, 0.0, 10.0]\n"
+                                : "type = \"segment\"\nvertices = [[0.0, 0.0], [0.02, 0.0]]\nangular_velocity = 10.0\n";
+    const std::string pos = D == 3 ? "[0.01, " + std::to_string(r + gap) + ", 0.0]" : "[0.01, " + std::to_string(r + gap) + "]";
+    const std::string text = simulation(D, 1.0) + material("", e) + "[[wall]]\nmaterial = \"m\"\n" + paddle +
+                             "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 1\nposition = " + pos + "\n";
+    auto s = make_solver<D>(text);
+    // It touches at the angle theta where the sphere's distance to the paddle's line is r:
+    // (r + gap) cos theta - R sin theta = r, at the paddle's point s_c = R cos + (r + gap) sin
+    // from the axis, which moves at omega s_c along the normal (-sin, cos).
+    double theta = 0.0;
+    for (int k = 0; k < 50; ++k)
+        theta -= ((r + gap) * std::cos(theta) - R * std::sin(theta) - r) / (-(r + gap) * std::sin(theta) - R * std::cos(theta));
+    const double s_c = R * std::cos(theta) + (r + gap) * std::sin(theta);
+    const double t_touch = theta / omega;
+    while (s.time() < t_touch + 20e-5) s.step();
+    const auto v = s.bodies().v[0];
+    BOOST_TEST(v.norm() == (1.0 + e) * omega * s_c, boost::test_tools::tolerance(2e-3));
+    // Along the paddle's normal at the impact.
+    const double along = (-std::sin(theta) * v[0] + std::cos(theta) * v[1]) / v.norm();
+    BOOST_TEST(along > 1.0 - 1e-4);
+}
+
+/// A sphere and a rod in a turning, vibrated box of segments/polygons, with friction.
+template <int D>
+Solver<D> churn(const std::string& walls_extra) {
+    std::string t = simulation(D, 1.0, "gravity = " + vec(D, 0.0, -g)) + material("friction = 0.3");
+    const double h = 3e-3;
+    auto wall = [&](double x0, double z0, double x1, double z1) {
+        if (D == 2)
+            return "[[wall]]\ntype = \"segment\"\nmaterial = \"m\"\nvertices = [[" + std::to_string(x0) + ", " +
+                   std::to_string(z0) + "], [" + std::to_string(x1) + ", " + std::to_string(z1) + "]]\n" + walls_extra;
+        return "[[wall]]\ntype = \"polygon\"\nmaterial = \"m\"\nvertices = [[" + std::to_string(x0) + ", -0.003, " +
+               std::to_string(z0) + "], [" + std::to_string(x1) + ", -0.003, " + std::to_string(z1) + "], [" +
+               std::to_string(x1) + ", 0.003, " + std::to_string(z1) + "], [" + std::to_string(x0) + ", 0.003, " +
+               std::to_string(z0) + "]]\n" + walls_extra;
+    };
+    t += wall(-h, -h, h, -h) + wall(h, -h, h, h) + wall(h, h, -h, h) + wall(-h, h, -h, -h);
+    for (int k = 0; k < 3; ++k)
+        t += "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = " + std::to_string(1 + 2 * k) +
+             "\nspacing = 0.5e-3\nposition = " + vec(D, -1.5e-3 + 1.5e-3 * k, -1.5e-3 + 1.2e-3 * k) + "\naxis = " +
+             vec(D, 1.0, 0.1 * k) + "\n";
+    return make_solver<D>(t);
+}
+
+template <int D>
+std::string turning_box() {
+    return D == 3 ? "angular_velocity = [0.0, 20.0, 0.0]\noscillation_amplitude = [0.0, 0.0, 1e-4]\n"
+                    "oscillation_frequency = 30.0\n"
+                  : "angular_velocity = -20.0\noscillation_amplitude = [0.0, 1e-4]\noscillation_frequency = 30.0\n";
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(restart_with_moving_walls_is_bitwise, T, Dims) {
+    constexpr int D = T::value;
+    auto a = churn<D>(turning_box<D>());
+    for (int k = 0; k < 3000; ++k) a.step();
+    const std::string mid = a.save_state();
+    for (int k = 0; k < 3000; ++k) a.step();
+    auto b = churn<D>(turning_box<D>());
+    b.load_state(mid);
+    for (int k = 0; k < 3000; ++k) b.step();
+    BOOST_TEST(a.save_state() == b.save_state());
+    // The box did turn the rods (something moved them, not only gravity).
+    double spin = 0.0;
+    for (int i = 0; i < a.bodies().n_bodies(); ++i) spin += std::abs(a.bodies().v[i][0]);
+    BOOST_TEST(spin > 1e-3);
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(moving_walls_same_bits_on_one_and_two_threads, T, Dims) {
+    constexpr int D = T::value;
+    std::string states[2];
+    for (int threads = 1; threads <= 2; ++threads) {
+        auto s = churn<D>(turning_box<D>());
+        s.parallel_threshold = 0;
+        s.block_contacts = 4;
+        s.team.adaptive = false;
+        omp_set_num_threads(threads);
+        s.record_contacts = true;
+        for (int k = 0; k < 3000; ++k) s.step();
+        states[threads - 1] = s.save_state() + wall_force_rows(s, 4);
+    }
+    omp_set_num_threads(2);
+    BOOST_TEST(states[0] == states[1]);
+}
+
+BOOST_AUTO_TEST_SUITE_END()
