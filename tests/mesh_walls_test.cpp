@@ -3,6 +3,8 @@
 // an edge shared by two triangles or on a vertex shared by six (no double count); a mesh cube's
 // convex edge and corner push once, as a plane does head on; ASCII and binary STL give the same
 // walls; bad mesh files are refused with one line naming the file.
+#include <fmt/format.h>
+
 #include <boost/test/unit_test.hpp>
 #include <cstdint>
 #include <cstring>
@@ -147,10 +149,9 @@ BOOST_AUTO_TEST_CASE(cube_edge_and_corner_push_once) {
     auto bounce = [&](const std::string& walls, const Eigen::Vector3d& x0, const Eigen::Vector3d& dir) {
         const Eigen::Vector3d v0 = -u * dir;
         const std::string t = simulation(3, 1.0) + material("", 0.6) + walls +
-                              "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 1\nposition = [" +
-                              std::to_string(x0[0]) + ", " + std::to_string(x0[1]) + ", " + std::to_string(x0[2]) +
-                              "]\nvelocity = [" + std::to_string(v0[0]) + ", " + std::to_string(v0[1]) + ", " +
-                              std::to_string(v0[2]) + "]\n";
+                              fmt::format("[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 1\nposition = [{:.17g}, "
+                                          "{:.17g}, {:.17g}]\nvelocity = [{:.17g}, {:.17g}, {:.17g}]\n",
+                                          x0[0], x0[1], x0[2], v0[0], v0[1], v0[2]);
         auto s = make_solver<3>(t);
         for (int k = 0; k < 3000; ++k) s.step();
         return Eigen::Vector3d(s.bodies().v[0]);
@@ -164,11 +165,11 @@ BOOST_AUTO_TEST_CASE(cube_edge_and_corner_push_once) {
     const Eigen::Vector3d at_corner = Eigen::Vector3d(1e-3, 1e-3, 1e-3) + (r + gap) * corner;
     const Eigen::Vector3d v_edge = bounce(mesh_wall(p), at_edge, edge);
     const Eigen::Vector3d v_corner = bounce(mesh_wall(p), at_corner, corner);
-    // The positions are written to 6 decimals (std::to_string): the same rebound speed to that.
-    BOOST_TEST(v_edge.dot(edge) == v_plane.z(), boost::test_tools::tolerance(1e-6));
-    BOOST_TEST(v_corner.dot(corner) == v_plane.z(), boost::test_tools::tolerance(1e-6));
-    BOOST_TEST((v_edge - v_edge.dot(edge) * edge).norm() <= 1e-6 * u);
-    BOOST_TEST((v_corner - v_corner.dot(corner) * corner).norm() <= 1e-6 * u);
+    // One contact each, head on: the plane's rebound (a double count would push twice as hard).
+    BOOST_TEST(v_edge.dot(edge) == v_plane.z(), boost::test_tools::tolerance(1e-9));
+    BOOST_TEST(v_corner.dot(corner) == v_plane.z(), boost::test_tools::tolerance(1e-9));
+    BOOST_TEST((v_edge - v_edge.dot(edge) * edge).norm() <= 1e-9 * u);
+    BOOST_TEST((v_corner - v_corner.dot(corner) * corner).norm() <= 1e-9 * u);
 }
 
 BOOST_AUTO_TEST_CASE(ascii_and_binary_stl_give_the_same_walls) {

@@ -7,6 +7,9 @@
 
 #include <boost/test/unit_test.hpp>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <numbers>
 
 #include "helpers.hpp"
@@ -23,11 +26,11 @@ constexpr double d = 1e-3;
 /// A rod of 5 spheres lying along x on a belt (the floor moving at `belt` along x).
 template <int D>
 Solver<D> belt_scene() {
-    const std::string t = simulation(D, 1.0, "gravity = " + vec(D, 0.0, -g)) + material("friction = " + std::to_string(mu)) +
+    const std::string t = simulation(D, 1.0, "gravity = " + vec(D, 0.0, -g)) + material("friction = " + std::to_string(mu) + "\ntangential_damping_ratio = 1.0") +
                           "[[wall]]\ntype = \"plane\"\nmaterial = \"m\"\npoint = " + vec(D, 0, 0) + "\nnormal = " +
                           vec(D, 0, 1) + "\nvelocity = " + vec(D, belt, 0) + "\n" +
                           "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 5\nspacing = 0.5e-3\nposition = " +
-                          vec(D, 0.0, 0.5 * d - 2e-6) + "\naxis = " + vec(D, 1.0, 0.0) + "\n";
+                          vec(D, 0.0, 0.5 * d) + "\naxis = " + vec(D, 1.0, 0.0) + "\n";
     return make_solver<D>(t);
 }
 
@@ -48,7 +51,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(rod_on_a_belt_slides_then_rides, T, Dims) {
     constexpr int D = T::value;
     auto s = belt_scene<D>();
     const double m = s.bodies().mass[0];
-    // Settle the rod's bounce first (it starts at rest, 2 um deep: a few contact times).
+    // (It starts at rest, just touching: it settles within a few contact times.)
     const double t_slip = belt / (mu * g);  // ~ 12.7 ms
     s.record_contacts = true;
     double checked = 0.0;
@@ -118,8 +121,8 @@ Solver<D> churn(const std::string& walls_extra) {
     };
     t += wall(-h, -h, h, -h) + wall(h, -h, h, h) + wall(h, h, -h, h) + wall(-h, h, -h, -h);
     for (int k = 0; k < 3; ++k)
-        t += "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = " + std::to_string(1 + 2 * k) +
-             "\nspacing = 0.5e-3\nposition = " + vec(D, -1.5e-3 + 1.5e-3 * k, -1.5e-3 + 1.2e-3 * k) + "\naxis = " +
+        t += "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = " + std::to_string(1 + k) +
+             "\nspacing = 0.5e-3\nposition = " + vec(D, -1.0e-3 + 1.0e-3 * k, -1.5e-3 + 1.2e-3 * k) + "\naxis = " +
              vec(D, 1.0, 0.1 * k) + "\n";
     return make_solver<D>(t);
 }
@@ -162,6 +165,53 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(moving_walls_same_bits_on_one_and_two_threads, T, 
     }
     omp_set_num_threads(2);
     BOOST_TEST(states[0] == states[1]);
+}
+
+BOOST_AUTO_TEST_CASE(run_writes_wall_forces_and_contacts) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / "rodem_moving_walls_run";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const double t_end = 0.6 * belt / (mu * g);
+    const std::string scene = simulation(3, t_end, "gravity = [0.0, 0.0, -9.81]") +
+                              "[output]\nwall_forces_every = 100\ncontact_forces = true\nvtk_every = 0.002\n" +
+                              material("friction = " + std::to_string(mu)) +
+                              "[[wall]]\ntype = \"plane\"\nmaterial = \"m\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n"
+                              "velocity = [0.05, 0.0, 0.0]\ncenter = [0.0, 0.0, -0.01]\n"
+                              "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 5\nspacing = 0.5e-3\n"
+                              "position = [0.0, 0.0, 0.0005]\naxis = [1.0, 0.0, 0.0]\n";
+    { std::ofstream(dir / "belt.toml") << scene; }
+    const int status = std::system((std::string(RODEM_EXE) + " run " + (dir / "belt.toml").string() + " --out " +
+                                    (dir / "out").string() + " --quiet > /dev/null 2>&1").c_str());
+    BOOST_TEST_REQUIRE(status == 0);
+    std::ifstream in(dir / "out" / "wall_forces.csv");
+    std::string line;
+    std::getline(in, line);
+    BOOST_TEST(line == "t,wall,fx,fy,fz,tx,ty,tz");
+    // The last row: slipping, the belt pulled back by mu M g and pressed by M g. The torque about
+    // the centre c, 10 mm below the belt (carried along with it: c_x = belt t): (x - c) x f with
+    // x - c = (x_rod - belt t, 0, 0.01) at the rod's contacts, x_rod = mu g t^2 / 2:
+    // ty = 0.01 fx - (x_rod - belt t) fz.
+    std::string last;
+    int rows = 0;
+    while (std::getline(in, line)) last = line, ++rows;
+    BOOST_TEST(rows >= 5);
+    double t, fx, fy, fz, tx, ty, tz;
+    int wall;
+    BOOST_TEST_REQUIRE(std::sscanf(last.c_str(), "%lf,%d,%lf,%lf,%lf,%lf,%lf,%lf", &t, &wall, &fx, &fy, &fz, &tx, &ty, &tz) == 8);
+    BOOST_TEST(wall == 0);
+    BOOST_TEST(-fx == mu * -fz, boost::test_tools::tolerance(0.02));
+    BOOST_TEST(std::abs(fy) < 1e-6 * std::abs(fz));
+    BOOST_TEST(std::abs(tx) < 1e-6 * std::abs(fz) * 0.01);
+    BOOST_TEST(ty == 0.01 * fx - (0.5 * mu * g * t * t - belt * t) * fz, boost::test_tools::tolerance(0.02));
+    std::ifstream contacts(dir / "out" / "contacts.csv");
+    std::getline(contacts, line);
+    BOOST_TEST(line == "a,b,x,y,z,nx,ny,nz,fn,ft");
+    int n = 0;
+    while (std::getline(contacts, line)) n += line.rfind("0,-1,", 0) == 0;
+    BOOST_TEST(n == 5);  // every sphere of the rod on the belt (wall 0: b = -1)
+    BOOST_TEST(fs::exists(dir / "out" / "vtk" / "contacts_000001.vtp"));
+    BOOST_TEST(slurp(dir / "out" / "rods.pvd").find("part=\"2\"") != std::string::npos);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -69,9 +69,11 @@ struct Wall {
     }
     /// Moves the geometry to its pose at time t [s] (from the pose at t = 0: nothing drifts).
     void place(double t) {
-        if (!moving) return;
-        const auto r = motion.rotation(t);
-        const Vec c = motion.center_at(t);
+        if (moving) place(motion.rotation(t), motion.center_at(t));
+    }
+    /// The same with the motion's rotation and centre at t (shared by a mesh's triangles).
+    template <class Mat>
+    void place(const Mat& r, const Vec& c) {
         auto at = [&](const Vec& x0) { return Vec(c + r * (x0 - motion.center)); };
         point = at(point0);
         normal = r * normal0;

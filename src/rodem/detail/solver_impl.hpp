@@ -478,7 +478,15 @@ void Solver<Dim>::compute_forces() {
 
 template <int Dim>
 void Solver<Dim>::place_walls(double t) {
-    for (auto& w : walls_) w.place(t);
+    // The triangles of a mesh share one motion: its pose is computed once.
+    int spec = -1;
+    typename Motion<Dim>::Mat r = Motion<Dim>::Mat::Identity();
+    Vec c = Vec::Zero();
+    for (auto& w : walls_) {
+        if (!w.moving) continue;
+        if (w.spec != spec) spec = w.spec, r = w.motion.rotation(t), c = w.motion.center_at(t);
+        w.place(r, c);
+    }
 }
 
 template <int Dim>

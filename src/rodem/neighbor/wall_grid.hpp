@@ -43,6 +43,10 @@ class WallGrid {
             extent += (b - a).maxCoeff();
             ++n_finite;
         }
+        if (n_finite == 0) {  // (planes only: nothing to bin)
+            valid_ = false;
+            return;
+        }
         lo_ = lo;
         h_ = std::max(n_finite > 0 ? extent / n_finite : 1.0, body_size);
         // At most about 2^22 cells.
@@ -51,7 +55,7 @@ class WallGrid {
         for (int a = 0; a < Dim; ++a) cells *= span[a] / h_ + 1.0;
         if (cells > 4194304.0) h_ *= std::pow(cells / 4194304.0, 1.0 / Dim);
         long total = 1;
-        for (int a = 0; a < Dim; ++a) n_[a] = n_finite > 0 ? static_cast<long>(span[a] / h_) + 1 : 1, total *= n_[a];
+        for (int a = 0; a < Dim; ++a) n_[a] = static_cast<long>(span[a] / h_) + 1, total *= n_[a];
         first_.assign(total + 1, 0);
         auto each_cell = [&](const Wall<Dim>& w, auto&& f) {
             Vec a, b;
@@ -92,8 +96,9 @@ class WallGrid {
     }
     void cell_range(const Vec& a, const Vec& b, std::array<long, Dim>& c0, std::array<long, Dim>& c1) const {
         for (int k = 0; k < Dim; ++k) {
-            c0[k] = std::clamp(static_cast<long>(std::floor((a[k] - lo_[k]) / h_)), 0L, n_[k] - 1);
-            c1[k] = std::clamp(static_cast<long>(std::floor((b[k] - lo_[k]) / h_)), 0L, n_[k] - 1);
+            const double top = static_cast<double>(n_[k] - 1);
+            c0[k] = static_cast<long>(std::clamp(std::floor((a[k] - lo_[k]) / h_), 0.0, top));
+            c1[k] = static_cast<long>(std::clamp(std::floor((b[k] - lo_[k]) / h_), 0.0, top));
             if (b[k] < lo_[k] || a[k] > lo_[k] + h_ * static_cast<double>(n_[k])) c1[k] = c0[k] - 1;  // outside: none
         }
     }

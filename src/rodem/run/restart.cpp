@@ -71,7 +71,7 @@ std::string fixed_scene_text(const Scene& s, double t) {
                              vec(w.oscillation_amplitude), num(w.oscillation_frequency));
         if (w.is_mesh()) {
             std::string tris;
-            for (const auto& t : w.triangles) tris += fmt::format("{} {} {};", t[0], t[1], t[2]);
+            for (const auto& tri : w.triangles) tris += fmt::format("{} {} {};", tri[0], tri[1], tri[2]);
             o += fmt::format("{}.mesh = {} scale {} offset {} triangles {}\n", k, w.file, num(w.scale), vec(w.offset),
                              std::hash<std::string>{}(tris));
         }
