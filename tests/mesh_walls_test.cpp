@@ -8,6 +8,7 @@
 #include <boost/test/unit_test.hpp>
 #include <cstdint>
 #include <cstring>
+#include <algorithm>
 #include <fstream>
 
 #include "helpers.hpp"
@@ -89,7 +90,9 @@ std::array<Eigen::Vector3d, 3> drop(const std::string& walls, double x, double y
                           ", 0.0012]\naxis = [1.0, 0.3, 0.2]\nvelocity = [0.05, -0.03, -0.4]\nangular_velocity = "
                           "[3.0, -2.0, 5.0]\n";
     auto s = make_solver<3>(t);
-    for (int k = 0; k < 4000; ++k) s.step();
+    double up = -1.0;
+    while (s.time() < 6e-3) s.step(), up = std::max(up, s.bodies().v[0][2]);
+    BOOST_TEST_REQUIRE(up > 0.0);  // (it bounced)
     return {s.bodies().x[0], s.bodies().v[0], s.bodies().w[0]};
 }
 
@@ -114,12 +117,12 @@ BOOST_AUTO_TEST_CASE(flat_mesh_pushes_as_a_plane_on_faces_edges_and_vertices) {
                                       ", " + std::to_string(xy[1]) + ", 0.0008]\naxis = [1.0, 0.0, " +
                                       (spheres == 1 ? "0.0" : "0.05") + "]\nvelocity = [0.0, 0.0, -0.3]\n";
                 auto s = make_solver<3>(t);
-                for (int k = 0; k < 3000; ++k) s.step();
+                while (s.time() < 2.5e-3) s.step();  // (it lands after about 1 ms)
                 return std::pair{Eigen::Vector3d(s.bodies().v[0]), Eigen::Vector3d(s.bodies().w[0])};
             };
             const auto [v_plane, w_plane] = run(plane);
             const auto [v_mesh, w_mesh] = run(mesh_wall(p));
-            BOOST_TEST_REQUIRE(v_plane.norm() > 0.01);  // (it bounced)
+            BOOST_TEST_REQUIRE(v_plane.z() > 0.01);  // (it bounced)
             BOOST_TEST((v_mesh - v_plane).norm() <= 1e-9 * v_plane.norm());
             BOOST_TEST((w_mesh - w_plane).norm() <= 1e-9 * (w_plane.norm() + v_plane.norm() / 1e-3));
         }
@@ -134,7 +137,6 @@ BOOST_AUTO_TEST_CASE(flat_mesh_with_friction_and_spin_equals_the_plane) {
         for (const auto& xy : {std::array<double, 2>{0.0, 0.0}, {0.0, 1e-3}, {1e-3, 1e-3}}) {
             const auto [xa, va, wa] = drop(plane, xy[0], xy[1], spheres);
             const auto [xb, vb, wb] = drop(mesh_wall(p), xy[0], xy[1], spheres);
-            BOOST_TEST(xa.z() < 0.6e-3);  // (it landed and stays)
             BOOST_TEST((xb - xa).norm() <= 1e-12);
             BOOST_TEST((vb - va).norm() <= 1e-9 * (va.norm() + 1e-3));
             BOOST_TEST((wb - wa).norm() <= 1e-9 * (wa.norm() + 1.0));
@@ -153,7 +155,7 @@ BOOST_AUTO_TEST_CASE(cube_edge_and_corner_push_once) {
                                           "{:.17g}, {:.17g}]\nvelocity = [{:.17g}, {:.17g}, {:.17g}]\n",
                                           x0[0], x0[1], x0[2], v0[0], v0[1], v0[2]);
         auto s = make_solver<3>(t);
-        for (int k = 0; k < 3000; ++k) s.step();
+        while (s.time() < 2e-3) s.step();  // (it touches after about 0.7 ms)
         return Eigen::Vector3d(s.bodies().v[0]);
     };
     const Eigen::Vector3d up(0, 0, 1);
@@ -177,9 +179,9 @@ BOOST_AUTO_TEST_CASE(ascii_and_binary_stl_give_the_same_walls) {
     write_ascii(a, cube());
     write_binary(b, cube());
     const Scene sa = load_scene_from_string(simulation(3, 1.0) + material() + mesh_wall(a) + "[[rod]]\nmaterial = \"m\"\n"
-                                            "diameter = 1e-3\nposition = [0.0, 0.0, 0.01]\n", "test.toml");
+                                            "diameter = 1e-3\nspheres = 1\nposition = [0.0, 0.0, 0.01]\n", "test.toml");
     const Scene sb = load_scene_from_string(simulation(3, 1.0) + material() + mesh_wall(b) + "[[rod]]\nmaterial = \"m\"\n"
-                                            "diameter = 1e-3\nposition = [0.0, 0.0, 0.01]\n", "test.toml");
+                                            "diameter = 1e-3\nspheres = 1\nposition = [0.0, 0.0, 0.01]\n", "test.toml");
     BOOST_TEST(sa.walls[0].vertices.size() == 8u);  // welded
     BOOST_TEST(sa.walls[0].triangles.size() == 12u);
     BOOST_TEST(sa.walls[0].vertices == sb.walls[0].vertices);
@@ -196,7 +198,7 @@ BOOST_AUTO_TEST_CASE(bad_mesh_files_are_refused) {
     auto error = [&](const std::string& wall) {
         try {
             load_scene_from_string(simulation(3, 1.0) + material() + wall + "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\n"
-                                   "position = [0.0, 0.0, 0.01]\n", "test.toml");
+                                   "spheres = 1\nposition = [0.0, 0.0, 0.01]\n", "test.toml");
         } catch (const SceneError& e) {
             return std::string(e.what());
         }
@@ -223,7 +225,7 @@ BOOST_AUTO_TEST_CASE(bad_mesh_files_are_refused) {
     const std::string e2 = [&] {
         try {
             load_scene_from_string(simulation(2, 1.0) + material() + mesh_wall(good) +
-                                   "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nposition = [0.0, 0.01]\n", "test.toml");
+                                   "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 1\nposition = [0.0, 0.01]\n", "test.toml");
         } catch (const SceneError& e) {
             return std::string(e.what());
         }

@@ -120,10 +120,11 @@ Solver<D> churn(const std::string& walls_extra) {
                std::to_string(z0) + "]]\n" + walls_extra;
     };
     t += wall(-h, -h, h, -h) + wall(h, -h, h, h) + wall(h, h, -h, h) + wall(-h, h, -h, -h);
+    // Resting on the floor, side by side: the box's turn and shake push them at once.
+    const double x[3] = {-2.0e-3, -0.5e-3, 1.4e-3};
     for (int k = 0; k < 3; ++k)
         t += "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = " + std::to_string(1 + k) +
-             "\nspacing = 0.5e-3\nposition = " + vec(D, -1.0e-3 + 1.0e-3 * k, -1.5e-3 + 1.2e-3 * k) + "\naxis = " +
-             vec(D, 1.0, 0.1 * k) + "\n";
+             "\nspacing = 0.5e-3\nposition = " + vec(D, x[k], -h + 0.5e-3) + "\naxis = " + vec(D, 1.0, 0.0) + "\n";
     return make_solver<D>(t);
 }
 
@@ -144,10 +145,10 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(restart_with_moving_walls_is_bitwise, T, Dims) {
     b.load_state(mid);
     for (int k = 0; k < 3000; ++k) b.step();
     BOOST_TEST(a.save_state() == b.save_state());
-    // The box did turn the rods (something moved them, not only gravity).
-    double spin = 0.0;
-    for (int i = 0; i < a.bodies().n_bodies(); ++i) spin += std::abs(a.bodies().v[i][0]);
-    BOOST_TEST(spin > 1e-3);
+    // The box did move the rods (sideways: not gravity).
+    double moved = 0.0;
+    for (int i = 0; i < a.bodies().n_bodies(); ++i) moved += std::abs(a.bodies().v[i][0]);
+    BOOST_TEST(moved > 1e-3);
 }
 
 BOOST_AUTO_TEST_CASE_TEMPLATE(moving_walls_same_bits_on_one_and_two_threads, T, Dims) {
@@ -190,8 +191,9 @@ BOOST_AUTO_TEST_CASE(run_writes_wall_forces_and_contacts) {
     BOOST_TEST(line == "t,wall,fx,fy,fz,tx,ty,tz");
     // The last row: slipping, the belt pulled back by mu M g and pressed by M g. The torque about
     // the centre c, 10 mm below the belt (carried along with it: c_x = belt t): (x - c) x f with
-    // x - c = (x_rod - belt t, 0, 0.01) at the rod's contacts, x_rod = mu g t^2 / 2:
-    // ty = 0.01 fx - (x_rod - belt t) fz.
+    // x - c = (x_p - belt t, 0, 0.01) at the rod's centre of pressure x_p = x_rod - mu r (the
+    // friction at the rod's underside tips it back: its normal forces shift by mu r to balance),
+    // x_rod = mu g t^2 / 2: ty = 0.01 fx - (x_p - belt t) fz.
     std::string last;
     int rows = 0;
     while (std::getline(in, line)) last = line, ++rows;
@@ -203,7 +205,7 @@ BOOST_AUTO_TEST_CASE(run_writes_wall_forces_and_contacts) {
     BOOST_TEST(-fx == mu * -fz, boost::test_tools::tolerance(0.02));
     BOOST_TEST(std::abs(fy) < 1e-6 * std::abs(fz));
     BOOST_TEST(std::abs(tx) < 1e-6 * std::abs(fz) * 0.01);
-    BOOST_TEST(ty == 0.01 * fx - (0.5 * mu * g * t * t - belt * t) * fz, boost::test_tools::tolerance(0.02));
+    BOOST_TEST(ty == 0.01 * fx - (0.5 * mu * g * t * t - mu * 0.5 * d - belt * t) * fz, boost::test_tools::tolerance(0.01));
     std::ifstream contacts(dir / "out" / "contacts.csv");
     std::getline(contacts, line);
     BOOST_TEST(line == "a,b,x,y,z,nx,ny,nz,fn,ft");

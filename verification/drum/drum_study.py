@@ -23,7 +23,7 @@ import subprocess
 import sys
 
 G = 9.81
-R_DRUM = 0.025  # m, data/drum.stl at scale 0.001
+R_MESH = 25.0  # data/drum.stl's radius in its own units (mm)
 
 MODELS = {
     # the source's shape keys (d = 1 mm, length 2.5 mm end to end): bumpy (spheres touching),
@@ -50,21 +50,25 @@ def scene_for(model, out):
     return path
 
 
-def omega_of(froude):
-    return math.sqrt(froude * G / R_DRUM)
+def omega_of(froude, radius):
+    return math.sqrt(froude * G / radius)
 
 
-def run(build, out, model, froude, sign, duration, rate, stop, stiffness, every):
-    w = sign * omega_of(froude)
+def run(build, out, model, froude, sign, p):
+    """One drum run with the preset p; returns its tag, directory and angular velocity."""
+    w = sign * omega_of(froude, R_MESH * p["scale"])
     tag = "{}_Fr{:g}_{}".format(model, froude, "rev" if sign < 0 else "fwd")
     d = os.path.join(out, tag)
     sets = [
         "wall.0.angular_velocity=[0.0, {:.9g}, 0.0]".format(w),
-        "simulation.duration={:g}".format(duration),
-        "source.0.rate={:g}".format(rate),
-        "source.0.stop={:g}".format(stop),
-        "material.0.stiffness={:g}".format(stiffness),
-        "output.every={}".format(every),
+        "wall.0.scale={:g}".format(p["scale"]),
+        "source.0.region_min=[{}]".format(", ".join("{:g}".format(v) for v in p["region_min"])),
+        "source.0.region_max=[{}]".format(", ".join("{:g}".format(v) for v in p["region_max"])),
+        "simulation.duration={:g}".format(p["duration"]),
+        "source.0.rate={:g}".format(p["rate"]),
+        "source.0.stop={:g}".format(p["stop"]),
+        "material.0.stiffness={:g}".format(p["stiffness"]),
+        "output.every={}".format(p["every"]),
         "output.vtk_every=0",
         "output.contact_forces=false",
         "output.wall_forces_every=0",
@@ -120,16 +124,20 @@ def main():
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
     if a.full:
+        # The scene's drum (R = 25 mm, 12 mm long), 800 rods, its contact: hours on 2 cores.
         cases = [(m, fr, 1) for m in MODELS for fr in (0.003, 0.01, 0.03, 0.1)]
         cases += [(m, 0.01, -1) for m in MODELS]
-        duration, rate, stop, stiffness, every, t_settle = 6.0, 2000.0, 0.4, 2.0e3, 4000, 1.5
+        p = dict(scale=0.001, region_min=(-0.012, -0.005, -0.012), region_max=(0.012, 0.005, 0.012), duration=6.0,
+                 rate=2000.0, stop=0.4, stiffness=2.0e3, every=20000, t_settle=1.5)
     else:
+        # A drum half the size (R = 12.5 mm, 6 mm long), 300 rods, a softer contact.
         cases = [("superposed", 0.01, 1), ("superposed", 0.01, -1)]
-        duration, rate, stop, stiffness, every, t_settle = 1.6, 1500.0, 0.3, 5.0e2, 1000, 0.8
+        p = dict(scale=0.0005, region_min=(-0.007, -0.0015, -0.005), region_max=(0.007, 0.0015, 0.007), duration=1.2,
+                 rate=1500.0, stop=0.2, stiffness=5.0e2, every=10000, t_settle=0.5)
     rows, summary = [], []
     for model, fr, sign in cases:
-        tag, d, w = run(a.build, a.out, model, fr, sign, duration, rate, stop, stiffness, every)
-        series = [(t, ang) for t, ang in angles(d, t_settle) if not math.isnan(ang)]
+        tag, d, w = run(a.build, a.out, model, fr, sign, p)
+        series = [(t, ang) for t, ang in angles(d, p["t_settle"]) if not math.isnan(ang)]
         for t, ang in series:
             rows.append((model, fr, sign, w, t, ang))
         vals = [ang for _, ang in series]
