@@ -41,6 +41,8 @@ checkpoint_every = 5e-4
 stats_every = 1e-4
 outlet_height = -0.01
 snapshots = [0.0, 5e-4]
+wall_forces_every = 10
+contact_forces = true
 
 [[material]]
 name = "glass"
@@ -106,6 +108,18 @@ remove_at = 1.0
 type = "polygon"
 material = "glass"
 vertices = [[-0.01, -0.01, 0.001], [0.01, -0.01, 0.001], [0.01, 0.01, 0.001], [-0.01, 0.01, 0.001]]
+velocity = [0.1, 0, 0]
+angular_velocity = [0, 0, 1.0]
+center = [0, 0, 0.001]
+oscillation_amplitude = [0, 0, 1e-4]
+oscillation_frequency = 20.0
+
+[[wall]]
+type = "mesh"
+material = "glass"
+file = ")" RODEM_SOURCE_DIR R"(/data/drum.stl"
+scale = 0.001
+offset = [0, 0, 0.2]
 )";
 
 const std::string scene_2d = R"([simulation]
