@@ -105,6 +105,29 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(paddle_strikes_a_resting_sphere, T, Dims) {
     BOOST_TEST(along > 1.0 - 1e-4);
 }
 
+BOOST_AUTO_TEST_CASE_TEMPLATE(pose_is_computed_from_the_time, T, Dims) {
+    constexpr int D = T::value;
+    // A segment/polygon turning about a centre off the origin, translating and shaking: its
+    // vertices (what the VTK frames and walls.csv draw) are the closed form at every t.
+    const double w = 3.0, c0 = 0.004, v = 0.02, amp = 1e-4, f = 40.0;
+    std::string wall = D == 3 ? "type = \"polygon\"\nvertices = [[0.01, 0.0, -0.002], [0.02, 0.0, -0.002], "
+                                "[0.02, 0.0, 0.002]]\nangular_velocity = [0.0, 0.0, 3.0]\ncenter = [0.004, 0.0, 0.0]\n"
+                                "velocity = [0.0, 0.0, 0.02]\noscillation_amplitude = [0.0, 0.0, 1e-4]\n"
+                              : "type = \"segment\"\nvertices = [[0.01, 0.0], [0.02, 0.0]]\nangular_velocity = 3.0\n"
+                                "center = [0.004, 0.0]\nvelocity = [0.0, 0.02]\noscillation_amplitude = [0.0, 1e-4]\n";
+    auto s = make_solver<D>(simulation(D, 1.0) + material() + "[[wall]]\nmaterial = \"m\"\n" + wall +
+                            "oscillation_frequency = 40.0\n[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = 1\n"
+                            "position = " + vec(D, -0.05, 0.0) + "\n");
+    for (int k = 0; k < 20000; ++k) s.step();
+    const double t = s.time(), a = w * t;
+    const double up = v * t + amp * std::sin(2.0 * std::numbers::pi * f * t);
+    const auto& p = s.walls()[0].vertices[1];  // (0.02, 0) at t = 0: 0.016 from the centre
+    BOOST_TEST(p[0] == c0 + 0.016 * std::cos(a), boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(p[1] == (D == 3 ? 0.016 * std::sin(a) : 0.016 * std::sin(a) + up), boost::test_tools::tolerance(1e-12));
+    if constexpr (D == 3) BOOST_TEST(p[2] == -0.002 + up, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(a > 0.005);  // (it did turn)
+}
+
 /// A sphere and a rod in a turning, vibrated box of segments/polygons, with friction.
 template <int D>
 Solver<D> churn(const std::string& walls_extra) {
