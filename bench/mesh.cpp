@@ -2,8 +2,10 @@
 // The cost of a wall contact on a large triangle mesh against a plane: a layer of spheres resting
 // on a floor that is either one plane or a flat binary-STL mesh of n triangles (default 1e5),
 // stepped alike; the median step time of repeats, per wall contact listed. Usage:
-//   bench_mesh [triangles=100000] [spheres=4096] [steps=400] [repeats=5]
-// Prints one CSV row per floor: floor,triangles,spheres,wall_contacts,seconds_per_step,ns_per_wall_contact.
+//   bench_mesh [triangles=100000] [half_width=0.05] [spheres=4096] [steps=400] [repeats=5]
+// Prints one CSV row per floor: floor,triangles,spheres,wall_contacts (listed),seconds_per_step,
+// ns_per_wall_contact (listed), ns_per_sphere. With the default 0.05 m the triangles (0.45 mm) are
+// smaller than the spheres (1 mm): each sphere lists about 16 of them.
 #include <fmt/format.h>
 
 #include <cstdint>
@@ -61,12 +63,12 @@ int main(int argc, char** argv) {
     const long spheres = args.integer("spheres", 4096);
     const long steps = args.integer("steps", 400);
     const long repeats = args.integer("repeats", 5);
-    const double h = 0.05;
+    const double h = args.num("half_width", 0.05);  // [m]: the mesh's triangles are about 2 h / sqrt(n / 2) wide
     const std::string stl = (std::filesystem::temp_directory_path() / "rodem_bench_floor.stl").string();
     write_floor(stl, n_tri, h);
     const std::string plane = "[[wall]]\ntype = \"plane\"\nmaterial = \"m\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n";
     const std::string mesh = "[[wall]]\ntype = \"mesh\"\nmaterial = \"m\"\nfile = \"" + stl + "\"\n";
-    fmt::print("floor,triangles,spheres,wall_contacts,seconds_per_step,ns_per_wall_contact\n");
+    fmt::print("floor,triangles,spheres,wall_contacts,seconds_per_step,ns_per_wall_contact,ns_per_sphere\n");
     for (const auto& [name, floor] : {std::pair{"plane", plane}, std::pair{"mesh", mesh}}) {
         Solver<3> s(load_scene_from_string(scene(floor, spheres), "bench.toml"));
         for (int k = 0; k < 50; ++k) s.step();
@@ -78,8 +80,9 @@ int main(int argc, char** argv) {
         }
         const double per_step = bench::median(times);
         const auto n_wall = static_cast<double>(s.neighbors().wall_contacts.size());
-        fmt::print("{},{},{},{},{:.4g},{:.4g}\n", name, std::string(name) == "mesh" ? static_cast<long>(s.walls().size()) : 0L,
-                   s.bodies().n_spheres(), static_cast<long>(n_wall), per_step, per_step / n_wall * 1e9);
+        fmt::print("{},{},{},{},{:.4g},{:.4g},{:.4g}\n", name,
+                   std::string(name) == "mesh" ? static_cast<long>(s.walls().size()) : 0L, s.bodies().n_spheres(),
+                   static_cast<long>(n_wall), per_step, per_step / n_wall * 1e9, per_step / s.bodies().n_spheres() * 1e9);
     }
     return 0;
 }

@@ -216,6 +216,7 @@ class Solver {
     /// more than its half skin between builds.
     bool walls_due(long step) const;
     double wall_speed_max_ = 0.0;  ///< the fastest moving wall's speed_max [m/s], 0 with none
+    std::vector<int> moving_walls_;  ///< indices of the moving walls (a static mesh costs no step)
     /// Keeps the bodies order[0], order[1], ... (old indices) as the new 0, 1, ...
     void reorder_bodies(const std::vector<int>& order);
     void sort_bodies();

@@ -76,8 +76,10 @@ Solver<Dim>::Solver(const Scene& scene) {
     for (const auto& rod : scene.rods) add_body(rod);
 
     walls_ = make_walls<Dim>(scene.walls);
-    for (const auto& w : walls_)
+    for (const auto& w : walls_) {
         if (w.moving && !w.unbounded()) wall_speed_max_ = std::max(wall_speed_max_, w.speed_max);
+        if (w.moving) moving_walls_.push_back(w.id);
+    }
 
     // Rods still to come count as present (twice: they will meet each other) while the time
     // step and skin are chosen.
@@ -482,8 +484,8 @@ void Solver<Dim>::place_walls(double t) {
     int spec = -1;
     typename Motion<Dim>::Mat r = Motion<Dim>::Mat::Identity();
     Vec c = Vec::Zero();
-    for (auto& w : walls_) {
-        if (!w.moving) continue;
+    for (int k : moving_walls_) {
+        auto& w = walls_[k];
         if (w.spec != spec) spec = w.spec, r = w.motion.rotation(t), c = w.motion.center_at(t);
         w.place(r, c);
     }
