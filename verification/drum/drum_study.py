@@ -121,6 +121,7 @@ def main():
     g = p.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true")
     g.add_argument("--full", action="store_true")
+    p.add_argument("--no-run", action="store_true", help="analyse the runs already in --out")
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
     if a.full:
@@ -136,24 +137,31 @@ def main():
                  rate=1500.0, stop=0.2, stiffness=5.0e2, every=10000, t_settle=0.5)
     rows, summary = [], []
     for model, fr, sign in cases:
-        tag, d, w = run(a.build, a.out, model, fr, sign, p)
+        if a.no_run:
+            w = sign * omega_of(fr, R_MESH * p["scale"])
+            d = os.path.join(a.out, "{}_Fr{:g}_{}".format(model, fr, "rev" if sign < 0 else "fwd"))
+        else:
+            _, d, w = run(a.build, a.out, model, fr, sign, p)
         series = [(t, ang) for t, ang in angles(d, p["t_settle"]) if not math.isnan(ang)]
         for t, ang in series:
             rows.append((model, fr, sign, w, t, ang))
         vals = [ang for _, ang in series]
         mean = sum(vals) / len(vals) if vals else float("nan")
-        spread = (max(vals) - min(vals)) if vals else float("nan")
-        summary.append((model, fr, sign, w, len(vals), mean, spread))
-        print("{:15s} Fr = {:<6g} omega = {:+.3f} rad/s: angle {:.1f} deg (spread {:.1f} over {} samples)".format(
-            model, fr, w, mean, spread, len(vals)))
+        sd = math.sqrt(sum((v - mean) ** 2 for v in vals) / max(1, len(vals) - 1)) if vals else float("nan")
+        half = len(vals) // 2
+        first = sum(vals[:half]) / half if half else float("nan")
+        second = sum(vals[half:]) / (len(vals) - half) if len(vals) > half else float("nan")
+        summary.append((model, fr, sign, w, len(vals), mean, sd, first, second))
+        print("{:15s} Fr = {:<6g} omega = {:+.3f} rad/s: angle {:+.1f} deg (sd {:.1f} over {} samples; "
+              "first half {:+.1f}, second half {:+.1f})".format(model, fr, w, mean, sd, len(vals), first, second))
     with open(os.path.join(a.out, "drum.csv"), "w") as f:
         f.write("model,froude,sign,omega,t,angle_deg\n")
         for r in rows:
             f.write("{},{:g},{},{:.6g},{:.6g},{:.4f}\n".format(*r))
     with open(os.path.join(a.out, "drum_summary.csv"), "w") as f:
-        f.write("model,froude,sign,omega,samples,angle_mean_deg,angle_spread_deg\n")
+        f.write("model,froude,sign,omega,samples,angle_mean_deg,angle_sd_deg,angle_first_half_deg,angle_second_half_deg\n")
         for r in summary:
-            f.write("{},{:g},{},{:.6g},{},{:.4f},{:.4f}\n".format(*r))
+            f.write("{},{:g},{},{:.6g},{},{:.4f},{:.4f},{:.4f},{:.4f}\n".format(*r))
     plot(a.out, summary, rows)
 
 
@@ -167,10 +175,10 @@ def plot(out, summary, rows):
         return
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
     for model in MODELS:
-        pts = sorted((fr, mean * sign) for m, fr, sign, _, _, mean, _ in summary if m == model and sign > 0)
+        pts = sorted((fr, mean * sign) for m, fr, sign, _, _, mean, *_ in summary if m == model and sign > 0)
         if pts:
             ax1.semilogx([p[0] for p in pts], [p[1] for p in pts], "o-", label=model)
-        rev = [(fr, -mean) for m, fr, sign, _, _, mean, _ in summary if m == model and sign < 0]
+        rev = [(fr, -mean) for m, fr, sign, _, _, mean, *_ in summary if m == model and sign < 0]
         if rev:
             ax1.semilogx([p[0] for p in rev], [p[1] for p in rev], "x", label=model + " reversed (sign flipped)")
     ax1.set_xlabel("Froude number omega^2 R / g")
