@@ -174,7 +174,7 @@ BOOST_AUTO_TEST_CASE(cube_edge_and_corner_push_once) {
     BOOST_TEST((v_corner - v_corner.dot(corner) * corner).norm() <= 1e-9 * u);
 }
 
-BOOST_AUTO_TEST_CASE(ascii_and_binary_stl_give_the_same_walls) {
+BOOST_AUTO_TEST_CASE(ascii_and_binary_stl_and_obj_give_the_same_walls) {
     const fs::path a = temp_file("cube_ascii.stl"), b = temp_file("cube_binary.stl");
     write_ascii(a, cube());
     write_binary(b, cube());
@@ -186,6 +186,17 @@ BOOST_AUTO_TEST_CASE(ascii_and_binary_stl_give_the_same_walls) {
     BOOST_TEST(sa.walls[0].triangles.size() == 12u);
     BOOST_TEST(sa.walls[0].vertices == sb.walls[0].vertices);
     BOOST_TEST(sa.walls[0].triangles == sb.walls[0].triangles);
+    // OBJ too: the same cube as 8 vertices and 12 faces.
+    const fs::path obj = temp_file("cube.obj");
+    {
+        std::ofstream o(obj);
+        for (const auto& v : sa.walls[0].vertices) o << "v " << v[0] * 1e3 << " " << v[1] * 1e3 << " " << v[2] * 1e3 << "\n";
+        for (const auto& t : sa.walls[0].triangles) o << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+    }
+    const Scene so = load_scene_from_string(simulation(3, 1.0) + material() + mesh_wall(obj) + "[[rod]]\nmaterial = \"m\"\n"
+                                            "diameter = 1e-3\nspheres = 1\nposition = [0.0, 0.0, 0.01]\n", "test.toml");
+    BOOST_TEST(so.walls[0].vertices.size() == 8u);
+    BOOST_TEST(so.walls[0].triangles.size() == 12u);
 }
 
 BOOST_AUTO_TEST_CASE(bad_mesh_files_are_refused) {

@@ -12,6 +12,7 @@ RESULTS/drum_summary.csv (mean and spread of the angle per run), and draws RESUL
 
 --quick (the default): superposed rods, Fr = 0.01 and its reversed rotation, in a small drum
   with few rods and a soft contact: a few minutes on 2 cores.
+--froude: the quick preset at Fr = 0.003, 0.01 (and reversed) and 0.03: about 15 minutes.
 --full: bumpy (alpha 0.5), superposed and spherocylinder rods at Fr = 0.003, 0.01, 0.03, 0.1,
   each also reversed at Fr = 0.01: hours on 2 cores.
 """
@@ -121,6 +122,7 @@ def main():
     g = p.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true")
     g.add_argument("--full", action="store_true")
+    g.add_argument("--froude", action="store_true")
     p.add_argument("--no-run", action="store_true", help="analyse the runs already in --out")
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
@@ -133,6 +135,8 @@ def main():
     else:
         # A drum half the size (R = 12.5 mm, 6 mm long), 300 rods, a softer contact.
         cases = [("superposed", 0.01, 1), ("superposed", 0.01, -1)]
+        if a.froude:  # and two more rotation rates
+            cases = [("superposed", 0.003, 1)] + cases + [("superposed", 0.03, 1)]
         p = dict(scale=0.0005, region_min=(-0.007, -0.0015, -0.005), region_max=(0.007, 0.0015, 0.007), duration=1.2,
                  rate=1500.0, stop=0.2, stiffness=5.0e2, every=10000, t_settle=0.5)
     rows, summary = [], []
