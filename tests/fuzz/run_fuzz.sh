@@ -13,13 +13,13 @@ command -v clang++ > /dev/null || { echo "clang++ not installed: skipped"; exit 
 mkdir -p "$work/corpus_$target"
 flags=(-std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -I"$src/src"
        $(pkg-config --cflags tomlplusplus eigen3 2> /dev/null))
-libs=($(pkg-config --libs tomlplusplus) -lfmt -lz)
+libs=($(pkg-config --libs tomlplusplus) -lfmt -lz -lassimp)
 case "$target" in
   scene)
     cp "$src"/data/*.toml "$work/corpus_$target/" 2> /dev/null || true
-    sources=("$src/tests/fuzz/scene_fuzz.cpp" "$src/src/rodem/scene/scene_toml.cpp" "$src/src/rodem/scene/scene_tables.cpp" "$src/src/rodem/scene/scene_keys.cpp" "$src/src/rodem/scene/scene_box.cpp") ;;
+    sources=("$src/tests/fuzz/scene_fuzz.cpp" "$src/src/rodem/scene/scene_toml.cpp" "$src/src/rodem/scene/scene_tables.cpp" "$src/src/rodem/scene/scene_keys.cpp" "$src/src/rodem/scene/scene_box.cpp" "$src/src/rodem/mesh/mesh_file.cpp") ;;
   checkpoint)
-    sources=("$src/tests/fuzz/checkpoint_fuzz.cpp" "$src/src/rodem/scene/scene_toml.cpp" "$src/src/rodem/scene/scene_tables.cpp" "$src/src/rodem/scene/scene_keys.cpp" "$src/src/rodem/scene/scene_box.cpp" "$src/src/rodem/io/checkpoint.cpp"
+    sources=("$src/tests/fuzz/checkpoint_fuzz.cpp" "$src/src/rodem/scene/scene_toml.cpp" "$src/src/rodem/scene/scene_tables.cpp" "$src/src/rodem/scene/scene_keys.cpp" "$src/src/rodem/scene/scene_box.cpp" "$src/src/rodem/mesh/mesh_file.cpp" "$src/src/rodem/io/checkpoint.cpp"
              "$src/src/rodem/instantiate_3d.cpp" "$src/src/rodem/neighbor/neighbor_list.cpp" "$src/src/rodem/mass_properties.cpp" "$src/src/rodem/contact/laws.cpp") ;;
   *) echo "unknown target $target"; exit 2 ;;
 esac
