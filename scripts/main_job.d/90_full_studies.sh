@@ -10,6 +10,8 @@ if [ "${RODEM_FULL:-0}" = 1 ]; then
   OMP_NUM_THREADS=1 ./build/friction_study --dim 3 --mu 0.1 --skip-stiffness --out results/friction_mu0.1 --jobs 2
   /usr/bin/python3 verification/shear/shear_study.py --preset full --out results/shear_full --jobs 2 --threads 1 \
     --friction-csv results/friction_bumpiness.csv results/friction_mu0.1/friction_bumpiness.csv
+  # The rotating drum's dynamic angle of repose, three rod models over Fr = 0.003 ... 0.1 (hours).
+  /usr/bin/python3 verification/drum/drum_study.py --build build --out results/drum --full
 else
-  echo "   (skipped: ./scripts/main_job.sh --full runs the Beverloo study and the whole shear-flow study)"
+  echo "   (skipped: ./scripts/main_job.sh --full runs the Beverloo study, the drum study and the whole shear-flow study)"
 fi
