@@ -16,7 +16,7 @@ add_compile_options(-fno-math-errno)
 
 option(RODEM_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
 option(RODEM_BUILD_VERIFICATION "Build the verification harness" ${PROJECT_IS_TOP_LEVEL})
-option(RODEM_BUILD_PERF "Build the benchmarks (bench/; run by scripts/bench*.sh)" ${PROJECT_IS_TOP_LEVEL})
+option(RODEM_BUILD_PERF "Build the benchmarks (bench/; run by bench/bench*.sh)" ${PROJECT_IS_TOP_LEVEL})
 option(RODEM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(RODEM_BUILD_PYTHON "Build the Python module (python/) when pybind11 and NumPy are found" ON)
 option(RODEM_PASS_CYCLES "Measurement build: count the force blocks' cycles (one thread), printed at exit" OFF)

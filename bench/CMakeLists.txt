@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-# Benchmark programs (docs/performance.md): not part of the test run; scripts/bench*.sh build and
+# Benchmark programs (docs/performance.md): not part of the test run; bench/bench*.sh build and
 # run them. The chute programs look for LAMMPS's data beside the source tree as a last resort.
 add_executable(bench_chute chute.cpp)
 target_link_libraries(bench_chute PRIVATE rodem::core rodem_warnings)

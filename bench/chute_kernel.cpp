@@ -23,7 +23,7 @@
 //   bench_chute_kernel [data=/path/data.chute] steps=1000 [ke_every=100] [window=0]
 // Without data=, the data file is $RODEM_CHUTE_DIR/data.chute (bench/README.md).
 // Prints the kinetic energies every ke_every steps (to compare with bench_chute and LAMMPS's log)
-// and `RESULT code=kernel window=W ... sphere_steps_per_s=...`; scripts/bench_chute_kernel.sh
+// and `RESULT code=kernel window=W ... sphere_steps_per_s=...`; bench/bench_chute_kernel.sh
 // runs it alternating with bench_chute and LAMMPS.
 #include <algorithm>
 #include <cmath>

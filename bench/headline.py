@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
 """The performance headline of the README: one table from the benchmarks' CSV files in
-results/bench (scripts/bench_all.sh runs them all, then this): the rod silo against LIGGGHTS, the
+results/bench (bench/bench_all.sh runs them all, then this): the rod silo against LIGGGHTS, the
 chute against LAMMPS, the hopper bed's cost against its size, and two threads on an idle and a
 shared machine. Every ratio is the median of the per-round ratios of alternating runs.
 
@@ -53,7 +53,7 @@ silo = rows("silo.csv")
 r1, n1 = ratio_by_round(silo, "repeat", lambda r: r["code"] == "liggghts" and r["threads_or_ranks"] == "1",
                         lambda r: r["code"] == "rodem" and r["threads_or_ranks"] == "1")
 row("rod silo discharge: rodem 1 thread vs LIGGGHTS 1 process", fmt(r1), ">= 5x",
-    f"{n1} rounds, `scripts/bench_silo.sh`")
+    f"{n1} rounds, `bench/bench_silo.sh`")
 r2, n2 = ratio_by_round(silo, "repeat", lambda r: r["code"] == "rodem" and r["threads_or_ranks"] == "1",
                         lambda r: r["code"] == "rodem" and r["threads_or_ranks"] == "2")
 row("rod silo discharge: rodem 2 threads vs 1", fmt(r2), ">= 1.8x", f"{n2} rounds")
@@ -62,7 +62,7 @@ chute = rows("chute.csv")
 rc, nc = ratio_by_round(chute, "repeat", lambda r: r["code"] == "lammps",
                         lambda r: r["code"] == "rodem" and r["threads"] == "1")
 row("LAMMPS granular chute: rodem 1 thread vs LAMMPS 1 process", fmt(rc), ">= 1.5x",
-    f"{nc} rounds, `scripts/bench.sh`")
+    f"{nc} rounds, `bench/bench.sh`")
 
 threads = rows("threads.csv")
 for machine, target in (("idle", 1.8), ("busy", 1.0)):
@@ -70,7 +70,7 @@ for machine, target in (("idle", 1.8), ("busy", 1.0)):
                             lambda r, m=machine: r["machine"] == m and r["config"] == "2")
     where = "on an idle machine" if machine == "idle" else "beside a busy loop"
     row(f"rod silo, 2 threads (team sized at run time) vs 1, {where}", fmt(rt), f">= {target:g}x",
-        f"{nt} rounds, `scripts/bench_threads.sh`")
+        f"{nt} rounds, `bench/bench_threads.sh`")
 
 hopper = [r for r in rows("hopper.csv") if r["threads"] == "1" and r["model"] == "superposed"]
 ns = {int(r["spheres"]): float(r["ns_per_sphere_step"]) for r in hopper}
@@ -80,7 +80,7 @@ if ns:
     spread = max(ns[s] for s in small) / min(ns[s] for s in small) if len(small) > 1 else None
     costs = ", ".join(f"{ns[s]:.0f}" for s in sizes)
     row(f"hopper bed, ns per sphere-step at {', '.join(count(s) for s in sizes)} spheres (1 thread)", costs,
-        "1e3-1e5 within 25 %", f"max/min {fmt(spread, '')}, `scripts/bench_rods.sh hopper`")
+        "1e3-1e5 within 25 %", f"max/min {fmt(spread, '')}, `bench/bench_rods.sh hopper`")
     big = [s for s in sizes if s >= 500000]
     mid = min(sizes, key=lambda s: abs(s - 10000))
     if big:
@@ -93,7 +93,7 @@ else:
 
 head = ("| benchmark | measured | target | how |\n|---|---|---|---|")
 text = ("Medians of alternating runs in one invocation per script, on the machine that ran "
-        "`scripts/bench_all.sh` (docs/performance.md has the full tables and the machine).\n\n"
+        "`bench/bench_all.sh` (docs/performance.md has the full tables and the machine).\n\n"
         + head + "\n" + "\n".join(lines) + "\n")
 tmp = out / "headline.md.tmp"
 tmp.write_text(text)

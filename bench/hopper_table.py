@@ -17,7 +17,7 @@ TARGET_BYTES = 1000.0  # per sphere at 1e6
 
 def main():
     rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["rods"] and int(r["threads"]) >= 1]
-    command = sys.argv[3] if len(sys.argv) > 3 else "scripts/bench_rods.sh hopper"
+    command = sys.argv[3] if len(sys.argv) > 3 else "bench/bench_rods.sh hopper"
     md = []
     for model in dict.fromkeys(r["model"] for r in rows):
         mine = [r for r in rows if r["model"] == model]

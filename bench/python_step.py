@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Timings of the Python module (scripts/bench_python.sh runs them).
+"""Timings of the Python module (bench/bench_python.sh runs them).
 
   python_step.py silo SCENE CKPT END_T STEPS OUT [--set k=v ...]   # step(STEPS) from the checkpoint
   python_step.py step1 SCENE CKPT END_T STEPS [--set k=v ...]      # step(1) x STEPS vs step(STEPS)

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
-"""Summarise results/bench/*.csv (written by scripts/bench.sh) into README_performance.md."""
+"""Summarise results/bench/*.csv (written by bench/bench.sh) into README_performance.md."""
 import csv
 import os
 import statistics
@@ -47,7 +47,7 @@ else:
     wait_policy = "libgomp default (spin 300000, then sleep)"
 L = []
 L.append("## Performance\n")
-L.append(f"Measured by `scripts/bench.sh` on this machine (2 cores, shared and noisy); medians of {repeats} repeats, "
+L.append(f"Measured by `bench/bench.sh` on this machine (2 cores, shared and noisy); medians of {repeats} repeats, "
          "the codes run alternately in one invocation; OpenMP wait policy "
          f"`{wait_policy}`. CSVs in `results/bench/`.\n")
 L.append(f"### LAMMPS granular chute benchmark (32 000 spheres, {chute_steps} steps)\n")
@@ -87,5 +87,5 @@ if len(one) >= 2:
                  f"(target >= 1.7x: {'met' if min(two) >= 1.7 else '**missed**'})")
 L.append("")
 L.append("The rod silo against LIGGGHTS, the hopper sizes, the models and the micro-benchmarks are in the "
-         "blocks below (`scripts/bench_silo.sh`, `scripts/bench_rods.sh`; all of them: `scripts/bench_all.sh`).")
+         "blocks below (`bench/bench_silo.sh`, `bench/bench_rods.sh`; all of them: `bench/bench_all.sh`).")
 (out / "README_performance.md").write_text("\n".join(L) + "\n")

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
-"""Helpers of scripts/bench_silo.sh (the rod-silo side-by-side with LIGGGHTS, bench/silo/README.md).
+"""Helpers of bench/bench_silo.sh (the rod-silo side-by-side with LIGGGHTS, bench/silo/README.md).
 
   silo_report.py loop LIGGGHTS_LOG                 -> "<loop seconds> <steps> <atoms>" of the last run
   silo_report.py rodem-stats FINAL_STATE N S       -> sphere statistics of a rodem state (one CSV row)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Long studies, only with `./scripts/main_job.sh --full`: the Beverloo scaling study (2D and 3D,
 # about 2 h of CPU, see verification/hopper/BEVERLOO.md) and the whole shear-flow study (six rod
-# models, I = 1e-3 ... 0.1, mu_p = 0.5 and 0.1, 500 rods: days of CPU at I = 1e-3, docs/shear.md). The benchmarks against LAMMPS stay separate (scripts/bench.sh).
+# models, I = 1e-3 ... 0.1, mu_p = 0.5 and 0.1, 500 rods: days of CPU at I = 1e-3, docs/shear.md). The benchmarks against LAMMPS stay separate (bench/bench.sh).
 set -euo pipefail
 if [ "${RODEM_FULL:-0}" = 1 ]; then
   ./scripts/beverloo.sh

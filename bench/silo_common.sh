@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 # Sourced by the silo scripts (ab_silo.sh, bench_threads.sh): the discharge settings of
-# scripts/bench_silo.sh at its defaults (3000 rods, 24 000 fill steps of 5e-6 s), and the cached
+# bench/bench_silo.sh at its defaults (3000 rods, 24 000 fill steps of 5e-6 s), and the cached
 # fill they restart from.
 SILO_FILL_T=0.12
 SILO_SETS=(--set source.0.rate=60000.0 --set source.0.stop=0.05

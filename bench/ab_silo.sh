@@ -1,23 +1,23 @@
 #!/usr/bin/env bash
 # A/B timing of rodem binaries on the rod silo's discharge (docs/performance.md): each
-# binary restarts the cached fill of scripts/bench_silo.sh (run that once first) and runs its
+# binary restarts the cached fill of bench/bench_silo.sh (run that once first) and runs its
 # 2000 timed steps; the binaries alternate, REPEATS rounds; prints the loop seconds per binary
 # (summary.json's wall_seconds), the discharge's neighbour rebuilds and the md5 of each final
 # state (equal hashes: same trajectory).
-#   scripts/ab_silo.sh OLD/rodem NEW/rodem            # THREADS=1 REPEATS=3 by default
-#   THREADS=2 REPEATS=5 scripts/ab_silo.sh A/rodem B/rodem
-#   scripts/ab_silo.sh build/rodem::simulation.skin_growth=1 build/rodem::simulation.skin_growth=16
+#   bench/ab_silo.sh OLD/rodem NEW/rodem            # THREADS=1 REPEATS=3 by default
+#   THREADS=2 REPEATS=5 bench/ab_silo.sh A/rodem B/rodem
+#   bench/ab_silo.sh build/rodem::simulation.skin_growth=1 build/rodem::simulation.skin_growth=16
 # An argument BIN::KEY=VALUE[::KEY=VALUE...] runs BIN with those extra --set overrides.
-# Waiting threads spin at most SPINCOUNT (30000, as scripts/bench_silo.sh with YIELD=1), then sleep.
+# Waiting threads spin at most SPINCOUNT (30000, as bench/bench_silo.sh with YIELD=1), then sleep.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 THREADS=${THREADS:-1}
 REPEATS=${REPEATS:-3}
 SPINCOUNT=${SPINCOUNT:-30000}
-source scripts/silo_common.sh
+source bench/silo_common.sh
 ckpt=$(ls results/bench/silo_fill/*-r3000-f24000-e0.5/rodem/checkpoints/t_0000.120000.ckpt 2>/dev/null | head -1 || true)
-[ -n "$ckpt" ] || { echo "ab_silo: no cached fill; run scripts/bench_silo.sh or scripts/bench_threads.sh first" >&2; exit 2; }
+[ -n "$ckpt" ] || { echo "ab_silo: no cached fill; run bench/bench_silo.sh or bench/bench_threads.sh first" >&2; exit 2; }
 sets=("${SILO_SETS[@]}" --set simulation.duration=0.13)  # 2000 timed steps
 # (The checkpoint carries the fill's build count; the rebuilds printed are the discharge's.)
 fill_builds=$(python3 -c "import json; print(json.load(open('$(dirname "$(dirname "$ckpt")")/summary.json'))['neighbor_builds'])")

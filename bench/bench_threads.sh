@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # Threads on a shared machine: the rod silo's discharge (bench/silo/, 3000 rods, STEPS steps from
-# the settled fill of scripts/bench_silo.sh) at 1 thread, 2 threads with the team sized at run
+# the settled fill of bench/bench_silo.sh) at 1 thread, 2 threads with the team sized at run
 # time (the default), and 2 fixed threads (--fixed-threads); each on the machine as it is
 # ("idle") and beside a competing CPU-bound process ("busy", one shell busy loop). The runs
 # alternate, REPEATS rounds; OpenMP's waiting is left at its defaults, as a user meets it.
 # Writes results/bench/threads.csv and threads.md (medians and ratios) and prints the table.
-#   scripts/bench_threads.sh                      # REPEATS=3 STEPS=2000, about 4 min
-#   REPEATS=5 STEPS=8000 scripts/bench_threads.sh
+#   bench/bench_threads.sh                      # REPEATS=3 STEPS=2000, about 4 min
+#   REPEATS=5 STEPS=8000 bench/bench_threads.sh
 # Without a cached fill it pours one first (rodem only, about 1 min).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -17,7 +17,7 @@ STEPS=${STEPS:-2000}
 BUILD=${BUILD:-build}
 rodem="$root/$BUILD/rodem"
 [ -x "$rodem" ] || { echo "bench_threads: build rodem first ($BUILD/rodem)" >&2; exit 2; }
-source scripts/silo_common.sh
+source bench/silo_common.sh
 silo_fill "$rodem"
 end_t=$(python3 -c "print(repr($SILO_FILL_T + $STEPS * 5e-6))")
 out=results/bench

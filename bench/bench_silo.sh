@@ -6,9 +6,9 @@
 # rodem 1 thread, rodem 2 threads, LIGGGHTS 2 ranks (if mpirun exists). Writes
 # results/bench/silo.csv, silo_cpu.csv, silo_physics.csv and silo.md, and prints the table.
 #
-#   scripts/bench_silo.sh                          # ~10 min on 2 idle cores + the build (fills ~6 min, reused later)
-#   STEPS=5000 REPEATS=5 scripts/bench_silo.sh
-#   RODS=6000 scripts/bench_silo.sh                # taller bed; the fill gets longer
+#   bench/bench_silo.sh                          # ~10 min on 2 idle cores + the build (fills ~6 min, reused later)
+#   STEPS=5000 REPEATS=5 bench/bench_silo.sh
+#   RODS=6000 bench/bench_silo.sh                # taller bed; the fill gets longer
 # Environment: REPEATS (3), STEPS (2000), RODS (3000), FILL_STEPS (24000 at 3000 rods, more for
 # more rods), BUILD (build-bench), FRESH_FILL (0: reuse a fill made with the same inputs;
 # 1: always refill), NICE (5: niceness of every run; the machine is shared), LIGGGHTS_E (0.5:
@@ -21,7 +21,7 @@
 # FILL_THREADS (1: rodem's threads for the untimed fill; 2 is faster on an idle machine only).
 # rodem runs with --allow-unstable (LIGGGHTS's dt, 5e-6 s, is 0.084 of the stiffest compound
 # contact's duration, just above rodem's Hertz limit of 0.08) and --fixed-threads (the counts
-# compared are the ones named; scripts/bench_threads.sh times the run-time team sizing).
+# compared are the ones named; bench/bench_threads.sh times the run-time team sizing).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"

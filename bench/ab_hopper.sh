@@ -2,8 +2,8 @@
 # A/B of rodem binaries on the two default hoppers (data/hopper_2d.toml, data/hopper_3d.toml):
 # each binary runs each hopper in turn, REPEATS rounds, one thread; prints per run the wall time,
 # the time step and steps, and the flow-rate fit of verification/hopper/plot_hopper.py.
-#   scripts/ab_hopper.sh OLD/rodem NEW/rodem            # REPEATS=1 by default
-#   DIMS=3 SETS="--set source.0.seed=7" scripts/ab_hopper.sh OLD/rodem NEW/rodem   # another pour
+#   bench/ab_hopper.sh OLD/rodem NEW/rodem            # REPEATS=1 by default
+#   DIMS=3 SETS="--set source.0.seed=7" bench/ab_hopper.sh OLD/rodem NEW/rodem   # another pour
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"

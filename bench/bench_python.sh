@@ -7,8 +7,8 @@
 # view of 1e5 bodies, and step(STEP1) with record_contacts on against off. Writes
 # results/bench/python.csv and results/bench/python.md.
 #
-#   scripts/bench_python.sh                       # REPEATS=3 STEPS=8000 STEP1=2000; ~5 min + the fill (~4 min, reused)
-#   BASELINE=other/rodem scripts/bench_python.sh  # also times another rodem binary in each repeat
+#   bench/bench_python.sh                       # REPEATS=3 STEPS=8000 STEP1=2000; ~5 min + the fill (~4 min, reused)
+#   BASELINE=other/rodem bench/bench_python.sh  # also times another rodem binary in each repeat
 # Environment: REPEATS, STEPS, STEP1, BUILD (build), NICE (5), BASELINE (none). The runs of a
 # repeat alternate their order (command line first in odd repeats, Python first in even ones).
 set -euo pipefail
@@ -30,7 +30,7 @@ mkdir -p "$out"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# The fill of scripts/bench_silo.sh (3000 rods poured at 60 000 rods/s, settled to 0.12 s, the
+# The fill of bench/bench_silo.sh (3000 rods poured at 60 000 rods/s, settled to 0.12 s, the
 # outlet plate removed then), kept in results/bench/python_fill/KEY.
 DT=5e-6 FILL_STEPS=24000
 fill_t=$("$PY" -c "print(repr($FILL_STEPS * $DT))")

@@ -6,8 +6,8 @@
 # one invocation. Writes results/bench/chute_kernel.csv and chute_kernel.md (medians, ratios to
 # LAMMPS, and each code's kinetic energies at the last step as the physics check).
 #
-#   scripts/bench_chute_kernel.sh
-#   REPEATS=5 CHUTE_STEPS=2000 BUILD=build scripts/bench_chute_kernel.sh
+#   bench/bench_chute_kernel.sh
+#   REPEATS=5 CHUTE_STEPS=2000 BUILD=build bench/bench_chute_kernel.sh
 # Environment: REPEATS (3), CHUTE_STEPS (1000), BUILD (build-bench).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,7 +26,7 @@ cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DRODEM_BUILD_PERF=ON >/dev/nu
 make -C "$BUILD" -j2 bench_chute bench_chute_kernel >/dev/null
 bin="$BUILD/bench"
 
-source scripts/chute_common.sh
+source bench/chute_common.sh
 chute_workdir
 rows="$tmp/rows.csv"
 echo "repeat,code,steps,loop_s,sphere_steps_per_s,ke,erot" > "$rows"
@@ -53,7 +53,7 @@ for rep in $(seq 1 "$REPEATS"); do
   done
 done
 
-cmd="REPEATS=$REPEATS CHUTE_STEPS=$CHUTE_STEPS scripts/bench_chute_kernel.sh"
+cmd="REPEATS=$REPEATS CHUTE_STEPS=$CHUTE_STEPS bench/bench_chute_kernel.sh"
 python3 - "$rows" "$out/chute_kernel.md" "$cmd" <<'EOF'
 import csv, statistics, sys
 rows = list(csv.DictReader(open(sys.argv[1])))

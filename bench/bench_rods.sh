@@ -3,10 +3,10 @@
 # Rod benchmarks (bench/README.md): micro-benchmarks, hopper sizes, rod models,
 # accuracy vs time. Builds what each section needs in BUILD and writes results/bench/*.csv.
 #
-#   scripts/bench_rods.sh                    # all four sections (~20 min on 2 free cores, ~50 at load 7)
-#   scripts/bench_rods.sh micro hopper       # some of them (micro, hopper, models, accuracy)
-#   HOPPER_SIZES="1000 10000" REPEATS=2 scripts/bench_rods.sh hopper
-# scripts/bench_micro.sh, bench_hopper.sh, bench_models.sh, bench_accuracy.sh run one section each.
+#   bench/bench_rods.sh                    # all four sections (~20 min on 2 free cores, ~50 at load 7)
+#   bench/bench_rods.sh micro hopper       # some of them (micro, hopper, models, accuracy)
+#   HOPPER_SIZES="1000 10000" REPEATS=2 bench/bench_rods.sh hopper
+# bench/bench_micro.sh, bench_hopper.sh, bench_models.sh, bench_accuracy.sh run one section each.
 #
 # Environment (defaults):
 #   BUILD (build-bench), OUT (results/bench), REPEATS (3), THREADS (2: timed blocks alternate 1..THREADS)
@@ -28,7 +28,7 @@ OUT=${OUT:-results/bench}
 REPEATS=${REPEATS:-3}
 THREADS=${THREADS:-2}
 STATE_DIR=${STATE_DIR-out/bench_states}
-# Waiting threads spin at most about 2 ms, then sleep (as scripts/bench.sh: a sleep and wake-up costs 40-80 us).
+# Waiting threads spin at most about 2 ms, then sleep (as bench/bench.sh: a sleep and wake-up costs 40-80 us).
 [ -z "${OMP_WAIT_POLICY:-}" ] && export GOMP_SPINCOUNT=${GOMP_SPINCOUNT:-30000}
 sections=("$@")
 ((${#sections[@]})) || sections=(micro hopper models accuracy)
@@ -75,7 +75,7 @@ for s in "${sections[@]}"; do
         ${HOPPER_SETTLE:+settle=$HOPPER_SETTLE} ${HOPPER_SETTLE_KE:+settle_ke=$HOPPER_SETTLE_KE} settle_threads="${HOPPER_SETTLE_THREADS:-1}" block_s="${HOPPER_BLOCK_S:-1.0}" open="${HOPPER_OPEN:-0}" \
         state_dir="$STATE_DIR" csv="$OUT/hopper.csv"
       python3 bench/hopper_table.py "$OUT/hopper.csv" "$OUT/hopper.md" \
-        "$(printf 'REPEATS=%s HOPPER_SIZES="%s" HOPPER_SETTLE=%s HOPPER_SETTLE_KE=%s HOPPER_BLOCK_S=%s HOPPER_SETTLE_THREADS=%s GOMP_SPINCOUNT=%s scripts/bench_rods.sh hopper' \
+        "$(printf 'REPEATS=%s HOPPER_SIZES="%s" HOPPER_SETTLE=%s HOPPER_SETTLE_KE=%s HOPPER_BLOCK_S=%s HOPPER_SETTLE_THREADS=%s GOMP_SPINCOUNT=%s bench/bench_rods.sh hopper' \
            "$REPEATS" "${HOPPER_SIZES:-1000 10000 100000}" "${HOPPER_SETTLE:-0.08}" "${HOPPER_SETTLE_KE:-0.01}" "${HOPPER_BLOCK_S:-1.0}" "${HOPPER_SETTLE_THREADS:-1}" "${GOMP_SPINCOUNT:-unset}")" >/dev/null
       echo "wrote $OUT/hopper.csv, $OUT/hopper.md"
       ;;

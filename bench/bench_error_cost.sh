@@ -5,9 +5,9 @@
 # The codes alternate at every step of the sweep, REPEATS times, inside one invocation. Writes
 # results/bench/error_cost_*.csv, error_vs_cost.png and error_cost.md, and prints the table.
 #
-#   scripts/bench_error_cost.sh                                # binary, drop, chute: ~15 min on 2 idle cores
-#   CASES="binary drop" REPEATS=5 PAIRS=20000 scripts/bench_error_cost.sh
-#   CASES=chute CHUTE_TIME=0.2 scripts/bench_error_cost.sh     # the chute needs RODEM_CHUTE_DIR (bench/README.md)
+#   bench/bench_error_cost.sh                                # binary, drop, chute: ~15 min on 2 idle cores
+#   CASES="binary drop" REPEATS=5 PAIRS=20000 bench/bench_error_cost.sh
+#   CASES=chute CHUTE_TIME=0.2 bench/bench_error_cost.sh     # the chute needs RODEM_CHUTE_DIR (bench/README.md)
 # Environment: CASES ("binary drop chute"; the chute is skipped with a note when its data is
 # missing), REPEATS (3), PAIRS (5000 sphere pairs per binary run), E ("0.3 0.5 0.7 0.9"), RODS
 # (900 rods per drop run), SPC (the steps per contact of the binary sweep, "4 5.66 8 ... 1024"),
@@ -51,7 +51,7 @@ cases=()
 for c in $CASES; do
   if [ "$c" = chute ]; then
     # shellcheck source=chute_common.sh
-    . "$root/scripts/chute_common.sh"
+    . "$root/bench/chute_common.sh"
     if ! chute_source; then echo "bench_error_cost: chute skipped"; continue; fi
     targets+=(bench_chute)
     chute_args=(--chute-dir "$CHUTE_SRC" --bench-chute "$root/$BUILD/bench/bench_chute")
@@ -70,4 +70,4 @@ nice -n "$NICE" "$PYTHON" bench/error_cost/error_cost.py "${cases[@]}" --rodem "
   --ref-factor "$REF_FACTOR" --chute-time "$CHUTE_TIME" --chute-per-sample $CHUTE_PER_SAMPLE "${chute_args[@]}"
 load_end=$(uptime | sed 's/.*load average: //')
 "$PYTHON" bench/error_cost/report.py --out "$out" \
-  --note "Measured $(date -u +%Y-%m-%d), $(nproc) cores, load average ${load} at the start and ${load_end} at the end (\`REPEATS=$REPEATS PAIRS=$PAIRS RODS=$RODS CASES=\"${cases[*]}\" scripts/bench_error_cost.sh\`)."
+  --note "Measured $(date -u +%Y-%m-%d), $(nproc) cores, load average ${load} at the start and ${load_end} at the end (\`REPEATS=$REPEATS PAIRS=$PAIRS RODS=$RODS CASES=\"${cases[*]}\" bench/bench_error_cost.sh\`)."

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 # Lees-Edwards shear box of 1e4 spheres vs the packed 1e4-sphere hopper bed: ns per sphere-step,
 # 1 and 2 threads, blocks alternating in one process (bench/shear.cpp, docs/shear.md).
-#   scripts/bench_shear.sh                 # REPEATS=3 SPHERES=10000 BUILD=build-bench OUT=results/bench
+#   bench/bench_shear.sh                 # REPEATS=3 SPHERES=10000 BUILD=build-bench OUT=results/bench
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"

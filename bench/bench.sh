@@ -4,8 +4,8 @@
 # invocation), and the rod-bed scaling benchmark (1 vs 2 threads, three sizes). Writes
 # results/bench/*.csv and results/bench/README_performance.md.
 #
-#   scripts/bench.sh                 # everything (about 5-10 min on 2 cores)
-#   REPEATS=5 CHUTE_STEPS=2000 scripts/bench.sh
+#   bench/bench.sh                 # everything (about 5-10 min on 2 cores)
+#   REPEATS=5 CHUTE_STEPS=2000 bench/bench.sh
 # Environment: REPEATS (3), CHUTE_STEPS (1000), BUILD (build-bench), SCALING_SIZES ("1000 10000 100000"),
 # SCALING_STEPS (1000: steps per timed block of the rod bed, every block from the warmed-up state),
 # GOMP_SPINCOUNT (30000: waiting threads spin about 2 ms, then sleep), OMP_WAIT_POLICY (unset).
@@ -41,7 +41,7 @@ make -C "$BUILD" -j2 bench_chute bench_scaling >/dev/null
 bin="$BUILD/bench"
 
 # 3. Chute: rodem (1 thread), LAMMPS (1 rank), rodem (2 threads), alternating, REPEATS times.
-source scripts/chute_common.sh
+source bench/chute_common.sh
 chute_workdir
 chute_csv="$out/chute.csv"
 echo "repeat,code,threads,steps,loop_s,sphere_steps_per_s" > "$chute_csv"

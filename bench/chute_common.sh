@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-# Shell pieces of the chute benchmarks (scripts/bench.sh, scripts/bench_chute_kernel.sh), sourced.
+# Shell pieces of the chute benchmarks (bench/bench.sh, bench/bench_chute_kernel.sh), sourced.
 # They read RODEM_CHUTE_DIR and CHUTE_STEPS.
 
 # The LAMMPS chute benchmark's folder: RODEM_CHUTE_DIR, a folder holding LAMMPS's in.chute and

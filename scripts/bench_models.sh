@@ -1,4 +1,0 @@
-#!/usr/bin/env bash
-# SPDX-License-Identifier: MIT
-# One section of scripts/bench_rods.sh (see there and bench/README.md for the environment knobs).
-exec "$(dirname "$0")/bench_rods.sh" models
