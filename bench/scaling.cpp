@@ -10,7 +10,7 @@
 //
 //   bench_scaling spheres=10000 steps=1000 warmup=400 repeats=3 csv=results/bench/scaling.csv
 //   (block_contacts=N: contacts per force block, Solver::block_contacts; 1024-8192 gave 2T/1T
-//   1.54-1.63x on the 1e4 bed, 2026-12-18, no trend)
+//   1.54-1.63x on the 1e4 bed, no trend)
 #include <algorithm>
 #include <cmath>
 #include <iostream>

@@ -2,6 +2,7 @@
 // The scene-key table is the one source of truth: docs/scenes.md is generated from it, every key
 // it lists is accepted by the loader, and the loader rejects every key it does not list.
 #include <boost/test/unit_test.hpp>
+#include <fmt/format.h>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -295,8 +296,6 @@ BOOST_AUTO_TEST_CASE(every_unlisted_key_is_rejected) {
     BOOST_TEST(error_of(scene_3d + "\n[bogus]\nx = 1\n", {}).find("bogus: unknown table or key") != std::string::npos);
 }
 
-BOOST_AUTO_TEST_SUITE_END()
-
 // A normal law declares its own material keys: the key table lists each (as the law's), the
 // loader reads them for that law only, and a checkpoint's fixed scene holds every one.
 BOOST_AUTO_TEST_CASE(each_law_declares_its_keys) {
@@ -308,7 +307,7 @@ BOOST_AUTO_TEST_CASE(each_law_declares_its_keys) {
         for (const LawParam& p : Law::params) {
             BOOST_TEST_CONTEXT(Law::keyword << " " << p.key) {
                 BOOST_TEST(is_scene_key("material", p.key));
-                for (const auto& k : scene_keys())
+                for (const auto& k : rodem::scene_keys())
                     if (k.table == "material" && k.name == p.key)
                         BOOST_TEST(k.meaning.find(std::string("(") + Law::keyword + " only)") != std::string_view::npos);
             }
@@ -331,3 +330,5 @@ BOOST_AUTO_TEST_CASE(each_law_declares_its_keys) {
     });
     BOOST_CHECK_THROW(load_scene_from_string(base + "contact = \"nonesuch\"\n", "law.toml"), SceneError);
 }
+
+BOOST_AUTO_TEST_SUITE_END()
