@@ -301,6 +301,8 @@ BOOST_AUTO_TEST_CASE(every_unlisted_key_is_rejected) {
 BOOST_AUTO_TEST_CASE(each_law_declares_its_keys) {
     const std::string base = "[simulation]\ndimension = 3\nduration = 1e-3\n[[material]]\nname = \"m\"\n"
                              "density = 1000.0\nrestitution = 0.5\n";
+    // (A scene needs a body: one sphere, after the material's keys.)
+    const std::string rod = "[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = 1e-3\nposition = [0, 0, 0.01]\n";
     NormalLaws::each([&](auto law) {
         using Law = typename decltype(law)::type;
         std::string own;
@@ -313,7 +315,7 @@ BOOST_AUTO_TEST_CASE(each_law_declares_its_keys) {
             }
             if (p.is_required()) own += fmt::format("{} = 2.0\n", p.key);
         }
-        const Scene s = load_scene_from_string(base + fmt::format("contact = \"{}\"\n", Law::keyword) + own, "law.toml");
+        const Scene s = load_scene_from_string(base + fmt::format("contact = \"{}\"\n", Law::keyword) + own + rod, "law.toml");
         BOOST_TEST(s.materials.front().contact == Law::keyword);
         const std::string fixed = fixed_scene_text(s, 0.0);
         NormalLaws::each([&](auto other) {
@@ -322,13 +324,13 @@ BOOST_AUTO_TEST_CASE(each_law_declares_its_keys) {
                 const bool foreign = std::string_view(decltype(other)::type::keyword) != Law::keyword;
                 if (foreign && p.is_required())  // another law's key is refused at its line
                     BOOST_CHECK_THROW(load_scene_from_string(base + fmt::format("contact = \"{}\"\n", Law::keyword) + own +
-                                                          fmt::format("{} = 3.0\n", p.key),
+                                                          fmt::format("{} = 3.0\n", p.key) + rod,
                                                       "law.toml"),
                                       SceneError);
             }
         });
     });
-    BOOST_CHECK_THROW(load_scene_from_string(base + "contact = \"nonesuch\"\n", "law.toml"), SceneError);
+    BOOST_CHECK_THROW(load_scene_from_string(base + "contact = \"nonesuch\"\n" + rod, "law.toml"), SceneError);
 }
 
 BOOST_AUTO_TEST_SUITE_END()
