@@ -19,6 +19,7 @@ add_library(rodem_core
   rodem/run/restart.cpp
   rodem/run/run_state.cpp
   rodem/io/stress_csv.cpp
+  rodem/io/csv_series.cpp
   rodem/io/output.cpp
   rodem/io/checkpoint.cpp
   rodem/io/out_dir.cpp

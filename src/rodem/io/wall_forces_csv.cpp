@@ -3,11 +3,6 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <fstream>
-#include <sstream>
-
-#include "rodem/io/output.hpp"
 
 namespace rodem {
 
@@ -43,30 +38,6 @@ std::string contact_rows(const Solver<Dim>& solver) {
                          n[0], n[1], n[2], c.normal_force.dot(c.normal), c.tangential_force.norm());
     }
     return o;
-}
-
-WallForceSeries::WallForceSeries(std::filesystem::path file, long every,
-                                 const std::vector<std::filesystem::path>& earlier, double t_restart)
-    : file_(std::move(file)), every_(every) {
-    if (every_ <= 0) return;
-    const auto found =
-        std::find_if(earlier.begin(), earlier.end(), [](const auto& f) { return std::filesystem::is_regular_file(f); });
-    if (found == earlier.end()) return;
-    std::ifstream in(*found);
-    std::string line;
-    if (!std::getline(in, line)) return;
-    while (std::getline(in, line)) {
-        std::istringstream row(line);
-        double t = 0.0;
-        char comma = 0;
-        // Rows up to the checkpoint's time (written to 9 digits: a relative tolerance).
-        if (!(row >> t >> comma) || t > t_restart * (1.0 + 1e-8) + 1e-300) break;
-        rows_ += line + "\n";
-    }
-}
-
-void WallForceSeries::write() const {
-    if (every_ > 0) write_file_atomic(file_, std::string(wall_forces_header) + rows_);
 }
 
 template std::string wall_force_rows<2>(const Solver<2>&, int);

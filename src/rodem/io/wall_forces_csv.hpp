@@ -3,9 +3,7 @@
 // wall_forces_every), and its torque about the wall's centre, from the contacts the force pass
 // recorded; and contacts.csv, the contacts of the last recorded pass.
 #pragma once
-#include <filesystem>
 #include <string>
-#include <vector>
 
 #include "rodem/solver.hpp"
 
@@ -23,20 +21,5 @@ std::string wall_force_rows(const Solver<Dim>& solver, int n_scene_walls);
 /// point, the unit normal from a to b, the normal and tangential force magnitudes [N].
 template <int Dim>
 std::string contact_rows(const Solver<Dim>& solver);
-
-/// wall_forces.csv of a run, kept and written as stress.csv is (io/stress_csv.hpp).
-class WallForceSeries {
-  public:
-    WallForceSeries(std::filesystem::path file, long every, const std::vector<std::filesystem::path>& earlier,
-                    double t_restart);
-    bool due(long step) const { return every_ > 0 && step % every_ == 0; }
-    void add(const std::string& rows) { rows_ += rows; }
-    void write() const;
-
-  private:
-    std::filesystem::path file_;
-    long every_;
-    std::string rows_;
-};
 
 }  // namespace rodem

@@ -59,9 +59,9 @@ template <int Dim>
 RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& dir, const std::string& restart,
                             bool overwrite)
     : dir_(dir), restart_(restart), st_(&sim.state()),
-      stress_(dir / "stress.csv", sim.scene().output.stress_every, restart_sources(dir, restart, {"stress.csv"}),
+      stress_(dir / "stress.csv", stress_header, sim.scene().output.stress_every, restart_sources(dir, restart, {"stress.csv"}),
               sim.solver().time()),
-      wall_forces_(dir / "wall_forces.csv", sim.scene().output.wall_forces_every,
+      wall_forces_(dir / "wall_forces.csv", wall_forces_header, sim.scene().output.wall_forces_every,
                    restart_sources(dir, restart, {"wall_forces.csv"}), sim.solver().time()),
       contacts_(sim.scene().output.contact_forces) {
     const bool restarted = sim.restarted();
@@ -158,7 +158,7 @@ void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
             write_file_atomic(dir_ / fmt::format("snapshots/rods_t{:.3f}.csv", out.snapshots[k]),
                               snapshot_csv(solver.bodies()));
     if (series_ && !first && s % every_ == 0) series_->write(rows(solver, fmt::format("{:.17g},", t), true));
-    if (stress_.due(s)) stress_.sample(solver);
+    if (stress_.due(s)) stress_.add(stress_row(solver));
     if (wall_forces_.due(s) && !first) wall_forces_.add(wall_force_rows(solver, static_cast<int>(sim.scene().walls.size())));
     sim.solver().record_contacts = records_at(sim, s + 1);
     if (ck_stride_ > 0 && s % ck_stride_ == 0 && !first) {

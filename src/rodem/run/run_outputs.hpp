@@ -14,6 +14,7 @@
 
 #include "rodem/io/output.hpp"
 #include "rodem/run/simulation.hpp"
+#include "rodem/io/csv_series.hpp"
 #include "rodem/io/stress_csv.hpp"
 #include "rodem/io/wall_forces_csv.hpp"
 
@@ -44,8 +45,8 @@ class RunOutputs : public StepObserver<Dim> {
     std::string restart_;
     const LoopState* st_;
     std::unique_ptr<SeriesFile> series_;
-    StressSeries stress_;  ///< stress.csv ([output] stress_every)
-    WallForceSeries wall_forces_;  ///< wall_forces.csv ([output] wall_forces_every)
+    CsvSeries stress_;  ///< stress.csv ([output] stress_every)
+    CsvSeries wall_forces_;  ///< wall_forces.csv ([output] wall_forces_every)
     bool contacts_ = false;        ///< [output] contact_forces
     /// Whether step s writes something from the contacts: its force pass records them.
     bool records_at(const Simulation<Dim>& sim, long s) const;
