@@ -1,15 +1,25 @@
 # SPDX-License-Identifier: MIT
 # Benchmark programs (docs/performance.md): not part of the test run; bench/bench*.sh build and
 # run them. The chute programs look for LAMMPS's data beside the source tree as a last resort.
+# LAMMPS's chute data ships compressed (bench/lammps_chute/data.chute.gz): unpacked here once.
+set(RODEM_CHUTE_DATA ${CMAKE_CURRENT_BINARY_DIR}/lammps_chute/data.chute)
+set(chute_gz ${CMAKE_CURRENT_SOURCE_DIR}/lammps_chute/data.chute.gz)
+if(NOT EXISTS ${RODEM_CHUTE_DATA} OR ${chute_gz} IS_NEWER_THAN ${RODEM_CHUTE_DATA})
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/lammps_chute)
+  execute_process(COMMAND gzip -dc ${chute_gz} OUTPUT_FILE ${RODEM_CHUTE_DATA} RESULT_VARIABLE gz_rc)
+  if(NOT gz_rc EQUAL 0)
+    message(WARNING "rodem: could not unpack ${chute_gz}: the chute benchmarks need data=PATH")
+  endif()
+endif()
 add_executable(bench_chute chute.cpp)
 target_link_libraries(bench_chute PRIVATE rodem::core rodem_warnings)
-target_compile_definitions(bench_chute PRIVATE RODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(bench_chute PRIVATE RODEM_CHUTE_DATA="${RODEM_CHUTE_DATA}")
 
 # A probe of the chute target: the chute stepped by a kernel for single spheres only, with
 # rodem's contact laws (not the solver; bench/README.md).
 add_executable(bench_chute_kernel chute_kernel.cpp)
 target_link_libraries(bench_chute_kernel PRIVATE rodem::core rodem_warnings)
-target_compile_definitions(bench_chute_kernel PRIVATE RODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(bench_chute_kernel PRIVATE RODEM_CHUTE_DATA="${RODEM_CHUTE_DATA}")
 
 add_executable(bench_scaling scaling.cpp)
 target_link_libraries(bench_scaling PRIVATE rodem::core rodem_warnings)

@@ -37,15 +37,16 @@ struct Data {
 
 /// Where LAMMPS's chute data file is: the `data=PATH` argument, else $RODEM_CHUTE_DIR/data.chute
 /// (a folder holding in.chute and data.chute, such as the `bench/` folder of a LAMMPS source
-/// tree), else the copy in this repository, bench/lammps_chute/.
+/// tree), else the copy in this repository (bench/lammps_chute/data.chute.gz), which CMake
+/// unpacks into the build tree.
 inline std::string chute_data_path(const Args& args) {
     std::string path = args.str("data", "");
     if (path.empty()) {
         if (const char* dir = std::getenv("RODEM_CHUTE_DIR"); dir && *dir) {
             path = std::string(dir) + "/data.chute";
         } else {
-#ifdef RODEM_SOURCE_DIR
-            path = RODEM_SOURCE_DIR "/bench/lammps_chute/data.chute";
+#ifdef RODEM_CHUTE_DATA
+            path = RODEM_CHUTE_DATA;
 #endif
         }
     }

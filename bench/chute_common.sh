@@ -3,10 +3,20 @@
 # They read RODEM_CHUTE_DIR and CHUTE_STEPS.
 
 # The LAMMPS chute benchmark's folder: RODEM_CHUTE_DIR, a folder holding LAMMPS's in.chute and
-# data.chute, else this repository's copy, bench/lammps_chute/. Sets CHUTE_SRC, or stops with
-# what to do.
+# data.chute, else this repository's copy, bench/lammps_chute/ (its data.chute.gz unpacked
+# into a folder of the user's temporary directory, once). Sets CHUTE_SRC, or stops with what to do.
 chute_source() {
-  CHUTE_SRC=${RODEM_CHUTE_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/bench/lammps_chute}
+  if [ -z "${RODEM_CHUTE_DIR:-}" ]; then
+    local copy
+    copy=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/lammps_chute
+    CHUTE_SRC=${TMPDIR:-/tmp}/rodem_lammps_chute
+    if [ ! -f "$CHUTE_SRC/data.chute" ] || [ "$copy/data.chute.gz" -nt "$CHUTE_SRC/data.chute" ]; then
+      mkdir -p "$CHUTE_SRC" && cp "$copy/in.chute" "$CHUTE_SRC/" &&
+        gzip -dc "$copy/data.chute.gz" > "$CHUTE_SRC/data.chute.tmp" && mv "$CHUTE_SRC/data.chute.tmp" "$CHUTE_SRC/data.chute"
+    fi
+  else
+    CHUTE_SRC=$RODEM_CHUTE_DIR
+  fi
   if [ -z "$CHUTE_SRC" ] || [ ! -f "$CHUTE_SRC/data.chute" ] || [ ! -f "$CHUTE_SRC/in.chute" ]; then
     echo "chute benchmark: no LAMMPS chute data${CHUTE_SRC:+ in $CHUTE_SRC}." >&2
     echo "  Set RODEM_CHUTE_DIR to a folder holding LAMMPS's in.chute and data.chute (bench/lammps_chute/" >&2
