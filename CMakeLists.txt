@@ -20,6 +20,7 @@ option(RODEM_BUILD_PERF "Build the benchmarks (bench/; run by bench/bench*.sh)" 
 option(RODEM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(RODEM_BUILD_PYTHON "Build the Python module (python/) when pybind11 and NumPy are found" ON)
 option(RODEM_PASS_CYCLES "Measurement build: count the force blocks' cycles (one thread), printed at exit" OFF)
+option(RODEM_MPI "Build the distributed (MPI) engine" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
@@ -29,6 +30,13 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenMP)
 find_package(ZLIB REQUIRED)  # the checkpoints' CRC-32
 find_package(assimp REQUIRED)  # mesh walls (STL, OBJ)
+if(RODEM_MPI)
+  # The parallel room (src/rodem/parallel): MPI, and Zoltan's recursive coordinate bisection.
+  # Debian's Zoltan (libtrilinos-zoltan-dev) is found by its header and library alone.
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  find_path(ZOLTAN_INCLUDE_DIR zoltan.h PATH_SUFFIXES trilinos REQUIRED)
+  find_library(ZOLTAN_LIBRARY NAMES trilinos_zoltan zoltan REQUIRED)
+endif()
 
 # The Python module needs an interpreter with NumPy: Debian's (/usr/bin/python3, where
 # python3-numpy and python3-pybind11 install) unless Python3_EXECUTABLE names another.
@@ -82,13 +90,14 @@ endif()
 # package, so that find_package(rodem CONFIG) gives rodem::core.
 include(CMakePackageConfigHelpers)
 set(RODEM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/rodem)
-install(TARGETS rodem_core EXPORT rodemTargets
+install(TARGETS rodem_core rodem_parallel EXPORT rodemTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS rodem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY src/rodem DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp" PATTERN "detail" EXCLUDE)
 install(EXPORT rodemTargets NAMESPACE rodem:: DESTINATION ${RODEM_INSTALL_CMAKEDIR})
 set(RODEM_WITH_OPENMP ${OpenMP_CXX_FOUND})
+set(RODEM_WITH_MPI ${RODEM_MPI})
 configure_package_config_file(cmake/rodemConfig.cmake.in ${PROJECT_BINARY_DIR}/rodemConfig.cmake
                               INSTALL_DESTINATION ${RODEM_INSTALL_CMAKEDIR})
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/rodemConfigVersion.cmake COMPATIBILITY SameMinorVersion)

@@ -1,4 +1,21 @@
 # SPDX-License-Identifier: MIT
+# rodem_parallel: the parallel room (rodem/parallel/), the only code that sees MPI and Zoltan.
+# Its headers are the same in both builds; the sources are the serial ones or the MPI ones.
+# Position-independent: it is linked into the Python module too.
+if(RODEM_MPI)
+  add_library(rodem_parallel STATIC rodem/parallel/comm_mpi.cpp rodem/parallel/partition_zoltan.cpp)
+  target_include_directories(rodem_parallel PRIVATE ${ZOLTAN_INCLUDE_DIR})
+  target_link_libraries(rodem_parallel PRIVATE MPI::MPI_CXX ${ZOLTAN_LIBRARY})
+else()
+  add_library(rodem_parallel STATIC rodem/parallel/comm_serial.cpp rodem/parallel/partition_serial.cpp)
+endif()
+add_library(rodem::parallel ALIAS rodem_parallel)
+target_compile_features(rodem_parallel PUBLIC cxx_std_20)
+set_target_properties(rodem_parallel PROPERTIES EXPORT_NAME parallel POSITION_INDEPENDENT_CODE ON)
+target_include_directories(rodem_parallel PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(rodem_parallel PRIVATE $<BUILD_INTERFACE:rodem_warnings>)
+
 # rodem_core: one room per folder of src/rodem/, each with its public headers and their
 # implementation side by side; detail/ folders hold what only the library itself includes.
 add_library(rodem_core
@@ -33,7 +50,7 @@ set_target_properties(rodem_core PROPERTIES EXPORT_NAME core)
 target_include_directories(rodem_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # The warning flags are for this tree only (BUILD_INTERFACE: not part of the installed package).
-target_link_libraries(rodem_core PUBLIC Eigen3::Eigen fmt::fmt PkgConfig::TOMLPP
+target_link_libraries(rodem_core PUBLIC Eigen3::Eigen fmt::fmt PkgConfig::TOMLPP rodem_parallel
                       PRIVATE ZLIB::ZLIB assimp::assimp $<BUILD_INTERFACE:rodem_warnings>)
 if(TARGET pybind11::module)
   # Linked into the Python module too. Without semantic interposition the compiler may inline

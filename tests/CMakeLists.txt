@@ -6,6 +6,7 @@
 find_package(Boost 1.74 REQUIRED)
 find_package(GSL REQUIRED)  # the rotation test's Jacobi elliptic functions; rodem_core needs no GSL
 file(GLOB_RECURSE test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+list(FILTER test_sources EXCLUDE REGEX "/parallel_test\\.cpp$")  # its own program, below
 add_executable(rodem_tests test_main.cpp ${test_sources})
 target_link_libraries(rodem_tests PRIVATE rodem::core Boost::headers GSL::gsl ZLIB::ZLIB rodem_warnings)
 target_compile_definitions(rodem_tests PRIVATE RODEM_EXE="$<TARGET_FILE:rodem>"
@@ -17,6 +18,29 @@ foreach(src ${test_sources})
   add_test(NAME unit.${suite} COMMAND rodem_tests --run_test=${suite} --report_level=short)
   set_tests_properties(unit.${suite} PROPERTIES LABELS unit)
 endforeach()
+
+# The parallel room: a program of its own, whose main starts MPI before Boost.Test runs, on
+# rodem_parallel alone. unit.parallel runs it as one process (in the MPI build: MPI without
+# mpirun); the MPI build also runs it on 2 and 3 ranks (more ranks than cores: --oversubscribe,
+# an Open MPI flag) and checks, quickly, that a program started without mpirun is one MPI rank.
+# RODEM_EXPECT_RANKS is the number of ranks the test must see.
+add_executable(parallel_test parallel_test.cpp)
+target_link_libraries(parallel_test PRIVATE rodem::parallel Boost::headers rodem_warnings)
+target_compile_definitions(parallel_test PRIVATE RODEM_PARALLEL_MPI=$<BOOL:${RODEM_MPI}>)
+add_test(NAME unit.parallel COMMAND parallel_test --report_level=short)
+set_tests_properties(unit.parallel PROPERTIES LABELS unit TIMEOUT 120 ENVIRONMENT RODEM_EXPECT_RANKS=1)
+if(RODEM_MPI)
+  set(rodem_mpi_env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1)
+  foreach(np 2 3)
+    add_test(NAME mpi.parallel_np${np}
+             COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS}
+                     $<TARGET_FILE:parallel_test> ${MPIEXEC_POSTFLAGS} --report_level=short)
+    set_tests_properties(mpi.parallel_np${np} PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS ${np}
+                         ENVIRONMENT "${rodem_mpi_env};RODEM_EXPECT_RANKS=${np}")
+  endforeach()
+  add_test(NAME mpi.singleton COMMAND parallel_test --run_test=comm/world --report_level=short)
+  set_tests_properties(mpi.singleton PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT RODEM_EXPECT_RANKS=1)
+endif()
 
 # The fuzzers (label long: building one with clang takes minutes; scripts/test.sh leaves them to
 # `ctest -L long`, which CI runs). The scene loader under libFuzzer (clang, ASan, UBSan) for
