@@ -33,6 +33,7 @@ find_package(assimp REQUIRED)  # mesh walls (STL, OBJ)
 if(RODEM_MPI)
   # The parallel room (src/rodem/parallel): MPI, and Zoltan's recursive coordinate bisection.
   # Debian's Zoltan (libtrilinos-zoltan-dev) is found by its header and library alone.
+  set(MPI_CXX_SKIP_MPICXX ON)  # mpi.h without the deprecated C++ bindings: the C API is used
   find_package(MPI REQUIRED COMPONENTS CXX)
   find_path(ZOLTAN_INCLUDE_DIR zoltan.h PATH_SUFFIXES trilinos REQUIRED)
   find_library(ZOLTAN_LIBRARY NAMES trilinos_zoltan zoltan REQUIRED)

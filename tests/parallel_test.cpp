@@ -287,11 +287,11 @@ std::string boxes_of(const Partition<Dim>& part) {
 template <int Dim>
 bool in_box(const Partition<Dim>& part, int r, const typename Partition<Dim>::Point& x) {
     for (int d = 0; d < Dim; ++d)
-        if (!(part.box_lo(r)[d] <= x[d] && x[d] < part.box_hi(r)[d])) return false;
+        if (!(part.box_lo(r)[d] < x[d] && x[d] <= part.box_hi(r)[d])) return false;
     return true;
 }
 
-/// Every point in exactly one half-open box, its owner's.
+/// Every point in exactly one box (lo, hi], its owner's.
 template <int Dim>
 bool owned_once(const Partition<Dim>& part, int n, const std::vector<typename Partition<Dim>::Point>& points) {
     for (const auto& x : points) {
@@ -303,7 +303,8 @@ bool owned_once(const Partition<Dim>& part, int n, const std::vector<typename Pa
     return true;
 }
 
-/// ranks_within: sorted, holds the owner, and exactly the ranks whose box x +- reach meets.
+/// ranks_within: sorted, holds the owner, and exactly the ranks whose box x +- reach meets
+/// (boxes that are empty left out).
 template <int Dim>
 bool within_agrees(const Partition<Dim>& part, int n, const typename Partition<Dim>::Point& x, double reach) {
     std::vector<int> near;
@@ -314,7 +315,8 @@ bool within_agrees(const Partition<Dim>& part, int n, const typename Partition<D
     for (int r = 0; r < n; ++r) {
         bool meets = true;
         for (int d = 0; d < Dim; ++d)
-            meets = meets && x[d] - reach <= part.box_hi(r)[d] && x[d] + reach >= part.box_lo(r)[d];
+            meets = meets && part.box_lo(r)[d] < part.box_hi(r)[d] && x[d] - reach <= part.box_hi(r)[d] &&
+                    x[d] + reach >= part.box_lo(r)[d];
         if (meets != (std::find(near.begin(), near.end(), r) != near.end())) return false;
     }
     return true;
@@ -409,6 +411,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(thinnest, D, Dims) {
     for (int r = 0; r < n; ++r)
         for (int d = 0; d < Dim; ++d)
             expected = std::min(expected, std::min(part.box_hi(r)[d], 1.0) - std::max(part.box_lo(r)[d], 0.0));
+    BOOST_TEST(expected > 0.0);  // every box meets the inside of the unit square or cube
     BOOST_TEST(part.thinnest(lo, hi) == expected);
     BOOST_TEST(part.thinnest(lo, hi) > (n == 1 ? 0.99 : n <= 3 ? 0.2 : 0.0));
     BOOST_TEST(part.thinnest(lo, hi) <= 1.0);

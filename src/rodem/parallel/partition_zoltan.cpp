@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
-// The MPI Partition: Zoltan's recursive coordinate bisection computes the cuts; its boxes, as
-// rank 0 read them, are broadcast so that every rank builds its tree from the same bits.
+// The MPI Partition: Zoltan's recursive coordinate bisection computes the cuts. Rank 0 reads
+// Zoltan's tree (its shape from Zoltan_RCB_Partition_Tree, each cut from the boxes on either
+// side of it) and broadcasts it, so that every rank holds the same bits.
 #include <zoltan.h>
+#include <zoltan_partition_tree.h>
 
-#include <cfloat>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
@@ -91,24 +92,39 @@ bool run_rcb(Zoltan_Struct* zz, Objects<Dim>& objects) {
     return rc == ZOLTAN_OK || rc == ZOLTAN_WARN;
 }
 
-/// Zoltan's outer faces are +-DBL_MAX: infinite here, so that every point lies in some box.
-double face(double v) { return v <= -DBL_MAX ? -HUGE_VAL : v >= DBL_MAX ? HUGE_VAL : v; }
-
-/// The parts' boxes as bytes: lo then hi of each part; empty if Zoltan refuses.
-template <int Dim>
-std::string read_boxes(Zoltan_Struct* zz, int parts) {
-    std::string bytes;
+/// Zoltan's node m (1 <= m < parts) cuts between parts m - 1 and m: Zoltan_RCB_Box writes
+/// each cut of a part's path into its box, so part m's lower face and part m-1's upper face
+/// along the cut's axis are the cut itself (the cuts below node m move only part m's upper
+/// faces and part m-1's lower ones). Along the other axes these faces come from cuts above
+/// node m, and can be equal only where node m's box is empty (then any of them will do).
+/// Zoltan's children: > 0 a node, <= 0 minus a part; here >= 0 a node index, < 0 minus rank+1.
+template <int Dim, class Node>
+bool read_tree(Zoltan_Struct* zz, int parts, std::vector<Node>& nodes, int& root) {
+    std::vector<std::array<double, 3>> lo(parts), hi(parts);
     for (int p = 0; p < parts; ++p) {
         int ndim = 0;
-        double lo[3], hi[3];
-        if (Zoltan_RCB_Box(zz, p, &ndim, &lo[0], &lo[1], &lo[2], &hi[0], &hi[1], &hi[2]) != ZOLTAN_OK) return {};
-        for (double* v : {lo, hi})
-            for (int d = 0; d < Dim; ++d) {
-                const double f = face(v[d]);
-                bytes.append(reinterpret_cast<const char*>(&f), sizeof f);
-            }
+        if (Zoltan_RCB_Box(zz, p, &ndim, &lo[p][0], &lo[p][1], &lo[p][2], &hi[p][0], &hi[p][1], &hi[p][2]) !=
+                ZOLTAN_OK ||
+            ndim != Dim)
+            return false;
     }
-    return bytes;
+    const auto child = [](int z) { return z - 1; };  // node m is nodes[m - 1]; part p, -p - 1
+    nodes.assign(static_cast<std::size_t>(parts - 1), Node{});
+    for (int m = 1; m < parts; ++m) {
+        int parent = 0, left = 0, right = 0;
+        if (Zoltan_RCB_Partition_Tree(zz, m, &parent, &left, &right) != ZOLTAN_OK) return false;
+        Node& n = nodes[m - 1];
+        n.dim = -1;
+        for (int d = Dim - 1; d >= 0; --d)
+            if (lo[m][d] == hi[m - 1][d]) n.dim = d;
+        if (n.dim < 0) return false;
+        n.cut = lo[m][n.dim];
+        n.lower = child(left), n.upper = child(right);
+    }
+    int parent = 0, left = 0, top = 0;
+    if (Zoltan_RCB_Partition_Tree(zz, 0, &parent, &left, &top) != ZOLTAN_OK || top <= 0) return false;
+    root = child(top);
+    return true;
 }
 
 }  // namespace
@@ -129,17 +145,19 @@ void Partition<Dim>::balance(Comm& comm, const std::vector<Point>& points, const
     Objects<Dim> objects{points, weights, ids};
     const int parts = comm.size();
     const bool ok = zz && configure(zz.get(), parts) && run_rcb(zz.get(), objects);
-    std::string boxes = ok && comm.root() ? read_boxes<Dim>(zz.get(), parts) : std::string();
+    std::vector<Node> nodes;
+    int root = -1;
+    const bool read = ok && (!comm.root() || read_tree<Dim>(zz.get(), parts, nodes, root));
     // Decided together, so that a refusal on one rank does not leave the others waiting.
-    if (comm.any(!ok || (comm.root() && boxes.empty())))
-        throw std::runtime_error("Partition::balance: Zoltan's RCB failed");
-    comm.broadcast(boxes);
-    std::vector<Point> lo(parts), hi(parts);
-    for (int p = 0; p < parts; ++p) {
-        std::memcpy(lo[p].data(), boxes.data() + sizeof(double) * Dim * (2 * p), sizeof(double) * Dim);
-        std::memcpy(hi[p].data(), boxes.data() + sizeof(double) * Dim * (2 * p + 1), sizeof(double) * Dim);
-    }
-    set_boxes(std::move(lo), std::move(hi));
+    if (comm.any(!read)) throw std::runtime_error("Partition::balance: Zoltan's RCB failed");
+    std::string bytes(sizeof root + sizeof(Node) * nodes.size(), '\0');
+    std::memcpy(bytes.data(), &root, sizeof root);
+    if (!nodes.empty()) std::memcpy(bytes.data() + sizeof root, nodes.data(), sizeof(Node) * nodes.size());
+    comm.broadcast(bytes);
+    std::memcpy(&root, bytes.data(), sizeof root);
+    nodes.resize((bytes.size() - sizeof root) / sizeof(Node));
+    if (!nodes.empty()) std::memcpy(nodes.data(), bytes.data() + sizeof root, sizeof(Node) * nodes.size());
+    set_tree(std::move(nodes), root, parts);
 }
 
 template class Partition<2>;
