@@ -12,11 +12,11 @@
 #pragma once
 #include <algorithm>
 #include <array>
-#include <cmath>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rodem/parallel/comm.hpp"
