@@ -29,6 +29,10 @@ target_link_libraries(parallel_test PRIVATE rodem::parallel Boost::headers rodem
 target_compile_definitions(parallel_test PRIVATE RODEM_PARALLEL_MPI=$<BOOL:${RODEM_MPI}>)
 add_test(NAME unit.parallel COMMAND parallel_test --report_level=short)
 set_tests_properties(unit.parallel PROPERTIES LABELS unit TIMEOUT 120 ENVIRONMENT RODEM_EXPECT_RANKS=1)
+# Comm::abort ends the run (its exit code is not 0) rather than leave ranks waiting (a time-out
+# fails whatever WILL_FAIL says).
+add_test(NAME unit.parallel_abort COMMAND parallel_test)
+set_tests_properties(unit.parallel_abort PROPERTIES LABELS unit TIMEOUT 60 WILL_FAIL ON ENVIRONMENT RODEM_TEST_ABORT=3)
 if(RODEM_MPI)
   set(rodem_mpi_env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1)
   foreach(np 2 3)
@@ -40,6 +44,10 @@ if(RODEM_MPI)
   endforeach()
   add_test(NAME mpi.singleton COMMAND parallel_test --run_test=comm/world --report_level=short)
   set_tests_properties(mpi.singleton PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT RODEM_EXPECT_RANKS=1)
+  add_test(NAME mpi.abort_np3 COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} 3
+                                      ${MPIEXEC_PREFLAGS} $<TARGET_FILE:parallel_test> ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(mpi.abort_np3 PROPERTIES LABELS mpi TIMEOUT 60 WILL_FAIL ON PROCESSORS 3
+                       ENVIRONMENT "${rodem_mpi_env};RODEM_TEST_ABORT=3")
 endif()
 
 # The fuzzers (label long: building one with clang takes minutes; scripts/test.sh leaves them to

@@ -450,6 +450,13 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(few_points, D, Dims) {
 BOOST_AUTO_TEST_SUITE_END()
 
 int main(int argc, char* argv[]) {
-    Comm::world();  // starts MPI before any test (and before Boost.Test reads the arguments)
+    Comm& c = Comm::world();  // starts MPI before any test (and before Boost.Test reads the arguments)
+    // RODEM_TEST_ABORT=code: the last rank ends the run with that code while the others wait in
+    // a barrier (the abort tests: the run must end, not hang).
+    if (const char* code = std::getenv("RODEM_TEST_ABORT")) {
+        if (c.rank() == c.size() - 1) c.abort(std::atoi(code));
+        c.barrier();
+        return 0;
+    }
     return boost::unit_test::unit_test_main(init_unit_test, argc, argv);
 }
