@@ -75,14 +75,14 @@ class Partition {
     /// meet its inside (the others' ranks own nothing in it); 0 if none does. A subdomain
     /// thinner than the contact reach would need ghosts of ghosts.
     double thinnest(const Point& domain_lo, const Point& domain_hi) const {
-        double thinnest = inf;
+        double least = inf;
         for (int r = 0; r < parts(); ++r) {
             double w = inf;
             for (int d = 0; d < Dim; ++d)
                 w = std::min(w, std::min(hi_[r][d], domain_hi[d]) - std::max(lo_[r][d], domain_lo[d]));
-            if (w > 0.0) thinnest = std::min(thinnest, w);
+            if (w > 0.0) least = std::min(least, w);
         }
-        return thinnest < inf ? thinnest : 0.0;
+        return least < inf ? least : 0.0;
     }
 
     /// Collective: the largest weight over the mean weight (1 when all are 0). The weights are
