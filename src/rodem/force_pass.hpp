@@ -7,8 +7,9 @@
 //
 // Blocks (see neighbor_list.hpp): the bodies are cut into ranges holding about equal numbers of
 // contacts. A block adds its contacts' forces straight into its own bodies and leaves a later
-// block's share in a slot, which that block adds after its own contacts. The blocks depend on
-// the lists only, so every body sums its forces in the same order for any number of threads.
+// block's share in a slot, which that block adds after its own contacts. The sums are exact
+// (exact_sum.hpp), so a body's force does not depend on the order its contacts come in: not on
+// the blocks, the threads, nor on how the bodies are shared out between processes.
 #pragma once
 #include <algorithm>
 #include <cstdint>
@@ -21,6 +22,7 @@
 
 #include "rodem/contact/compound.hpp"
 #include "rodem/contact/kernel.hpp"
+#include "rodem/exact_sum.hpp"
 #include "rodem/neighbor/neighbor_list.hpp"
 
 namespace rodem {
@@ -106,16 +108,24 @@ class ForcePass {
     using AngVel = typename S::AngVel;
     using VirialMat = Eigen::Matrix<double, Dim, Dim>;
 
-    /// Share of a pair's force [N] and torque [N m] for a second body in a later block.
+    /// A body's contact force [N] and torque [N m] summed exactly (exact_sum.hpp); also a pair's
+    /// share for a second body in another block (a slot).
     struct Slot {
-        Vec f;
-        AngVel tq;
+        ExactSum<Vec> f;
+        ExactSum<AngVel> tq;
+        static Slot zero() { return {ExactSum<Vec>::zero(), ExactSum<AngVel>::zero()}; }
     };
+    using BodySum = Slot;
     /// Largest overlap (as a fraction of the smaller diameter, and its body) and pushing contacts.
+    /// Ties go to the lower body index, so the body named does not depend on the order either.
     struct Guard {
         double ratio = 0.0;
         int body = -1;
         int active = 0;
+        [[gnu::always_inline]] void take(double r, int b) {
+            if (r > ratio || (r == ratio && r > 0.0 && b < body)) ratio = r, body = b;
+        }
+        void take(const Guard& g) { take(g.ratio, g.body); }
     };
     /// A contact staged until its body's other contacts are known: its geometry, its stiffness
     /// weight in a compound contact [N/m], and where its spring and force go.
@@ -151,7 +161,7 @@ class ForcePass {
     void run_blocks(int n_blocks, Own&& own, Received&& received);
     /// After the blocks, on one thread: the totals in block order, then the extras' (contacts of
     /// bodies added since the last build).
-    void merge(const Guard& extra, const VirialMat& extra_virial, bool virial, bool record);
+    void merge(const Guard& extra, const ExactSum<VirialMat>& extra_virial, bool virial, bool record);
 
     bool kick() const { return kick_; }
     bool kicked() const { return kicked_; }
@@ -163,13 +173,24 @@ class ForcePass {
     const std::vector<ContactRecord<Dim>>& contacts() const { return contacts_; }
 
     Slot* slots() { return slots_.data(); }
+    /// Per body, its contacts' sums in the running pass; all zero between passes (whoever reads
+    /// a body's sums into its force zeroes them: ForcePass::finish).
+    BodySum* sums() { return sums_.data(); }
+    /// Body b's force and torque are whole: its contacts' sums go into them (which hold its own
+    /// loads), and the sums are zeroed for the next pass.
+    [[gnu::always_inline]] void finish(Bodies<Dim>& B, int b) {
+        BodySum& s = sums_[b];
+        B.force[b] += s.f.value();
+        B.torque[b] += s.tq.value();
+        s = BodySum::zero();
+    }
     int* candidates() { return candidates_.data(); }
     Staging& staging() { return staging_[detail::thread_index()]; }
     std::vector<ContactRecord<Dim>>* block_records(int k) { return &block_records_[k]; }
     std::vector<ContactRecord<Dim>>* extra_records() { return &extra_records_; }
     /// A block's results, stored once per block (neighbouring blocks' tallies share cache
     /// lines: bumped per contact by two threads, the line would bounce between the cores).
-    void store_block(int k, const Guard& g, const VirialMat& virial, bool with_virial) {
+    void store_block(int k, const Guard& g, const ExactSum<VirialMat>& virial, bool with_virial) {
         block_guard_[k] = g;
         if (with_virial) block_virial_[k] = virial;
     }
@@ -177,11 +198,12 @@ class ForcePass {
 
   private:
     std::vector<Slot> slots_;
+    std::vector<BodySum> sums_;
     long slots_builds_ = -1;  ///< the list build that slots_ belongs to
     std::vector<Staging> staging_;
     std::vector<Guard> block_guard_;
     std::vector<int> candidates_;  ///< per pair: pairs near enough to touch this step, per block
-    std::vector<VirialMat> block_virial_;
+    std::vector<ExactSum<VirialMat>> block_virial_;
     std::vector<std::vector<ContactRecord<Dim>>> block_records_;  ///< per block when recording
     std::vector<ContactRecord<Dim>> extra_records_, contacts_;
     std::vector<double> block_bad_;
@@ -209,15 +231,17 @@ void ForcePass<Dim>::begin(NeighborList<Dim>& lists, int n_bodies, bool kick, bo
     // The boundary slots start each pass at zero: the pass that reads a slot zeroes it (see
     // the sweep's received), and new lists get new zeroed slots.
     if (lists.n_builds != slots_builds_ || slots_.size() != lists.slot_body.size()) {
-        slots_.assign(lists.slot_body.size(), Slot{Vec::Zero(), S::zero_angvel()});
+        slots_.assign(lists.slot_body.size(), Slot::zero());
         slots_builds_ = lists.n_builds;
     }
     candidates_.resize(lists.pairs.size());
+    // (Between passes every sum is zero: a count that changed keeps them so.)
+    if (static_cast<int>(sums_.size()) != n_bodies) sums_.assign(n_bodies, BodySum::zero());
     // Second springs of capsule pairs: the lists keep none when they were built (or loaded)
     // without a non-zero one; all zero then.
     if (capsules && lists.pair_xi2.size() != lists.pairs.size()) lists.pair_xi2.assign(lists.pairs.size(), Vec::Zero());
     block_guard_.assign(n_blocks, Guard{});
-    if (virial) block_virial_.assign(n_blocks, VirialMat::Zero());
+    if (virial) block_virial_.assign(n_blocks, ExactSum<VirialMat>::zero());
     if (record) {  // (the lists keep their capacity from pass to pass)
         block_records_.resize(n_blocks);
         for (auto& c : block_records_) c.clear();
@@ -251,19 +275,20 @@ void ForcePass<Dim>::run_blocks(int n_blocks, Own&& own, Received&& received) {
 }
 
 template <int Dim>
-void ForcePass<Dim>::merge(const Guard& extra, const VirialMat& extra_virial, bool virial, bool record) {
+void ForcePass<Dim>::merge(const Guard& extra, const ExactSum<VirialMat>& extra_virial, bool virial, bool record) {
     Guard total;
-    for (const Guard& g : block_guard_) {  // block order: independent of the threads
+    for (const Guard& g : block_guard_) {
         total.active += g.active;
-        if (g.ratio > total.ratio) total.ratio = g.ratio, total.body = g.body;
+        total.take(g);
     }
     total.active += extra.active;
-    if (extra.ratio > total.ratio) total.ratio = extra.ratio, total.body = extra.body;
+    total.take(extra);
     n_active_ = total.active;
     if (virial) {
-        pair_virial_ = VirialMat::Zero();
-        for (const auto& v : block_virial_) pair_virial_ += v;  // block order, as above
-        pair_virial_ += extra_virial;
+        auto sum = ExactSum<VirialMat>::zero();
+        for (const auto& v : block_virial_) sum.add(v);
+        sum.add(extra_virial);
+        pair_virial_ = sum.value();
     }
     if (record) {
         contacts_.clear();

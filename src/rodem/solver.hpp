@@ -33,6 +33,9 @@ struct SimulationError : std::runtime_error {
 };
 
 template <int Dim>
+class Domain;
+
+template <int Dim>
 class Solver {
   public:
     using S = Space<Dim>;
@@ -160,6 +163,10 @@ class Solver {
     std::string save_state() const;
     void load_state(std::string_view bytes);
 
+    /// The share of a distributed run this solver holds (parallel/domain.hpp; set by
+    /// Domain::distribute), or null: the whole scene, one process.
+    const Domain<Dim>* domain() const { return domain_; }
+
   private:
     using NormalTable = NormalLaws::Table;
 
@@ -185,6 +192,12 @@ class Solver {
     /// Per body, the part of speed_bound_ that the rotation gives, |w| (L/2 + r) [m/s].
     std::vector<double> spin_bound_;
     ForcePass<Dim> pass_;  ///< blocks, slots, staging, guards and outputs of the force pass
+    /// Grids of the exact contact sums (exact_sum.hpp): force [N], and torque and pair moment
+    /// [N m]; fixed by the scene (set_sum_grids), so every run of it sums on the same grids.
+    SumGrid force_grid_, torque_grid_;
+    void set_sum_grids();
+    /// After a pass that gave no closing kicks: every mobile body's sums into its force.
+    void finish_forces();
     std::vector<Vec> ext_force_;
     std::vector<AngVel> ext_torque_;
     int next_id_ = 0;
@@ -216,6 +229,10 @@ class Solver {
         f(v_pred_), f(w_pred_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_), f(unwrap_);
     }
     void check_guards();
+    /// The first mobile body (in index order) gone non-finite or faster than speed_limit: its
+    /// message, and its index in `failing` (-1 and "" when none).
+    std::string body_guard(int& failing) const;
+    std::string overlap_message(long id, double ratio) const;
     /// Moves the moving walls to their pose at time t [s].
     void place_walls(double t);
     /// Whether the lists are rebuilt before the force pass of step `step` for the moving walls:
@@ -250,6 +267,12 @@ class Solver {
     void run_pass(double v_max, double spin_max);
     template <int, class, bool, class, bool>
     friend class ContactSweep;
+    friend class Domain<Dim>;
+    Domain<Dim>* domain_ = nullptr;
+    /// A distributed run: the step's reductions over the processes (the largest of each).
+    void reduce_step(double& v_max, double& over_skin, double& spin, bool& stale) const;
+    /// check_guards' message of the body with the lowest id over all processes (or none).
+    void check_guards_everywhere(bool local_bad);
     void choose_time_step(const Scene& scene);
     /// The smallest M_c / n over the compound contacts the bodies can form (see
     /// contact_time_compound()) [kg]; 1e300 when none.

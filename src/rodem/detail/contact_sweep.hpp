@@ -7,9 +7,9 @@
 // candidates' contact geometry is then staged body by body (the pairs of one first body, then
 // each body's wall contacts), so that the contacts which two bodies, or a body and one floor,
 // share in this step are known together before any force is computed: they form one compound
-// contact for the normal damping (contact/compound.hpp). Forces are added in the order of the
-// lists whatever the staging, so the sums, and the results, do not depend on the number of
-// threads.
+// contact for the normal damping (contact/compound.hpp). Forces are added in exact sums
+// (exact_sum.hpp): the results do not depend on the order of the contacts, the number of threads,
+// or the bodies' layout.
 #pragma once
 #include <cstdint>
 
@@ -59,7 +59,8 @@ class ContactSweep {
     struct Tally : Pass::Guard {
         typename Kernel::Cache cache;
         double ri = -1.0, rj = -1.0, r_star_ij = 0.0;
-        VirialMat virial = VirialMat::Zero();  ///< sum of f (x_j - x_i)^T over its pair contacts [N m]
+        /// Sum of f (x_j - x_i)^T over its pair contacts [N m].
+        ExactSum<VirialMat> virial = ExactSum<VirialMat>::zero();
         std::vector<ContactRecord<Dim>>* record = nullptr;
     };
 
@@ -89,6 +90,9 @@ class ContactSweep {
     const std::vector<Normal>& table_;
     Kernel kernel_;
     const double dt;
+    // The grids of the exact sums: force [N], torque and pair moment [N m] (Solver).
+    const SumGrid grid_f, grid_t;
+    typename Pass::BodySum* const sums;
     // A pair further apart than this cannot touch within the step's window.
     const double reject_margin;
     // Tighter, per pair: a contact's window [delta - dt/2 |delta_dot|, delta + ...] reaches a
@@ -123,6 +127,9 @@ RODEM_SWEEP_T::ContactSweep(Solver<Dim>& s, const std::vector<Normal>& table, do
       table_(table),
       kernel_{table.data(), s.friction_.data(), s.dt_},
       dt(s.dt_),
+      grid_f(s.force_grid_),
+      grid_t(s.torque_grid_),
+      sums(s.pass_.sums()),
       reject_margin(2.0 * v_max * s.dt_),
       speed_bound(s.speed_bound_.data()),
       spin_bound(s.spin_bound_.data()),
@@ -141,17 +148,16 @@ RODEM_SWEEP_T::ContactSweep(Solver<Dim>& s, const std::vector<Normal>& table, do
 RODEM_SWEEP
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::apply(int bi, int bj, const Vec& ra, const Vec& rb, const Vec& f,
                                                         Slot* slot) {
+    const auto fs = split(grid_f, f);
     if (!B.fixed[bi]) {
-        B.force[bi] -= f;
-        B.torque[bi] -= S::cross(ra, f);
+        sums[bi].f.subtract(fs);
+        sums[bi].tq.subtract(split(grid_t, S::cross(ra, f)));
     }
     if (bj < 0) return;
-    if (slot) {
-        slot->f += f;
-        slot->tq += S::cross(rb, f);
-    } else if (!B.fixed[bj]) {
-        B.force[bj] += f;
-        B.torque[bj] += S::cross(rb, f);
+    Slot* const to = slot ? slot : B.fixed[bj] ? nullptr : sums + bj;
+    if (to) {
+        to->f.add(fs);
+        to->tq.add(split(grid_t, S::cross(rb, f)));
     }
 }
 
@@ -171,7 +177,7 @@ RODEM_SWEEP
         g.record->push_back({bi, bj, si, sj, c.delta, Vec(B.x[bi] + c.ra), c.n, f_n, Vec(f - f_n)});
     }
     // The branch vector x_j - x_i (j's image) is ra - rb: the contact point cancels.
-    if (virial && bj >= 0) g.virial.noalias() += f * (c.ra - c.rb).transpose();
+    if (virial && bj >= 0) g.virial.add(split(grid_t, f * (c.ra - c.rb).transpose()));
 }
 
 // Shared by sphere-sphere and sphere-wall: contact point velocities and the contact's own
@@ -202,7 +208,8 @@ RODEM_SWEEP
         inv_m += S::rotational_compliance(B.inv_inertia_world[bi], ra, n);
         if (bj >= 0) inv_m += S::rotational_compliance(B.inv_inertia_world[bj], rb, n);
     }
-    if (delta > g.ratio * 2.0 * r_guard) g.ratio = delta / (2.0 * r_guard), g.body = bi;
+    // (The first test, slightly loose, keeps the division off most contacts.)
+    if (delta >= g.ratio * r_guard * (2.0 - 1e-9)) g.take(delta / (2.0 * r_guard), bi);
     const ContactGeometry<Dim> geo{c, n, ra, rb, v_rel, delta, delta_dot, r_star, inv_m};
     if constexpr (!DampingMass::compound) {
         (void)st, (void)key;
@@ -476,16 +483,19 @@ void RODEM_SWEEP_T::received(int k) {
     for (int e = bs[k]; e < bs[k + 1]; ++e) {
         const int b = slot_body[e];
         if (!B.fixed[b]) {
-            B.force[b] += slots[e].f;
-            B.torque[b] += slots[e].tq;
+            sums[b].f.add(slots[e].f);
+            sums[b].tq.add(slots[e].tq);
         }
-        slots[e] = {Vec::Zero(), S::zero_angvel()};
+        slots[e] = Slot::zero();
     }
     if (kick) {
         const auto& bbf = lists_.block_body_first;
         double bad = 0.0;
         for (int b = bbf[k]; b < bbf[k + 1]; ++b)
-            if (!B.fixed[b]) bad = std::max(bad, s_.closing_kick(b));
+            if (!B.fixed[b]) {
+                pass_.finish(B, b);
+                bad = std::max(bad, s_.closing_kick(b));
+            }
         pass_.store_bad(k, bad);
     }
 }

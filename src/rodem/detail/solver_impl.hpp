@@ -91,6 +91,7 @@ Solver<Dim>::Solver(const Scene& scene) {
     neighbors_.skin = sim.skin >= 0.0 ? sim.skin : 0.2 * d_min;
     neighbors_.skin_growth = sim.skin_growth;
     choose_time_step(scene);
+    set_sum_grids();
     std::vector<int> expected;
     for (int b = n_scene; b < bodies_.n_bodies(); ++b) expected.push_back(b);
     remove_bodies(expected);
@@ -119,6 +120,23 @@ Solver<Dim>::Solver(const Scene& scene) {
     }
     virial_every = scene.output.stress_every;
     compute_forces();
+}
+
+template <int Dim>
+void Solver<Dim>::set_sum_grids() {
+    // The force scale: a contact of the lightest mobile body at its full stiffness over a
+    // diameter, ~ m d / t_c^2 (1 N when the scene has none). The fine step lies 2^-72 below it:
+    // 2^-52 of a contact pushing with a millionth of a diameter's overlap.
+    double m_min = 1e300, d_min = 1e300;
+    for (int b = 0; b < bodies_.n_bodies(); ++b) {
+        d_min = std::min(d_min, bodies_.shape[b].d);
+        if (!bodies_.fixed[b]) m_min = std::min(m_min, bodies_.mass[b]);
+    }
+    double scale = m_min * d_min / (t_c_min_ * t_c_min_);
+    if (!(scale > 1e-200 && scale < 1e200)) scale = 1.0;
+    if (!(d_min > 1e-200 && d_min < 1e200)) d_min = 1.0;
+    force_grid_ = SumGrid::with_fine_step(std::ldexp(scale, -72));
+    torque_grid_ = force_grid_.times(d_min);
 }
 
 template <int Dim>
@@ -355,22 +373,63 @@ void Solver<Dim>::set_external_load(int b, const Vec& f, const AngVel& torque) {
 }
 
 template <int Dim>
-void Solver<Dim>::check_guards() {
+std::string Solver<Dim>::body_guard(int& failing) const {
     const auto& B = bodies_;
     for (int b : B.mobile) {
         const double v2 = B.v[b].squaredNorm();
         const bool finite = B.x[b].allFinite() && std::isfinite(v2) && std::isfinite(S::dot(B.l[b], B.l[b]));
-        if (!finite || v2 > speed_limit * speed_limit)
-            throw SimulationError(fmt::format(
+        if (!finite || v2 > speed_limit * speed_limit) {
+            failing = b;
+            return fmt::format(
                 "body {} at t = {:.9g} s (step {}): {}", B.id[b], t_, steps_,
                 finite ? fmt::format("speed {:.4g} m/s exceeds the bound {:.4g} m/s", std::sqrt(v2), speed_limit)
-                       : std::string("non-finite position, velocity or angular momentum")));
+                       : std::string("non-finite position, velocity or angular momentum"));
+        }
     }
+    failing = -1;
+    return {};
+}
+
+template <int Dim>
+std::string Solver<Dim>::overlap_message(long id, double ratio) const {
+    return fmt::format("body {} at t = {:.9g} s (step {}): overlap {:.3g} of the diameter exceeds the limit {:.3g} "
+                       "(time step too large or bodies inserted overlapping)",
+                       id, t_, steps_, ratio, overlap_limit);
+}
+
+template <int Dim>
+void Solver<Dim>::check_guards() {
+    int failing = -1;
+    std::string what = body_guard(failing);
+    if (!what.empty()) throw SimulationError(what);
+    const int b = pass_.max_overlap_body();
     if (pass_.max_overlap_ratio() > overlap_limit)
-        throw SimulationError(fmt::format("body {} at t = {:.9g} s (step {}): overlap {:.3g} of the diameter exceeds "
-                                          "the limit {:.3g} (time step too large or bodies inserted overlapping)",
-                                          pass_.max_overlap_body() >= 0 ? B.id[pass_.max_overlap_body()] : -1, t_, steps_,
-                                          pass_.max_overlap_ratio(), overlap_limit));
+        throw SimulationError(overlap_message(b >= 0 ? bodies_.id[b] : -1, pass_.max_overlap_ratio()));
+}
+
+template <int Dim>
+void Solver<Dim>::check_guards_everywhere(bool local_bad) {
+    auto& comm = domain_->comm();
+    if (!comm.any(local_bad)) return;
+    // The body a serial run names: the lowest id gone wrong, else the largest overlap.
+    int failing = -1;
+    const std::string what = body_guard(failing);
+    const double first = comm.min(failing >= 0 ? bodies_.id[failing] : std::numeric_limits<double>::infinity());
+    if (std::isfinite(first)) {
+        std::string message = failing >= 0 && bodies_.id[failing] == first ? what : std::string();
+        for (const auto& m : comm.all_gather(message))
+            if (!m.empty()) throw SimulationError(m);
+    }
+    const int b = pass_.max_overlap_body();
+    const auto [ratio, id] = comm.max_loc(pass_.max_overlap_ratio(), b >= 0 ? bodies_.id[b] : -1);
+    if (ratio > overlap_limit) throw SimulationError(overlap_message(id, ratio));
+}
+
+template <int Dim>
+void Solver<Dim>::reduce_step(double& v_max, double& over_skin, double& spin, bool& stale) const {
+    auto& comm = domain_->comm();
+    v_max = comm.max(v_max), over_skin = comm.max(over_skin), spin = comm.max(spin);
+    stale = comm.any(stale);
 }
 
 template <int Dim>
@@ -418,7 +477,7 @@ void Solver<Dim>::step() {
     const bool control = target_pressure_ > 0.0 && (steps_ + 1) % pressure_every == 0;
     virial_on_ = control || (virial_every > 0 && (steps_ + 1) % virial_every == 0);
     place_walls(t_ + dt_);
-    const bool stale = neighbors_.stale(B) || walls_due(steps_ + 1);
+    bool stale = neighbors_.stale(B) || walls_due(steps_ + 1);
     // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
     // finds the fastest body (reject margin) and the furthest moved beyond its half skin
     // (neighbour rebuild when positive).
@@ -446,7 +505,7 @@ void Solver<Dim>::step() {
     // The closing kick is given in the contact pass when it can; a non-finite or too fast body
     // raises the flag (the max), and then check_guards finds and names it.
     bool kicked = false;
-    if (parallel && !stale && pass_parallel()) {
+    if (parallel && !stale && pass_parallel() && !domain_) {
         // While the lists hold, one thread team for the whole step: the sweep, then the contact
         // pass with the closing kick, joined by barriers only. Each team start wakes the
         // sleeping threads, which costs tens of microseconds here: too much for short steps.
@@ -464,7 +523,12 @@ void Solver<Dim>::step() {
                 run_pass(v_max, spin);
             }
         }
-        kicked = rebuild ? contact_forces(v_max, spin, true, true) : pass_.kicked();
+        if (rebuild) {
+            kicked = contact_forces(v_max, spin, true, true);
+        } else {
+            finish_forces();
+            kicked = pass_.kicked();
+        }
     } else {
         if (parallel) {
 #pragma omp parallel for schedule(static) reduction(max : v_max, over_skin, spin)
@@ -472,12 +536,18 @@ void Solver<Dim>::step() {
         } else {
             for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
         }
-        kicked = contact_forces(v_max, spin, stale || over_skin > 0.0, true);
+        if (domain_) reduce_step(v_max, over_skin, spin, stale);
+        const bool rebuild = stale || over_skin > 0.0;
+        if (domain_ && !rebuild) domain_->refresh(*this);  // (a rebuild shares the bodies out afresh)
+        kicked = contact_forces(v_max, spin, rebuild, true);
     }
     const double bad =
         kicked ? pass_.kick_bad() : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
     ++steps_;
-    if (bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit) check_guards();
+    if (domain_)
+        check_guards_everywhere(bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit);
+    else if (bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit)
+        check_guards();
     if (control) control_pressure();
 }
 
@@ -532,17 +602,23 @@ template <int Dim>
 void Solver<Dim>::update_neighbors() {
     auto& B = bodies_;
     // A body gone non-finite (an unstable run) cannot be binned: name it before the grid is built.
-    for (int k = 0; k < B.n_spheres(); ++k)
-        if (!B.sphere_x[k].allFinite())
-            throw SimulationError(fmt::format("body {} at t = {:.9g} s (step {}): non-finite position",
-                                              B.id[B.sphere_body[k]], t_, steps_));
-    // Neighbours close in memory: renumber the bodies in cell order now and then (large scenes).
-    if (B.n_spheres() >= sort_threshold && neighbors_.n_builds % sort_every == 0) sort_bodies();
+    // (Every process of a distributed run names the same body, the lowest id.)
+    double bad_id = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < B.n_spheres() && !std::isfinite(bad_id); ++k)
+        if (!B.sphere_x[k].allFinite()) bad_id = B.id[B.sphere_body[k]];
+    if (domain_) bad_id = domain_->comm().min(bad_id);
+    if (std::isfinite(bad_id))
+        throw SimulationError(fmt::format("body {} at t = {:.9g} s (step {}): non-finite position",
+                                          static_cast<long>(bad_id), t_, steps_));
+    // Neighbours close in memory: renumber the bodies in cell order now and then (large scenes;
+    // a distributed run keeps every process's bodies in id order).
+    if (!domain_ && B.n_spheres() >= sort_threshold && neighbors_.n_builds % sort_every == 0) sort_bodies();
     if (periodic_.any) {
         periodic_.reduce_offset();  // (the lists about to be built fix the images' meaning)
         neighbors_.set_box(periodic_);
         wrap_bodies();
     }
+    if (domain_) domain_->redistribute(*this);
     neighbors_.block_contacts = block_contacts;
     neighbors_.rod_search = rod_search;
     neighbors_.build(B, walls_, t_);
@@ -561,7 +637,16 @@ bool Solver<Dim>::contact_forces(double v_max, double spin_max, bool rebuild, bo
     } else {
         run_pass(v_max, spin_max);
     }
+    finish_forces();
     return pass_.kicked();
+}
+
+template <int Dim>
+void Solver<Dim>::finish_forces() {
+    if (pass_.kicked()) return;  // (each body was finished before its kick)
+    const auto& mobile = bodies_.mobile;
+    detail::for_each(static_cast<long>(mobile.size()), parallel_sweeps(),
+                     [&](long m) { pass_.finish(bodies_, mobile[m]); });
 }
 
 template <int Dim>
@@ -589,5 +674,6 @@ typename Solver<Dim>::AngVel Solver<Dim>::angular_momentum() const {
 }  // namespace rodem
 
 #include "rodem/detail/force_pass_impl.hpp"
+#include "rodem/parallel/domain.hpp"
 #include "rodem/detail/solver_state_impl.hpp"
 #include "rodem/detail/time_step_impl.hpp"

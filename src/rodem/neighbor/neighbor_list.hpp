@@ -151,6 +151,13 @@ class NeighborList {
     /// second sphere's tangential displacement relative to the first).
     void remap(const std::vector<int>& new_index);
 
+    /// The bodies were replaced (a process's share of a distributed run, parallel/domain.hpp):
+    /// the lists become the given springs alone (pairs by (i, j) with i < j, their second
+    /// springs alongside or none; wall contacts by (sphere, wall)), for the rebuild that must
+    /// follow to carry over.
+    void install_springs(std::vector<PairContact<Dim>> springs, std::vector<Vec> springs2,
+                         std::vector<WallContact<Dim>> walls);
+
     /// The lists and their reference positions, for checkpoints (neighbor/detail/neighbor_state.hpp).
     void save(ByteWriter& out) const;
     /// Restores what save wrote, checking what the force pass and the next build index by.

@@ -8,6 +8,21 @@
 namespace rodem {
 
 template <int Dim>
+void NeighborList<Dim>::install_springs(std::vector<PairContact<Dim>> springs, std::vector<Vec> springs2,
+                                        std::vector<WallContact<Dim>> walls) {
+    pairs = std::move(springs);
+    pair_xi2 = std::move(springs2);
+    wall_contacts = std::move(walls);
+    extra_pairs.clear(), extra_xi2.clear(), extra_walls.clear();
+    block_body_first.clear(), block_pair_first.clear(), block_wall_first.clear(), block_slot_first.clear();
+    slot_body.clear();
+    pair_first_valid_ = false;
+    grid_valid_ = false;
+    n_built_spheres_ = -1;
+    invalidate();
+}
+
+template <int Dim>
 void NeighborList<Dim>::remap(const std::vector<int>& new_index) {
     fold_extras();
     pair_first_valid_ = false;

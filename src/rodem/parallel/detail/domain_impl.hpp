@@ -1,0 +1,180 @@
+// SPDX-License-Identifier: MIT
+// Domain<Dim>'s phases (parallel/domain.hpp). Included by domain.hpp only.
+#pragma once
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace rodem {
+
+namespace detail {
+template <class T>
+void put_raw(std::string& out, const T& v) {
+    static_assert(std::is_trivially_copyable_v<T> || std::is_standard_layout_v<T>);  // (as ByteWriter: Eigen's fixed sizes)
+    out.append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <class T>
+T get_raw(std::string_view in, std::size_t& pos) {
+    T v;
+    std::memcpy(reinterpret_cast<void*>(&v), in.data() + pos, sizeof(T));
+    pos += sizeof(T);
+    return v;
+}
+template <int Dim>
+std::array<double, Dim> point_of(const typename Space<Dim>::Vec& x) {
+    std::array<double, Dim> p{};
+    for (int a = 0; a < Dim; ++a) p[a] = x[a];
+    return p;
+}
+}  // namespace detail
+
+template <int Dim>
+void Domain<Dim>::set_reach(const Solver<Dim>& s) {
+    const auto& B = s.bodies_;
+    double body_reach = 0.0;
+    for (int k = 0; k < B.n_spheres(); ++k)
+        body_reach = std::max(body_reach, std::abs(B.sphere_offset[k]) + B.sphere_r[k] + B.sphere_half_length[k]);
+    body_reach = comm_.max(body_reach);
+    // A body's half skin grows to skin_growth half skins at most (NeighborList::set_half_skins).
+    const double half_skin_max = 0.5 * s.neighbors_.skin * s.neighbors_.skin_growth;
+    reach_ = (2.0 * body_reach + 2.0 * half_skin_max) * (1.0 + 1e-9);
+}
+
+template <int Dim>
+std::vector<std::vector<int>> Domain<Dim>::springs_by_body(const Solver<Dim>& s) const {
+    const auto& L = s.neighbors_;
+    std::vector<std::vector<int>> of(s.bodies_.n_bodies());
+    const bool two = !L.pair_xi2.empty();
+    for (std::size_t m = 0; m < L.pairs.size(); ++m) {
+        const auto& p = L.pairs[m];
+        if (p.xi.squaredNorm() != 0.0 || (two && L.pair_xi2[m].squaredNorm() != 0.0))
+            of[p.bi].push_back(static_cast<int>(m));
+    }
+    for (std::size_t m = 0; m < L.extra_pairs.size(); ++m) {
+        const auto& p = L.extra_pairs[m];
+        if (p.xi.squaredNorm() != 0.0 || L.extra_xi2[m].squaredNorm() != 0.0)
+            of[std::min(p.bi, p.bj)].push_back(-1 - static_cast<int>(m));
+    }
+    return of;
+}
+
+template <int Dim>
+void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, const std::vector<std::vector<int>>& pairs_of,
+                       std::string& out) const {
+    using detail::put_raw;
+    const auto& B = s.bodies_;
+    const auto& L = s.neighbors_;
+    const std::size_t start = out.size();
+    put_raw(out, std::uint32_t{0});  // the package's length, written at the end
+    put_raw(out, B.id[b]);
+    put_raw(out, static_cast<char>(owned));
+    Bodies<Dim>::each_body_field(B, [&](const auto& f) { put_raw(out, f[b]); });
+    s.each_solver_body_field([&](const auto& f) { put_raw(out, f[b]); });
+    const int k0 = B.first_sphere[b], k1 = B.first_sphere[b + 1];
+    for (int k = k0; k < k1; ++k) Bodies<Dim>::each_sphere_field(B, [&](const auto& f) { put_raw(out, f[k]); });
+    // Springs of its contacts with later bodies, and with the walls.
+    put_raw(out, static_cast<int>(pairs_of[b].size()));
+    for (int m : pairs_of[b]) {
+        const auto& p = m >= 0 ? L.pairs[m] : L.extra_pairs[-1 - m];
+        const Vec xi2 = m >= 0 ? (L.pair_xi2.empty() ? Vec(Vec::Zero()) : L.pair_xi2[m]) : L.extra_xi2[-1 - m];
+        const int i = std::min(p.i, p.j), j = std::max(p.i, p.j);
+        const int bj = B.sphere_body[j];
+        put_raw(out, PairSpring{B.id[b], i - k0, B.id[bj], j - B.first_sphere[bj], p.xi, xi2});
+    }
+    std::vector<WallSpring> ws;
+    for (const auto* list : {&L.wall_contacts, &L.extra_walls})
+        for (const auto& w : *list)
+            if (w.sphere >= k0 && w.sphere < k1 && (w.xi.squaredNorm() != 0.0 || w.xi2.squaredNorm() != 0.0))
+                ws.push_back({w.sphere - k0, w.wall, w.xi, w.xi2});
+    put_raw(out, static_cast<int>(ws.size()));
+    for (const auto& w : ws) put_raw(out, w);
+    const auto bytes = static_cast<std::uint32_t>(out.size() - start - sizeof(std::uint32_t));
+    std::memcpy(out.data() + start, &bytes, sizeof(bytes));
+}
+
+template <int Dim>
+void Domain<Dim>::unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<PairSpring>& pair_springs,
+                         std::vector<WallSpring>& wall_springs) {
+    using detail::get_raw;
+    auto& B = s.bodies_;
+    const int b = B.n_bodies();
+    pos += sizeof(int);  // (the id, read again with the fields)
+    const bool owned = get_raw<char>(in, pos) != 0;
+    Bodies<Dim>::each_body_field(B, [&](auto& f) {
+        f.push_back(get_raw<typename std::decay_t<decltype(f)>::value_type>(in, pos));
+    });
+    s.each_solver_body_field([&](auto& f) {
+        f.push_back(get_raw<typename std::decay_t<decltype(f)>::value_type>(in, pos));
+    });
+    if (!owned && B.fixed[b] == 0) B.fixed[b] = 2;
+    for (int k = 0; k < B.shape[b].N; ++k)
+        Bodies<Dim>::each_sphere_field(B, [&](auto& f) {
+            f.push_back(get_raw<typename std::decay_t<decltype(f)>::value_type>(in, pos));
+        });
+    for (int k = B.first_sphere[b]; k < B.n_spheres(); ++k) B.sphere_body[k] = b;
+    B.first_sphere.push_back(B.n_spheres());
+    if (B.fixed[b] == 0) B.mobile.push_back(b);
+    const int n_pairs = get_raw<int>(in, pos);
+    for (int m = 0; m < n_pairs; ++m) pair_springs.push_back(get_raw<PairSpring>(in, pos));
+    const int n_walls = get_raw<int>(in, pos);
+    for (int m = 0; m < n_walls; ++m) {
+        WallSpring w = get_raw<WallSpring>(in, pos);
+        w.k += B.first_sphere[b];
+        wall_springs.push_back(w);
+    }
+}
+
+template <int Dim>
+void Domain<Dim>::install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws) {
+    const auto& B = s.bodies_;
+    auto sphere_of = [&](int id, int k) {
+        const auto it = std::lower_bound(B.id.begin(), B.id.end(), id);
+        if (it == B.id.end() || *it != id) return -1;
+        return B.first_sphere[it - B.id.begin()] + k;
+    };
+    std::vector<std::pair<PairContact<Dim>, Vec>> pairs;
+    bool two = false;
+    for (const auto& p : ps) {
+        const int i = sphere_of(p.id_i, p.k_i), j = sphere_of(p.id_j, p.k_j);
+        if (i < 0 || j < 0) continue;
+        pairs.push_back({PairContact<Dim>{i, j, p.xi, B.sphere_body[i], B.sphere_body[j], 0, -1}, p.xi2});
+        two = two || p.xi2.squaredNorm() != 0.0;
+    }
+    std::sort(pairs.begin(), pairs.end(),
+              [](const auto& a, const auto& c) { return a.first.i < c.first.i || (a.first.i == c.first.i && a.first.j < c.first.j); });
+    std::vector<PairContact<Dim>> list;
+    std::vector<Vec> list2;
+    for (const auto& [p, xi2] : pairs) {
+        list.push_back(p);
+        if (two) list2.push_back(xi2);
+    }
+    std::vector<WallContact<Dim>> walls;
+    for (const auto& w : ws) walls.push_back({w.k, w.wall, w.xi, w.xi2});
+    std::sort(walls.begin(), walls.end(),
+              [](const auto& a, const auto& c) { return a.sphere < c.sphere || (a.sphere == c.sphere && a.wall < c.wall); });
+    s.neighbors_.install_springs(std::move(list), std::move(list2), std::move(walls));
+}
+
+template <int Dim>
+void Domain<Dim>::rebalance(Solver<Dim>& s, bool always) {
+    const auto& B = s.bodies_;
+    std::vector<Point> points;
+    std::vector<double> weights;
+    std::vector<long> ids;
+    double mine = 0.0;
+    for (int b = 0; b < B.n_bodies(); ++b) {
+        if (B.fixed[b] == 2) continue;
+        // The cost of a body: its spheres (their contacts come with them).
+        const double w = 1.0 + B.shape[b].N;
+        points.push_back(detail::point_of<Dim>(B.x[b]));
+        weights.push_back(w);
+        ids.push_back(B.id[b]);
+        mine += w;
+    }
+    if (!always && partition_.imbalance(comm_, mine) <= imbalance) return;
+    partition_.balance(comm_, points, weights, ids);
+}
+
+}  // namespace rodem
+
+#include "rodem/parallel/detail/domain_share.hpp"

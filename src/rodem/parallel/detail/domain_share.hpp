@@ -1,0 +1,180 @@
+// SPDX-License-Identifier: MIT
+// Domain<Dim>: sharing the bodies out (distribute, redistribute) and the ghosts' refresh.
+// Included by domain_impl.hpp only.
+#pragma once
+
+namespace rodem {
+
+template <int Dim>
+void Domain<Dim>::distribute(Solver<Dim>& s) {
+    // Every process holds the whole scene: each gives the cut every size-th body, so that each
+    // body counts once, then sends on the bodies that fall in its own box.
+    const auto& B = s.bodies_;
+    // One skin for every body: a grown half skin depends on the neighbours a process sees
+    // (NeighborList::set_half_skins), and the lists need not be a serial run's, only complete.
+    s.neighbors_.skin_growth = 1.0;
+    set_reach(s);
+    std::vector<Point> points;
+    std::vector<double> weights;
+    std::vector<long> ids;
+    for (int b = comm_.rank(); b < B.n_bodies(); b += comm_.size()) {
+        points.push_back(detail::point_of<Dim>(B.x[b]));
+        weights.push_back(1.0 + B.shape[b].N);
+        ids.push_back(B.id[b]);
+    }
+    partition_.balance(comm_, points, weights, ids);
+    check_thickness(s);
+    share(s, true);
+    s.domain_ = this;
+}
+
+template <int Dim>
+void Domain<Dim>::check_thickness(const Solver<Dim>& s) const {
+    const auto& B = s.bodies_;
+    if (comm_.size() < 2 || B.n_bodies() == 0) return;
+    Point lo, hi;
+    lo.fill(std::numeric_limits<double>::infinity()), hi.fill(-std::numeric_limits<double>::infinity());
+    for (int b = 0; b < B.n_bodies(); ++b)
+        for (int a = 0; a < Dim; ++a) lo[a] = std::min(lo[a], B.x[b][a]), hi[a] = std::max(hi[a], B.x[b][a]);
+    const double thin = partition_.thinnest(lo, hi);
+    if (thin >= reach_) return;
+    // Boxes at least a reach wide: about as many as fit along each axis.
+    double fit = 1.0;
+    for (int a = 0; a < Dim; ++a) fit *= std::max(1.0, std::floor((hi[a] - lo[a]) / reach_));
+    throw DomainError(fmt::format("{} processes: the thinnest subdomain would be {:.4g} m across, less than the "
+                                  "contact reach {:.4g} m; this scene allows at most {} processes",
+                                  comm_.size(), thin, reach_, static_cast<long>(fit)));
+}
+
+template <int Dim>
+void Domain<Dim>::redistribute(Solver<Dim>& s) {
+    set_reach(s);
+    if (builds_ > 0 && builds_ % rebalance_every == 0) rebalance(s, false);
+    share(s, false);
+}
+
+template <int Dim>
+void Domain<Dim>::share(Solver<Dim>& s, bool first) {
+    ++builds_;
+    auto& B = s.bodies_;
+    const int me = comm_.rank(), n_ranks = comm_.size();
+    const auto pairs_of = springs_by_body(s);
+    std::vector<std::string> to(n_ranks);
+    std::vector<int> near;
+    for (int b = 0; b < B.n_bodies(); ++b) {
+        const auto x = detail::point_of<Dim>(B.x[b]);
+        const int owner = partition_.owner(x);
+        // This process sends the bodies it owns now (at the start: those in its box).
+        if (B.fixed[b] == 2 || (first && owner != me)) continue;
+        partition_.ranks_within(x, reach_, near);
+        if (std::find(near.begin(), near.end(), owner) == near.end()) near.push_back(owner);
+        for (int d : near) pack(s, b, d == owner, pairs_of, to[d]);
+    }
+    std::vector<parallel::Comm::Message> out;
+    for (int d = 0; d < n_ranks; ++d)
+        if (!to[d].empty()) out.push_back({d, std::move(to[d])});
+    const auto received = comm_.exchange(out);
+    // Every package, in id order (each source sent its own in id order): [bytes][id][...].
+    struct Package {
+        int id, message;
+        std::size_t pos;
+    };
+    std::vector<Package> packages;
+    for (std::size_t m = 0; m < received.size(); ++m) {
+        std::string_view in = received[m].second;
+        for (std::size_t pos = 0; pos < in.size();) {
+            std::size_t at = pos;
+            const auto bytes = detail::get_raw<std::uint32_t>(in, at);
+            packages.push_back({detail::get_raw<int>(in, at), static_cast<int>(m), pos + sizeof(std::uint32_t)});
+            pos += sizeof(std::uint32_t) + bytes;
+        }
+    }
+    std::sort(packages.begin(), packages.end(), [](const Package& a, const Package& c) { return a.id < c.id; });
+    clear_bodies(s);
+    std::vector<PairSpring> pair_springs;
+    std::vector<WallSpring> wall_springs;
+    for (const Package& p : packages) {
+        std::size_t pos = p.pos;
+        unpack(s, received[p.message].second, pos, pair_springs, wall_springs);
+    }
+    install(s, pair_springs, wall_springs);
+    s.pass_.forget_lists();
+    list_ghosts(s);
+}
+
+template <int Dim>
+void Domain<Dim>::clear_bodies(Solver<Dim>& s) {
+    auto& B = s.bodies_;
+    Bodies<Dim>::each_body_field(B, [](auto& f) { f.clear(); });
+    Bodies<Dim>::each_sphere_field(B, [](auto& f) { f.clear(); });
+    B.first_sphere.assign(1, 0);
+    B.mobile.clear();
+    s.each_solver_body_field([](auto& f) { f.clear(); });
+}
+
+template <int Dim>
+void Domain<Dim>::list_ghosts(const Solver<Dim>& s) {
+    // Who refreshes whom: an owner sends each moving body to every other process within reach
+    // (as it sent the body whole); a ghost comes from the owner of its centre's box.
+    const auto& B = s.bodies_;
+    const int me = comm_.rank();
+    ghost_to_.assign(comm_.size(), {});
+    ghost_from_.assign(comm_.size(), {});
+    n_ghosts_ = n_owned_ = 0;
+    std::vector<int> near;
+    for (int b = 0; b < B.n_bodies(); ++b) {
+        const auto x = detail::point_of<Dim>(B.x[b]);
+        if (B.fixed[b] == 2) {
+            ++n_ghosts_;
+            ghost_from_[partition_.owner(x)].push_back(b);
+            continue;
+        }
+        const int owner = partition_.owner(x);
+        if (owner != me) {  // a fixed body held as a ghost: it never moves
+            ++n_ghosts_;
+            continue;
+        }
+        ++n_owned_;
+        if (B.fixed[b] == 1) continue;
+        partition_.ranks_within(x, reach_, near);
+        for (int d : near)
+            if (d != me) ghost_to_[d].push_back(b);
+    }
+}
+
+template <int Dim>
+void Domain<Dim>::refresh(Solver<Dim>& s) {
+    using detail::get_raw;
+    using detail::put_raw;
+    auto& B = s.bodies_;
+    std::vector<parallel::Comm::Message> out;
+    for (int d = 0; d < comm_.size(); ++d) {
+        if (ghost_to_[d].empty()) continue;
+        std::string bytes;
+        for (int b : ghost_to_[d]) {
+            put_raw(bytes, B.x[b]), put_raw(bytes, B.q[b]), put_raw(bytes, B.v[b]), put_raw(bytes, B.l[b]);
+            put_raw(bytes, B.w[b]), put_raw(bytes, s.v_pred_[b]), put_raw(bytes, s.w_pred_[b]);
+            put_raw(bytes, s.speed_bound_[b]), put_raw(bytes, s.spin_bound_[b]);
+        }
+        out.push_back({d, std::move(bytes)});
+    }
+    for (const auto& [source, bytes] : comm_.exchange(out)) {
+        std::size_t pos = 0;
+        for (int b : ghost_from_[source]) {
+            B.x[b] = get_raw<Vec>(bytes, pos), B.q[b] = get_raw<typename S::Orientation>(bytes, pos);
+            B.v[b] = get_raw<Vec>(bytes, pos), B.l[b] = get_raw<typename S::AngVel>(bytes, pos);
+            B.w[b] = get_raw<typename S::AngVel>(bytes, pos), s.v_pred_[b] = get_raw<Vec>(bytes, pos);
+            s.w_pred_[b] = get_raw<typename S::AngVel>(bytes, pos);
+            s.speed_bound_[b] = get_raw<double>(bytes, pos), s.spin_bound_[b] = get_raw<double>(bytes, pos);
+            // What the owner's sweep derives from the pose, derived the same way.
+            if (B.shape[b].is_sphere()) {
+                B.sphere_x[B.first_sphere[b]] = B.x[b];
+            } else {
+                B.update_inverse_inertia(b);
+                B.update_spheres(b);
+            }
+        }
+    }
+}
+
+}  // namespace rodem

@@ -1,0 +1,111 @@
+// SPDX-License-Identifier: MIT
+// Domain<Dim>: a Solver's bodies shared out between the processes of a distributed run
+// (docs/parallel.md). Space is cut into one box per process by recursive coordinate bisection
+// (Partition); a process owns the bodies whose centres lie in its box, moves them, and holds
+// ghosts: copies of the bodies within reach of its box that others own, refreshed every step.
+// Every process computes every contact of its own bodies, ghosts included, and the contact sums
+// are exact (exact_sum.hpp): each body's force is the serial run's, bit for bit, whatever the
+// number of processes. Nothing is summed across processes but integers and exact maxima.
+//
+// At every neighbour rebuild the bodies are shared out afresh (redistribute): each owner sends
+// each of its bodies, whole, to every process that will hold it, with the springs of its
+// contacts with bodies of higher id (the lower id's owner always evaluates that contact, so its
+// spring is current there); every process then holds its bodies in id order, as a serial run
+// does. Between rebuilds only the ghosts' motion travels (refresh).
+#pragma once
+#include <algorithm>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rodem/parallel/comm.hpp"
+#include "rodem/parallel/partition.hpp"
+#include "rodem/solver.hpp"
+
+namespace rodem {
+
+/// A distributed run that cannot go on as asked (too many processes for the scene): the
+/// command line names the scene with it, as for a SceneError.
+struct DomainError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+template <int Dim>
+class Domain {
+  public:
+    using S = Space<Dim>;
+    using Vec = typename S::Vec;
+    using Point = std::array<double, Dim>;
+
+    explicit Domain(parallel::Comm& comm) : comm_(comm) {}
+    parallel::Comm& comm() const { return comm_; }
+
+    /// Once, on every process holding the whole scene (a Solver just built from it, or restored):
+    /// cuts space by the bodies' costs and keeps this process's share. Collective.
+    void distribute(Solver<Dim>& s);
+    /// At every neighbour rebuild, before the lists are built: bodies to their owners, ghosts to
+    /// whoever needs them, with their springs. Collective.
+    void redistribute(Solver<Dim>& s);
+    /// Between rebuilds, after the bodies moved: the ghosts' new motion from their owners.
+    void refresh(Solver<Dim>& s);
+
+    /// How far from its box a process holds ghosts [m]: two body reaches and two largest half
+    /// skins, the furthest apart two centres can be and still list a contact.
+    double reach() const { return reach_; }
+    const parallel::Partition<Dim>& partition() const { return partition_; }
+    /// Rebuilds between re-cuts of space, when the bodies' cost is out of balance by more than
+    /// `imbalance` (the most loaded process over the mean).
+    long rebalance_every = 20;
+    double imbalance = 1.1;
+    /// Ghosts this process holds, and bodies it owns.
+    long n_ghosts() const { return n_ghosts_; }
+    long n_owned() const { return n_owned_; }
+
+  private:
+    /// A contact spring on the way, named by the bodies' ids and the spheres' places in them.
+    struct PairSpring {
+        int id_i, k_i, id_j, k_j;
+        Vec xi, xi2;
+    };
+    struct WallSpring {
+        int k, wall;
+        Vec xi, xi2;
+    };
+    static constexpr int dynamic_doubles = 2 * Dim + 4 + 4 * (Dim == 3 ? 3 : 1) + 2;
+
+    void set_reach(const Solver<Dim>& s);
+    /// The owner's bytes of body b: every field, its spheres, its springs with later bodies.
+    void pack(const Solver<Dim>& s, int b, bool owned, const std::vector<std::vector<int>>& pairs_of,
+              std::string& out) const;
+    /// Appends the body of `in` at `pos` (after its length) to the bodies, its springs to the lists.
+    void unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<PairSpring>& pair_springs,
+                std::vector<WallSpring>& wall_springs);
+    /// Per body, its listed pairs with a spring held (as the first body).
+    std::vector<std::vector<int>> springs_by_body(const Solver<Dim>& s) const;
+    void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws);
+    void rebalance(Solver<Dim>& s, bool always);
+    /// Sends every body this process owns (first: every body in its box) to whoever will hold
+    /// it, and keeps what it receives, in id order.
+    void share(Solver<Dim>& s, bool first);
+    void clear_bodies(Solver<Dim>& s);
+    /// The refresh's routes, from the bodies now held.
+    void list_ghosts(const Solver<Dim>& s);
+    /// Refuses (DomainError) a cut with a box thinner than the reach.
+    void check_thickness(const Solver<Dim>& s) const;
+
+    parallel::Comm& comm_;
+    parallel::Partition<Dim> partition_;
+    double reach_ = 0.0;
+    long builds_ = 0;
+    long n_ghosts_ = 0, n_owned_ = 0;
+    /// Per process: the owned bodies (indices) whose ghosts it holds, in id order; and the
+    /// ghosts here (indices) from each process, in the order it sends them.
+    std::vector<std::vector<int>> ghost_to_, ghost_from_;
+};
+
+}  // namespace rodem
+
+#include "rodem/parallel/detail/domain_impl.hpp"
