@@ -18,7 +18,9 @@
 #include <cstdlib>
 #include <exception>
 
+#include "rodem/parallel/comm.hpp"
 #include "rodem/run/run.hpp"
+#include "rodem/solver.hpp"
 #include "rodem/scene/scene_toml.hpp"
 #include "rodem/team.hpp"
 
@@ -50,6 +52,17 @@ int usable_cores() {
     CPU_ZERO(&set);
     if (sched_getaffinity(0, sizeof(set), &set) != 0) return 1;
     return std::max(1, CPU_COUNT(&set));
+}
+
+/// The build's optional parts, for --version.
+std::string build_features() {
+    std::string f = "OpenMP";
+#ifndef _OPENMP
+    f = "";
+#endif
+    const std::string mpi = rodem::parallel::Comm::features();
+    if (!mpi.empty()) f += (f.empty() ? "" : " ") + mpi;
+    return f.empty() ? "none" : f;
 }
 
 /// What the command line gave.
@@ -123,6 +136,7 @@ void set_threads(const CommandLine& c) {
 
 /// `rodem run` or `rodem check`; returns the exit code.
 int run_or_check(CommandLine& c) {
+    auto& comm = rodem::parallel::Comm::world();
     try {
         if (c.scale > 0.0) c.overrides.push_back(fmt::format("simulation.scale={:.17g}", c.scale));
         if (c.out->count() > 0 && c.out_dir.empty()) throw rodem::SceneError("--out: the output directory must not be empty");
@@ -137,17 +151,25 @@ int run_or_check(CommandLine& c) {
                                                                  : std::min(src.total(), static_cast<long>(due));
             }
             const std::string plan = rodem::check(scene, options);
-            fmt::print("{}: valid {}D scene, {} rods, {} walls, {} sources pouring {} rods\n{}", c.scene_path,
-                       scene.simulation.dimension, scene.rods.size(), scene.walls.size(), scene.sources.size(), poured,
-                       plan);
+            if (comm.root())
+                fmt::print("{}: valid {}D scene, {} rods, {} walls, {} sources pouring {} rods\n{}", c.scene_path,
+                           scene.simulation.dimension, scene.rods.size(), scene.walls.size(), scene.sources.size(),
+                           poured, plan);
             return 0;
         }
         rodem::run(scene, options);
     } catch (const rodem::SceneError& e) {
-        fmt::print(stderr, "{}\n", rodem::override_message(e.what(), c.scene_path, c.overrides));
+        // (Every process of a distributed run refuses alike: process 0 says it.)
+        if (comm.root()) fmt::print(stderr, "{}\n", rodem::override_message(e.what(), c.scene_path, c.overrides));
         return 2;
+    } catch (const rodem::SimulationError& e) {
+        if (comm.root()) fmt::print(stderr, "rodem: error: {}\n", e.what());
+        return 1;
     } catch (const std::exception& e) {
-        fmt::print(stderr, "rodem: error: {}\n", e.what());
+        // Possibly this process's alone (a file it could not write): it ends them all.
+        fmt::print(stderr, "rodem: error: {}{}\n", comm.size() > 1 ? fmt::format("process {}: ", comm.rank()) : "",
+                   e.what());
+        if (comm.size() > 1) comm.abort(1);
         return 1;
     }
     return 0;
@@ -157,7 +179,7 @@ int run_or_check(CommandLine& c) {
 
 int main(int argc, char** argv) {
     CLI::App app{"rodem: DEM of superposed rigid rods"};
-    app.set_version_flag("--version", fmt::format("rodem {}", RODEM_VERSION));
+    app.set_version_flag("--version", fmt::format("rodem {}\nfeatures: {}", RODEM_VERSION, build_features()));
     app.require_subcommand(1);
     CommandLine c;
     define_run(app, c);

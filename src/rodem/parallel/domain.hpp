@@ -51,6 +51,9 @@ class Domain {
     void redistribute(Solver<Dim>& s);
     /// Between rebuilds, after the bodies moved: the ghosts' new motion from their owners.
     void refresh(Solver<Dim>& s);
+    /// Every process's own bodies, in id order, into `whole` on process 0 (a solver of the same
+    /// scene, for the outputs; its lists are not rebuilt), with s's time and step. Collective.
+    void gather(const Solver<Dim>& s, Solver<Dim>& whole);
 
     /// How far from its box a process holds ghosts [m]: two body reaches and two largest half
     /// skins, the furthest apart two centres can be and still list a contact.

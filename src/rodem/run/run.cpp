@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "rodem/io/progress.hpp"
+#include "rodem/parallel/domain.hpp"
 #include "rodem/run/run_outputs.hpp"
 #include "rodem/run/simulation.hpp"
 
@@ -77,8 +78,77 @@ void step_to(Simulation<Dim>& sim, RunOutputs<Dim>& outputs, long n_steps) {
     }
 }
 
+/// What a distributed run does not do yet: refused before anything runs, with the key that asks.
+void refuse_unshared(const Scene& scene, const RunOptions& opt, int n_ranks) {
+    const auto& sim = scene.simulation;
+    const auto& out = scene.output;
+    auto refuse = [&](int line, const std::string& key) {
+        scene.fail(line, key, fmt::format("not yet available in a run on {} processes (run it on one)", n_ranks));
+    };
+    if (!opt.restart.empty()) throw SceneError(fmt::format("--restart: not yet available in a run on {} processes", n_ranks));
+    if (!scene.sources.empty()) refuse(scene.sources.front().line, "source[0]");
+    if (std::isfinite(sim.sink)) refuse(sim.line, "simulation.sink");
+    if (sim.any_periodic()) refuse(sim.line_periodic, "simulation.periodic");
+    if (out.every > 0) refuse(out.line_every, "output.every");
+    if (out.vtk_every > 0) refuse(out.line_vtk_every, "output.vtk_every");
+    if (out.checkpoint_every > 0) refuse(out.line_checkpoint_every, "output.checkpoint_every");
+    if (out.stats_every > 0) refuse(out.line_stats_every, "output.stats_every");
+    if (out.stress_every > 0) refuse(out.line_stress_every, "output.stress_every");
+    if (!out.snapshots.empty()) refuse(out.line, "output.snapshots");
+    if (out.wall_forces_every > 0) refuse(out.line, "output.wall_forces_every");
+    if (out.contact_forces) refuse(out.line, "output.contact_forces");
+}
+
+/// `rodem run` on several processes (parallel/domain.hpp): every process checks and builds the
+/// whole scene, keeps its share, and steps it; process 0 writes the outputs, of every body
+/// gathered to it.
+template <int Dim>
+RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& comm) {
+    refuse_unshared(scene, opt, comm.size());
+    check_first_step<Dim>(scene, opt.force);
+    Simulation<Dim> sim(scene, opt.force);
+    const long n_steps = sim.plan().steps;
+    Domain<Dim> domain(comm);
+    try {
+        domain.distribute(sim.solver());
+    } catch (const DomainError& e) {
+        scene.fail(scene.simulation.line, "simulation", e.what());
+    }
+    const std::string out_dir = opt.out_dir.empty() ? scene.output.directory : opt.out_dir;
+    // Process 0 prepares the output directory; a refusal there ends every process alike.
+    std::unique_ptr<RunOutputs<Dim>> outputs;
+    std::string refused;
+    try {
+        if (comm.root()) outputs = std::make_unique<RunOutputs<Dim>>(sim, out_dir, opt.restart, opt.overwrite);
+    } catch (const SceneError& e) {
+        refused = e.what();
+    }
+    comm.broadcast(refused);
+    if (!refused.empty()) throw SceneError(refused);
+    const bool quiet = opt.quiet || !comm.root();
+    if (!quiet) print_start(sim, n_steps, out_dir);
+    ProgressObserver<Dim> progress(scene.simulation.duration, quiet);
+    if (outputs) sim.observe(*outputs);
+    sim.observe(progress);
+    const auto start = std::chrono::steady_clock::now();
+    sim.start();
+    progress.progress.reset(sim.solver().time(), sim.solver().steps());
+    sim.advance(n_steps);
+    progress.progress.done();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // The outputs of the end read every body: process 0 holds them all from here on.
+    auto whole = std::make_unique<Solver<Dim>>(sim.scene());
+    domain.gather(sim.solver(), *whole);
+    sim.adopt(std::move(whole));
+    RunReport rep = report_of(sim, wall, out_dir);
+    if (outputs) outputs->finish(sim, wall);
+    if (!quiet) print_end(sim, rep);
+    return rep;
+}
+
 template <int Dim>
 RunReport run_dim(const Scene& scene, const RunOptions& opt) {
+    if (auto& comm = parallel::Comm::world(); comm.size() > 1) return run_shared<Dim>(scene, opt, comm);
     // Everything that can refuse the run does so before anything is written: a fresh run takes
     // its first step on a copy first, as `rodem check` does.
     if (opt.restart.empty()) check_first_step<Dim>(scene, opt.force);

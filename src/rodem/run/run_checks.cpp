@@ -2,6 +2,8 @@
 #include "rodem/run/run_checks.hpp"
 
 #include <fmt/format.h>
+
+#include <cstring>
 #include <unistd.h>
 
 #include <cmath>
@@ -9,6 +11,7 @@
 #include <numbers>
 
 #include "rodem/geometry/segment.hpp"
+#include "rodem/parallel/domain.hpp"
 
 namespace rodem {
 namespace {
@@ -349,6 +352,20 @@ void check_energy(const Solver<Dim>& solver, EnergyBudget& e) {
         // (a body gone non-finite is the one to name: inf - inf compares false)
         const double excess = std::isfinite(mine) && std::isfinite(allowed) ? mine - allowed : 1e308;
         if (excess > worst || worst_id < 0) worst = excess, worst_id = B.id[b];
+    }
+    if (const auto* domain = solver.domain()) {
+        // Distributed: the totals of every process, summed in process order on each, and the
+        // worst body of them all, so that every process decides alike.
+        std::string mine(4 * sizeof(double), '\0');
+        const double part[4] = {energy, budget, worst, static_cast<double>(worst_id)};
+        std::memcpy(mine.data(), part, sizeof part);
+        energy = budget = 0.0, worst = -1e300, worst_id = -1;
+        for (const std::string& p : domain->comm().all_gather(mine)) {
+            double q[4];
+            std::memcpy(q, p.data(), sizeof q);
+            energy += q[0], budget += q[1];
+            if (q[3] >= 0.0 && (q[2] > worst || worst_id < 0)) worst = q[2], worst_id = static_cast<int>(q[3]);
+        }
     }
     if (energy > 2.0 * budget || !std::isfinite(energy))
         throw SimulationError(fmt::format(

@@ -55,6 +55,9 @@ class Simulation {
     /// Steps until solver().steps() == target (SimulationError from a physics guard).
     void advance(long target);
 
+    /// Replaces the solver (a distributed run's end: every body gathered into one, see
+    /// Domain::gather); the run's state stays.
+    void adopt(std::unique_ptr<Solver<Dim>> solver) { solver_ = std::move(solver); }
     Solver<Dim>& solver() { return *solver_; }
     const Solver<Dim>& solver() const { return *solver_; }
     LoopState& state() { return st_; }

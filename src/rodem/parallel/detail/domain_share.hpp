@@ -143,6 +143,37 @@ void Domain<Dim>::list_ghosts(const Solver<Dim>& s) {
 }
 
 template <int Dim>
+void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) {
+    const auto& B = s.bodies_;
+    const std::vector<std::vector<int>> no_springs(B.n_bodies());
+    std::string mine;
+    for (int b = 0; b < B.n_bodies(); ++b)
+        if (B.fixed[b] != 2 && partition_.owner(detail::point_of<Dim>(B.x[b])) == comm_.rank())
+            pack(s, b, true, no_springs, mine);
+    const auto all = comm_.gather(mine);
+    if (!comm_.root()) return;
+    std::vector<std::pair<int, std::string_view>> packages;  // (id, package after its length)
+    for (const std::string& in : all)
+        for (std::size_t pos = 0; pos < in.size();) {
+            std::size_t at = pos;
+            const auto bytes = detail::get_raw<std::uint32_t>(in, at);
+            packages.push_back({detail::get_raw<int>(in, at), std::string_view(in).substr(pos + sizeof bytes, bytes)});
+            pos += sizeof bytes + bytes;
+        }
+    std::sort(packages.begin(), packages.end(), [](const auto& a, const auto& c) { return a.first < c.first; });
+    clear_bodies(whole);
+    std::vector<PairSpring> ps;
+    std::vector<WallSpring> ws;
+    for (const auto& [id, in] : packages) {
+        std::size_t pos = 0;
+        unpack(whole, in, pos, ps, ws);
+    }
+    whole.t_ = s.t_, whole.steps_ = s.steps_, whole.next_id_ = s.next_id_;
+    whole.neighbors_.invalidate();
+    whole.pass_.forget_lists();
+}
+
+template <int Dim>
 void Domain<Dim>::refresh(Solver<Dim>& s) {
     using detail::get_raw;
     using detail::put_raw;
