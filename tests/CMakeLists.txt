@@ -48,6 +48,10 @@ if(RODEM_MPI)
                                       ${MPIEXEC_PREFLAGS} $<TARGET_FILE:parallel_test> ${MPIEXEC_POSTFLAGS})
   set_tests_properties(mpi.abort_np3 PROPERTIES LABELS mpi TIMEOUT 60 WILL_FAIL ON PROCESSORS 3
                        ENVIRONMENT "${rodem_mpi_env};RODEM_TEST_ABORT=3")
+  # `rodem run` on 1, 2 and 3 processes: the serial run's bytes; bad input and a thin cut refused.
+  add_test(NAME mpi.run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run_mpi.sh $<TARGET_FILE:rodem> ${MPIEXEC_EXECUTABLE}
+                                ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mpi_run)
+  set_tests_properties(mpi.run PROPERTIES LABELS mpi TIMEOUT 600 PROCESSORS 3)
 endif()
 
 # The fuzzers (label long: building one with clang takes minutes; scripts/test.sh leaves them to

@@ -36,14 +36,15 @@ void Domain<Dim>::check_thickness(const Solver<Dim>& s) const {
     lo.fill(std::numeric_limits<double>::infinity()), hi.fill(-std::numeric_limits<double>::infinity());
     for (int b = 0; b < B.n_bodies(); ++b)
         for (int a = 0; a < Dim; ++a) lo[a] = std::min(lo[a], B.x[b][a]), hi[a] = std::max(hi[a], B.x[b][a]);
+    for (int a = 0; a < Dim; ++a) lo[a] -= 0.5 * reach_, hi[a] += 0.5 * reach_;  // (the bodies' extent, roughly)
     const double thin = partition_.thinnest(lo, hi);
     if (thin >= reach_) return;
     // Boxes at least a reach wide: about as many as fit along each axis.
     double fit = 1.0;
     for (int a = 0; a < Dim; ++a) fit *= std::max(1.0, std::floor((hi[a] - lo[a]) / reach_));
     throw DomainError(fmt::format("{} processes: the thinnest subdomain would be {:.4g} m across, less than the "
-                                  "contact reach {:.4g} m; this scene allows at most {} processes",
-                                  comm_.size(), thin, reach_, static_cast<long>(fit)));
+                                  "contact reach {:.4g} m; this scene allows at most {} process{}",
+                                  comm_.size(), thin, reach_, static_cast<long>(fit), fit > 1.0 ? "es" : ""));
 }
 
 template <int Dim>

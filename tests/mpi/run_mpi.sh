@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# A distributed run gives the serial run's bytes: final_state.csv of the frictional piles (2D, 3D)
+# on 1, 2 and 3 processes (more than the cores: --oversubscribe) against the same binary run
+# alone; bad input under mpirun says one line, exits 2 on every process and writes nothing; a
+# cut thinner than the contact reach is refused naming the process count the scene allows.
+#   tests/mpi/run_mpi.sh RODEM MPIEXEC SOURCE_DIR WORK_DIR
+set -euo pipefail
+rodem=$1 mpiexec=$2 src=$3 work=$4
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+rm -rf "$work" && mkdir -p "$work"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+for dim in 2 3; do
+  scene=$src/tests/mpi/pile_${dim}d.toml
+  "$rodem" run "$scene" --out "$work/serial_$dim" --quiet --threads 1 --set simulation.duration=0.12
+  for np in 1 2 3; do
+    threads=$(( np == 2 ? 2 : 1 ))  # (ranks x threads: the same bits)
+    "$mpiexec" --oversubscribe -np $np "$rodem" run "$scene" --out "$work/np${np}_$dim" --quiet \
+      --threads $threads --set simulation.duration=0.12
+    cmp "$work/serial_$dim/final_state.csv" "$work/np${np}_$dim/final_state.csv" ||
+      fail "${dim}D pile on $np processes differs from the serial run"
+    echo "${dim}D pile, $np processes x $threads threads: final_state.csv byte-identical"
+  done
+done
+# Bad input: one line, exit 2, nothing written (mpirun --quiet: without it mpirun adds its own
+# notice of a process that exited non-zero).
+set +e
+err=$("$mpiexec" --quiet --oversubscribe -np 2 "$rodem" run "$src/tests/mpi/pile_3d.toml" --out "$work/bad" \
+      --set simulation.duration=-1 2>&1 >/dev/null)
+rc=$?
+set -e
+[ $rc -eq 2 ] || fail "bad input exited $rc, not 2"
+[ "$(printf '%s\n' "$err" | grep -c .)" -eq 1 ] || fail "bad input said more than one line: $err"
+[ ! -e "$work/bad" ] || fail "bad input wrote $work/bad"
+echo "bad input: $err"
+# A thin cut: four rods a few millimetres apart on three processes.
+set +e
+err=$("$mpiexec" --quiet --oversubscribe -np 3 "$rodem" run "$src/tests/mpi/thin_3d.toml" --out "$work/thin" 2>&1 >/dev/null)
+rc=$?
+set -e
+[ $rc -eq 2 ] || fail "thin cut exited $rc, not 2"
+case "$err" in *"allows at most"*) ;; *) fail "thin cut: $err" ;; esac
+[ "$(printf '%s\n' "$err" | grep -c .)" -eq 1 ] || fail "thin cut said more than one line: $err"
+[ ! -e "$work/thin" ] || fail "thin cut wrote $work/thin"
+echo "thin cut: $err"
