@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A distributed run gives the serial run's bytes: final_state.csv of the frictional piles (2D, 3D)
-# on 1, 2 and 3 processes (more than the cores: --oversubscribe) against the same binary run
+# and the hoppers' discharge.csv, orientation.csv and final_state.csv on 1, 2 and 3 processes (more than the cores: --oversubscribe) against the same binary run
 # alone; bad input under mpirun says one line, exits 2 on every process and writes nothing; a
 # cut thinner than the contact reach is refused naming the process count the scene allows.
 #   tests/mpi/run_mpi.sh RODEM MPIEXEC SOURCE_DIR WORK_DIR
@@ -19,6 +19,19 @@ for dim in 2 3; do
     cmp "$work/serial_$dim/final_state.csv" "$work/np${np}_$dim/final_state.csv" ||
       fail "${dim}D pile on $np processes differs from the serial run"
     echo "${dim}D pile, $np processes x $threads threads: final_state.csv byte-identical"
+  done
+done
+# Hoppers: poured by a source, stats rows, and (2D) the discharge through the sink.
+for case in "hopper_2d:0.5:discharge.csv orientation.csv final_state.csv" "hopper_3d:0.15:discharge.csv orientation.csv final_state.csv"; do
+  IFS=: read -r name duration files <<< "$case"
+  "$rodem" run "$src/tests/mpi/$name.toml" --out "$work/serial_$name" --quiet --threads 1 --set simulation.duration=$duration
+  for np in 2 3; do
+    "$mpiexec" --oversubscribe -np $np "$rodem" run "$src/tests/mpi/$name.toml" --out "$work/np${np}_$name" --quiet \
+      --threads 1 --set simulation.duration=$duration
+    for f in $files; do
+      cmp "$work/serial_$name/$f" "$work/np${np}_$name/$f" || fail "$name on $np processes: $f differs"
+    done
+    echo "$name, $np processes: $files byte-identical"
   done
 done
 # Bad input: one line, exit 2, nothing written (mpirun --quiet: without it mpirun adds its own

@@ -281,7 +281,12 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     ext_torque_.push_back(S::zero_angvel());
     unwrap_.push_back(Vec::Zero());
     if (periodic_.shear && !rod.velocity_given) start_on_profile(b);  // (a body poured during the run)
-    if (incremental_insertion)
+    if (domain_) {
+        // Every process adds it; outside its box it is a ghost until the rebuild that the added
+        // body calls for shares the bodies out again.
+        if (!rod.fixed && !domain_->owns(B.x[b])) B.fixed[b] = 2, B.mobile.pop_back();
+        neighbors_.invalidate();
+    } else if (incremental_insertion)
         neighbors_.add_body(B, b, walls_, t_);
     else
         neighbors_.invalidate();
@@ -297,6 +302,9 @@ void Solver<Dim>::remove_bodies(const std::vector<int>& indices) {
     for (int b = 0; b < bodies_.n_bodies(); ++b)
         if (!gone[b]) order.push_back(b);
     reorder_bodies(order);
+    // A distributed run's ghost routes name bodies by index: the bodies are shared out afresh
+    // (every process rebuilds when one does).
+    if (domain_) neighbors_.invalidate();
 }
 
 template <int Dim>

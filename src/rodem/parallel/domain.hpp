@@ -27,6 +27,15 @@
 
 namespace rodem {
 
+namespace detail {
+template <int Dim>
+std::array<double, Dim> point_of(const typename Space<Dim>::Vec& x) {
+    std::array<double, Dim> p{};
+    for (int a = 0; a < Dim; ++a) p[a] = x[a];
+    return p;
+}
+}  // namespace detail
+
 /// A distributed run that cannot go on as asked (too many processes for the scene): the
 /// command line names the scene with it, as for a SceneError.
 struct DomainError : std::runtime_error {
@@ -59,6 +68,8 @@ class Domain {
     /// skins, the furthest apart two centres can be and still list a contact.
     double reach() const { return reach_; }
     const parallel::Partition<Dim>& partition() const { return partition_; }
+    /// Whether this process owns a body centred at x.
+    bool owns(const Vec& x) const { return partition_.owner(detail::point_of<Dim>(x)) == comm_.rank(); }
     /// Rebuilds between re-cuts of space, when the bodies' cost is out of balance by more than
     /// `imbalance` (the most loaded process over the mean).
     long rebalance_every = 20;
@@ -66,6 +77,12 @@ class Domain {
     /// Ghosts this process holds, and bodies it owns.
     long n_ghosts() const { return n_ghosts_; }
     long n_owned() const { return n_owned_; }
+    /// Ghosts that move (refreshed every step).
+    long n_ghosts_refreshed() const {
+        long n = 0;
+        for (const auto& g : ghost_from_) n += static_cast<long>(g.size());
+        return n;
+    }
 
   private:
     /// A contact spring on the way, named by the bodies' ids and the spheres' places in them.
@@ -77,7 +94,11 @@ class Domain {
         int k, wall;
         Vec xi, xi2;
     };
-    static constexpr int dynamic_doubles = 2 * Dim + 4 + 4 * (Dim == 3 ? 3 : 1) + 2;
+    /// A ghost's motion on the way (refresh), after its id.
+    static constexpr std::size_t record_bytes() {
+        using AngVel = typename S::AngVel;
+        return 3 * sizeof(Vec) + sizeof(typename S::Orientation) + 3 * sizeof(AngVel) + 2 * sizeof(double);
+    }
 
     void set_reach(const Solver<Dim>& s);
     /// The owner's bytes of body b: every field, its spheres, its springs with later bodies.

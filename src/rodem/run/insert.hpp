@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "rodem/scene/scene.hpp"
+#include "rodem/parallel/domain.hpp"
 #include "rodem/solver.hpp"
 
 namespace rodem {
@@ -72,6 +73,15 @@ bool rod_overlaps(Solver<Dim>& solver, const RodShape& shape, const typename Spa
     return false;
 }
 
+/// rod_overlaps over every process of a distributed run (each tests the bodies it holds; every
+/// body is held by its owner, so together they test what a serial run does). Collective.
+template <int Dim>
+bool rod_overlaps_anywhere(Solver<Dim>& solver, const RodShape& shape, const typename Space<Dim>::Vec& x,
+                           const typename Space<Dim>::Vec& a, double gap) {
+    const bool here = rod_overlaps(solver, shape, x, a, gap);
+    return solver.domain() ? solver.domain()->comm().any(here) : here;
+}
+
 /// Pours what source `src` owes at the solver's current time; returns the rods placed.
 template <int Dim>
 int pour(Solver<Dim>& solver, const SourceSpec& src, SourceState& st) {
@@ -92,7 +102,7 @@ int pour(Solver<Dim>& solver, const SourceSpec& src, SourceState& st) {
             Vec x;
             for (int c = 0; c < Dim; ++c) x[c] = rng_coord(st.rng, lo[c], hi[c]);
             const Vec a = random_axis<Dim>(st.rng, src);
-            if (rod_overlaps(solver, shape, x, a, src.gap)) continue;
+            if (rod_overlaps_anywhere(solver, shape, x, a, src.gap)) continue;
             RodSpec rod = src.rod;
             for (int c = 0; c < Dim; ++c) rod.position[c] = x[c], rod.axis[c] = a[c];
             solver.add_body(rod);

@@ -86,13 +86,10 @@ void refuse_unshared(const Scene& scene, const RunOptions& opt, int n_ranks) {
         scene.fail(line, key, fmt::format("not yet available in a run on {} processes (run it on one)", n_ranks));
     };
     if (!opt.restart.empty()) throw SceneError(fmt::format("--restart: not yet available in a run on {} processes", n_ranks));
-    if (!scene.sources.empty()) refuse(scene.sources.front().line, "source[0]");
-    if (std::isfinite(sim.sink)) refuse(sim.line, "simulation.sink");
     if (sim.any_periodic()) refuse(sim.line_periodic, "simulation.periodic");
     if (out.every > 0) refuse(out.line_every, "output.every");
     if (out.vtk_every > 0) refuse(out.line_vtk_every, "output.vtk_every");
     if (out.checkpoint_every > 0) refuse(out.line_checkpoint_every, "output.checkpoint_every");
-    if (out.stats_every > 0) refuse(out.line_stats_every, "output.stats_every");
     if (out.stress_every > 0) refuse(out.line_stress_every, "output.stress_every");
     if (!out.snapshots.empty()) refuse(out.line, "output.snapshots");
     if (out.wall_forces_every > 0) refuse(out.line, "output.wall_forces_every");

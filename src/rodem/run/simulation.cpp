@@ -7,28 +7,49 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numbers>
 
+#include "rodem/parallel/domain.hpp"
 #include "rodem/run/insert.hpp"
 
 namespace rodem {
 namespace {
 
+/// What every process holds of `mine`, (id, value) pairs, in id order on every process.
+template <class T>
+std::vector<std::pair<int, T>> everywhere(parallel::Comm& comm, const std::vector<std::pair<int, T>>& mine) {
+    std::string bytes(mine.size() * sizeof(std::pair<int, T>), '\0');
+    if (!mine.empty()) std::memcpy(bytes.data(), mine.data(), bytes.size());
+    std::vector<std::pair<int, T>> all;
+    for (const std::string& part : comm.all_gather(bytes)) {
+        const std::size_t n = part.size() / sizeof(std::pair<int, T>);
+        const std::size_t at = all.size();
+        all.resize(at + n);
+        if (n) std::memcpy(static_cast<void*>(all.data() + at), part.data(), part.size());
+    }
+    std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    return all;
+}
+
 /// Order of the rod axes in the hopper: largest eigenvalue of Q = <(Dim u u^T - I)/(Dim - 1)>
-/// (1 aligned, 0 isotropic), its eigenvector, and the mean angle of the axis lines to the vertical.
+/// (1 aligned, 0 isotropic), its eigenvector, and the mean angle of the axis lines to the vertical;
+/// over the rods (of two spheres or more) above `above`, by id.
 template <int Dim>
-std::string orientation_row(const Bodies<Dim>& b, double t, double above) {
+std::string orientation_row(const Bodies<Dim>& b, const Domain<Dim>* domain, double t, double above) {
     using Mat = Eigen::Matrix<double, Dim, Dim>;
+    using Vec = typename Space<Dim>::Vec;
+    std::vector<std::pair<int, Vec>> axes;
+    for (int i = 0; i < b.n_bodies(); ++i)
+        if (!b.fixed[i] && b.shape[i].N >= 2 && b.x[i][Dim - 1] > above) axes.push_back({b.id[i], b.axis(i)});
+    if (domain) axes = everywhere(domain->comm(), axes);
     Mat q = Mat::Zero();
     double angle = 0.0;
-    int n = 0;
-    for (int i = 0; i < b.n_bodies(); ++i) {
-        if (b.fixed[i] || b.shape[i].N < 2 || !(b.x[i][Dim - 1] > above)) continue;
-        const auto u = b.axis(i);
+    for (const auto& [id, u] : axes) {
         q += (Dim * u * u.transpose() - Mat::Identity()) / (Dim - 1.0);
         angle += std::acos(std::min(1.0, std::abs(u[Dim - 1]))) * 180.0 / std::numbers::pi;
-        ++n;
     }
+    const auto n = static_cast<int>(axes.size());
     if (n == 0) return fmt::format("{:.9g},0,0,0,0,0,0\n", t);
     q /= n;
     Eigen::SelfAdjointEigenSolver<Mat> es(q);
@@ -106,10 +127,11 @@ long Simulation<Dim>::stride(double every_s) const {
 
 template <int Dim>
 int Simulation<Dim>::in_hopper() const {
-    int n = 0;
+    long n = 0;
     const auto& b = solver_->bodies();
     for (int i : b.mobile) n += b.x[i][Dim - 1] > scene_.output.outlet_height;
-    return n;
+    if (const auto* domain = solver_->domain()) n = domain->comm().sum(n);
+    return static_cast<int>(n);
 }
 
 template <int Dim>
@@ -140,13 +162,12 @@ template <int Dim>
 void Simulation<Dim>::sink() {
     auto& b = solver_->bodies();
     std::vector<int> gone;
-    for (int i : b.mobile) {
-        if (b.x[i][Dim - 1] < scene_.simulation.sink) {
-            gone.push_back(i);
-            st_.discharged_mass += b.mass[i];
-            ++st_.discharged_count;
-        }
-    }
+    std::vector<std::pair<int, double>> masses;  // (id, mass), in id order
+    for (int i : b.mobile)
+        if (b.x[i][Dim - 1] < scene_.simulation.sink) gone.push_back(i), masses.push_back({b.id[i], b.mass[i]});
+    if (const auto* domain = solver_->domain()) masses = everywhere(domain->comm(), masses);
+    // Summed in id order: the same bits on any number of processes.
+    for (const auto& [id, m] : masses) st_.discharged_mass += m, ++st_.discharged_count;
     solver_->remove_bodies(gone);  // may empty the system: the solver handles zero bodies
 }
 
@@ -157,7 +178,7 @@ void Simulation<Dim>::stats_row() {
         st_.have_stats && t > st_.last_stats_t ? (st_.discharged_mass - st_.last_stats_mass) / (t - st_.last_stats_t) : 0.0;
     st_.discharge_rows +=
         fmt::format("{:.9g},{:.9g},{},{},{:.9g}\n", t, st_.discharged_mass, st_.discharged_count, in_hopper(), rate);
-    st_.orientation_rows += orientation_row(solver_->bodies(), t, scene_.output.outlet_height);
+    st_.orientation_rows += orientation_row(solver_->bodies(), solver_->domain(), t, scene_.output.outlet_height);
     st_.last_stats_t = t, st_.last_stats_mass = st_.discharged_mass, st_.have_stats = true;
 }
 

@@ -20,12 +20,6 @@ T get_raw(std::string_view in, std::size_t& pos) {
     pos += sizeof(T);
     return v;
 }
-template <int Dim>
-std::array<double, Dim> point_of(const typename Space<Dim>::Vec& x) {
-    std::array<double, Dim> p{};
-    for (int a = 0; a < Dim; ++a) p[a] = x[a];
-    return p;
-}
 }  // namespace detail
 
 template <int Dim>
@@ -43,17 +37,20 @@ void Domain<Dim>::set_reach(const Solver<Dim>& s) {
 template <int Dim>
 std::vector<std::vector<int>> Domain<Dim>::springs_by_body(const Solver<Dim>& s) const {
     const auto& L = s.neighbors_;
-    std::vector<std::vector<int>> of(s.bodies_.n_bodies());
+    const auto& B = s.bodies_;
+    std::vector<std::vector<int>> of(B.n_bodies());
+    // By the first sphere's body: a pair's bodies are rewritten at builds only, its spheres
+    // also when bodies are removed (NeighborList::remap).
     const bool two = !L.pair_xi2.empty();
     for (std::size_t m = 0; m < L.pairs.size(); ++m) {
         const auto& p = L.pairs[m];
         if (p.xi.squaredNorm() != 0.0 || (two && L.pair_xi2[m].squaredNorm() != 0.0))
-            of[p.bi].push_back(static_cast<int>(m));
+            of[B.sphere_body[std::min(p.i, p.j)]].push_back(static_cast<int>(m));
     }
     for (std::size_t m = 0; m < L.extra_pairs.size(); ++m) {
         const auto& p = L.extra_pairs[m];
         if (p.xi.squaredNorm() != 0.0 || L.extra_xi2[m].squaredNorm() != 0.0)
-            of[std::min(p.bi, p.bj)].push_back(-1 - static_cast<int>(m));
+            of[B.sphere_body[std::min(p.i, p.j)]].push_back(-1 - static_cast<int>(m));
     }
     return of;
 }

@@ -184,15 +184,24 @@ void Domain<Dim>::refresh(Solver<Dim>& s) {
         if (ghost_to_[d].empty()) continue;
         std::string bytes;
         for (int b : ghost_to_[d]) {
+            put_raw(bytes, B.id[b]);  // (checked on arrival: the routes must agree)
             put_raw(bytes, B.x[b]), put_raw(bytes, B.q[b]), put_raw(bytes, B.v[b]), put_raw(bytes, B.l[b]);
             put_raw(bytes, B.w[b]), put_raw(bytes, s.v_pred_[b]), put_raw(bytes, s.w_pred_[b]);
             put_raw(bytes, s.speed_bound_[b]), put_raw(bytes, s.spin_bound_[b]);
         }
         out.push_back({d, std::move(bytes)});
     }
+    std::size_t heard = 0;
     for (const auto& [source, bytes] : comm_.exchange(out)) {
+        heard += ghost_from_[source].size();
         std::size_t pos = 0;
+        if (bytes.size() != ghost_from_[source].size() * (sizeof(int) + record_bytes()))
+            throw std::logic_error(fmt::format("process {}: {} bytes of ghosts from process {}, expected {} ghosts",
+                                               comm_.rank(), bytes.size(), source, ghost_from_[source].size()));
         for (int b : ghost_from_[source]) {
+            if (get_raw<int>(bytes, pos) != B.id[b])
+                throw std::logic_error(fmt::format("process {}: ghost {} from process {} out of order", comm_.rank(),
+                                                   B.id[b], source));
             B.x[b] = get_raw<Vec>(bytes, pos), B.q[b] = get_raw<typename S::Orientation>(bytes, pos);
             B.v[b] = get_raw<Vec>(bytes, pos), B.l[b] = get_raw<typename S::AngVel>(bytes, pos);
             B.w[b] = get_raw<typename S::AngVel>(bytes, pos), s.v_pred_[b] = get_raw<Vec>(bytes, pos);
@@ -207,6 +216,9 @@ void Domain<Dim>::refresh(Solver<Dim>& s) {
             }
         }
     }
+    if (heard != static_cast<std::size_t>(n_ghosts_refreshed()))
+        throw std::logic_error(fmt::format("process {}: {} ghosts refreshed of {}", comm_.rank(), heard,
+                                           n_ghosts_refreshed()));
 }
 
 }  // namespace rodem
