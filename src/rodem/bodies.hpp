@@ -36,9 +36,9 @@ struct Bodies {
     std::vector<typename S::InvInertiaWorld> inv_inertia_world;  ///< 0 for fixed bodies
     std::vector<RodShape> shape;
     std::vector<int> material;
-    /// 0: mobile; 1: fixed; 2: a ghost, the copy of a body that another process of a distributed
-    /// run owns and moves (parallel/domain.hpp): here it takes no force and is not moved, like a
-    /// fixed body, but keeps its mass and inertia for its contacts.
+    /// 0: mobile; 1: fixed; 2 and 3: a ghost, the copy of a mobile (2) or fixed (3) body that
+    /// another process of a distributed run owns (parallel/domain.hpp): here it takes no force
+    /// and is not moved, like a fixed body, but keeps its mass and inertia for its contacts.
     std::vector<char> fixed;
     std::vector<int> first_sphere;       ///< spheres of body b: [first_sphere[b], first_sphere[b+1])
     std::vector<int> mobile;             ///< indices of the bodies that move
@@ -134,7 +134,7 @@ struct Bodies {
         for (int k = first_sphere[b]; k < first_sphere[b + 1]; ++k) sphere_x[k] = x[b] + sphere_offset[k] * a[b];
     }
     void update_inverse_inertia(int b) {
-        if (fixed[b] == 1)
+        if (fixed[b] & 1)
             inv_inertia_world[b] = S::zero_inv_inertia();
         else
             inv_inertia_world[b] = S::inv_inertia_world(q[b], inertia[b]);

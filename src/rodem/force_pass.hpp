@@ -170,6 +170,12 @@ class ForcePass {
     double max_overlap_ratio() const { return max_overlap_ratio_; }
     int max_overlap_body() const { return max_overlap_body_; }
     const VirialMat& pair_virial() const { return pair_virial_; }
+    /// The pair moments' exact parts; set_pair_virial: their sum over the processes.
+    const ExactSum<VirialMat>& pair_virial_sum() const { return pair_virial_sum_; }
+    void set_pair_virial(const ExactSum<VirialMat>& sum) {
+        pair_virial_sum_ = sum;
+        pair_virial_ = sum.value();
+    }
     const std::vector<ContactRecord<Dim>>& contacts() const { return contacts_; }
 
     Slot* slots() { return slots_.data(); }
@@ -216,6 +222,7 @@ class ForcePass {
     double max_overlap_ratio_ = 0.0;
     int max_overlap_body_ = -1;
     VirialMat pair_virial_ = VirialMat::Zero();
+    ExactSum<VirialMat> pair_virial_sum_ = ExactSum<VirialMat>::zero();
 };
 
 template <int Dim>
@@ -285,10 +292,10 @@ void ForcePass<Dim>::merge(const Guard& extra, const ExactSum<VirialMat>& extra_
     total.take(extra);
     n_active_ = total.active;
     if (virial) {
-        auto sum = ExactSum<VirialMat>::zero();
-        for (const auto& v : block_virial_) sum.add(v);
-        sum.add(extra_virial);
-        pair_virial_ = sum.value();
+        pair_virial_sum_ = ExactSum<VirialMat>::zero();
+        for (const auto& v : block_virial_) pair_virial_sum_.add(v);
+        pair_virial_sum_.add(extra_virial);
+        pair_virial_ = pair_virial_sum_.value();
     }
     if (record) {
         contacts_.clear();

@@ -15,6 +15,7 @@
 #include <vector>
 #include <string>
 
+#include "rodem/parallel/domain.hpp"
 #include "rodem/solver.hpp"
 
 namespace rodem {
@@ -48,12 +49,22 @@ BoxStress<Dim> box_stress(const Solver<Dim>& solver) {
     const auto& per = solver.periodic();
     double d_sum = 0.0, solid = 0.0, mass = 0.0, n = 0.0;
     Mat kin = Mat::Zero();
+    // Per body, in index order (a distributed run's, of every process, in id order): its velocity
+    // off the shear profile, mass, volume and diameter.
+    struct Terms {
+        typename Space<Dim>::Vec v;
+        double mass, volume, d;
+    };
+    std::vector<std::pair<int, Terms>> terms;
     for (int b : B.mobile) {
         auto v = B.v[b];
         v[Periodic<Dim>::flow] -= per.profile(B.x[b][Periodic<Dim>::gradient]);
-        kin.noalias() += B.mass[b] * v * v.transpose();
-        const double vol = solver.body_volume(b);
-        d_sum += B.shape[b].d, solid += vol, mass += B.mass[b], n += 1.0;
+        terms.push_back({B.id[b], Terms{v, B.mass[b], solver.body_volume(b), B.shape[b].d}});
+    }
+    if (const auto* domain = solver.domain()) terms = domain->all_by_id(terms);
+    for (const auto& [id, t] : terms) {
+        kin.noalias() += t.mass * t.v * t.v.transpose();
+        d_sum += t.d, solid += t.volume, mass += t.mass, n += 1.0;
     }
     BoxStress<Dim> s;
     const double d_mean = n > 0.0 ? d_sum / n : 0.0;

@@ -177,7 +177,8 @@ RODEM_SWEEP
         g.record->push_back({bi, bj, si, sj, c.delta, Vec(B.x[bi] + c.ra), c.n, f_n, Vec(f - f_n)});
     }
     // The branch vector x_j - x_i (j's image) is ra - rb: the contact point cancels.
-    if (virial && bj >= 0) g.virial.add(split(grid_t, f * (c.ra - c.rb).transpose()));
+    // (Once per pair over the processes of a distributed run: where its first body is owned.)
+    if (virial && bj >= 0 && B.fixed[bi] < 2) g.virial.add(split(grid_t, f * (c.ra - c.rb).transpose()));
 }
 
 // Shared by sphere-sphere and sphere-wall: contact point velocities and the contact's own

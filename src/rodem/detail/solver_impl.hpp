@@ -284,7 +284,10 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     if (domain_) {
         // Every process adds it; outside its box it is a ghost until the rebuild that the added
         // body calls for shares the bodies out again.
-        if (!rod.fixed && !domain_->owns(B.x[b])) B.fixed[b] = 2, B.mobile.pop_back();
+        if (!domain_->owns(B.x[b])) {
+            B.fixed[b] = rod.fixed ? 3 : 2;
+            if (!rod.fixed) B.mobile.pop_back();
+        }
         neighbors_.invalidate();
     } else if (incremental_insertion)
         neighbors_.add_body(B, b, walls_, t_);
@@ -646,6 +649,7 @@ bool Solver<Dim>::contact_forces(double v_max, double spin_max, bool rebuild, bo
         run_pass(v_max, spin_max);
     }
     finish_forces();
+    if (domain_ && virial_on_) pass_.set_pair_virial(domain_->sum(pass_.pair_virial_sum()));
     return pass_.kicked();
 }
 

@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "rodem/exact_sum.hpp"
 #include "rodem/parallel/comm.hpp"
 #include "rodem/parallel/partition.hpp"
 #include "rodem/solver.hpp"
@@ -63,6 +64,37 @@ class Domain {
     /// Every process's own bodies, in id order, into `whole` on process 0 (a solver of the same
     /// scene, for the outputs; its lists are not rebuilt), with s's time and step. Collective.
     void gather(const Solver<Dim>& s, Solver<Dim>& whole);
+
+    /// What every process holds of `mine`, (id, value) pairs of plain values, on every process in
+    /// id order: for sums over bodies in the order a serial run takes them.
+    template <class T>
+    std::vector<std::pair<int, T>> all_by_id(const std::vector<std::pair<int, T>>& mine) const {
+        using Item = std::pair<int, T>;
+        std::string bytes(mine.size() * sizeof(Item), '\0');
+        if (!mine.empty()) std::memcpy(bytes.data(), static_cast<const void*>(mine.data()), bytes.size());
+        std::vector<Item> all;
+        for (const std::string& part : comm_.all_gather(bytes)) {
+            const std::size_t n = part.size() / sizeof(Item), at = all.size();
+            all.resize(at + n);
+            if (n) std::memcpy(static_cast<void*>(all.data() + at), part.data(), part.size());
+        }
+        std::sort(all.begin(), all.end(), [](const Item& a, const Item& b) { return a.first < b.first; });
+        return all;
+    }
+
+    /// An exact sum over the processes (its parts summed exactly, so in any order).
+    template <class T>
+    ExactSum<T> sum(const ExactSum<T>& mine) const {
+        std::string bytes(sizeof(mine), '\0');
+        std::memcpy(bytes.data(), static_cast<const void*>(&mine), sizeof(mine));
+        ExactSum<T> total = ExactSum<T>::zero();
+        for (const std::string& part : comm_.all_gather(bytes)) {
+            ExactSum<T> p = ExactSum<T>::zero();
+            std::memcpy(static_cast<void*>(&p), part.data(), sizeof(p));
+            total.add(p);
+        }
+        return total;
+    }
 
     /// How far from its box a process holds ghosts [m]: two body reaches and two largest half
     /// skins, the furthest apart two centres can be and still list a contact.
@@ -117,6 +149,8 @@ class Domain {
     void clear_bodies(Solver<Dim>& s);
     /// The refresh's routes, from the bodies now held.
     void list_ghosts(const Solver<Dim>& s);
+    /// The processes within reach of a body at x (of any of its periodic images), its owner among them.
+    void ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int>& out) const;
     /// Refuses (DomainError) a cut with a box thinner than the reach.
     void check_thickness(const Solver<Dim>& s) const;
 

@@ -86,7 +86,11 @@ void refuse_unshared(const Scene& scene, const RunOptions& opt, int n_ranks) {
         scene.fail(line, key, fmt::format("not yet available in a run on {} processes (run it on one)", n_ranks));
     };
     if (!opt.restart.empty()) throw SceneError(fmt::format("--restart: not yet available in a run on {} processes", n_ranks));
-    if (sim.any_periodic()) refuse(sim.line_periodic, "simulation.periodic");
+    // A periodic box wraps bodies at rebuilds, so its bits follow the rebuilds: one skin for all,
+    // as a distributed run lists (Domain::distribute), gives the same rebuilds.
+    if (sim.any_periodic() && sim.skin_growth != 1.0)
+        scene.fail(sim.line, "simulation.skin_growth",
+                   fmt::format("a periodic box on {} processes needs 1 (got {})", n_ranks, sim.skin_growth));
     if (out.every > 0) refuse(out.line_every, "output.every");
     if (out.vtk_every > 0) refuse(out.line_vtk_every, "output.vtk_every");
     if (out.checkpoint_every > 0) refuse(out.line_checkpoint_every, "output.checkpoint_every");
@@ -94,6 +98,20 @@ void refuse_unshared(const Scene& scene, const RunOptions& opt, int n_ranks) {
     if (!out.snapshots.empty()) refuse(out.line, "output.snapshots");
     if (out.wall_forces_every > 0) refuse(out.line, "output.wall_forces_every");
     if (out.contact_forces) refuse(out.line, "output.contact_forces");
+}
+
+/// summary.json's "processes" of a distributed run: per process, the bodies it owns and the
+/// ghosts it holds at the end, and what it sent per step (point-to-point messages and bytes).
+template <int Dim>
+std::string processes_json(const Domain<Dim>& domain, parallel::Comm& comm, long steps) {
+    const double per = 1.0 / static_cast<double>(std::max(1L, steps));
+    const std::string mine = fmt::format("{{\"owned\": {}, \"ghosts\": {}, \"messages_per_step\": {:.6g}, "
+                                         "\"bytes_per_step\": {:.6g}}}",
+                                         domain.n_owned(), domain.n_ghosts(), comm.messages_sent() * per,
+                                         comm.bytes_sent() * per);
+    std::string all;
+    for (const std::string& p : comm.gather(mine)) all += (all.empty() ? "" : ",\n    ") + p;
+    return fmt::format("  \"processes\": [\n    {}\n  ],\n", all);
 }
 
 /// `rodem run` on several processes (parallel/domain.hpp): every process checks and builds the
@@ -130,7 +148,10 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     const auto start = std::chrono::steady_clock::now();
     sim.start();
     progress.progress.reset(sim.solver().time(), sim.solver().steps());
+    const long first_step = sim.solver().steps();
+    comm.reset_traffic();
     sim.advance(n_steps);
+    const std::string processes = processes_json(domain, comm, sim.solver().steps() - first_step);
     progress.progress.done();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     // The outputs of the end read every body: process 0 holds them all from here on.
@@ -138,7 +159,7 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     domain.gather(sim.solver(), *whole);
     sim.adopt(std::move(whole));
     RunReport rep = report_of(sim, wall, out_dir);
-    if (outputs) outputs->finish(sim, wall);
+    if (outputs) outputs->add_summary(processes), outputs->finish(sim, wall);
     if (!quiet) print_end(sim, rep);
     return rep;
 }

@@ -177,7 +177,7 @@ void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
     const std::string extra = fmt::format(
         "  \"restarted_from\": \"{}\",\n  \"inserted\": {},\n  \"dropped\": {},\n  \"discharged_count\": {},\n"
         "  \"discharged_mass\": {:.17g},\n  \"in_hopper_count\": {},\n",
-        restart_, inserted, dropped, st.discharged_count, st.discharged_mass, sim.in_hopper());
+        restart_, inserted, dropped, st.discharged_count, st.discharged_mass, sim.in_hopper()) + summary_extra_;
     // A frame at the end too (unless the last one is of this time).
     if (vtk_stride_ > 0 && (st.frames.empty() || st.frames.back().first != solver.time())) write_frame(sim);
     write_file_atomic(dir_ / "final_state.csv", std::string(body_columns) + "\n" + rows(solver, "", false));

@@ -34,6 +34,8 @@ class RunOutputs : public StepObserver<Dim> {
     /// The files of the end of a run; `wall_seconds`: the stepping's duration, for summary.json.
     void finish(Simulation<Dim>& sim, double wall_seconds);
     const std::filesystem::path& dir() const { return dir_; }
+    /// More members for summary.json (lines of `"key": value,`; a distributed run's processes).
+    void add_summary(const std::string& lines) { summary_extra_ += lines; }
 
   private:
     void write_series() const;
@@ -42,6 +44,7 @@ class RunOutputs : public StepObserver<Dim> {
     std::string rows(const Solver<Dim>& solver, const std::string& prefix, bool unwrapped) const;
 
     std::filesystem::path dir_;
+    std::string summary_extra_;
     std::string restart_;
     const LoopState* st_;
     std::unique_ptr<SeriesFile> series_;

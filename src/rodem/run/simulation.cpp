@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <numbers>
 
 #include "rodem/parallel/domain.hpp"
@@ -15,22 +14,6 @@
 
 namespace rodem {
 namespace {
-
-/// What every process holds of `mine`, (id, value) pairs, in id order on every process.
-template <class T>
-std::vector<std::pair<int, T>> everywhere(parallel::Comm& comm, const std::vector<std::pair<int, T>>& mine) {
-    std::string bytes(mine.size() * sizeof(std::pair<int, T>), '\0');
-    if (!mine.empty()) std::memcpy(bytes.data(), mine.data(), bytes.size());
-    std::vector<std::pair<int, T>> all;
-    for (const std::string& part : comm.all_gather(bytes)) {
-        const std::size_t n = part.size() / sizeof(std::pair<int, T>);
-        const std::size_t at = all.size();
-        all.resize(at + n);
-        if (n) std::memcpy(static_cast<void*>(all.data() + at), part.data(), part.size());
-    }
-    std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    return all;
-}
 
 /// Order of the rod axes in the hopper: largest eigenvalue of Q = <(Dim u u^T - I)/(Dim - 1)>
 /// (1 aligned, 0 isotropic), its eigenvector, and the mean angle of the axis lines to the vertical;
@@ -42,7 +25,7 @@ std::string orientation_row(const Bodies<Dim>& b, const Domain<Dim>* domain, dou
     std::vector<std::pair<int, Vec>> axes;
     for (int i = 0; i < b.n_bodies(); ++i)
         if (!b.fixed[i] && b.shape[i].N >= 2 && b.x[i][Dim - 1] > above) axes.push_back({b.id[i], b.axis(i)});
-    if (domain) axes = everywhere(domain->comm(), axes);
+    if (domain) axes = domain->all_by_id(axes);
     Mat q = Mat::Zero();
     double angle = 0.0;
     for (const auto& [id, u] : axes) {
@@ -165,7 +148,7 @@ void Simulation<Dim>::sink() {
     std::vector<std::pair<int, double>> masses;  // (id, mass), in id order
     for (int i : b.mobile)
         if (b.x[i][Dim - 1] < scene_.simulation.sink) gone.push_back(i), masses.push_back({b.id[i], b.mass[i]});
-    if (const auto* domain = solver_->domain()) masses = everywhere(domain->comm(), masses);
+    if (const auto* domain = solver_->domain()) masses = domain->all_by_id(masses);
     // Summed in id order: the same bits on any number of processes.
     for (const auto& [id, m] : masses) st_.discharged_mass += m, ++st_.discharged_count;
     solver_->remove_bodies(gone);  // may empty the system: the solver handles zero bodies

@@ -31,7 +31,9 @@ void Domain<Dim>::set_reach(const Solver<Dim>& s) {
     body_reach = comm_.max(body_reach);
     // A body's half skin grows to skin_growth half skins at most (NeighborList::set_half_skins).
     const double half_skin_max = 0.5 * s.neighbors_.skin * s.neighbors_.skin_growth;
-    reach_ = (2.0 * body_reach + 2.0 * half_skin_max) * (1.0 + 1e-9);
+    // Pairs across sheared faces are listed within the shear margin more.
+    const double margin = s.periodic_.shear ? s.neighbors_.shear_margin : 0.0;
+    reach_ = (2.0 * body_reach + 2.0 * half_skin_max + margin) * (1.0 + 1e-9);
 }
 
 template <int Dim>
@@ -103,7 +105,7 @@ void Domain<Dim>::unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, 
     s.each_solver_body_field([&](auto& f) {
         f.push_back(get_raw<typename std::decay_t<decltype(f)>::value_type>(in, pos));
     });
-    if (!owned && B.fixed[b] == 0) B.fixed[b] = 2;
+    if (!owned) B.fixed[b] = B.fixed[b] == 1 ? 3 : 2;
     for (int k = 0; k < B.shape[b].N; ++k)
         Bodies<Dim>::each_sphere_field(B, [&](auto& f) {
             f.push_back(get_raw<typename std::decay_t<decltype(f)>::value_type>(in, pos));
@@ -160,7 +162,7 @@ void Domain<Dim>::rebalance(Solver<Dim>& s, bool always) {
     std::vector<long> ids;
     double mine = 0.0;
     for (int b = 0; b < B.n_bodies(); ++b) {
-        if (B.fixed[b] == 2) continue;
+        if (B.fixed[b] >= 2) continue;
         // The cost of a body: its spheres (their contacts come with them).
         const double w = 1.0 + B.shape[b].N;
         points.push_back(detail::point_of<Dim>(B.x[b]));

@@ -66,8 +66,8 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
         const auto x = detail::point_of<Dim>(B.x[b]);
         const int owner = partition_.owner(x);
         // This process sends the bodies it owns now (at the start: those in its box).
-        if (B.fixed[b] == 2 || (first && owner != me)) continue;
-        partition_.ranks_within(x, reach_, near);
+        if (B.fixed[b] >= 2 || (first && owner != me)) continue;
+        ranks_near(s, B.x[b], near);
         if (std::find(near.begin(), near.end(), owner) == near.end()) near.push_back(owner);
         for (int d : near) pack(s, b, d == owner, pairs_of, to[d]);
     }
@@ -124,23 +124,35 @@ void Domain<Dim>::list_ghosts(const Solver<Dim>& s) {
     n_ghosts_ = n_owned_ = 0;
     std::vector<int> near;
     for (int b = 0; b < B.n_bodies(); ++b) {
-        const auto x = detail::point_of<Dim>(B.x[b]);
-        if (B.fixed[b] == 2) {
+        if (B.fixed[b] >= 2) {  // (a fixed ghost never moves: no refresh)
             ++n_ghosts_;
-            ghost_from_[partition_.owner(x)].push_back(b);
-            continue;
-        }
-        const int owner = partition_.owner(x);
-        if (owner != me) {  // a fixed body held as a ghost: it never moves
-            ++n_ghosts_;
+            if (B.fixed[b] == 2) ghost_from_[partition_.owner(detail::point_of<Dim>(B.x[b]))].push_back(b);
             continue;
         }
         ++n_owned_;
         if (B.fixed[b] == 1) continue;
-        partition_.ranks_within(x, reach_, near);
+        ranks_near(s, B.x[b], near);
         for (int d : near)
             if (d != me) ghost_to_[d].push_back(b);
     }
+}
+
+template <int Dim>
+void Domain<Dim>::ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int>& out) const {
+    // In a periodic box also the processes near each image (the lists find ghosts across the
+    // faces as images of where they are).
+    if (!s.periodic_.any) {
+        partition_.ranks_within(detail::point_of<Dim>(x), reach_, out);
+        return;
+    }
+    out.clear();
+    std::vector<int> near;
+    for (const Vec& shift : s.neighbors_.shift) {
+        partition_.ranks_within(detail::point_of<Dim>(Vec(x + shift)), reach_, near);
+        out.insert(out.end(), near.begin(), near.end());
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
 }
 
 template <int Dim>
@@ -149,7 +161,7 @@ void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) {
     const std::vector<std::vector<int>> no_springs(B.n_bodies());
     std::string mine;
     for (int b = 0; b < B.n_bodies(); ++b)
-        if (B.fixed[b] != 2 && partition_.owner(detail::point_of<Dim>(B.x[b])) == comm_.rank())
+        if (B.fixed[b] < 2 && partition_.owner(detail::point_of<Dim>(B.x[b])) == comm_.rank())
             pack(s, b, true, no_springs, mine);
     const auto all = comm_.gather(mine);
     if (!comm_.root()) return;
