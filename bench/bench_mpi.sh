@@ -5,7 +5,7 @@
 # per step, messages and bytes (summary.json's "processes"), for a bed of 1e6 spheres on 2, 4 and
 # 8 processes (more processes than cores: --oversubscribe; the volume is real, the time is not).
 # Writes results/bench/mpi/mpi.md.
-#   bench/bench_mpi.sh                      # RODEM=build/rodem REPEATS=3 STEPS=200
+#   bench/bench_mpi.sh                      # RODEM=build/rodem REPEATS=3 STEPS=1000
 #   TIME_RODS=4000 TRAFFIC_RODS=5000 bench/bench_mpi.sh   # a quick look
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -13,7 +13,7 @@ cd "$root"
 RODEM=${RODEM:-build/rodem}
 MPIEXEC=${MPIEXEC:-mpiexec}
 REPEATS=${REPEATS:-3}
-STEPS=${STEPS:-200}
+STEPS=${STEPS:-1000}
 TIME_RODS=${TIME_RODS:-20000}        # 2e5 spheres, rods of 10
 TRAFFIC_RODS=${TRAFFIC_RODS:-50000}  # 1e6 spheres, rods of 20
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """A bed of rods for bench/bench_mpi.sh: N_RODS rods of SPHERES overlapping spheres (d = 1 mm,
-spacing 0.5 mm) on a jittered lattice in a box with a floor and four side walls, lying at random
-horizontal-ish angles, falling under gravity at a fixed time step.
+spacing 0.5 mm) on a jittered lattice in a box with a floor and four side walls, lying flat at
+random angles in layers a hair apart (so that the bed is in contact within a few steps),
+settling under gravity at a fixed time step.
     bench/mpi_bed.py N_RODS SPHERES OUT.toml"""
 import math
 import random
@@ -9,7 +10,7 @@ import sys
 
 n_rods, spheres, out = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 length = 0.5e-3 * (spheres - 1) + 1e-3  # m: tip to tip
-pitch = length * 1.05                    # lattice spacing along x and y
+pitch = length * 1.02                    # lattice spacing along x and y: rods of a layer never overlap
 nx = max(1, int(round(math.sqrt(n_rods / 4.0))))
 ny, nz = nx, math.ceil(n_rods / (nx * nx))
 lx, ly = nx * pitch, ny * pitch
@@ -31,11 +32,11 @@ friction = 0.3
 """]
 for k in range(n_rods):
     i, j, h = k % nx, (k // nx) % ny, k // (nx * ny)
-    x = (i + 0.5) * pitch + rng.uniform(-0.02, 0.02) * pitch
-    y = (j + 0.5) * pitch + rng.uniform(-0.02, 0.02) * pitch
-    z = 0.55e-3 + 0.5 * length * math.sin(0.05) + h * (1.05e-3 + length * math.sin(0.05))
+    x = (i + 0.5) * pitch + rng.uniform(-0.004, 0.004) * pitch
+    y = (j + 0.5) * pitch + rng.uniform(-0.004, 0.004) * pitch
+    z = 0.501e-3 + h * 1.001e-3
     phi = rng.uniform(0.0, 2.0 * math.pi)
-    tilt = rng.uniform(-0.05, 0.05)  # rad: nearly horizontal, so that the layers do not touch
+    tilt = 0.0
     a = (math.cos(phi) * math.cos(tilt), math.sin(phi) * math.cos(tilt), math.sin(tilt))
     rows.append(f"""[[rod]]
 material = "glass"

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # A distributed run gives the serial run's bytes: final_state.csv of the frictional piles (2D, 3D)
-# and the hoppers' discharge.csv, orientation.csv and final_state.csv on 1, 2 and 3 processes (more than the cores: --oversubscribe) against the same binary run
+# and the hoppers' discharge.csv, orientation.csv and final_state.csv, and the sheared periodic
+# boxes' final_state.csv on 1, 2 and 3 processes (more than the cores: --oversubscribe) against the same binary run
 # alone; bad input under mpirun says one line, exits 2 on every process and writes nothing; a
 # cut thinner than the contact reach is refused naming the process count the scene allows.
 #   tests/mpi/run_mpi.sh RODEM MPIEXEC SOURCE_DIR WORK_DIR
@@ -32,6 +33,17 @@ for case in "hopper_2d:0.5:discharge.csv orientation.csv final_state.csv" "hoppe
       cmp "$work/serial_$name/$f" "$work/np${np}_$name/$f" || fail "$name on $np processes: $f differs"
     done
     echo "$name, $np processes: $files byte-identical"
+  done
+done
+# Sheared periodic boxes under a pressure control (Lees-Edwards images across the faces).
+for dim in 2 3; do
+  scene=$src/tests/mpi/shear_${dim}d.toml
+  "$rodem" run "$scene" --out "$work/serial_shear_$dim" --quiet --threads 1
+  for np in 2 3; do
+    "$mpiexec" --oversubscribe -np $np "$rodem" run "$scene" --out "$work/np${np}_shear_$dim" --quiet --threads 1
+    cmp "$work/serial_shear_$dim/final_state.csv" "$work/np${np}_shear_$dim/final_state.csv" ||
+      fail "${dim}D sheared box on $np processes differs from the serial run"
+    echo "${dim}D sheared box, $np processes: final_state.csv byte-identical"
   done
 done
 # Bad input: one line, exit 2, nothing written (mpirun --quiet: without it mpirun adds its own

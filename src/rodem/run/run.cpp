@@ -120,7 +120,16 @@ std::string processes_json(const Domain<Dim>& domain, parallel::Comm& comm, long
 template <int Dim>
 RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& comm) {
     refuse_unshared(scene, opt, comm.size());
-    check_first_step<Dim>(scene, opt.force);
+    // Step 1 on a copy, on process 0 alone (a copy of the whole scene is memory every process
+    // would hold at once); its refusal ends every process alike.
+    std::string refused;
+    try {
+        if (comm.root()) check_first_step<Dim>(scene, opt.force);
+    } catch (const SceneError& e) {
+        refused = e.what();
+    }
+    comm.broadcast(refused);
+    if (!refused.empty()) throw SceneError(refused);
     Simulation<Dim> sim(scene, opt.force);
     const long n_steps = sim.plan().steps;
     Domain<Dim> domain(comm);
@@ -132,7 +141,6 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     const std::string out_dir = opt.out_dir.empty() ? scene.output.directory : opt.out_dir;
     // Process 0 prepares the output directory; a refusal there ends every process alike.
     std::unique_ptr<RunOutputs<Dim>> outputs;
-    std::string refused;
     try {
         if (comm.root()) outputs = std::make_unique<RunOutputs<Dim>>(sim, out_dir, opt.restart, opt.overwrite);
     } catch (const SceneError& e) {
