@@ -35,15 +35,20 @@ for case in "hopper_2d:0.5:discharge.csv orientation.csv final_state.csv" "hoppe
     echo "$name, $np processes: $files byte-identical"
   done
 done
-# Sheared periodic boxes under a pressure control (Lees-Edwards images across the faces).
+# Sheared periodic boxes under a pressure control (Lees-Edwards images across the faces), with
+# every series on: every file but summary.json (which holds run times) byte for byte.
+series=(--set output.stress_every=20 --set output.every=200 --set output.vtk_every=0.01 --set "output.snapshots=[0.02]")
+files() { (cd "$1" && find . -type f ! -name summary.json | sort | xargs md5sum); }
 for dim in 2 3; do
   scene=$src/tests/mpi/shear_${dim}d.toml
-  "$rodem" run "$scene" --out "$work/serial_shear_$dim" --quiet --threads 1
+  "$rodem" run "$scene" --out "$work/serial_shear_$dim" --quiet --threads 1 "${series[@]}"
   for np in 2 3; do
-    "$mpiexec" --oversubscribe -np $np "$rodem" run "$scene" --out "$work/np${np}_shear_$dim" --quiet --threads 1
-    cmp "$work/serial_shear_$dim/final_state.csv" "$work/np${np}_shear_$dim/final_state.csv" ||
+    "$mpiexec" --oversubscribe -np $np "$rodem" run "$scene" --out "$work/np${np}_shear_$dim" --quiet --threads 1 \
+      "${series[@]}"
+    diff <(files "$work/serial_shear_$dim") <(files "$work/np${np}_shear_$dim") ||
       fail "${dim}D sheared box on $np processes differs from the serial run"
-    echo "${dim}D sheared box, $np processes: final_state.csv byte-identical"
+    echo "${dim}D sheared box, $np processes: $(files "$work/serial_shear_$dim" | wc -l) files byte-identical" \
+         "(bodies.csv, stress.csv, VTK frames, snapshots, final_state.csv, ...)"
   done
 done
 # Bad input: one line, exit 2, nothing written (mpirun --quiet: without it mpirun adds its own

@@ -63,7 +63,7 @@ class Domain {
     void refresh(Solver<Dim>& s);
     /// Every process's own bodies, in id order, into `whole` on process 0 (a solver of the same
     /// scene, for the outputs; its lists are not rebuilt), with s's time and step. Collective.
-    void gather(const Solver<Dim>& s, Solver<Dim>& whole);
+    void gather(const Solver<Dim>& s, Solver<Dim>& whole) const;
 
     /// What every process holds of `mine`, (id, value) pairs of plain values, on every process in
     /// id order: for sums over bodies in the order a serial run takes them.
@@ -138,7 +138,7 @@ class Domain {
               std::string& out) const;
     /// Appends the body of `in` at `pos` (after its length) to the bodies, its springs to the lists.
     void unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<PairSpring>& pair_springs,
-                std::vector<WallSpring>& wall_springs);
+                std::vector<WallSpring>& wall_springs) const;
     /// Per body, its listed pairs with a spring held (as the first body).
     std::vector<std::vector<int>> springs_by_body(const Solver<Dim>& s) const;
     void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws);
@@ -146,7 +146,7 @@ class Domain {
     /// Sends every body this process owns (first: every body in its box) to whoever will hold
     /// it, and keeps what it receives, in id order.
     void share(Solver<Dim>& s, bool first);
-    void clear_bodies(Solver<Dim>& s);
+    void clear_bodies(Solver<Dim>& s) const;
     /// The refresh's routes, from the bodies now held.
     void list_ghosts(const Solver<Dim>& s);
     /// The processes within reach of a body at x (of any of its periodic images), its owner among them.

@@ -91,11 +91,7 @@ void refuse_unshared(const Scene& scene, const RunOptions& opt, int n_ranks) {
     if (sim.any_periodic() && sim.skin_growth != 1.0)
         scene.fail(sim.line, "simulation.skin_growth",
                    fmt::format("a periodic box on {} processes needs 1 (got {})", n_ranks, sim.skin_growth));
-    if (out.every > 0) refuse(out.line_every, "output.every");
-    if (out.vtk_every > 0) refuse(out.line_vtk_every, "output.vtk_every");
     if (out.checkpoint_every > 0) refuse(out.line_checkpoint_every, "output.checkpoint_every");
-    if (out.stress_every > 0) refuse(out.line_stress_every, "output.stress_every");
-    if (!out.snapshots.empty()) refuse(out.line, "output.snapshots");
     if (out.wall_forces_every > 0) refuse(out.line, "output.wall_forces_every");
     if (out.contact_forces) refuse(out.line, "output.contact_forces");
 }
@@ -139,19 +135,12 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
         scene.fail(scene.simulation.line, "simulation", e.what());
     }
     const std::string out_dir = opt.out_dir.empty() ? scene.output.directory : opt.out_dir;
-    // Process 0 prepares the output directory; a refusal there ends every process alike.
-    std::unique_ptr<RunOutputs<Dim>> outputs;
-    try {
-        if (comm.root()) outputs = std::make_unique<RunOutputs<Dim>>(sim, out_dir, opt.restart, opt.overwrite);
-    } catch (const SceneError& e) {
-        refused = e.what();
-    }
-    comm.broadcast(refused);
-    if (!refused.empty()) throw SceneError(refused);
+    // (Every process holds the outputs' state; process 0 writes the files.)
+    RunOutputs<Dim> outputs(sim, out_dir, opt.restart, opt.overwrite);
     const bool quiet = opt.quiet || !comm.root();
     if (!quiet) print_start(sim, n_steps, out_dir);
     ProgressObserver<Dim> progress(scene.simulation.duration, quiet);
-    if (outputs) sim.observe(*outputs);
+    sim.observe(outputs);
     sim.observe(progress);
     const auto start = std::chrono::steady_clock::now();
     sim.start();
@@ -167,7 +156,8 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     domain.gather(sim.solver(), *whole);
     sim.adopt(std::move(whole));
     RunReport rep = report_of(sim, wall, out_dir);
-    if (outputs) outputs->add_summary(processes), outputs->finish(sim, wall);
+    outputs.add_summary(processes);
+    outputs.finish(sim, wall);
     if (!quiet) print_end(sim, rep);
     return rep;
 }

@@ -67,10 +67,20 @@ RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& d
     const bool restarted = sim.restarted();
     const auto& out = sim.scene().output;
     LoopState& st = sim.state();
-    check_out_dir(dir_, !restarted, overwrite);
+    const auto* domain = sim.solver().domain();
+    writes_ = !domain || domain->comm().root();
+    // Process 0 of a distributed run prepares the directory; a refusal ends every process alike.
+    std::string refused;
+    try {
+        if (writes_) check_out_dir(dir_, !restarted, overwrite), make_out_dir(dir_, !restarted);
+    } catch (const SceneError& e) {
+        refused = e.what();
+    }
+    if (domain) domain->comm().broadcast(refused);
+    if (!refused.empty()) throw SceneError(refused);
     every_ = out.every;
-    make_out_dir(dir_, !restarted);
-    if (every_ > 0) {
+    const Solver<Dim>& whole = view(sim);
+    if (every_ > 0 && writes_) {
         series_ = std::make_unique<SeriesFile>(dir_ / "bodies.csv");
         if (restarted && st.series_every == every_) {
             const auto earlier = restart_sources(dir_, restart, {"bodies.csv.partial", "bodies.csv"});
@@ -80,19 +90,22 @@ RunOutputs<Dim>::RunOutputs(Simulation<Dim>& sim, const std::filesystem::path& d
                                              (dir_ / "bodies.csv").string(), st.series_bytes));
         } else {  // a new series (also a restart that turns it on or changes its stride)
             series_->create();
-            const bool periodic = sim.solver().periodic().any;
+            const bool periodic = whole.periodic().any;
             series_->write(std::string("t,") + body_columns + (periodic ? unwrapped_columns : "") + "\n");
-            series_->write(rows(sim.solver(), fmt::format("{:.17g},", sim.solver().time()), true));
+            series_->write(rows(whole, fmt::format("{:.17g},", whole.time()), true));
         }
     }
     st.series_every = static_cast<int>(every_);
     vtk_stride_ = sim.stride(out.vtk_every), ck_stride_ = sim.stride(out.checkpoint_every);
     stats_stride_ = sim.stride(out.stats_every);
     for (double t : out.snapshots) snapshot_steps_.push_back(std::lround(t / sim.solver().dt()));
-    if (vtk_stride_ > 0) std::filesystem::create_directories(dir_ / "vtk"), plane_size_ = drawing_size(sim.scene());
-    if (ck_stride_ > 0) std::filesystem::create_directories(dir_ / "checkpoints");
-    if (!snapshot_steps_.empty()) std::filesystem::create_directories(dir_ / "snapshots");
-    write_file_atomic(dir_ / "walls.csv", walls_csv(sim.solver()));
+    if (vtk_stride_ > 0) plane_size_ = drawing_size(sim.scene());
+    if (writes_) {
+        if (vtk_stride_ > 0) std::filesystem::create_directories(dir_ / "vtk");
+        if (ck_stride_ > 0) std::filesystem::create_directories(dir_ / "checkpoints");
+        if (!snapshot_steps_.empty()) std::filesystem::create_directories(dir_ / "snapshots");
+        write_file_atomic(dir_ / "walls.csv", walls_csv(sim.solver()));
+    }
     sim.solver().record_contacts = records_at(sim, sim.solver().steps() + 1);
 }
 
@@ -108,6 +121,7 @@ bool RunOutputs<Dim>::records_at(const Simulation<Dim>& sim, long s) const {
 
 template <int Dim>
 void RunOutputs<Dim>::write_series() const {
+    if (!writes_) return;
     if (stats_stride_ > 0) {
         write_file_atomic(dir_ / "discharge.csv", discharge_header + st_->discharge_rows);
         write_file_atomic(dir_ / "orientation.csv", orientation_header + st_->orientation_rows);
@@ -131,9 +145,12 @@ void RunOutputs<Dim>::save(Simulation<Dim>& sim, const std::filesystem::path& pa
 }
 
 template <int Dim>
-void RunOutputs<Dim>::write_frame(Simulation<Dim>& sim) {
-    const auto& solver = sim.solver();
+void RunOutputs<Dim>::write_frame(Simulation<Dim>& sim, const Solver<Dim>& solver) {
     LoopState& st = sim.state();
+    if (!writes_) {  // (the frames' list is process 0's; the others count the frame)
+        st.frames.emplace_back(solver.time(), "");
+        return;
+    }
     const std::string name = fmt::format("vtk/frame_{:06d}.vtp", st.frames.size());
     write_file_atomic(dir_ / name, vtp_text(solver.bodies()));
     write_file_atomic(dir_ / walls_frame_name(name), walls_vtp_text(solver.walls(), solver.time(), plane_size_));
@@ -151,14 +168,19 @@ void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
     const long s = solver.steps();
     const double t = solver.time();
     // Frame k at the step nearest k vtk_every (no drift from a rounded stride).
-    if (vtk_stride_ > 0 && s >= std::lround(static_cast<double>(st.frames.size()) * out.vtk_every / solver.dt()))
-        write_frame(sim);
-    for (std::size_t k = 0; k < snapshot_steps_.size(); ++k)
-        if (s == snapshot_steps_[k])
-            write_file_atomic(dir_ / fmt::format("snapshots/rods_t{:.3f}.csv", out.snapshots[k]),
-                              snapshot_csv(solver.bodies()));
-    if (series_ && !first && s % every_ == 0) series_->write(rows(solver, fmt::format("{:.17g},", t), true));
-    if (stress_.due(s)) stress_.add(stress_row(solver));
+    const bool frame = vtk_stride_ > 0 && s >= std::lround(static_cast<double>(st.frames.size()) * out.vtk_every / solver.dt());
+    const bool snapshot = std::find(snapshot_steps_.begin(), snapshot_steps_.end(), s) != snapshot_steps_.end();
+    const bool row = series_due(first, s);
+    if (frame || snapshot || row) {
+        const Solver<Dim>& whole = view(sim);
+        if (frame) write_frame(sim, whole);
+        for (std::size_t k = 0; k < snapshot_steps_.size() && writes_; ++k)
+            if (s == snapshot_steps_[k])
+                write_file_atomic(dir_ / fmt::format("snapshots/rods_t{:.3f}.csv", out.snapshots[k]),
+                                  snapshot_csv(whole.bodies()));
+        if (row && writes_) series_->write(rows(whole, fmt::format("{:.17g},", t), true));
+    }
+    if (stress_.due(s)) stress_.add(stress_row(solver));  // (every process: the stress is summed over them all)
     if (wall_forces_.due(s) && !first) wall_forces_.add(wall_force_rows(solver, static_cast<int>(sim.scene().walls.size())));
     sim.solver().record_contacts = records_at(sim, s + 1);
     if (ck_stride_ > 0 && s % ck_stride_ == 0 && !first) {
@@ -166,6 +188,15 @@ void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
         save(sim, dir_ / checkpoint_name(asked, out.checkpoint_every));
         write_series();
     }
+}
+
+template <int Dim>
+const Solver<Dim>& RunOutputs<Dim>::view(Simulation<Dim>& sim) {
+    auto* domain = sim.solver().domain();
+    if (!domain) return sim.solver();
+    if (!whole_) whole_ = std::make_unique<Solver<Dim>>(sim.scene());
+    domain->gather(sim.solver(), *whole_);
+    return writes_ ? *whole_ : sim.solver();
 }
 
 template <int Dim>
@@ -179,11 +210,12 @@ void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
         "  \"discharged_mass\": {:.17g},\n  \"in_hopper_count\": {},\n",
         restart_, inserted, dropped, st.discharged_count, st.discharged_mass, sim.in_hopper()) + summary_extra_;
     // A frame at the end too (unless the last one is of this time).
-    if (vtk_stride_ > 0 && (st.frames.empty() || st.frames.back().first != solver.time())) write_frame(sim);
+    if (vtk_stride_ > 0 && (st.frames.empty() || st.frames.back().first != solver.time())) write_frame(sim, solver);
+    write_series();
+    if (!writes_) return;
     write_file_atomic(dir_ / "final_state.csv", std::string(body_columns) + "\n" + rows(solver, "", false));
     write_file_atomic(dir_ / "summary.json", summary_json(solver, wall_seconds, extra));
     if (contacts_) write_file_atomic(dir_ / "contacts.csv", contacts_header + contact_rows(solver));
-    write_series();
     if (series_) series_->commit();
 }
 

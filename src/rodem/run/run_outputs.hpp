@@ -39,7 +39,14 @@ class RunOutputs : public StepObserver<Dim> {
 
   private:
     void write_series() const;
-    void write_frame(Simulation<Dim>& sim);
+    void write_frame(Simulation<Dim>& sim, const Solver<Dim>& solver);
+    /// The solver whose bodies the files list: the simulation's, or in a distributed run every
+    /// body gathered (on process 0; collective).
+    const Solver<Dim>& view(Simulation<Dim>& sim);
+    /// Whether step s writes a row of bodies.csv.
+    bool series_due(bool first, long s) const { return every_ > 0 && !first && s % every_ == 0; }
+    std::unique_ptr<Solver<Dim>> whole_;  ///< a distributed run's gathered bodies (process 0)
+    bool writes_ = true;  ///< this process writes the files (a distributed run's process 0)
     /// Body rows (io/output.hpp); in a periodic box with the unwrapped centres when `unwrapped`.
     std::string rows(const Solver<Dim>& solver, const std::string& prefix, bool unwrapped) const;
 

@@ -93,7 +93,7 @@ void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, const std::vecto
 
 template <int Dim>
 void Domain<Dim>::unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<PairSpring>& pair_springs,
-                         std::vector<WallSpring>& wall_springs) {
+                         std::vector<WallSpring>& wall_springs) const {
     using detail::get_raw;
     auto& B = s.bodies_;
     const int b = B.n_bodies();

@@ -104,7 +104,7 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
 }
 
 template <int Dim>
-void Domain<Dim>::clear_bodies(Solver<Dim>& s) {
+void Domain<Dim>::clear_bodies(Solver<Dim>& s) const {
     auto& B = s.bodies_;
     Bodies<Dim>::each_body_field(B, [](auto& f) { f.clear(); });
     Bodies<Dim>::each_sphere_field(B, [](auto& f) { f.clear(); });
@@ -156,12 +156,12 @@ void Domain<Dim>::ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int
 }
 
 template <int Dim>
-void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) {
+void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
     const auto& B = s.bodies_;
     const std::vector<std::vector<int>> no_springs(B.n_bodies());
     std::string mine;
     for (int b = 0; b < B.n_bodies(); ++b)
-        if (B.fixed[b] < 2 && partition_.owner(detail::point_of<Dim>(B.x[b])) == comm_.rank())
+        if (B.fixed[b] < 2)  // (owned here since the last share, wherever it has moved since)
             pack(s, b, true, no_springs, mine);
     const auto all = comm_.gather(mine);
     if (!comm_.root()) return;
