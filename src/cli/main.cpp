@@ -136,7 +136,10 @@ void set_threads(const CommandLine& c) {
 
 /// `rodem run` or `rodem check`; returns the exit code.
 int run_or_check(CommandLine& c) {
-    auto& comm = rodem::parallel::Comm::world();
+    // (MPI starts only under a launcher: a plain run is one process without it.)
+    const bool launched = rodem::parallel::Comm::launched();
+    const bool root = !launched || rodem::parallel::Comm::world().root();
+    const int n_processes = launched ? rodem::parallel::Comm::world().size() : 1;
     try {
         if (c.scale > 0.0) c.overrides.push_back(fmt::format("simulation.scale={:.17g}", c.scale));
         if (c.out->count() > 0 && c.out_dir.empty()) throw rodem::SceneError("--out: the output directory must not be empty");
@@ -151,7 +154,7 @@ int run_or_check(CommandLine& c) {
                                                                  : std::min(src.total(), static_cast<long>(due));
             }
             const std::string plan = rodem::check(scene, options);
-            if (comm.root())
+            if (root)
                 fmt::print("{}: valid {}D scene, {} rods, {} walls, {} sources pouring {} rods\n{}", c.scene_path,
                            scene.simulation.dimension, scene.rods.size(), scene.walls.size(), scene.sources.size(),
                            poured, plan);
@@ -160,16 +163,19 @@ int run_or_check(CommandLine& c) {
         rodem::run(scene, options);
     } catch (const rodem::SceneError& e) {
         // (Every process of a distributed run refuses alike: process 0 says it.)
-        if (comm.root()) fmt::print(stderr, "{}\n", rodem::override_message(e.what(), c.scene_path, c.overrides));
+        if (root) fmt::print(stderr, "{}\n", rodem::override_message(e.what(), c.scene_path, c.overrides));
         return 2;
     } catch (const rodem::SimulationError& e) {
-        if (comm.root()) fmt::print(stderr, "rodem: error: {}\n", e.what());
+        if (root) fmt::print(stderr, "rodem: error: {}\n", e.what());
         return 1;
     } catch (const std::exception& e) {
         // Possibly this process's alone (a file it could not write): it ends them all.
-        fmt::print(stderr, "rodem: error: {}{}\n", comm.size() > 1 ? fmt::format("process {}: ", comm.rank()) : "",
-                   e.what());
-        if (comm.size() > 1) comm.abort(1);
+        if (n_processes > 1) {
+            auto& comm = rodem::parallel::Comm::world();
+            fmt::print(stderr, "rodem: error: process {}: {}\n", comm.rank(), e.what());
+            comm.abort(1);
+        }
+        fmt::print(stderr, "rodem: error: {}\n", e.what());
         return 1;
     }
     return 0;

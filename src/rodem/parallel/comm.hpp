@@ -29,6 +29,11 @@ class Comm {
   public:
     /// The one communicator of this process: all ranks of the run (MPI starts on the first call).
     static Comm& world();
+    /// Whether this process was started by an MPI launcher (mpirun, mpiexec, srun: what they put
+    /// in its environment), read without starting MPI; always false in the serial build. A
+    /// program started otherwise need not start MPI at all (world() would, as one rank, at the
+    /// cost of MPI's start-up and, with Open MPI, its shared-memory files).
+    static bool launched();
     Comm(const Comm&) = delete;
     Comm& operator=(const Comm&) = delete;
 
@@ -62,6 +67,10 @@ class Comm {
     /// to know who sends to it. A destination outside [0, size()) throws std::out_of_range before
     /// anything is sent (on that rank only: a program error).
     std::vector<Message> exchange(const std::vector<Message>& out);
+    /// The same between known neighbours: `sources` (ascending) are the ranks that send to this
+    /// one, each exactly one message in this call (e.g. ghosts' motion along routes both sides
+    /// know); no count exchange, so its cost does not grow with size(). Itself may be among them.
+    std::vector<Message> exchange_with(const std::vector<Message>& out, const std::vector<int>& sources);
 
     void barrier();
     /// Ends every rank of the run with exit_code (MPI_Abort; std::exit in the serial build).

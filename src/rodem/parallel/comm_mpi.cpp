@@ -159,6 +159,12 @@ Comm::Comm() {
     std::atexit(finish);
 }
 
+bool Comm::launched() {
+    for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE", "MPI_LOCALNRANKS"})
+        if (std::getenv(v)) return true;
+    return false;
+}
+
 Comm& Comm::world() {
     static Comm comm;
     return comm;
@@ -297,6 +303,43 @@ std::vector<Comm::Message> Comm::exchange(const std::vector<Message>& out) {
         MPI_Isend(blocks[r].data(), count_of(send_sizes[r], "exchange"), MPI_BYTE, r, tag, mpi.comm,
                   &requests.back());
         count(1, static_cast<long>(send_sizes[r]));
+    }
+    MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+    received[rank_] = std::move(blocks[rank_]);
+    std::vector<Message> in;
+    for (int r = 0; r < size_; ++r)
+        if (!received[r].empty()) unpack(r, received[r], in);
+    return in;
+}
+
+std::vector<Comm::Message> Comm::exchange_with(const std::vector<Message>& out, const std::vector<int>& sources) {
+    std::vector<std::vector<const std::string*>> by_rank(size_);
+    for (const auto& m : out) {
+        check_rank(m.first, size_, "exchange_with");
+        by_rank[m.first].push_back(&m.second);
+    }
+    // Its own tag: its messages never meet exchange()'s, and MPI keeps each pair's order, so one
+    // call's message from a source is the first one waiting from it.
+    constexpr int tag = 2;
+    std::vector<std::string> blocks(size_), received(size_);
+    std::vector<MPI_Request> requests;
+    for (int r = 0; r < size_; ++r) {
+        if (by_rank[r].empty()) continue;
+        pack(blocks[r], by_rank[r]);
+        if (r == rank_) continue;
+        requests.emplace_back();
+        MPI_Isend(blocks[r].data(), count_of(static_cast<long long>(blocks[r].size()), "exchange_with"), MPI_BYTE, r,
+                  tag, mpi.comm, &requests.back());
+        count(1, static_cast<long>(blocks[r].size()));
+    }
+    for (int r : sources) {
+        if (r == rank_) continue;
+        MPI_Status status;
+        MPI_Probe(r, tag, mpi.comm, &status);
+        int bytes = 0;
+        MPI_Get_count(&status, MPI_BYTE, &bytes);
+        received[r].resize(static_cast<std::size_t>(bytes));
+        MPI_Recv(received[r].data(), bytes, MPI_BYTE, r, tag, mpi.comm, MPI_STATUS_IGNORE);
     }
     MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
     received[rank_] = std::move(blocks[rank_]);

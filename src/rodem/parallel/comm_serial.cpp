@@ -39,6 +39,13 @@ std::vector<std::string> Comm::gather(const std::string& bytes, int to) {
 
 std::vector<std::string> Comm::all_gather(const std::string& bytes) { return {bytes}; }
 
+bool Comm::launched() { return false; }
+
+std::vector<Comm::Message> Comm::exchange_with(const std::vector<Message>& out, const std::vector<int>& sources) {
+    (void)sources;
+    return exchange(out);
+}
+
 std::vector<Comm::Message> Comm::exchange(const std::vector<Message>& out) {
     for (const auto& m : out) check_rank(m.first, "exchange");
     return out;

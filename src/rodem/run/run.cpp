@@ -164,7 +164,8 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
 
 template <int Dim>
 RunReport run_dim(const Scene& scene, const RunOptions& opt) {
-    if (auto& comm = parallel::Comm::world(); comm.size() > 1) return run_shared<Dim>(scene, opt, comm);
+    if (parallel::Comm::launched())
+        if (auto& comm = parallel::Comm::world(); comm.size() > 1) return run_shared<Dim>(scene, opt, comm);
     // Everything that can refuse the run does so before anything is written: a fresh run takes
     // its first step on a copy first, as `rodem check` does.
     if (opt.restart.empty()) check_first_step<Dim>(scene, opt.force);

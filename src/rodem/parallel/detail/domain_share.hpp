@@ -204,7 +204,10 @@ void Domain<Dim>::refresh(Solver<Dim>& s) {
         out.push_back({d, std::move(bytes)});
     }
     std::size_t heard = 0;
-    for (const auto& [source, bytes] : comm_.exchange(out)) {
+    std::vector<int> sources;
+    for (int r = 0; r < comm_.size(); ++r)
+        if (!ghost_from_[r].empty()) sources.push_back(r);
+    for (const auto& [source, bytes] : comm_.exchange_with(out, sources)) {
         heard += ghost_from_[source].size();
         std::size_t pos = 0;
         if (bytes.size() != ghost_from_[source].size() * (sizeof(int) + record_bytes()))
