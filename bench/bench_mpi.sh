@@ -54,8 +54,8 @@ rows = [f"Bed of {time_rods} rods of 10 spheres, {steps} steps, one thread per p
         f"| 1 | {m1:.3f} | 1 |", f"| 2 | {m2:.3f} | {m1 / m2:.2f} |", "",
         f"Bed of {traffic_rods} rods of 20 spheres ({20 * traffic_rods:.3g} spheres), {steps} steps: what each process "
         "sends per step (point-to-point), and what it holds at the end:", "",
-        "| processes | bodies owned (min-max) | ghosts (min-max) | messages per step (mean) | kB per step (mean, max) |",
-        "|---|---|---|---|---|"]
+        "| processes | bodies owned (min-max) | ghosts (min-max) | messages per step (mean) | kB per step (mean, max) | rebuilds per step |",
+        "|---|---|---|---|---|---|"]
 for np_ in (2, 4, 8):
     p = json.load(open(f"{tmp}/traffic_{np_}.json"))["processes"]
     own = [q["owned"] for q in p]
@@ -63,7 +63,7 @@ for np_ in (2, 4, 8):
     msg = [q["messages_per_step"] for q in p]
     kb = [q["bytes_per_step"] / 1e3 for q in p]
     rows.append(f"| {np_} | {min(own)}-{max(own)} | {min(gh)}-{max(gh)} | {statistics.mean(msg):.2f} | "
-                f"{statistics.mean(kb):.1f}, {max(kb):.1f} |")
+                f"{statistics.mean(kb):.1f}, {max(kb):.1f} | {p[0]['shares_per_step']:.3f} |")
 open(dest, "w").write("\n".join(rows) + "\n")
 print("\n".join(rows))
 PY

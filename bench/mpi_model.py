@@ -17,8 +17,10 @@ Per step and process, for n spheres per process:
                                     does not shrink with more processes
     refresh   m alpha + b / beta    m messages, b bytes per step (measured, scaled as n^(2/3))
     reduce    k 2 alpha log2 P      k small reductions per step (the step's maxima, the guards)
-    counts    P alpha_a             the sparse exchange's count exchange (MPI_Alltoall), now;
-                                    0 with neighbour-only exchange (the senders are known)
+    counts    P alpha_a / R         the sparse exchange's count exchange (MPI_Alltoall) at each
+                                    share of the bodies, every R steps (measured); the ghosts'
+                                    refresh goes between known neighbours, without one; 0 with
+                                    a neighbour-only share too
 Efficiency: c n over the step's time."""
 import math
 import re
@@ -36,10 +38,11 @@ m = re.search(r"Bed of (\d+) rods of 10 spheres, (\d+) steps.*?\| 1 \| ([\d.]+) 
 rods, steps, t1, t2 = int(m.group(1)), int(m.group(2)), float(m.group(3)), float(m.group(4))
 c = t1 / (rods * 10 * steps)
 d = max(0.0, (t2 - 0.5 * t1) / (steps * 0.5 * rods))
-rows = re.findall(r"\| 8 \| (\d+)-(\d+) \| (\d+)-(\d+) \| ([\d.]+) \| ([\d.]+), ([\d.]+) \|", text)
+rows = re.findall(r"\| 8 \| (\d+)-(\d+) \| (\d+)-(\d+) \| ([\d.]+) \| ([\d.]+), ([\d.]+) \| ([\d.]+) \|", text)
 if not rows:
     sys.exit("mpi_model: no 8-process row in " + src)
-own_lo, own_hi, gh_lo, gh_hi, msg, kb, _ = rows[0]
+own_lo, own_hi, gh_lo, gh_hi, msg, kb, _, shares = rows[0]
+per_share = float(shares)  # shares of the bodies per step
 owned8 = 0.5 * (int(own_lo) + int(own_hi))
 g8 = 0.5 * (int(gh_lo) + int(gh_hi)) / owned8
 n8 = owned8 * SPHERES_PER_ROD
@@ -53,7 +56,7 @@ def step_time(n, P, neighbour_only):
     msgs = min(26.0, m8 * max(1.0, math.log2(P) / 3.0)) if P > 1 else 0.0  # up to 26 neighbours in 3D
     refresh = msgs * ALPHA + b8 * shell / BETA if P > 1 else 0.0
     reduce = REDUCTIONS * 2.0 * ALPHA * math.log2(P) if P > 1 else 0.0
-    counts = 0.0 if neighbour_only or P == 1 else P * ALPHA_A
+    counts = 0.0 if neighbour_only or P == 1 else P * ALPHA_A * per_share
     return compute + refresh + reduce + counts
 
 
@@ -63,15 +66,16 @@ def efficiency(n, P, neighbour_only):
 
 out = [f"Measured: c = {c * 1e9:.1f} ns per sphere-step (one process); d = {d * 1e9:.1f} ns per owned rod "
        f"and step (two processes); at 8 processes of the 1e6-sphere bed, "
-       f"{g8:.3f} ghosts per owned body, {m8:.2f} messages and {b8 / 1e3:.1f} kB per step.",
+       f"{g8:.3f} ghosts per owned body, {m8:.2f} messages and {b8 / 1e3:.1f} kB per step, a share every "
+       f"{1.0 / max(per_share, 1e-12):.0f} steps.",
        f"Network: latency {ALPHA * 1e6:g} us, bandwidth {BETA / 1e9:g} GB/s, Alltoall {ALPHA_A * 1e6:g} us per process.",
        "", "Weak scaling, 1e8 / 1024 spheres per process (efficiency against one process of the same size):", "",
-       "| processes | spheres | efficiency now | with neighbour-only exchange |", "|---|---|---|---|"]
+       "| processes | spheres | efficiency now | with a neighbour-only share too |", "|---|---|---|---|"]
 n_weak = 1e8 / 1024
 for P in (8, 64, 256, 1024):
     out.append(f"| {P} | {n_weak * P:.3g} | {efficiency(n_weak, P, False):.0%} | {efficiency(n_weak, P, True):.0%} |")
 out += ["", "Strong scaling (speed-up over one process):", "",
-        "| processes | 1e6 spheres now | 1e6, neighbour-only | 1e8 spheres now | 1e8, neighbour-only |", "|---|---|---|---|---|"]
+        "| processes | 1e6 spheres now | 1e6, neighbour-only share | 1e8 spheres now | 1e8, neighbour-only share |", "|---|---|---|---|---|"]
 for P in (2, 8, 64, 256, 1024):
     cells = []
     for N in (1e6, 1e8):

@@ -1,13 +1,32 @@
 // SPDX-License-Identifier: MIT
-// Solver<Dim>'s force pass: set up (ForcePass::begin), the law, friction, damping-mass policy
-// and geometry chosen once, then the contact loop (contact_sweep.hpp). Included by
-// solver_impl.hpp only.
+// Solver<Dim>'s force pass: the grids of its exact sums, its set-up (ForcePass::begin), the law,
+// friction, damping-mass policy and geometry chosen once, then the contact loop
+// (contact_sweep.hpp). Included by solver_impl.hpp only.
 #pragma once
+#include <cmath>
+
 #include "rodem/contact/damping_mass.hpp"
 #include "rodem/detail/contact_sweep.hpp"
 #include "rodem/force_pass.hpp"
 
 namespace rodem {
+
+template <int Dim>
+void Solver<Dim>::set_sum_grids() {
+    // The force scale: a contact of the lightest mobile body at its full stiffness over a
+    // diameter, ~ m d / t_c^2 (1 N when the scene has none). The fine step lies 2^-72 below it:
+    // 2^-52 of a contact pushing with a millionth of a diameter's overlap.
+    double m_min = 1e300, d_min = 1e300;
+    for (int b = 0; b < bodies_.n_bodies(); ++b) {
+        d_min = std::min(d_min, bodies_.shape[b].d);
+        if (!bodies_.fixed[b]) m_min = std::min(m_min, bodies_.mass[b]);
+    }
+    double scale = m_min * d_min / (t_c_min_ * t_c_min_);
+    if (!(scale > 1e-200 && scale < 1e200)) scale = 1.0;
+    if (!(d_min > 1e-200 && d_min < 1e200)) d_min = 1.0;
+    force_grid_ = SumGrid::with_fine_step(std::ldexp(scale, -72));
+    torque_grid_ = force_grid_.times(d_min);
+}
 
 template <int Dim>
 bool Solver<Dim>::parallel_sweeps() const {

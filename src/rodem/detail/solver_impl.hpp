@@ -123,23 +123,6 @@ Solver<Dim>::Solver(const Scene& scene) {
 }
 
 template <int Dim>
-void Solver<Dim>::set_sum_grids() {
-    // The force scale: a contact of the lightest mobile body at its full stiffness over a
-    // diameter, ~ m d / t_c^2 (1 N when the scene has none). The fine step lies 2^-72 below it:
-    // 2^-52 of a contact pushing with a millionth of a diameter's overlap.
-    double m_min = 1e300, d_min = 1e300;
-    for (int b = 0; b < bodies_.n_bodies(); ++b) {
-        d_min = std::min(d_min, bodies_.shape[b].d);
-        if (!bodies_.fixed[b]) m_min = std::min(m_min, bodies_.mass[b]);
-    }
-    double scale = m_min * d_min / (t_c_min_ * t_c_min_);
-    if (!(scale > 1e-200 && scale < 1e200)) scale = 1.0;
-    if (!(d_min > 1e-200 && d_min < 1e200)) d_min = 1.0;
-    force_grid_ = SumGrid::with_fine_step(std::ldexp(scale, -72));
-    torque_grid_ = force_grid_.times(d_min);
-}
-
-template <int Dim>
 void Solver<Dim>::set_shear(double shear_rate, double offset) {
     periodic_.shear = true;
     periodic_.shear_rate = shear_rate;
@@ -381,66 +364,6 @@ template <int Dim>
 void Solver<Dim>::set_external_load(int b, const Vec& f, const AngVel& torque) {
     ext_force_[b] = f;
     ext_torque_[b] = torque;
-}
-
-template <int Dim>
-std::string Solver<Dim>::body_guard(int& failing) const {
-    const auto& B = bodies_;
-    for (int b : B.mobile) {
-        const double v2 = B.v[b].squaredNorm();
-        const bool finite = B.x[b].allFinite() && std::isfinite(v2) && std::isfinite(S::dot(B.l[b], B.l[b]));
-        if (!finite || v2 > speed_limit * speed_limit) {
-            failing = b;
-            return fmt::format(
-                "body {} at t = {:.9g} s (step {}): {}", B.id[b], t_, steps_,
-                finite ? fmt::format("speed {:.4g} m/s exceeds the bound {:.4g} m/s", std::sqrt(v2), speed_limit)
-                       : std::string("non-finite position, velocity or angular momentum"));
-        }
-    }
-    failing = -1;
-    return {};
-}
-
-template <int Dim>
-std::string Solver<Dim>::overlap_message(long id, double ratio) const {
-    return fmt::format("body {} at t = {:.9g} s (step {}): overlap {:.3g} of the diameter exceeds the limit {:.3g} "
-                       "(time step too large or bodies inserted overlapping)",
-                       id, t_, steps_, ratio, overlap_limit);
-}
-
-template <int Dim>
-void Solver<Dim>::check_guards() {
-    int failing = -1;
-    std::string what = body_guard(failing);
-    if (!what.empty()) throw SimulationError(what);
-    const int b = pass_.max_overlap_body();
-    if (pass_.max_overlap_ratio() > overlap_limit)
-        throw SimulationError(overlap_message(b >= 0 ? bodies_.id[b] : -1, pass_.max_overlap_ratio()));
-}
-
-template <int Dim>
-void Solver<Dim>::check_guards_everywhere(bool local_bad) {
-    auto& comm = domain_->comm();
-    if (!comm.any(local_bad)) return;
-    // The body a serial run names: the lowest id gone wrong, else the largest overlap.
-    int failing = -1;
-    const std::string what = body_guard(failing);
-    const double first = comm.min(failing >= 0 ? bodies_.id[failing] : std::numeric_limits<double>::infinity());
-    if (std::isfinite(first)) {
-        std::string message = failing >= 0 && bodies_.id[failing] == first ? what : std::string();
-        for (const auto& m : comm.all_gather(message))
-            if (!m.empty()) throw SimulationError(m);
-    }
-    const int b = pass_.max_overlap_body();
-    const auto [ratio, id] = comm.max_loc(pass_.max_overlap_ratio(), b >= 0 ? bodies_.id[b] : -1);
-    if (ratio > overlap_limit) throw SimulationError(overlap_message(id, ratio));
-}
-
-template <int Dim>
-void Solver<Dim>::reduce_step(double& v_max, double& over_skin, double& spin, bool& stale) const {
-    auto& comm = domain_->comm();
-    v_max = comm.max(v_max), over_skin = comm.max(over_skin), spin = comm.max(spin);
-    stale = comm.any(stale);
 }
 
 template <int Dim>
@@ -686,6 +609,7 @@ typename Solver<Dim>::AngVel Solver<Dim>::angular_momentum() const {
 }  // namespace rodem
 
 #include "rodem/detail/force_pass_impl.hpp"
+#include "rodem/detail/guards_impl.hpp"
 #include "rodem/parallel/domain.hpp"
 #include "rodem/detail/solver_state_impl.hpp"
 #include "rodem/detail/time_step_impl.hpp"

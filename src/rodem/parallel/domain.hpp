@@ -109,6 +109,8 @@ class Domain {
     /// Ghosts this process holds, and bodies it owns.
     long n_ghosts() const { return n_ghosts_; }
     long n_owned() const { return n_owned_; }
+    /// Shares so far (the start and every rebuild).
+    long shares() const { return builds_; }
     /// Ghosts that move (refreshed every step).
     long n_ghosts_refreshed() const {
         long n = 0;

@@ -97,14 +97,15 @@ void refuse_unshared(const Scene& scene, const RunOptions& opt, int n_ranks) {
 }
 
 /// summary.json's "processes" of a distributed run: per process, the bodies it owns and the
-/// ghosts it holds at the end, and what it sent per step (point-to-point messages and bytes).
+/// ghosts it holds at the end, what it sent per step (point-to-point messages and bytes), and how
+/// often the bodies were shared out afresh (rebuilds per step).
 template <int Dim>
-std::string processes_json(const Domain<Dim>& domain, parallel::Comm& comm, long steps) {
+std::string processes_json(const Domain<Dim>& domain, parallel::Comm& comm, long steps, long shares) {
     const double per = 1.0 / static_cast<double>(std::max(1L, steps));
     const std::string mine = fmt::format("{{\"owned\": {}, \"ghosts\": {}, \"messages_per_step\": {:.6g}, "
-                                         "\"bytes_per_step\": {:.6g}}}",
+                                         "\"bytes_per_step\": {:.6g}, \"shares_per_step\": {:.6g}}}",
                                          domain.n_owned(), domain.n_ghosts(), comm.messages_sent() * per,
-                                         comm.bytes_sent() * per);
+                                         comm.bytes_sent() * per, static_cast<double>(shares) * per);
     std::string all;
     for (const std::string& p : comm.gather(mine)) all += (all.empty() ? "" : ",\n    ") + p;
     return fmt::format("  \"processes\": [\n    {}\n  ],\n", all);
@@ -145,10 +146,11 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     const auto start = std::chrono::steady_clock::now();
     sim.start();
     progress.progress.reset(sim.solver().time(), sim.solver().steps());
-    const long first_step = sim.solver().steps();
+    const long first_step = sim.solver().steps(), first_share = domain.shares();
     comm.reset_traffic();
     sim.advance(n_steps);
-    const std::string processes = processes_json(domain, comm, sim.solver().steps() - first_step);
+    const std::string processes =
+        processes_json(domain, comm, sim.solver().steps() - first_step, domain.shares() - first_share);
     progress.progress.done();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     // The outputs of the end read every body: process 0 holds them all from here on.
