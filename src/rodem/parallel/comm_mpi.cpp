@@ -268,14 +268,32 @@ void unpack(int source, const std::string& block, std::vector<Comm::Message>& in
     }
 }
 
+/// An exchange's messages by destination (a bad rank throws before anything is sent).
+std::vector<std::vector<const std::string*>> by_destination(const std::vector<Comm::Message>& out, int size,
+                                                            const char* what) {
+    std::vector<std::vector<const std::string*>> by_rank(size);
+    for (const auto& m : out) {
+        check_rank(m.first, size, what);
+        by_rank[m.first].push_back(&m.second);
+    }
+    return by_rank;
+}
+
+/// The end of an exchange: every transfer done, then what came (its own block too) by source.
+std::vector<Comm::Message> arrived(std::vector<MPI_Request>& requests, std::vector<std::string>& received,
+                                   std::string& own, int rank) {
+    MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+    received[rank] = std::move(own);
+    std::vector<Comm::Message> in;
+    for (int r = 0; r < static_cast<int>(received.size()); ++r)
+        if (!received[r].empty()) unpack(r, received[r], in);
+    return in;
+}
+
 }  // namespace
 
 std::vector<Comm::Message> Comm::exchange(const std::vector<Message>& out) {
-    std::vector<std::vector<const std::string*>> by_rank(size_);
-    for (const auto& m : out) {
-        check_rank(m.first, size_, "exchange");
-        by_rank[m.first].push_back(&m.second);
-    }
+    const auto by_rank = by_destination(out, size_, "exchange");
     std::vector<std::string> blocks(size_);
     std::vector<long long> send_sizes(size_, 0), recv_sizes(size_, 0);
     for (int r = 0; r < size_; ++r) {
@@ -304,20 +322,11 @@ std::vector<Comm::Message> Comm::exchange(const std::vector<Message>& out) {
                   &requests.back());
         count(1, static_cast<long>(send_sizes[r]));
     }
-    MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
-    received[rank_] = std::move(blocks[rank_]);
-    std::vector<Message> in;
-    for (int r = 0; r < size_; ++r)
-        if (!received[r].empty()) unpack(r, received[r], in);
-    return in;
+    return arrived(requests, received, blocks[rank_], rank_);
 }
 
 std::vector<Comm::Message> Comm::exchange_with(const std::vector<Message>& out, const std::vector<int>& sources) {
-    std::vector<std::vector<const std::string*>> by_rank(size_);
-    for (const auto& m : out) {
-        check_rank(m.first, size_, "exchange_with");
-        by_rank[m.first].push_back(&m.second);
-    }
+    const auto by_rank = by_destination(out, size_, "exchange_with");
     // Its own tag: its messages never meet exchange()'s, and MPI keeps each pair's order, so one
     // call's message from a source is the first one waiting from it.
     constexpr int tag = 2;
@@ -341,12 +350,7 @@ std::vector<Comm::Message> Comm::exchange_with(const std::vector<Message>& out, 
         received[r].resize(static_cast<std::size_t>(bytes));
         MPI_Recv(received[r].data(), bytes, MPI_BYTE, r, tag, mpi.comm, MPI_STATUS_IGNORE);
     }
-    MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
-    received[rank_] = std::move(blocks[rank_]);
-    std::vector<Message> in;
-    for (int r = 0; r < size_; ++r)
-        if (!received[r].empty()) unpack(r, received[r], in);
-    return in;
+    return arrived(requests, received, blocks[rank_], rank_);
 }
 
 void Comm::barrier() { MPI_Barrier(mpi.comm); }
