@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A distributed run gives the serial run's bytes: final_state.csv of the frictional piles (2D, 3D)
 # and the hoppers' discharge.csv, orientation.csv and final_state.csv, and the sheared periodic
-# boxes' final_state.csv on 1, 2 and 3 processes (more than the cores: --oversubscribe) against the same binary run
+# boxes' files on 1, 2 and 3 processes; a checkpoint continued on another number of processes (more than the cores: --oversubscribe) against the same binary run
 # alone; bad input under mpirun says one line, exits 2 on every process and writes nothing; a
 # cut thinner than the contact reach is refused naming the process count the scene allows.
 #   tests/mpi/run_mpi.sh RODEM MPIEXEC SOURCE_DIR WORK_DIR
@@ -50,6 +50,22 @@ for dim in 2 3; do
     echo "${dim}D sheared box, $np processes: $(files "$work/serial_shear_$dim" | wc -l) files byte-identical" \
          "(bodies.csv, stress.csv, VTK frames, snapshots, final_state.csv, ...)"
   done
+done
+# Restarts across process counts (the discharging 2D hopper, checkpoints every 0.1 s): the serial
+# run's checkpoint at 0.3 s continued on 2 and 3 processes, and a 3-process run's checkpoint
+# continued alone and on 2, all end with the uninterrupted run's discharge.csv and final_state.csv.
+hop=$src/tests/mpi/hopper_2d.toml
+ck=(--set output.checkpoint_every=0.1)
+"$rodem" run "$hop" --out "$work/ck_serial" --quiet --threads 1 "${ck[@]}"
+"$mpiexec" --oversubscribe -np 3 "$rodem" run "$hop" --out "$work/ck_np3" --quiet --threads 1 "${ck[@]}"
+for case in "1:ck_np3" "2:ck_np3" "2:ck_serial" "3:ck_serial"; do
+  IFS=: read -r np from <<< "$case"
+  "$mpiexec" --oversubscribe -np "$np" "$rodem" run "$hop" --out "$work/restart_${np}_$from" --quiet --threads 1 \
+    "${ck[@]}" --restart "$work/$from/checkpoints/t_0000.300000.ckpt"
+  for f in discharge.csv final_state.csv; do
+    cmp "$work/ck_serial/$f" "$work/restart_${np}_$from/$f" || fail "restart of $from on $np processes: $f differs"
+  done
+  echo "restart of $from's checkpoint on $np process(es): discharge.csv, final_state.csv as the uninterrupted run"
 done
 # Bad input: one line, exit 2, nothing written (mpirun --quiet: without it mpirun adds its own
 # notice of a process that exited non-zero).

@@ -62,7 +62,8 @@ class Domain {
     /// Between rebuilds, after the bodies moved: the ghosts' new motion from their owners.
     void refresh(Solver<Dim>& s);
     /// Every process's own bodies, in id order, into `whole` on process 0 (a solver of the same
-    /// scene, for the outputs; its lists are not rebuilt), with s's time and step. Collective.
+    /// scene, for the outputs and checkpoints; its lists hold the springs alone, to be rebuilt),
+    /// with s's time, step and box. Collective.
     void gather(const Solver<Dim>& s, Solver<Dim>& whole) const;
 
     /// What every process holds of `mine`, (id, value) pairs of plain values, on every process in
@@ -143,7 +144,7 @@ class Domain {
                 std::vector<WallSpring>& wall_springs) const;
     /// Per body, its listed pairs with a spring held (as the first body).
     std::vector<std::vector<int>> springs_by_body(const Solver<Dim>& s) const;
-    void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws);
+    void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws) const;
     void rebalance(Solver<Dim>& s, bool always);
     /// Sends every body this process owns (first: every body in its box) to whoever will hold
     /// it, and keeps what it receives, in id order.

@@ -85,13 +85,11 @@ void refuse_unshared(const Scene& scene, const RunOptions& opt, int n_ranks) {
     auto refuse = [&](int line, const std::string& key) {
         scene.fail(line, key, fmt::format("not yet available in a run on {} processes (run it on one)", n_ranks));
     };
-    if (!opt.restart.empty()) throw SceneError(fmt::format("--restart: not yet available in a run on {} processes", n_ranks));
     // A periodic box wraps bodies at rebuilds, so its bits follow the rebuilds: one skin for all,
     // as a distributed run lists (Domain::distribute), gives the same rebuilds.
     if (sim.any_periodic() && sim.skin_growth != 1.0)
         scene.fail(sim.line, "simulation.skin_growth",
                    fmt::format("a periodic box on {} processes needs 1 (got {})", n_ranks, sim.skin_growth));
-    if (out.checkpoint_every > 0) refuse(out.line_checkpoint_every, "output.checkpoint_every");
     if (out.wall_forces_every > 0) refuse(out.line, "output.wall_forces_every");
     if (out.contact_forces) refuse(out.line, "output.contact_forces");
 }
@@ -129,6 +127,9 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     if (!refused.empty()) throw SceneError(refused);
     Simulation<Dim> sim(scene, opt.force);
     const long n_steps = sim.plan().steps;
+    // A checkpoint holds every body, whoever wrote it: each process restores it whole, then
+    // keeps its share.
+    if (!opt.restart.empty()) sim.restore(opt.restart, n_steps);
     Domain<Dim> domain(comm);
     try {
         domain.distribute(sim.solver());

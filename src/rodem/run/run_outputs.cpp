@@ -141,7 +141,9 @@ template <int Dim>
 void RunOutputs<Dim>::save(Simulation<Dim>& sim, const std::filesystem::path& path) {
     LoopState& st = sim.state();
     if (series_) series_->sync(), st.series_bytes = series_->bytes(), st.series_crc = series_->crc();
-    write_file_atomic(path, sim.checkpoint());
+    // (A distributed run's: every body gathered, one file, read back by any number of processes.)
+    const Solver<Dim>& whole = view(sim);
+    if (writes_) write_file_atomic(path, checkpoint_file(sim.scene(), whole, st));
 }
 
 template <int Dim>

@@ -124,7 +124,7 @@ void Domain<Dim>::unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, 
 }
 
 template <int Dim>
-void Domain<Dim>::install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws) {
+void Domain<Dim>::install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws) const {
     const auto& B = s.bodies_;
     auto sphere_of = [&](int id, int k) {
         const auto it = std::lower_bound(B.id.begin(), B.id.end(), id);

@@ -158,11 +158,11 @@ void Domain<Dim>::ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int
 template <int Dim>
 void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
     const auto& B = s.bodies_;
-    const std::vector<std::vector<int>> no_springs(B.n_bodies());
+    const auto pairs_of = springs_by_body(s);
     std::string mine;
     for (int b = 0; b < B.n_bodies(); ++b)
         if (B.fixed[b] < 2)  // (owned here since the last share, wherever it has moved since)
-            pack(s, b, true, no_springs, mine);
+            pack(s, b, true, pairs_of, mine);
     const auto all = comm_.gather(mine);
     if (!comm_.root()) return;
     std::vector<std::pair<int, std::string_view>> packages;  // (id, package after its length)
@@ -182,7 +182,12 @@ void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
         unpack(whole, in, pos, ps, ws);
     }
     whole.t_ = s.t_, whole.steps_ = s.steps_, whole.next_id_ = s.next_id_;
-    whole.neighbors_.invalidate();
+    // The box (a pressure control moves it, a shear its images), and the springs, as one
+    // process's lists before a rebuild: what a checkpoint holds.
+    whole.periodic_ = s.periodic_;
+    whole.neighbors_.built_offset = s.neighbors_.built_offset, whole.neighbors_.built_height = s.neighbors_.built_height;
+    if (whole.periodic_.any) whole.neighbors_.set_box(whole.periodic_);
+    install(whole, ps, ws);
     whole.pass_.forget_lists();
 }
 
