@@ -165,6 +165,7 @@ class Domain {
     /// Per process: the owned bodies (indices) whose ghosts it holds, in id order; and the
     /// ghosts here (indices) from each process, in the order it sends them.
     std::vector<std::vector<int>> ghost_to_, ghost_from_;
+    std::vector<int> ghost_sources_;  ///< the processes ghost_from_ names, ascending (refresh's sources)
 };
 
 }  // namespace rodem

@@ -135,6 +135,9 @@ void Domain<Dim>::list_ghosts(const Solver<Dim>& s) {
         for (int d : near)
             if (d != me) ghost_to_[d].push_back(b);
     }
+    ghost_sources_.clear();
+    for (int r = 0; r < comm_.size(); ++r)
+        if (!ghost_from_[r].empty()) ghost_sources_.push_back(r);
 }
 
 template <int Dim>
@@ -209,10 +212,7 @@ void Domain<Dim>::refresh(Solver<Dim>& s) {
         out.push_back({d, std::move(bytes)});
     }
     std::size_t heard = 0;
-    std::vector<int> sources;
-    for (int r = 0; r < comm_.size(); ++r)
-        if (!ghost_from_[r].empty()) sources.push_back(r);
-    for (const auto& [source, bytes] : comm_.exchange_with(out, sources)) {
+    for (const auto& [source, bytes] : comm_.exchange_with(out, ghost_sources_)) {
         heard += ghost_from_[source].size();
         std::size_t pos = 0;
         if (bytes.size() != ghost_from_[source].size() * (sizeof(int) + record_bytes()))
