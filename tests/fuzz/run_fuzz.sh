@@ -20,7 +20,8 @@ case "$target" in
     sources=("$src/tests/fuzz/scene_fuzz.cpp" "$src/src/rodem/scene/scene_toml.cpp" "$src/src/rodem/scene/scene_tables.cpp" "$src/src/rodem/scene/scene_keys.cpp" "$src/src/rodem/scene/scene_box.cpp" "$src/src/rodem/mesh/mesh_file.cpp") ;;
   checkpoint)
     sources=("$src/tests/fuzz/checkpoint_fuzz.cpp" "$src/src/rodem/scene/scene_toml.cpp" "$src/src/rodem/scene/scene_tables.cpp" "$src/src/rodem/scene/scene_keys.cpp" "$src/src/rodem/scene/scene_box.cpp" "$src/src/rodem/mesh/mesh_file.cpp" "$src/src/rodem/io/checkpoint.cpp"
-             "$src/src/rodem/instantiate_3d.cpp" "$src/src/rodem/neighbor/neighbor_list.cpp" "$src/src/rodem/mass_properties.cpp" "$src/src/rodem/contact/laws.cpp") ;;
+             "$src/src/rodem/instantiate_3d.cpp" "$src/src/rodem/neighbor/neighbor_list.cpp" "$src/src/rodem/mass_properties.cpp" "$src/src/rodem/contact/laws.cpp"
+             "$src/src/rodem/parallel/comm_serial.cpp" "$src/src/rodem/parallel/partition_serial.cpp") ;;
   *) echo "unknown target $target"; exit 2 ;;
 esac
 bin="$work/${target}_fuzz"

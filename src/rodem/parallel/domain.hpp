@@ -168,6 +168,8 @@ class Domain {
     std::vector<int> ghost_sources_;  ///< the processes ghost_from_ names, ascending (refresh's sources)
 };
 
-}  // namespace rodem
+// Compiled once per dimension beside the solver (instantiate_2d.cpp, instantiate_3d.cpp).
+extern template class Domain<2>;
+extern template class Domain<3>;
 
-#include "rodem/parallel/detail/domain_impl.hpp"
+}  // namespace rodem

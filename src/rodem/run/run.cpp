@@ -79,7 +79,7 @@ void step_to(Simulation<Dim>& sim, RunOutputs<Dim>& outputs, long n_steps) {
 }
 
 /// What a distributed run does not do yet: refused before anything runs, with the key that asks.
-void refuse_unshared(const Scene& scene, const RunOptions& opt, int n_ranks) {
+void refuse_unshared(const Scene& scene, int n_ranks) {
     const auto& sim = scene.simulation;
     const auto& out = scene.output;
     auto refuse = [&](int line, const std::string& key) {
@@ -114,7 +114,7 @@ std::string processes_json(const Domain<Dim>& domain, parallel::Comm& comm, long
 /// gathered to it.
 template <int Dim>
 RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& comm) {
-    refuse_unshared(scene, opt, comm.size());
+    refuse_unshared(scene, comm.size());
     // Step 1 on a copy, on process 0 alone (a copy of the whole scene is memory every process
     // would hold at once); its refusal ends every process alike.
     std::string refused;

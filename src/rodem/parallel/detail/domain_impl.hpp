@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: MIT
-// Domain<Dim>'s phases (parallel/domain.hpp). Included by domain.hpp only.
+// Domain<Dim>'s phases (parallel/domain.hpp), compiled with the solver (instantiate_2d.cpp,
+// instantiate_3d.cpp): only the library includes it.
 #pragma once
 #include <fmt/format.h>
 
 #include <cmath>
+
+#include "rodem/parallel/domain.hpp"
 
 namespace rodem {
 
