@@ -252,7 +252,6 @@ void SimImpl<Dim>::remove_bodies(const std::vector<int>& ids) {
     const std::vector<int> idx = indices_of(ids);
     Changing c(*this);
     solver().remove_bodies(idx);
-    recorded_from_ = solver().steps();  // (the recorded contacts named the old indices)
 }
 
 template <int Dim>
@@ -262,9 +261,8 @@ py::dict SimImpl<Dim>::contacts() const {
             "contacts(): the force passes list no contacts: set record_contacts = True, then step");
     if (solver().steps() <= recorded_from_)
         throw std::runtime_error(
-            "contacts(): no force pass has been recorded yet (or the bodies changed since): step first");
+            "contacts(): no force pass has been recorded yet: step first");
     const auto& rec = solver().recorded_contacts();
-    const auto& ids = solver().bodies().id;
     const auto n = static_cast<py::ssize_t>(rec.size());
     auto ints = [&] { return py::array_t<int>(n); };
     auto vecs = [&] { return py::array_t<double>({n, py::ssize_t{Dim}}); };
@@ -278,7 +276,7 @@ py::dict SimImpl<Dim>::contacts() const {
     for (py::ssize_t k = 0; k < n; ++k) {
         const auto& c = rec[k];
         const bool to_wall = c.body_j < 0;
-        ubi(k) = ids[c.body_i], ubj(k) = to_wall ? -1 : ids[c.body_j];
+        ubi(k) = c.body_i, ubj(k) = to_wall ? -1 : c.body_j;
         usi(k) = c.sphere_i, usj(k) = to_wall ? -1 : c.sphere_j, uw(k) = to_wall ? c.sphere_j : -1;
         uo(k) = c.overlap;
         for (int a = 0; a < Dim; ++a) {

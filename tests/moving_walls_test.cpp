@@ -185,7 +185,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(moving_walls_same_bits_on_one_and_two_threads, T, 
         omp_set_num_threads(threads);
         s.record_contacts = true;
         for (int k = 0; k < 3000; ++k) s.step();
-        states[threads - 1] = s.save_state() + wall_force_rows(s, 4);
+        states[threads - 1] = s.save_state() + wall_force_rows(contacts_by_id(s), s.walls(), s.time(), 4);
     }
     omp_set_num_threads(2);
     BOOST_TEST(states[0] == states[1]);

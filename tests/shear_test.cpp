@@ -296,11 +296,11 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(a_scene_continues_a_sheared_state, T, Dims) {
     BOOST_TEST(b.periodic().offset == offset);
     double scale = 0.0, off_b = 0.0, off_c = 0.0;
     const auto ia = a.bodies().by_id(), ib = b.bodies().by_id(), ic = c.bodies().by_id();
-    for (std::size_t k = 0; k < ia.size(); ++k) {
-        const auto fa = a.bodies().force[ia[k]];
+    for (std::size_t q = 0; q < ia.size(); ++q) {
+        const auto fa = a.bodies().force[ia[q]];
         scale = std::max(scale, fa.norm());
-        off_b = std::max(off_b, (b.bodies().force[ib[k]] - fa).norm());
-        off_c = std::max(off_c, (c.bodies().force[ic[k]] - fa).norm());
+        off_b = std::max(off_b, (b.bodies().force[ib[q]] - fa).norm());
+        off_c = std::max(off_c, (c.bodies().force[ic[q]] - fa).norm());
     }
     BOOST_TEST(scale > 0.0);
     BOOST_TEST(off_b <= 1e-6 * scale);

@@ -27,11 +27,12 @@
 
 namespace rodem {
 
-/// One contact of a recorded force pass (Solver::record_contacts): the two spheres touching
-/// (body_j = -1: a wall, whose index sphere_j then holds), the contact point, the unit normal
-/// (from the first body into the second), the overlap [m] (negative within a contact's time
-/// window, see docs/model.md) and the contact's force on the second body [N] in its normal
-/// and tangential parts (the first body gets the opposite).
+/// One contact of a recorded force pass (Solver::record_contacts): the two bodies by id and
+/// their spheres touching, each by its index within its body (body_j = -1: a wall, whose index
+/// sphere_j then holds), the contact point, the unit normal (from the first body into the
+/// second), the overlap [m] (negative within a contact's time window, see docs/model.md) and the
+/// contact's force on the second body [N] in its normal and tangential parts (the first body gets
+/// the opposite). By id, a record outlives the bodies' renumbering and removal after its pass.
 template <int Dim>
 struct ContactRecord {
     using Vec = typename Space<Dim>::Vec;
@@ -149,11 +150,9 @@ class ForcePass {
     /// half kick once its force is whole (only when every body is in a block and no contact
     /// comes after the blocks).
     void begin(NeighborList<Dim>& lists, int n_bodies, bool kick, bool virial, bool record, bool capsules);
-    /// The lists are being replaced or renumbered: their slots and the recorded contacts go.
-    void forget_lists() {
-        slots_builds_ = -1;
-        contacts_.clear();
-    }
+    /// The lists are being replaced or renumbered: their slots go (the recorded contacts, by
+    /// id, stay).
+    void forget_lists() { slots_builds_ = -1; }
 
     /// Runs own(k) for every block, then received(k) (its slots and kicks), shared out over the
     /// calling team (every thread calls this) or all on one thread.

@@ -55,10 +55,13 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(listed_forces_are_the_bodies_forces, D, Dims) {
         const auto& B = s.bodies();
         std::vector<Vec> sum(B.n_bodies());
         for (int b = 0; b < B.n_bodies(); ++b) sum[b] = B.mass[b] * s.gravity();
+        std::vector<int> at_id(B.n_bodies() + 1, -1);  // (the records name bodies by id)
+        for (int b = 0; b < B.n_bodies(); ++b) at_id[B.id[b]] = b;
         for (const auto& c : s.recorded_contacts()) {
             const Vec f = c.normal_force + c.tangential_force;
-            sum[c.body_i] -= f;
-            if (c.body_j >= 0) sum[c.body_j] += f, ++between;
+            const int bi = at_id[c.body_i], bj = c.body_j >= 0 ? at_id[c.body_j] : -1;
+            sum[bi] -= f;
+            if (bj >= 0) sum[bj] += f, ++between;
             else ++on_floor;
             // The parts are what they say: along the normal (pushing the bodies apart) and across it.
             BOOST_TEST(std::abs(c.normal.norm() - 1.0) < 1e-12);
@@ -66,10 +69,10 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(listed_forces_are_the_bodies_forces, D, Dims) {
             BOOST_TEST(std::abs(c.tangential_force.dot(c.normal)) <= 1e-9 * (f.norm() + 1e-30));
             with_friction += c.tangential_force.norm() > 0.0;
             // The spheres named are the bodies' own, and the point lies between their surfaces.
-            BOOST_TEST(B.sphere_body[c.sphere_i] == c.body_i);
-            if (c.body_j >= 0) BOOST_TEST(B.sphere_body[c.sphere_j] == c.body_j);
+            BOOST_TEST((c.sphere_i >= 0 && c.sphere_i < B.shape[bi].N));
+            if (bj >= 0) BOOST_TEST((c.sphere_j >= 0 && c.sphere_j < B.shape[bj].N));
             else BOOST_TEST(c.sphere_j < static_cast<int>(s.walls().size()));
-            BOOST_TEST((c.point - B.x[c.body_i]).norm() < 0.5 * B.shape[c.body_i].L() + 1e-3);
+            BOOST_TEST((c.point - B.x[bi]).norm() < 0.5 * B.shape[bi].L() + 1e-3);
         }
         for (int b = 0; b < B.n_bodies(); ++b)
             BOOST_TEST((sum[b] - B.force[b]).norm() <= 1e-9 * B.mass[b] * 9.81, "body " << b << " at step " << k);

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # A distributed run gives the serial run's bytes: final_state.csv of the frictional piles (2D, 3D)
-# and the hoppers' discharge.csv, orientation.csv and final_state.csv, and the sheared periodic
-# boxes' files on 1, 2 and 3 processes; a checkpoint continued on another number of processes (more than the cores: --oversubscribe) against the same binary run
+# and the hoppers' discharge.csv, orientation.csv, final_state.csv, wall_forces.csv and
+# contacts.csv, and the sheared periodic boxes' files (contacts' VTK frames too) on 1, 2 and 3
+# processes; a checkpoint continued on another number of processes (more than the cores: --oversubscribe) against the same binary run
 # alone; bad input under mpirun says one line, exits 2 on every process and writes nothing; a
 # cut thinner than the contact reach is refused naming the process count the scene allows.
 #   tests/mpi/run_mpi.sh RODEM MPIEXEC SOURCE_DIR WORK_DIR
@@ -22,22 +23,39 @@ for dim in 2 3; do
     echo "${dim}D pile, $np processes x $threads threads: final_state.csv byte-identical"
   done
 done
-# Hoppers: poured by a source, stats rows, and (2D) the discharge through the sink.
-for case in "hopper_2d:0.5:discharge.csv orientation.csv final_state.csv" "hopper_3d:0.15:discharge.csv orientation.csv final_state.csv"; do
+# Hoppers: poured by a source, stats rows, (2D) the discharge through the sink, the forces on
+# the walls and the contacts of the last step.
+hopper_files="discharge.csv orientation.csv final_state.csv wall_forces.csv contacts.csv"
+recorded=(--set output.wall_forces_every=40 --set output.contact_forces=true)
+for case in "hopper_2d:0.5:$hopper_files" "hopper_3d:0.15:$hopper_files"; do
   IFS=: read -r name duration files <<< "$case"
-  "$rodem" run "$src/tests/mpi/$name.toml" --out "$work/serial_$name" --quiet --threads 1 --set simulation.duration=$duration
+  "$rodem" run "$src/tests/mpi/$name.toml" --out "$work/serial_$name" --quiet --threads 1 \
+    --set simulation.duration=$duration "${recorded[@]}"
+  [ "$(grep -vc ',0,0,0,0,0,0$' "$work/serial_$name/wall_forces.csv")" -gt 10 ] || fail "$name: too few wall forces"
+  [ "$name" = hopper_2d ] || [ "$(wc -l < "$work/serial_$name/contacts.csv")" -gt 10 ] || fail "$name: too few contacts"
   for np in 2 3; do
     "$mpiexec" --oversubscribe -np $np "$rodem" run "$src/tests/mpi/$name.toml" --out "$work/np${np}_$name" --quiet \
-      --threads 1 --set simulation.duration=$duration
+      --threads 1 --set simulation.duration=$duration "${recorded[@]}"
     for f in $files; do
       cmp "$work/serial_$name/$f" "$work/np${np}_$name/$f" || fail "$name on $np processes: $f differs"
     done
     echo "$name, $np processes: $files byte-identical"
   done
 done
+# Ten times the 3D hopper's rods (11 000 spheres by the end): the serial run renumbers its bodies in
+# cell order (from 4 096 spheres), a process's share is in id order; the same bits all the same.
+"$rodem" run "$src/tests/mpi/hopper_3d.toml" --scale 10 --out "$work/serial_big" --quiet --threads 1 \
+  --set simulation.duration=0.3
+"$mpiexec" --oversubscribe -np 2 "$rodem" run "$src/tests/mpi/hopper_3d.toml" --scale 10 --out "$work/np2_big" --quiet \
+  --threads 1 --set simulation.duration=0.3
+for f in discharge.csv final_state.csv; do
+  cmp "$work/serial_big/$f" "$work/np2_big/$f" || fail "the larger 3D hopper on 2 processes: $f differs"
+done
+echo "3D hopper x 10 ($(($(wc -l < "$work/serial_big/final_state.csv") - 1)) rods), 2 processes: discharge.csv, final_state.csv byte-identical"
 # Sheared periodic boxes under a pressure control (Lees-Edwards images across the faces), with
 # every series on: every file but summary.json (which holds run times) byte for byte.
-series=(--set output.stress_every=20 --set output.every=200 --set output.vtk_every=0.01 --set "output.snapshots=[0.02]")
+series=(--set output.stress_every=20 --set output.every=200 --set output.vtk_every=0.01 --set "output.snapshots=[0.02]"
+        --set output.contact_forces=true)
 files() { (cd "$1" && find . -type f ! -name summary.json | sort | xargs md5sum); }
 for dim in 2 3; do
   scene=$src/tests/mpi/shear_${dim}d.toml

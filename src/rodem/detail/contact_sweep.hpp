@@ -172,13 +172,18 @@ RODEM_SWEEP
     if (!kernel_(pair, c, inv_m, xi, g.cache, f, fn)) return;
     ++g.active;
     apply(bi, bj, c.ra, c.rb, f, slot);
-    if (g.record) {
+    // (A pair with a mobile ghost first is recorded where that ghost is owned, as the owner computes it too.)
+    if (g.record && B.fixed[bi] != 2) {
         const Vec f_n = fn * c.n;
-        g.record->push_back({bi, bj, si, sj, c.delta, Vec(B.x[bi] + c.ra), c.n, f_n, Vec(f - f_n)});
+        const bool two = bj >= 0;
+        g.record->push_back({B.id[bi], two ? B.id[bj] : -1, si - B.first_sphere[bi], two ? sj - B.first_sphere[bj] : sj,
+                             c.delta, Vec(B.x[bi] + c.ra), c.n, f_n, Vec(f - f_n)});
     }
     // The branch vector x_j - x_i (j's image) is ra - rb: the contact point cancels.
-    // (Once per pair over the processes of a distributed run: where its first body is owned.)
-    if (virial && bj >= 0 && B.fixed[bi] < 2) g.virial.add(split(grid_t, f * (c.ra - c.rb).transpose()));
+    // (Once per pair over the processes of a distributed run: not where its first body is a
+    // mobile ghost, since that body's owner computes the pair too; a fixed ghost's pairs are
+    // computed only where the mobile body is owned, as two fixed bodies never pair.)
+    if (virial && bj >= 0 && B.fixed[bi] != 2) g.virial.add(split(grid_t, f * (c.ra - c.rb).transpose()));
 }
 
 // Shared by sphere-sphere and sphere-wall: contact point velocities and the contact's own

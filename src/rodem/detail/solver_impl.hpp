@@ -295,7 +295,7 @@ void Solver<Dim>::remove_bodies(const std::vector<int>& indices) {
 
 template <int Dim>
 void Solver<Dim>::reorder_bodies(const std::vector<int>& order) {
-    pass_.forget_lists();  // (its slots and contacts name bodies and spheres by the old indices)
+    pass_.forget_lists();  // (its slots name bodies by the old indices)
     std::vector<int> new_sphere;
     bodies_.reorder(order, new_sphere);
     auto gather = [&](auto& field) {

@@ -150,12 +150,16 @@ std::string contacts_vtp_text(const Bodies<Dim>& b, const std::vector<ContactRec
         Vec a, b, f = Vec::Zero();
         double fn = 0.0, ft = 0.0;
     };
+    std::vector<int> at_id(b.id.empty() ? 0 : *std::max_element(b.id.begin(), b.id.end()) + 1, -1);
+    for (int k = 0; k < b.n_bodies(); ++k) at_id[b.id[k]] = k;
+    auto here = [&](int id) { return id < 0 || (id < static_cast<int>(at_id.size()) && at_id[id] >= 0); };
     std::map<std::pair<int, int>, int> index;
     std::vector<Line> lines;
     for (const auto& c : contacts) {
+        if (!here(c.body_i) || !here(c.body_j)) continue;  // (a body removed since the pass: by a sink)
         const int other = c.body_j >= 0 ? c.body_j : -1 - c.sphere_j;
         const auto [it, fresh] = index.try_emplace({c.body_i, other}, static_cast<int>(lines.size()));
-        if (fresh) lines.push_back({b.x[c.body_i], c.body_j >= 0 ? b.x[c.body_j] : c.point});
+        if (fresh) lines.push_back({b.x[at_id[c.body_i]], c.body_j >= 0 ? b.x[at_id[c.body_j]] : c.point});
         Line& l = lines[it->second];
         l.f += c.normal_force + c.tangential_force;
         l.fn += c.normal_force.norm(), l.ft += c.tangential_force.norm();

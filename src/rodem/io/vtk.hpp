@@ -30,7 +30,8 @@ std::string vtp_text(const Bodies<Dim>& b);
 template <int Dim>
 std::string walls_vtp_text(const std::vector<Wall<Dim>>& walls, double t, double plane_size);
 
-/// One contacts frame (.vtp) of the recorded contacts.
+/// One contacts frame (.vtp) of the recorded contacts by id (contacts_by_id), the bodies b
+/// holding every id they name.
 template <int Dim>
 std::string contacts_vtp_text(const Bodies<Dim>& b, const std::vector<ContactRecord<Dim>>& contacts);
 

@@ -4,6 +4,7 @@
 // recorded; and contacts.csv, the contacts of the last recorded pass.
 #pragma once
 #include <string>
+#include <vector>
 
 #include "rodem/solver.hpp"
 
@@ -12,14 +13,21 @@ namespace rodem {
 inline constexpr const char* wall_forces_header = "t,wall,fx,fy,fz,tx,ty,tz\n";
 inline constexpr const char* contacts_header = "a,b,x,y,z,nx,ny,nz,fn,ft\n";
 
-/// One row per wall of the scene (a mesh is one wall): the sums over the recorded contacts, in
-/// their order (the lists' blocks in order: the same bits for any number of threads).
+/// The recorded contacts, every one once over the processes of a distributed run and on each of
+/// them, the lower id first (the normal and the forces turned to match), in order of (ids,
+/// spheres): the same rows for any list layout, thread count or decomposition. Collective.
 template <int Dim>
-std::string wall_force_rows(const Solver<Dim>& solver, int n_scene_walls);
+std::vector<ContactRecord<Dim>> contacts_by_id(const Solver<Dim>& solver);
 
-/// The recorded contacts, one row each: bodies a and b by id (b = -1 - wall for a wall), the
+/// One row per wall of the scene (a mesh is one wall) at time t [s]: the sums over the
+/// contacts (by id, as contacts_by_id gives them) with walls.
+template <int Dim>
+std::string wall_force_rows(const std::vector<ContactRecord<Dim>>& by_id, const std::vector<Wall<Dim>>& walls,
+                            double t, int n_scene_walls);
+
+/// The contacts (by id), one row each: bodies a and b by id (b = -1 - wall for a wall), the
 /// point, the unit normal from a to b, the normal and tangential force magnitudes [N].
 template <int Dim>
-std::string contact_rows(const Solver<Dim>& solver);
+std::string contact_rows(const std::vector<ContactRecord<Dim>>& by_id, const std::vector<Wall<Dim>>& walls);
 
 }  // namespace rodem

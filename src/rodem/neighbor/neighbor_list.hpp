@@ -4,6 +4,8 @@
 // half the skin (its body's own half skin: fast bodies in free flight get larger ones, see
 // set_half_skins). Each entry carries its contact's tangential spring, carried over on rebuild, so
 // history lookup is O(1) in the force pass. Spheres of one body never pair; nor do two fixed ones.
+// A pair's first sphere is of the body with the lower id, so that its contact is computed the same
+// way (the same bits) however the bodies are numbered: renumbered in cell order, or a share.
 //
 // Periodic axes: each pair stores the image shift of its second sphere found at the build, and
 // bodies are wrapped into the box only at builds (as LAMMPS remaps atoms at reneighbouring), so
@@ -12,10 +14,10 @@
 //
 // Blocks: the bodies are cut into contiguous ranges holding about equal numbers of contacts. The
 // force pass runs block by block (in parallel); a block adds its contacts' forces straight into
-// its own bodies, and a pair whose second body lies in a later block leaves that body's share in
-// a slot that the later block adds after its own contacts. The blocks depend on the lists only,
-// never on the number of threads, so every body sums its forces in the same order whatever the
-// number of threads: bit-identical results.
+// its own bodies, and a pair whose second body lies in another block leaves that body's share in
+// a slot that the other block adds after its own contacts. The sums are exact (exact_sum.hpp),
+// so a body's force is the same whatever the order of its contacts: bit-identical results on any
+// number of threads or processes.
 //
 // Insertion: a body added while the lists are current (a poured rod) gets its pairs and wall
 // contacts listed on their own ("extras", from the last build's cell grid), which the force pass
@@ -59,7 +61,7 @@ struct PairContact {
     typename Space<Dim>::Vec xi;    ///< tangential spring [m]
     int bi = 0, bj = 0;             ///< their bodies
     int image = 0;                  ///< index into NeighborList::shift of the image of j nearest i
-    int slot = -1;                  ///< boundary slot of j's share (j in a later block), else -1
+    int slot = -1;                  ///< boundary slot of j's share (j in another block), else -1
 };
 
 template <int Dim>
@@ -299,7 +301,7 @@ class NeighborList {
         Vec x;         ///< sphere centre (not wrapped: images are found from it) [m]
         double bound;  ///< radius plus capsule half length [m]
         double sigma;  ///< its body's half skin [m]
-        int sphere, body;
+        int sphere, id;  ///< (its body's id: a pair is listed under the body of the lower id)
     };
     std::vector<Cell> cells_;  ///< the spheres in cell order
     std::vector<PairContact<Dim>> old_pairs_;
@@ -334,14 +336,14 @@ class NeighborList {
         double E, bound, inv_s;
         double sigma;  ///< half skin [m]
         double scale;  ///< largest |coordinate| of the centre plus E [m]: the rounding slack's scale
-        int first, N;
+        int first, N, id;
         char fixed;
     };
     /// What the centre test reads, in cell order: R = E + bound [m].
     struct RodKey {
         Vec x;
         double R, sigma;
-        int body;
+        int body, id;
         char fixed;
     };
     /// A rod near the one searched, and the range of the searched rod's spheres [i0, i1] that

@@ -81,17 +81,11 @@ void step_to(Simulation<Dim>& sim, RunOutputs<Dim>& outputs, long n_steps) {
 /// What a distributed run does not do yet: refused before anything runs, with the key that asks.
 void refuse_unshared(const Scene& scene, int n_ranks) {
     const auto& sim = scene.simulation;
-    const auto& out = scene.output;
-    auto refuse = [&](int line, const std::string& key) {
-        scene.fail(line, key, fmt::format("not yet available in a run on {} processes (run it on one)", n_ranks));
-    };
     // A periodic box wraps bodies at rebuilds, so its bits follow the rebuilds: one skin for all,
     // as a distributed run lists (Domain::distribute), gives the same rebuilds.
     if (sim.any_periodic() && sim.skin_growth != 1.0)
         scene.fail(sim.line, "simulation.skin_growth",
                    fmt::format("a periodic box on {} processes needs 1 (got {})", n_ranks, sim.skin_growth));
-    if (out.wall_forces_every > 0) refuse(out.line, "output.wall_forces_every");
-    if (out.contact_forces) refuse(out.line, "output.contact_forces");
 }
 
 /// summary.json's "processes" of a distributed run: per process, the bodies it owns and the

@@ -157,7 +157,7 @@ void RunOutputs<Dim>::write_frame(Simulation<Dim>& sim, const Solver<Dim>& solve
     write_file_atomic(dir_ / name, vtp_text(solver.bodies()));
     write_file_atomic(dir_ / walls_frame_name(name), walls_vtp_text(solver.walls(), solver.time(), plane_size_));
     if (contacts_)
-        write_file_atomic(dir_ / contacts_frame_name(name), contacts_vtp_text(solver.bodies(), solver.recorded_contacts()));
+        write_file_atomic(dir_ / contacts_frame_name(name), contacts_vtp_text(solver.bodies(), last_contacts_));
     st.frames.emplace_back(solver.time(), name);
     write_file_atomic(dir_ / "rods.pvd", pvd_text(st.frames, true, contacts_));
 }
@@ -169,6 +169,7 @@ void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
     LoopState& st = sim.state();
     const long s = solver.steps();
     const double t = solver.time();
+    if (solver.record_contacts) last_contacts_ = contacts_by_id(solver);  // (collective)
     // Frame k at the step nearest k vtk_every (no drift from a rounded stride).
     const bool frame = vtk_stride_ > 0 && s >= std::lround(static_cast<double>(st.frames.size()) * out.vtk_every / solver.dt());
     const bool snapshot = std::find(snapshot_steps_.begin(), snapshot_steps_.end(), s) != snapshot_steps_.end();
@@ -183,7 +184,7 @@ void RunOutputs<Dim>::after_step(Simulation<Dim>& sim, bool first) {
         if (row && writes_) series_->write(rows(whole, fmt::format("{:.17g},", t), true));
     }
     if (stress_.due(s)) stress_.add(stress_row(solver));  // (every process: the stress is summed over them all)
-    if (wall_forces_.due(s) && !first) wall_forces_.add(wall_force_rows(solver, static_cast<int>(sim.scene().walls.size())));
+    if (wall_forces_.due(s) && !first) wall_forces_.add(wall_force_rows(last_contacts_, solver.walls(), t, static_cast<int>(sim.scene().walls.size())));
     sim.solver().record_contacts = records_at(sim, s + 1);
     if (ck_stride_ > 0 && s % ck_stride_ == 0 && !first) {
         const double asked = static_cast<double>(s / ck_stride_) * out.checkpoint_every;
@@ -217,7 +218,7 @@ void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
     if (!writes_) return;
     write_file_atomic(dir_ / "final_state.csv", std::string(body_columns) + "\n" + rows(solver, "", false));
     write_file_atomic(dir_ / "summary.json", summary_json(solver, wall_seconds, extra));
-    if (contacts_) write_file_atomic(dir_ / "contacts.csv", contacts_header + contact_rows(solver));
+    if (contacts_) write_file_atomic(dir_ / "contacts.csv", contacts_header + contact_rows(last_contacts_, solver.walls()));
     if (series_) series_->commit();
 }
 

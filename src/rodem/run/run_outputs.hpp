@@ -58,6 +58,8 @@ class RunOutputs : public StepObserver<Dim> {
     CsvSeries stress_;  ///< stress.csv ([output] stress_every)
     CsvSeries wall_forces_;  ///< wall_forces.csv ([output] wall_forces_every)
     bool contacts_ = false;        ///< [output] contact_forces
+    /// The contacts of the last force pass that recorded them, by id (every process holds all).
+    std::vector<ContactRecord<Dim>> last_contacts_;
     /// Whether step s writes something from the contacts: its force pass records them.
     bool records_at(const Simulation<Dim>& sim, long s) const;
     long every_ = 0, vtk_stride_ = 0, ck_stride_ = 0, stats_stride_ = 0;

@@ -169,7 +169,7 @@ void NeighborList<Dim>::fill_cells(const Bodies<Dim>& b, int n_threads) {
     for (int m = 0; m < n; ++m) {
         const int k = cell_items_[m];
         cells_[m] = {b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], half_skin_[b.sphere_body[k]], k,
-                     b.sphere_body[k]};
+                     b.id[b.sphere_body[k]]};
     }
 }
 
@@ -208,7 +208,7 @@ template <int Dim>
 void NeighborList<Dim>::search_sphere(const Bodies<Dim>& b, int i, std::vector<Found>& out, std::size_t& n_out) const {
     const auto& dims = grid_dims_;
     const int bi = b.sphere_body[i];
-    const int after_i = b.first_sphere[bi + 1];
+    const int id_i = b.id[bi];
     const bool fixed_i = b.fixed[bi];
     const double sigma_i = half_skin_[bi];
     const Vec x_i = b.sphere_x[i];
@@ -241,8 +241,9 @@ void NeighborList<Dim>::search_sphere(const Bodies<Dim>& b, int i, std::vector<F
                 if (out.size() < n_out + (m1 - m0)) out.resize(2 * (n_out + (m1 - m0)) + 64);
                 Found* dst = out.data();
                 // Branch-free: every candidate is tested and written, and kept (the count
-                // advanced) when it is near, of a later body (a rod's spheres are consecutive,
-                // so j >= after_i), and not fixed with i fixed.
+                // advanced) when it is near, of a body of a higher id, and not fixed with i
+                // fixed. (Ordered by id, not by index, a pair has the same first body however
+                // the bodies are laid out: renumbered in cell order, or a process's share.)
                 for (int m = m0; m < m1; ++m) {
                     const Cell& cj = cells_[m];
                     const int j = cj.sphere;
@@ -250,7 +251,7 @@ void NeighborList<Dim>::search_sphere(const Bodies<Dim>& b, int i, std::vector<F
                     const double cut = bound_i + cj.bound + (sigma_i + cj.sigma) + (crosses(image) ? shear_margin : 0.0);
                     const Vec xj = cj.x + shift[image];
                     bool near = (xj - x_i).squaredNorm() < cut * cut;
-                    near = near && j >= after_i && !(fixed_i && b.fixed[cj.body]);
+                    near = near && cj.id > id_i && !(fixed_i && b.fixed[b.sphere_body[j]]);
                     dst[n_out] = {i, j, image};
                     n_out += near;
                 }
@@ -338,6 +339,7 @@ void NeighborList<Dim>::bin_rods(const Bodies<Dim>& b) {
         r.first = b.first_sphere[k], r.N = b.first_sphere[k + 1] - r.first;
         r.inv_s = r.N > 1 ? 1.0 / b.shape[k].s : 0.0;  // (the scene checks s > 0)
         r.fixed = b.fixed[k];
+        r.id = b.id[k];
         r.sigma = half_skin_[k];
         r.scale = r.x.cwiseAbs().maxCoeff() + r.E;
         R_max = std::max(R_max, r.E + r.bound);
@@ -369,7 +371,8 @@ void NeighborList<Dim>::bin_rods(const Bodies<Dim>& b) {
     rod_keys_.resize(nb);
     fill_.assign(rod_cell_start_.begin(), rod_cell_start_.end() - 1);
     for (int k = 0; k < nb; ++k)
-        rod_keys_[fill_[rod_cell_[k]]++] = {rods_[k].x, rods_[k].E + rods_[k].bound, rods_[k].sigma, k, rods_[k].fixed};
+        rod_keys_[fill_[rod_cell_[k]]++] = {rods_[k].x, rods_[k].E + rods_[k].bound, rods_[k].sigma, k, rods_[k].id,
+                                             rods_[k].fixed};
 }
 
 template <int Dim>
@@ -384,12 +387,13 @@ void NeighborList<Dim>::search_rods(const Bodies<Dim>& b, int a0, int a1, std::v
 template <int Dim>
 std::size_t NeighborList<Dim>::rods_near(int ka, std::vector<Near>& near) const {
     const Rod& A = rods_[ka];
+    const int id_a = A.id;
     const double R_A = A.E + A.bound;
     std::array<long, Dim> c{}, c0{}, c1{};
     rod_cell_of(A.x, c);
     for (int a = 0; a < Dim; ++a)
         c0[a] = std::max(c[a] - rod_cell_depth, 0L), c1[a] = std::min(c[a] + rod_cell_depth, rod_dims_[a] - 1);
-    // Later bodies with centres within R_A + R_B + their half skins, the cells visited as runs
+    // Bodies of higher ids with centres within R_A + R_B + their half skins, the cells visited as runs
     // along x (consecutive in the grid).
     std::size_t n_near = 0;
     std::array<long, Dim> q = c0;
@@ -402,7 +406,7 @@ std::size_t NeighborList<Dim>::rods_near(int ka, std::vector<Near>& near) const 
         for (int m = m0; m < m1; ++m) {
             const RodKey& key = rod_keys_[m];
             const double reach = (R_A + key.R + (A.sigma + key.sigma)) * rod_slack;
-            const bool pass = key.body > ka && !(A.fixed && key.fixed) && (key.x - A.x).squaredNorm() < reach * reach;
+            const bool pass = key.id > id_a && !(A.fixed && key.fixed) && (key.x - A.x).squaredNorm() < reach * reach;
             dst[n_near].body = key.body;
             n_near += pass;
         }

@@ -34,12 +34,7 @@ void NeighborList<Dim>::remap(const std::vector<int>& new_index) {
         if (i < 0 || j < 0) continue;
         pairs[o] = p;
         if (two) pair_xi2[o] = pair_xi2[m];
-        if (i < j) {
-            pairs[o].i = i, pairs[o].j = j;
-        } else {
-            pairs[o].i = j, pairs[o].j = i, pairs[o].xi = -p.xi;
-            if (two) pair_xi2[o] = -pair_xi2[o];
-        }
+        pairs[o].i = i, pairs[o].j = j;  // (the first sphere's body keeps the lower id)
         ++o;
     }
     pairs.resize(o);
