@@ -72,12 +72,17 @@ struct ExactSum {
     const double lo = ((x - hi) + g.round_lo) - g.round_lo;  // (x - hi is exact)
     return {hi, lo};
 }
+// Coefficient by coefficient: the compiler inlines it (an Eigen expression assigned to each part
+// was an out-of-line call per contact).
 template <class Derived>
 [[gnu::always_inline]] inline auto split(const SumGrid& g, const Eigen::MatrixBase<Derived>& x) {
     using T = typename Derived::PlainObject;
+    const T v = x;
     ExactSum<T> s;
-    s.hi = ((x.array() + g.round_hi) - g.round_hi).matrix();
-    s.lo = (((x.array() - s.hi.array()) + g.round_lo) - g.round_lo).matrix();
+    for (Eigen::Index k = 0; k < v.size(); ++k) {
+        const ExactSum<double> p = split(g, v.coeff(k));
+        s.hi.coeffRef(k) = p.hi, s.lo.coeffRef(k) = p.lo;
+    }
     return s;
 }
 
