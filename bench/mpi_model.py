@@ -8,14 +8,13 @@ step. A model, not a measurement: it assumes cubic subdomains, ghosts in a shell
     bench/mpi_model.py [results/bench/mpi/mpi.md]
 
 Per step and process, for n spheres per process:
-    compute   c n (1 + g / 2)       c: seconds per sphere-step; g: ghosts per owned body (the
-                                    pairs across a cut are computed on both sides: half of the
-                                    ghost shell's contacts are extra work)
+    compute   c n                   c: seconds per sphere-step (each pair is computed once)
     share     d n / 10              d: what two processes on one machine spent per owned body and
                                     step beyond half the serial time (the rebuilds' full share
-                                    of every body, the refresh, the reductions), measured; it
-                                    does not shrink with more processes
-    refresh   m alpha + b / beta    m messages, b bytes per step (measured, scaled as n^(2/3))
+                                    of every body, the refresh and the forces' return, the
+                                    reductions), measured; it does not shrink with more processes
+    refresh   m alpha + b / beta    m messages, b bytes per step, the ghosts' motion out and their
+                                    forces back (measured, scaled as n^(2/3))
     reduce    k 2 alpha log2 P      k small reductions per step (the step's maxima, the guards)
     counts    P alpha_a / R         the sparse exchange's count exchange (MPI_Alltoall) at each
                                     share of the bodies, every R steps (measured); the ghosts'
@@ -51,8 +50,7 @@ m8, b8 = float(msg), float(kb) * 1e3
 
 def step_time(n, P, neighbour_only):
     shell = (n / n8) ** (2.0 / 3.0)     # ghosts, messages' bytes: the subdomain's surface
-    g = g8 * shell * n8 / n             # ghosts per owned body
-    compute = c * n * (1.0 + 0.5 * g) + (d * n / 10.0 if P > 1 else 0.0)
+    compute = c * n + (d * n / 10.0 if P > 1 else 0.0)
     msgs = min(26.0, m8 * max(1.0, math.log2(P) / 3.0)) if P > 1 else 0.0  # up to 26 neighbours in 3D
     refresh = msgs * ALPHA + b8 * shell / BETA if P > 1 else 0.0
     reduce = REDUCTIONS * 2.0 * ALPHA * math.log2(P) if P > 1 else 0.0

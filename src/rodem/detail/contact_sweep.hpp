@@ -144,7 +144,8 @@ RODEM_SWEEP_T::ContactSweep(Solver<Dim>& s, const std::vector<Normal>& table, do
 
 // The contact's force on the second body f (first -> second along n) is added to both bodies:
 // the first always (it is in the running block), the second directly when it is in the same
-// block, else into the pair's slot. bj = -1: a wall.
+// block, else into the pair's slot. bj = -1: a wall. A fixed body (Bodies::fixed odd) takes
+// none; a mobile ghost takes its share for its owner (Domain::return_forces).
 RODEM_SWEEP
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::apply(int bi, int bj, const Vec& ra, const Vec& rb, const Vec& f,
                                                         Slot* slot) {
@@ -154,7 +155,7 @@ RODEM_SWEEP
         sums[bi].tq.subtract(split(grid_t, S::cross(ra, f)));
     }
     if (bj < 0) return;
-    Slot* const to = slot ? slot : B.fixed[bj] ? nullptr : sums + bj;
+    Slot* const to = slot ? slot : (B.fixed[bj] & 1) ? nullptr : sums + bj;
     if (to) {
         to->f.add(fs);
         to->tq.add(split(grid_t, S::cross(rb, f)));
@@ -172,18 +173,15 @@ RODEM_SWEEP
     if (!kernel_(pair, c, inv_m, xi, g.cache, f, fn)) return;
     ++g.active;
     apply(bi, bj, c.ra, c.rb, f, slot);
-    // (A pair with a mobile ghost first is recorded where that ghost is owned, as the owner computes it too.)
-    if (g.record && B.fixed[bi] != 2) {
+    if (g.record) {
         const Vec f_n = fn * c.n;
         const bool two = bj >= 0;
         g.record->push_back({B.id[bi], two ? B.id[bj] : -1, si - B.first_sphere[bi], two ? sj - B.first_sphere[bj] : sj,
                              c.delta, Vec(B.x[bi] + c.ra), c.n, f_n, Vec(f - f_n)});
     }
     // The branch vector x_j - x_i (j's image) is ra - rb: the contact point cancels.
-    // (Once per pair over the processes of a distributed run: not where its first body is a
-    // mobile ghost, since that body's owner computes the pair too; a fixed ghost's pairs are
-    // computed only where the mobile body is owned, as two fixed bodies never pair.)
-    if (virial && bj >= 0 && B.fixed[bi] != 2) g.virial.add(split(grid_t, f * (c.ra - c.rb).transpose()));
+    // (Once per pair over the processes of a distributed run: each pair is computed on one.)
+    if (virial && bj >= 0) g.virial.add(split(grid_t, f * (c.ra - c.rb).transpose()));
 }
 
 // Shared by sphere-sphere and sphere-wall: contact point velocities and the contact's own
@@ -488,7 +486,7 @@ void RODEM_SWEEP_T::received(int k) {
     Slot* const slots = pass_.slots();
     for (int e = bs[k]; e < bs[k + 1]; ++e) {
         const int b = slot_body[e];
-        if (!B.fixed[b]) {
+        if (!(B.fixed[b] & 1)) {
             sums[b].f.add(slots[e].f);
             sums[b].tq.add(slots[e].tq);
         }

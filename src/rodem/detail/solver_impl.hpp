@@ -475,8 +475,10 @@ void Solver<Dim>::step() {
         if (domain_ && !rebuild) domain_->refresh(*this);  // (a rebuild shares the bodies out afresh)
         kicked = contact_forces(v_max, spin, rebuild, true);
     }
+    // (A rebuild of a distributed run may have shared the bodies out afresh: the mobile ones now.)
+    const long n_kicked = static_cast<long>(B.mobile.size());
     const double bad =
-        kicked ? pass_.kick_bad() : detail::max_over(n_mobile, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
+        kicked ? pass_.kick_bad() : detail::max_over(n_kicked, parallel, [&](long m) { return closing_kick(B.mobile[m]); });
     ++steps_;
     if (domain_)
         check_guards_everywhere(bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit);
@@ -564,13 +566,15 @@ bool Solver<Dim>::contact_forces(double v_max, double spin_max, bool rebuild, bo
         update_neighbors();
         v_max += periodic_.image_speed();  // (a body wrapped across the sheared faces changed speed)
     }
-    begin_pass(kick);
+    // (A distributed run's bodies are whole only once the ghosts' shares came back: no kick in the pass.)
+    begin_pass(kick && !domain_);
     if (pass_parallel()) {
 #pragma omp parallel
         run_pass(v_max, spin_max);
     } else {
         run_pass(v_max, spin_max);
     }
+    if (domain_) domain_->return_forces(*this);
     finish_forces();
     if (domain_ && virial_on_) pass_.set_pair_virial(domain_->sum(pass_.pair_virial_sum()));
     return pass_.kicked();

@@ -61,6 +61,10 @@ class Domain {
     void redistribute(Solver<Dim>& s);
     /// Between rebuilds, after the bodies moved: the ghosts' new motion from their owners.
     void refresh(Solver<Dim>& s);
+    /// After a force pass: each ghost's share of the forces of the contacts computed here (every
+    /// pair is computed on one process: where its first body, the lower id, is owned) goes to
+    /// the body's owner, which adds it to its own exact sums; the ghosts' sums are zeroed.
+    void return_forces(Solver<Dim>& s);
     /// Every process's own bodies, in id order, into `whole` on process 0 (a solver of the same
     /// scene, for the outputs and checkpoints; its lists hold the springs alone, to be rebuilt),
     /// with s's time, step and box. Collective.
@@ -166,6 +170,7 @@ class Domain {
     /// ghosts here (indices) from each process, in the order it sends them.
     std::vector<std::vector<int>> ghost_to_, ghost_from_;
     std::vector<int> ghost_sources_;  ///< the processes ghost_from_ names, ascending (refresh's sources)
+    std::vector<int> ghost_sinks_;    ///< the processes ghost_to_ names, ascending (return_forces' sources)
 };
 
 // Compiled once per dimension beside the solver (instantiate_2d.cpp, instantiate_3d.cpp).

@@ -208,6 +208,9 @@ template <int Dim>
 void NeighborList<Dim>::search_sphere(const Bodies<Dim>& b, int i, std::vector<Found>& out, std::size_t& n_out) const {
     const auto& dims = grid_dims_;
     const int bi = b.sphere_body[i];
+    // A pair whose first body is a mobile ghost (Bodies::fixed = 2, a process's copy of a body
+    // another owns) is computed where that body is owned, and listed there only.
+    if (b.fixed[bi] == 2) return;
     const int id_i = b.id[bi];
     const bool fixed_i = b.fixed[bi];
     const double sigma_i = half_skin_[bi];
@@ -379,6 +382,7 @@ template <int Dim>
 void NeighborList<Dim>::search_rods(const Bodies<Dim>& b, int a0, int a1, std::vector<Found>& out,
                                     std::size_t& n_out, std::vector<Near>& near) const {
     for (int ka = a0; ka < a1; ++ka) {
+        if (rods_[ka].fixed == 2) continue;  // (a mobile ghost's pairs: where it is owned, see search_sphere)
         const std::size_t kept = rod_windows(ka, near, rods_near(ka, near));
         rod_pairs(b, rods_[ka], near, kept, out, n_out);
     }

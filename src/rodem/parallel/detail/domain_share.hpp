@@ -135,9 +135,11 @@ void Domain<Dim>::list_ghosts(const Solver<Dim>& s) {
         for (int d : near)
             if (d != me) ghost_to_[d].push_back(b);
     }
-    ghost_sources_.clear();
-    for (int r = 0; r < comm_.size(); ++r)
+    ghost_sources_.clear(), ghost_sinks_.clear();
+    for (int r = 0; r < comm_.size(); ++r) {
         if (!ghost_from_[r].empty()) ghost_sources_.push_back(r);
+        if (!ghost_to_[r].empty()) ghost_sinks_.push_back(r);
+    }
 }
 
 template <int Dim>
@@ -239,6 +241,34 @@ void Domain<Dim>::refresh(Solver<Dim>& s) {
     if (heard != static_cast<std::size_t>(n_ghosts_refreshed()))
         throw std::logic_error(fmt::format("process {}: {} ghosts refreshed of {}", comm_.rank(), heard,
                                            n_ghosts_refreshed()));
+}
+
+template <int Dim>
+void Domain<Dim>::return_forces(Solver<Dim>& s) {
+    using detail::get_raw;
+    using detail::put_raw;
+    using Sum = typename ForcePass<Dim>::BodySum;
+    Sum* const sums = s.pass_.sums();
+    // Along the refresh's routes backwards: to each process whose ghosts this one holds, their
+    // sums in the order it sent them; from each process holding ghosts of this one's bodies.
+    std::vector<parallel::Comm::Message> out;
+    for (int r : ghost_sources_) {
+        std::string bytes;
+        bytes.reserve(ghost_from_[r].size() * sizeof(Sum));
+        for (int b : ghost_from_[r]) put_raw(bytes, sums[b]), sums[b] = Sum::zero();
+        out.push_back({r, std::move(bytes)});
+    }
+    for (const auto& [source, bytes] : comm_.exchange_with(out, ghost_sinks_)) {
+        const auto& owned = ghost_to_[source];
+        if (bytes.size() != owned.size() * sizeof(Sum))
+            throw std::logic_error(fmt::format("process {}: {} bytes of forces from process {}, expected {} bodies",
+                                               comm_.rank(), bytes.size(), source, owned.size()));
+        std::size_t pos = 0;
+        for (int b : owned) {
+            const Sum part = get_raw<Sum>(bytes, pos);  // (exact sums: added in any order, the same bits)
+            sums[b].f.add(part.f), sums[b].tq.add(part.tq);
+        }
+    }
 }
 
 }  // namespace rodem
