@@ -34,6 +34,8 @@ struct SimulationError : std::runtime_error {
 
 template <int Dim>
 class Domain;
+template <int Dim>
+struct PassInputs;
 
 template <int Dim>
 class Solver {
@@ -265,8 +267,8 @@ class Solver {
     /// the team, or one thread alone) with the fastest body's speed v_max [m/s].
     void begin_pass(bool kick);
     void run_pass(double v_max, double spin_max);
-    template <int, class, bool, class, bool>
-    friend class ContactSweep;
+    /// What the contact loop of a pass reads and writes (detail/contact_sweep.hpp).
+    PassInputs<Dim> pass_inputs();
     friend class Domain<Dim>;
     Domain<Dim>* domain_ = nullptr;
     /// A distributed run: the step's reductions over the processes (the largest of each).

@@ -11,6 +11,7 @@
 // (exact_sum.hpp): the results do not depend on the order of the contacts, the number of threads,
 // or the bodies' layout.
 #pragma once
+#include <cmath>
 #include <cstdint>
 
 #include "rodem/contact/damping_mass.hpp"
@@ -30,9 +31,34 @@ inline std::uint64_t wall_key(int b, int floor) {
 }
 }  // namespace detail
 
+/// What a force pass reads of the solver and where it writes (the bodies' sums, the lists'
+/// springs, the pass's outputs): the solver hands one to each pass (Solver::pass_inputs), so the
+/// contact loop sees no more of it than this.
+template <int Dim>
+struct PassInputs {
+    using Vec = typename Space<Dim>::Vec;
+    using AngVel = typename Space<Dim>::AngVel;
+    Bodies<Dim>& bodies;
+    NeighborList<Dim>& lists;
+    ForcePass<Dim>& pass;
+    const std::vector<Wall<Dim>>& walls;
+    const PairFriction* friction;  ///< per material pair
+    int n_materials;
+    const Vec* v_pred;             ///< per body, the velocity predicted at the force time [m/s]
+    const AngVel* w_pred;          ///< [rad/s]
+    const double* speed_bound;     ///< per body, a bound on its surface's speed [m/s] (Solver)
+    const double* spin_bound;      ///< its rotation's part [m/s]
+    double dt, t;                  ///< the step and the force time [s]
+    SumGrid force_grid, torque_grid;  ///< the exact sums' grids: force [N], torque [N m]
+    bool sheared;                  ///< Lees-Edwards images (their bounds grow by their speed)
+    bool virial;                   ///< sum the pair moments for the stress
+    bool record;                   ///< list the contacts that push
+    double speed_limit;            ///< the speed guard of the closing kick [m/s]
+};
+
 /// One force pass's loop over the contacts, for one normal law, with or without friction, one
 /// damping-mass policy, and with or without capsules (segment geometry). Built by every thread
-/// of the pass's team; it holds references into the solver and the pass's constants.
+/// of the pass's team from the pass's inputs.
 template <int Dim, class Normal, bool Frictional, class DampingMass, bool Capsules>
 class ContactSweep {
   public:
@@ -47,7 +73,7 @@ class ContactSweep {
     static constexpr int n_images = NeighborList<Dim>::n_images;
 
     /// v_max [m/s]: the fastest body's speed; spin_max [rad/s]: the largest angular speed.
-    ContactSweep(Solver<Dim>& s, const std::vector<Normal>& table, double v_max, double spin_max);
+    ContactSweep(const PassInputs<Dim>& in, const std::vector<Normal>& table, double v_max, double spin_max);
 
     /// Every thread of the team (or one thread alone) runs the blocks, then one of them the
     /// extras and the merge.
@@ -83,7 +109,7 @@ class ContactSweep {
     void one_pair_at(Staging& st, PairContact<Dim>& p, Vec* xi2, Tally& g);
     void one_wall_at(Staging& st, WallContact<Dim>& wc, Tally& g);
 
-    Solver<Dim>& s_;
+    const PassInputs<Dim>& in_;
     Bodies<Dim>& B;
     NeighborList<Dim>& lists_;
     Pass& pass_;
@@ -119,25 +145,26 @@ class ContactSweep {
 #define RODEM_SWEEP_T ContactSweep<Dim, Normal, Frictional, DampingMass, Capsules>
 
 RODEM_SWEEP
-RODEM_SWEEP_T::ContactSweep(Solver<Dim>& s, const std::vector<Normal>& table, double v_max, double spin_max)
-    : s_(s),
-      B(s.bodies_),
-      lists_(s.neighbors_),
-      pass_(s.pass_),
+RODEM_SWEEP_T::ContactSweep(const PassInputs<Dim>& in, const std::vector<Normal>& table, double v_max,
+                            double spin_max)
+    : in_(in),
+      B(in.bodies),
+      lists_(in.lists),
+      pass_(in.pass),
       table_(table),
-      kernel_{table.data(), s.friction_.data(), s.dt_},
-      dt(s.dt_),
-      grid_f(s.force_grid_),
-      grid_t(s.torque_grid_),
-      sums(s.pass_.sums()),
-      reject_margin(2.0 * v_max * s.dt_),
-      speed_bound(s.speed_bound_.data()),
-      spin_bound(s.spin_bound_.data()),
-      nm(s.n_materials_),
-      sheared(s.periodic_.shear),
-      virial(s.virial_on_),
-      record(s.record_contacts),
-      kick(s.pass_.kick()) {
+      kernel_{table.data(), in.friction, in.dt},
+      dt(in.dt),
+      grid_f(in.force_grid),
+      grid_t(in.torque_grid),
+      sums(in.pass.sums()),
+      reject_margin(2.0 * v_max * in.dt),
+      speed_bound(in.speed_bound),
+      spin_bound(in.spin_bound),
+      nm(in.n_materials),
+      sheared(in.sheared),
+      virial(in.virial),
+      record(in.record),
+      kick(in.pass.kick()) {
     const double rot = 0.5 * dt * spin_max;
     bound_scale = rot < 0.5 ? 0.5 * dt / (1.0 - rot) * (1.0 + 1e-9) : 1e150;
 }
@@ -196,11 +223,11 @@ RODEM_SWEEP
                                                         int pair, std::uint64_t key, Vec& xi, Slot* slot, Tally& g) {
     const Vec ra = c - B.x[bi];
     // Fixed bodies keep zero predicted velocities and inverse inertia: no branch needed.
-    const Vec va = s_.v_pred_[bi] + S::cross(s_.w_pred_[bi], ra);
+    const Vec va = in_.v_pred[bi] + S::cross(in_.w_pred[bi], ra);
     Vec rb = Vec::Zero(), vb = Vec::Zero();
     if (bj >= 0) {
         rb = c - xj_body;
-        vb = s_.v_pred_[bj] + S::cross(s_.w_pred_[bj], rb);
+        vb = in_.v_pred[bj] + S::cross(in_.w_pred[bj], rb);
         if (sheared) vb += vj_image;
     } else {
         vb = vj_image;  // a wall's surface velocity at c
@@ -309,7 +336,7 @@ RODEM_SWEEP
     }
     const double dist = std::sqrt(dist2);
     if (dist > rs) {
-        const double rel = (s_.v_pred_[p.bj] + lists_.vshift[p.image] - s_.v_pred_[p.bi]).norm() + spin_bound[p.bi] +
+        const double rel = (in_.v_pred[p.bj] + lists_.vshift[p.image] - in_.v_pred[p.bi]).norm() + spin_bound[p.bi] +
                            spin_bound[p.bj];
         if (dist - rs >= rs * 1e-12 + bound_scale * rel) {
             if constexpr (Frictional) xi = Vec::Zero();
@@ -335,14 +362,14 @@ RODEM_SWEEP
     // The relative speed is bounded by the body's own bound and the wall's (zero standing still).
     if (delta <= -(reject_margin + 2.0 * dt * w.speed_max) ||
         -delta >= r * 1e-12 + bound_scale * (speed_bound[b] + w.speed_max) ||
-        (w.has_seam && w.defers(x, s_.walls_, s_.t_))) {
+        (w.has_seam && w.defers(x, in_.walls, in_.t))) {
         if constexpr (Frictional) xi = Vec::Zero();
         return;
     }
     const Vec c = x - (r - 0.5 * delta) * n;
     // The sphere's body is the first body and the wall (-1) the second, so the normal passed
     // points from the sphere into the wall.
-    stage(st, b, -1, sphere, static_cast<int>(&w - s_.walls_.data()), Vec::Zero(), w.surface_velocity(c, s_.t_), c,
+    stage(st, b, -1, sphere, static_cast<int>(&w - in_.walls.data()), Vec::Zero(), w.surface_velocity(c, in_.t), c,
           Vec(-n), delta, r, r,
           B.material[b] * nm + w.material, detail::wall_key(b, w.floor_id()), xi, nullptr, g);
 }
@@ -373,8 +400,8 @@ RODEM_SWEEP
 
 RODEM_SWEEP
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::one_wall_at(Staging& st, WallContact<Dim>& wc, Tally& g) {
-    const Wall<Dim>& w = s_.walls_[wc.wall];
-    if (!w.active(s_.t_)) return;
+    const Wall<Dim>& w = in_.walls[wc.wall];
+    if (!w.active(in_.t)) return;
     if constexpr (Capsules) {
         const double h = B.sphere_half_length[wc.sphere];
         if (h > 0.0) {
@@ -498,7 +525,7 @@ void RODEM_SWEEP_T::received(int k) {
         for (int b = bbf[k]; b < bbf[k + 1]; ++b)
             if (!B.fixed[b]) {
                 pass_.finish(B, b);
-                bad = std::max(bad, s_.closing_kick(b));
+                bad = std::max(bad, detail::closing_kick(B, b, 0.5 * dt, in_.speed_limit));
             }
         pass_.store_bad(k, bad);
     }

@@ -50,15 +50,37 @@ void Solver<Dim>::begin_pass(bool kick) {
 }
 
 template <int Dim>
+PassInputs<Dim> Solver<Dim>::pass_inputs() {
+    return {.bodies = bodies_,
+            .lists = neighbors_,
+            .pass = pass_,
+            .walls = walls_,
+            .friction = friction_.data(),
+            .n_materials = n_materials_,
+            .v_pred = v_pred_.data(),
+            .w_pred = w_pred_.data(),
+            .speed_bound = speed_bound_.data(),
+            .spin_bound = spin_bound_.data(),
+            .dt = dt_,
+            .t = t_,
+            .force_grid = force_grid_,
+            .torque_grid = torque_grid_,
+            .sheared = periodic_.shear,
+            .virial = virial_on_,
+            .record = record_contacts,
+            .speed_limit = speed_limit};
+}
+
+template <int Dim>
 void Solver<Dim>::run_pass(double v_max, double spin_max) {
     std::visit(
         [&](const auto& table) {
             using Normal = typename std::decay_t<decltype(table)>::value_type;
             auto sweep = [&]<bool Frictional, class DampingMass>() {
                 if (has_capsules_)
-                    ContactSweep<Dim, Normal, Frictional, DampingMass, true>(*this, table, v_max, spin_max).run();
+                    ContactSweep<Dim, Normal, Frictional, DampingMass, true>(pass_inputs(), table, v_max, spin_max).run();
                 else
-                    ContactSweep<Dim, Normal, Frictional, DampingMass, false>(*this, table, v_max, spin_max).run();
+                    ContactSweep<Dim, Normal, Frictional, DampingMass, false>(pass_inputs(), table, v_max, spin_max).run();
             };
             damping::with_policy(damping_mass_, [&]<class DampingMass>() {
                 if (frictional_)
