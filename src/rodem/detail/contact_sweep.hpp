@@ -16,6 +16,7 @@
 
 #include "rodem/contact/damping_mass.hpp"
 #include "rodem/contact/kernel.hpp"
+#include "rodem/detail/closing_kick.hpp"
 #include "rodem/force_pass.hpp"
 
 namespace rodem {
