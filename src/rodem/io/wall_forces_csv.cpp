@@ -12,14 +12,9 @@ namespace rodem {
 
 template <int Dim>
 std::vector<ContactRecord<Dim>> contacts_by_id(const Solver<Dim>& solver) {
+    // (A pair is computed from its lower id's side, NeighborList: already a < b.)
     std::vector<std::pair<int, ContactRecord<Dim>>> mine;
-    for (ContactRecord<Dim> c : solver.recorded_contacts()) {
-        if (c.body_j >= 0 && c.body_j < c.body_i) {
-            std::swap(c.body_i, c.body_j), std::swap(c.sphere_i, c.sphere_j);
-            c.normal = -c.normal, c.normal_force = -c.normal_force, c.tangential_force = -c.tangential_force;
-        }
-        mine.emplace_back(c.body_i, c);
-    }
+    for (const ContactRecord<Dim>& c : solver.recorded_contacts()) mine.emplace_back(c.body_i, c);
     if (const auto* domain = solver.domain()) mine = domain->all_by_id(mine);
     std::vector<ContactRecord<Dim>> rows;
     rows.reserve(mine.size());

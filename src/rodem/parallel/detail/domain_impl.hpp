@@ -44,18 +44,18 @@ std::vector<std::vector<int>> Domain<Dim>::springs_by_body(const Solver<Dim>& s)
     const auto& L = s.neighbors_;
     const auto& B = s.bodies_;
     std::vector<std::vector<int>> of(B.n_bodies());
-    // By the first sphere's body: a pair's bodies are rewritten at builds only, its spheres
-    // also when bodies are removed (NeighborList::remap).
+    // By the first sphere's body (the lower id; its spring is oriented from it): a pair's bodies
+    // are rewritten at builds only, its spheres also when bodies are removed (NeighborList::remap).
     const bool two = !L.pair_xi2.empty();
     for (std::size_t m = 0; m < L.pairs.size(); ++m) {
         const auto& p = L.pairs[m];
         if (p.xi.squaredNorm() != 0.0 || (two && L.pair_xi2[m].squaredNorm() != 0.0))
-            of[B.sphere_body[std::min(p.i, p.j)]].push_back(static_cast<int>(m));
+            of[B.sphere_body[p.i]].push_back(static_cast<int>(m));
     }
     for (std::size_t m = 0; m < L.extra_pairs.size(); ++m) {
         const auto& p = L.extra_pairs[m];
         if (p.xi.squaredNorm() != 0.0 || L.extra_xi2[m].squaredNorm() != 0.0)
-            of[B.sphere_body[std::min(p.i, p.j)]].push_back(-1 - static_cast<int>(m));
+            of[B.sphere_body[p.i]].push_back(-1 - static_cast<int>(m));
     }
     return of;
 }
@@ -79,7 +79,7 @@ void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, const std::vecto
     for (int m : pairs_of[b]) {
         const auto& p = m >= 0 ? L.pairs[m] : L.extra_pairs[-1 - m];
         const Vec xi2 = m >= 0 ? (L.pair_xi2.empty() ? Vec(Vec::Zero()) : L.pair_xi2[m]) : L.extra_xi2[-1 - m];
-        const int i = std::min(p.i, p.j), j = std::max(p.i, p.j);
+        const int i = p.i, j = p.j;
         const int bj = B.sphere_body[j];
         put_raw(out, PairSpring{B.id[b], i - k0, B.id[bj], j - B.first_sphere[bj], p.xi, xi2});
     }
