@@ -162,6 +162,11 @@ class ForcePass {
     /// bodies added since the last build).
     void merge(const Guard& extra, const ExactSum<VirialMat>& extra_virial, bool virial, bool record);
 
+    /// Blocks run in the passes so far, and those of them on the spheres' path.
+    long blocks_run() const { return blocks_run_; }
+    long sphere_blocks_run() const { return sphere_blocks_run_; }
+    void count_blocks(long blocks, long sphere_blocks) { blocks_run_ += blocks, sphere_blocks_run_ += sphere_blocks; }
+
     bool kick() const { return kick_; }
     bool kicked() const { return kicked_; }
     double kick_bad() const { return kick_bad_; }
@@ -218,6 +223,7 @@ class ForcePass {
     int blocks_taken_ = 0;
     int received_taken_ = 0;  ///< the same for their slots and kicks
     int n_active_ = 0;
+    long blocks_run_ = 0, sphere_blocks_run_ = 0;
     double max_overlap_ratio_ = 0.0;
     int max_overlap_body_ = -1;
     VirialMat pair_virial_ = VirialMat::Zero();

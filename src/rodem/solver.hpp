@@ -159,11 +159,26 @@ class Solver {
     long block_contacts = 4096;
     /// Pair search by whole rods or by spheres (NeighborList::rod_search; -1: by the scene).
     int rod_search = -1;
+    /// Blocks of single spheres take the force pass's path for spheres (false: the general
+    /// path everywhere; the same bits either way, tests/unit/test_pass_path.cpp).
+    bool sphere_path = true;
 
     /// The complete dynamic state (bodies, spheres, contact histories, time) as bytes; restoring
     /// it into a Solver built from the same scene continues bit for bit.
     std::string save_state() const;
     void load_state(std::string_view bytes);
+
+    /// What the force pass is compiled for, chosen once per pass from what the scene has
+    /// (summary.json's "path"): the normal law, the tangential path (only with friction), the
+    /// damping-mass policy, segment geometry (capsules), the wall sweep (only with walls), and
+    /// the blocks (neighbor_list.hpp) run so far, those on the spheres' path (every body and
+    /// partner a single sphere: no cores, no compound contacts) among them.
+    struct PassPath {
+        std::string_view law, damping_mass;
+        bool friction, capsules, walls;
+        long blocks, sphere_blocks;
+    };
+    PassPath pass_path() const;
 
     /// The share of a distributed run this solver holds (parallel/domain.hpp; set by
     /// Domain::distribute), or null: the whole scene, one process.

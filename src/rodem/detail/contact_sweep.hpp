@@ -54,6 +54,7 @@ struct PassInputs {
     bool sheared;                  ///< Lees-Edwards images (their bounds grow by their speed)
     bool virial;                   ///< sum the pair moments for the stress
     bool record;                   ///< list the contacts that push
+    bool sphere_path;              ///< blocks of single spheres on their own path (Solver)
     double speed_limit;            ///< the speed guard of the closing kick [m/s]
 };
 
@@ -92,22 +93,32 @@ class ContactSweep {
     };
 
     void own(int k);
+    /// Block k; Spheres: its bodies and all their partners are single spheres (see
+    /// NeighborList::block_spheres), so no contact has a core and none shares a compound.
+    template <bool Spheres>
+    void own_block(int k);
     void received(int k);
     void extras();
+    template <bool Spheres>
     long candidates(int k, int* cand);
     void apply(int bi, int bj, const Vec& ra, const Vec& rb, const Vec& f, Slot* slot);
     void resolve(const ContactGeometry<Dim>& c, int pair, int bi, int bj, int si, int sj, Vec& xi, Slot* slot,
                  double inv_m, Tally& g);
+    /// Staged: the contact may share a compound (else its force is resolved at once).
+    template <bool Staged>
     void stage(Staging& st, int bi, int bj, int si, int sj, const Vec& xj_body, const Vec& vj_image, const Vec& c,
                const Vec& n, double delta, double r_star, double r_guard, int pair, std::uint64_t key, Vec& xi,
                Slot* slot, Tally& g);
     void flush(Staging& st, Tally& g);
     /// Groups the staged contacts into compound contacts and finishes their effective masses.
     void group(Staging& st) const;
+    template <bool Staged>
     void pair_contact(Staging& st, const PairContact<Dim>& p, const Vec& xa, const Vec& xb, const Vec& sh, Vec& xi,
                       Slot* slot, Tally& g);
     void wall_contact(Staging& st, const Wall<Dim>& w, int sphere, const Vec& x, Vec& xi, Tally& g);
+    template <bool Spheres>
     void one_pair_at(Staging& st, PairContact<Dim>& p, Vec* xi2, Tally& g);
+    template <bool Spheres>
     void one_wall_at(Staging& st, WallContact<Dim>& wc, Tally& g);
 
     const PassInputs<Dim>& in_;
@@ -218,6 +229,7 @@ RODEM_SWEEP
 // compound contacts the force follows at once. xj_body is the second body's centre in the
 // image of the contact (unused for a wall); vj_image the image's velocity (a wall: its surface's).
 RODEM_SWEEP
+template <bool Staged>
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::stage(Staging& st, int bi, int bj, int si, int sj,
                                                         const Vec& xj_body, const Vec& vj_image, const Vec& c,
                                                         const Vec& n, double delta, double r_star, double r_guard,
@@ -243,7 +255,7 @@ RODEM_SWEEP
     // (The first test, slightly loose, keeps the division off most contacts.)
     if (delta >= g.ratio * r_guard * (2.0 - 1e-9)) g.take(delta / (2.0 * r_guard), bi);
     const ContactGeometry<Dim> geo{c, n, ra, rb, v_rel, delta, delta_dot, r_star, inv_m};
-    if constexpr (!DampingMass::compound) {
+    if constexpr (!DampingMass::compound || !Staged) {
         (void)st, (void)key;
         resolve(geo, pair, bi, bj, si, sj, xi, slot, inv_m, g);
     } else {
@@ -320,6 +332,7 @@ void RODEM_SWEEP_T::group(Staging& st) const {
 // One sphere-sphere (or capsule) contact between points xa (on sphere i) and xb (on j's image
 // nearest i).
 RODEM_SWEEP
+template <bool Staged>
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::pair_contact(Staging& st, const PairContact<Dim>& p, const Vec& xa,
                                                                const Vec& xb, const Vec& sh, Vec& xi, Slot* slot,
                                                                Tally& g) {
@@ -348,7 +361,7 @@ RODEM_SWEEP
     const double delta = rs - dist;
     const Vec c = xa + (ri - 0.5 * delta) * n;
     if (ri != g.ri || rj != g.rj) g.ri = ri, g.rj = rj, g.r_star_ij = ri * rj / rs;
-    stage(st, p.bi, p.bj, p.i, p.j, Vec(B.x[p.bj] + sh), lists_.vshift[p.image], c, n, delta, g.r_star_ij,
+    stage<Staged>(st, p.bi, p.bj, p.i, p.j, Vec(B.x[p.bj] + sh), lists_.vshift[p.image], c, n, delta, g.r_star_ij,
           std::min(ri, rj), B.material[p.bi] * nm + B.material[p.bj], detail::pair_key(p.bi, p.bj, p.image, n_images),
           xi, slot, g);
 }
@@ -370,7 +383,7 @@ RODEM_SWEEP
     const Vec c = x - (r - 0.5 * delta) * n;
     // The sphere's body is the first body and the wall (-1) the second, so the normal passed
     // points from the sphere into the wall.
-    stage(st, b, -1, sphere, static_cast<int>(&w - in_.walls.data()), Vec::Zero(), w.surface_velocity(c, in_.t), c,
+    stage<true>(st, b, -1, sphere, static_cast<int>(&w - in_.walls.data()), Vec::Zero(), w.surface_velocity(c, in_.t), c,
           Vec(-n), delta, r, r,
           B.material[b] * nm + w.material, detail::wall_key(b, w.floor_id()), xi, nullptr, g);
 }
@@ -378,32 +391,35 @@ RODEM_SWEEP
 // A listed pair: one contact of two spheres, or one or two of capsules (the ends of the common
 // stretch of parallel cores, each with its own spring).
 RODEM_SWEEP
+template <bool Spheres>
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::one_pair_at(Staging& st, PairContact<Dim>& p, Vec* xi2, Tally& g) {
     Slot* const slot = p.slot >= 0 ? pass_.slots() + p.slot : nullptr;  // (zero at the start of the pass)
     const Vec& sh = lists_.shift[p.image];
-    if constexpr (Capsules) {
+    if constexpr (Capsules && !Spheres) {
         const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
         if (ha > 0.0 || hb > 0.0) {
             const Vec ua = (2.0 * ha) * B.a[p.bi], ub = (2.0 * hb) * B.a[p.bj];
             const Vec xj = B.sphere_x[p.j] + sh;
             Vec ca[2], cb[2];
             const int mc = geometry::segment_contacts(Vec(B.sphere_x[p.i] - 0.5 * ua), ua, Vec(xj - 0.5 * ub), ub, ca, cb);
-            pair_contact(st, p, ca[0], cb[0], sh, p.xi, slot, g);
+            pair_contact<true>(st, p, ca[0], cb[0], sh, p.xi, slot, g);
             if (mc == 2)
-                pair_contact(st, p, ca[1], cb[1], sh, *xi2, slot, g);
+                pair_contact<true>(st, p, ca[1], cb[1], sh, *xi2, slot, g);
             else if constexpr (Frictional)
                 *xi2 = Vec::Zero();
             return;
         }
     }
-    pair_contact(st, p, B.sphere_x[p.i], Vec(B.sphere_x[p.j] + sh), sh, p.xi, slot, g);
+    // (Two single spheres touch once: their compound is that contact alone.)
+    pair_contact<!Spheres>(st, p, B.sphere_x[p.i], Vec(B.sphere_x[p.j] + sh), sh, p.xi, slot, g);
 }
 
 RODEM_SWEEP
+template <bool Spheres>
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::one_wall_at(Staging& st, WallContact<Dim>& wc, Tally& g) {
     const Wall<Dim>& w = in_.walls[wc.wall];
     if (!w.active(in_.t)) return;
-    if constexpr (Capsules) {
+    if constexpr (Capsules && !Spheres) {
         const double h = B.sphere_half_length[wc.sphere];
         if (h > 0.0) {
             const int b = B.sphere_body[wc.sphere];
@@ -424,7 +440,9 @@ RODEM_SWEEP
 // candidates of block k, in pair order, and the contact sweep visits only those. Returns how
 // many.
 RODEM_SWEEP
+template <bool Spheres>
 [[gnu::always_inline]] inline long RODEM_SWEEP_T::candidates(int k, int* cand) {
+    constexpr bool cored = Capsules && !Spheres;
     auto& pairs = lists_.pairs;
     const auto& shift = lists_.shift;
     const auto& vshift_norm = lists_.vshift_norm;
@@ -439,7 +457,7 @@ RODEM_SWEEP
         double reach = std::min(rs + reject_margin + dt * vs,
                                 rs * (1.0 + 1e-12) + bound_scale * (speed_bound[p.bi] + speed_bound[p.bj] + vs));
         double cores = 0.0;
-        if constexpr (Capsules) {
+        if constexpr (cored) {
             cores = B.sphere_half_length[p.i] + B.sphere_half_length[p.j];
             reach += cores;
         }
@@ -451,7 +469,7 @@ RODEM_SWEEP
         // mispredicted for about every tenth pair.
         if constexpr (Frictional) {
             if (static_cast<int>(!near) & static_cast<int>(p.xi.squaredNorm() != 0.0)) p.xi = Vec::Zero();
-            if constexpr (Capsules)
+            if constexpr (cored)
                 if (!near && cores > 0.0 && pair_xi2[m].squaredNorm() != 0.0) pair_xi2[m] = Vec::Zero();
         }
     }
@@ -463,6 +481,15 @@ RODEM_SWEEP
 // and so are the wall contacts of one body), then resolved.
 RODEM_SWEEP
 void RODEM_SWEEP_T::own(int k) {
+    if (in_.sphere_path && lists_.block_spheres[k])
+        own_block<true>(k);
+    else
+        own_block<false>(k);
+}
+
+RODEM_SWEEP
+template <bool Spheres>
+void RODEM_SWEEP_T::own_block(int k) {
     // A local tally, stored once (see ForcePass::store_block).
     Tally g;
     if (record) g.record = pass_.block_records(k);
@@ -473,27 +500,31 @@ void RODEM_SWEEP_T::own(int k) {
 #ifdef RODEM_PASS_CYCLES
     const auto c0 = __builtin_ia32_rdtsc();
 #endif
-    const long nc = candidates(k, cand);
+    const long nc = candidates<Spheres>(k, cand);
 #ifdef RODEM_PASS_CYCLES
     const auto c1 = __builtin_ia32_rdtsc();
 #endif
-    Vec* const pair_xi2 = lists_.pair_xi2.data();
-    int run = -1;
-    for (long c = 0; c < nc; ++c) {
-        const long m = cand[c];
-        if (pairs[m].bi != run) flush(st, g), run = pairs[m].bi;
-        one_pair_at(st, pairs[m], Capsules ? pair_xi2 + m : nullptr, g);
+    if constexpr (Spheres) {
+        for (long c = 0; c < nc; ++c) one_pair_at<true>(st, pairs[cand[c]], nullptr, g);
+    } else {
+        Vec* const pair_xi2 = lists_.pair_xi2.data();
+        int run = -1;
+        for (long c = 0; c < nc; ++c) {
+            const long m = cand[c];
+            if (pairs[m].bi != run) flush(st, g), run = pairs[m].bi;
+            one_pair_at<false>(st, pairs[m], Capsules ? pair_xi2 + m : nullptr, g);
+        }
+        flush(st, g);
     }
-    flush(st, g);
 #ifdef RODEM_PASS_CYCLES
     const auto c2 = __builtin_ia32_rdtsc();
 #endif
-    run = -1;
+    int run = -1;
     const auto& bw = lists_.block_wall_first;
     for (long m = bw[k]; m < bw[k + 1]; ++m) {
         const int b = B.sphere_body[walls[m].sphere];
         if (b != run) flush(st, g), run = b;
-        one_wall_at(st, walls[m], g);
+        one_wall_at<Spheres>(st, walls[m], g);
     }
     flush(st, g);
 #ifdef RODEM_PASS_CYCLES
@@ -540,10 +571,11 @@ void RODEM_SWEEP_T::extras() {
     if (record) extra.record = pass_.extra_records();
     Staging& st = pass_.staging();
     for (std::size_t e = 0; e < lists_.extra_pairs.size(); ++e)
-        one_pair_at(st, lists_.extra_pairs[e], &lists_.extra_xi2[e], extra);
+        one_pair_at<false>(st, lists_.extra_pairs[e], &lists_.extra_xi2[e], extra);
     flush(st, extra);
-    for (auto& wc : lists_.extra_walls) one_wall_at(st, wc, extra);
+    for (auto& wc : lists_.extra_walls) one_wall_at<false>(st, wc, extra);
     flush(st, extra);
+    pass_.count_blocks(lists_.n_blocks(), in_.sphere_path ? lists_.n_sphere_blocks() : 0);
     pass_.merge(extra, extra.virial, virial, record);
 }
 

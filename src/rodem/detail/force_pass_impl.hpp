@@ -68,7 +68,17 @@ PassInputs<Dim> Solver<Dim>::pass_inputs() {
             .sheared = periodic_.shear,
             .virial = virial_on_,
             .record = record_contacts,
+            .sphere_path = sphere_path,
             .speed_limit = speed_limit};
+}
+
+template <int Dim>
+typename Solver<Dim>::PassPath Solver<Dim>::pass_path() const {
+    std::string_view law;
+    std::visit([&](const auto& table) { law = std::decay_t<decltype(table)>::value_type::keyword; }, normal_);
+    constexpr std::string_view damping[] = {"contact", "body", "isolated"};  // (DampingMassKind's order)
+    return {law, damping[static_cast<int>(damping_mass_)], frictional_, has_capsules_, !walls_.empty(),
+            pass_.blocks_run(), pass_.sphere_blocks_run()};
 }
 
 template <int Dim>

@@ -101,6 +101,7 @@ void Solver<Dim>::load_state(std::string_view bytes) {
         if (m < 0 || m >= n_materials_) throw std::runtime_error("state refers to a material the scene lacks");
     neighbors_.load(r);
     if (r.pos != bytes.size()) throw std::runtime_error("state has trailing bytes");
+    neighbors_.mark_sphere_blocks(B);  // (not saved: it follows from the blocks and the shapes)
     place_walls(t_);
 }
 

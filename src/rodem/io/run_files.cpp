@@ -38,6 +38,17 @@ std::string box_json(const Periodic<Dim>& per) {
                          std::remainder(per.offset, per.length(Periodic<Dim>::flow)));
     return s;
 }
+/// The force pass's compiled path (Solver::PassPath), and a short name of it.
+template <int Dim>
+std::string path_json(const typename Solver<Dim>::PassPath& p) {
+    const double spheres = p.blocks > 0 ? static_cast<double>(p.sphere_blocks) / static_cast<double>(p.blocks) : 0.0;
+    const std::string_view bodies = spheres == 1.0 ? "spheres" : p.capsules ? "capsules" : "rods";
+    const std::string name = fmt::format("{}{}, {} damping mass, {}{}", p.law, p.friction ? " + friction" : "",
+                                         p.damping_mass, bodies, p.walls ? " + walls" : "");
+    return fmt::format("  \"path\": {{\"name\": \"{}\", \"law\": \"{}\", \"friction\": {}, \"damping_mass\": \"{}\", "
+                       "\"capsules\": {}, \"walls\": {}, \"sphere_blocks\": {:.6g}}},\n",
+                       name, p.law, p.friction, p.damping_mass, p.capsules, p.walls, spheres);
+}
 }  // namespace
 
 template <int Dim>
@@ -49,7 +60,7 @@ std::string summary_json(const Solver<Dim>& solver, double wall_seconds, const s
         "  \"n_bodies\": {},\n  \"n_spheres\": {},\n  \"neighbor_builds\": {},\n{}  \"bodies\": [\n",
         Dim, solver.steps(), solver.time(), solver.dt(), solver.contact_time_min(), solver.stability_limit(),
         wall_seconds, b.n_bodies(), b.n_spheres(), solver.neighbors().n_builds,
-        team_json(solver.team.choice()) + box_json(solver.periodic()) + extra);
+        team_json(solver.team.choice()) + path_json<Dim>(solver.pass_path()) + box_json(solver.periodic()) + extra);
     const std::vector<int> order = b.by_id();
     for (std::size_t k = 0; k < order.size(); ++k) {
         const int i = order[k];

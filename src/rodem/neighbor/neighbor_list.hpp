@@ -134,6 +134,12 @@ class NeighborList {
     /// being the receiving body.
     std::vector<int> block_body_first, block_pair_first, block_wall_first, block_slot_first, slot_body;
     int n_blocks() const { return static_cast<int>(block_body_first.size()) - 1; }
+    /// Per block, 1 when its bodies and every second body of its pairs are single spheres: the
+    /// force pass takes its compiled path for spheres there (no cores, no compound contacts).
+    std::vector<std::uint8_t> block_spheres;
+    int n_sphere_blocks() const { return static_cast<int>(std::count(block_spheres.begin(), block_spheres.end(), 1)); }
+    /// Sets block_spheres from the blocks and the bodies' shapes (each build; a loaded state).
+    void mark_sphere_blocks(const Bodies<Dim>& b);
 
     /// Periodic axes: the grid spans the box there and wraps.
     void set_periodic(const Periodic<Dim>& p) {

@@ -278,6 +278,23 @@ void NeighborList<Dim>::build_blocks(const Bodies<Dim>& b, const std::vector<Wal
             slot_body[p.slot] = p.bj;
         }
     }
+    mark_sphere_blocks(b);
+}
+
+template <int Dim>
+void NeighborList<Dim>::mark_sphere_blocks(const Bodies<Dim>& b) {
+    const int nbl = n_blocks(), nb = b.n_bodies();
+    const long np = static_cast<long>(pairs.size());
+    block_spheres.assign(std::max(nbl, 0), 0);
+    if (static_cast<int>(block_pair_first.size()) != nbl + 1) return;  // (loaded lists not yet checked: none)
+    auto sphere = [&](long q) { return q >= 0 && q < nb && b.shape[q].is_sphere(); };
+    for (int k = 0; k < nbl; ++k) {
+        bool all = true;
+        for (long q = block_body_first[k]; all && q < block_body_first[k + 1]; ++q) all = sphere(q);
+        for (long m = std::max(block_pair_first[k], 0); all && m < std::min<long>(block_pair_first[k + 1], np); ++m)
+            all = sphere(pairs[m].bj);
+        block_spheres[k] = all;
+    }
 }
 
 template <int Dim>
