@@ -141,6 +141,18 @@ class NeighborList {
     /// Sets block_spheres from the blocks and the bodies' shapes (each build; a loaded state).
     void mark_sphere_blocks(const Bodies<Dim>& b);
 
+    /// The half skins [m] a build now would give the bodies (set_half_skins). A distributed
+    /// run's owners send them with their bodies, so that every process lists a body's pairs
+    /// within the same skin (its own count of neighbours would differ).
+    std::vector<double> next_half_skins(const Bodies<Dim>& b) {
+        given_half_skins_.clear();  // (by the rule, from the bodies now)
+        set_reaches(b);
+        set_half_skins(b);
+        return half_skin_;
+    }
+    /// The half skins of the next build, per body (each given by the body's owner).
+    void give_half_skins(std::vector<double> h) { given_half_skins_ = std::move(h); }
+
     /// Periodic axes: the grid spans the box there and wraps.
     void set_periodic(const Periodic<Dim>& p) {
         periodic_ = p;
@@ -272,7 +284,12 @@ class NeighborList {
     /// never a correctness matter: the rebuild test is each body's own sigma. Deterministic (a
     /// selection over the speeds, on one thread). skin_growth = 1: every sigma is skin/2, and
     /// the lists and rebuilds are those of the classic uniform skin, bit for bit.
+    /// (A distributed run: the half skins its owners gave, given_half_skins_, when there are.)
     void set_half_skins(const Bodies<Dim>& b);
+    /// The rule above, into half_skin_ (and half_skin_max_).
+    void grow_half_skins(const Bodies<Dim>& b);
+    /// Per body, its furthest sphere point from the axis centre (reach_).
+    void set_reaches(const Bodies<Dim>& b);
 
     /// Whether sphere k and wall w make a listed contact: the wall is in place and the sphere
     /// (its bounding sphere, for a capsule) within twice its body's half skin of it (walls
@@ -298,6 +315,7 @@ class NeighborList {
     std::vector<double> half_skin2_;     ///< their squares [m^2]
     double half_skin_max_ = 0.0;         ///< the largest (at least skin / 2) [m]
     std::vector<double> speed_scratch_;
+    std::vector<double> given_half_skins_;  ///< for the next build (give_half_skins), or empty
     std::vector<int> n_close_;
     static constexpr int crowd_limit = 4;
     std::vector<int> cell_start_, cell_items_, sphere_cell_, body_block_, fill_;

@@ -139,13 +139,16 @@ class Domain {
         return 3 * sizeof(Vec) + sizeof(typename S::Orientation) + 3 * sizeof(AngVel) + 2 * sizeof(double);
     }
 
-    void set_reach(const Solver<Dim>& s);
-    /// The owner's bytes of body b: every field, its spheres, its springs with later bodies.
-    void pack(const Solver<Dim>& s, int b, bool owned, const std::vector<std::vector<int>>& pairs_of,
+    /// The ghosts' reach for bodies whose half skins are at most half_skin_max [m].
+    void set_reach(const Solver<Dim>& s, double half_skin_max);
+    /// The owner's bytes of body b: every field, its spheres, its half skin [m] for the next
+    /// lists, its springs with later bodies.
+    void pack(const Solver<Dim>& s, int b, bool owned, double half_skin, const std::vector<std::vector<int>>& pairs_of,
               std::string& out) const;
-    /// Appends the body of `in` at `pos` (after its length) to the bodies, its springs to the lists.
-    void unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<PairSpring>& pair_springs,
-                std::vector<WallSpring>& wall_springs) const;
+    /// Appends the body of `in` at `pos` (after its length) to the bodies, its half skin to
+    /// half_skins, its springs to the lists.
+    void unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<double>& half_skins,
+                std::vector<PairSpring>& pair_springs, std::vector<WallSpring>& wall_springs) const;
     /// Per body, its listed pairs with a spring held (as the first body).
     std::vector<std::vector<int>> springs_by_body(const Solver<Dim>& s) const;
     void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws) const;

@@ -46,15 +46,20 @@ void NeighborList<Dim>::build(const Bodies<Dim>& b, const std::vector<Wall<Dim>>
     built_offset = periodic_.offset, built_height = periodic_.length(Periodic<Dim>::gradient);
     built_x_ = b.x;
     built_a_ = b.a;
-    reach_.assign(b.n_bodies(), 0.0);
-    for (int k = 0; k < b.n_bodies(); ++k)
-        for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s)
-            reach_[k] = std::max(reach_[k], std::abs(b.sphere_offset[s]) + b.sphere_half_length[s]);
+    set_reaches(b);
     set_half_skins(b);
     build_pairs(b);
     build_walls(b, walls, t);
     build_blocks(b, walls);
     n_built_spheres_ = b.n_spheres();
+}
+
+template <int Dim>
+void NeighborList<Dim>::set_reaches(const Bodies<Dim>& b) {
+    reach_.assign(b.n_bodies(), 0.0);
+    for (int k = 0; k < b.n_bodies(); ++k)
+        for (int s = b.first_sphere[k]; s < b.first_sphere[k + 1]; ++s)
+            reach_[k] = std::max(reach_[k], std::abs(b.sphere_offset[s]) + b.sphere_half_length[s]);
 }
 
 template <int Dim>

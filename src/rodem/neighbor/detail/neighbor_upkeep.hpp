@@ -110,8 +110,23 @@ template <int Dim>
 void NeighborList<Dim>::set_half_skins(const Bodies<Dim>& b) {
     const int nb = b.n_bodies();
     const double base = 0.5 * skin;
-    half_skin_.assign(nb, base);
     half_skin_max_ = base;
+    if (static_cast<int>(given_half_skins_.size()) == nb) {
+        half_skin_ = std::move(given_half_skins_);
+        for (double h : half_skin_) half_skin_max_ = std::max(half_skin_max_, h);
+    } else {
+        grow_half_skins(b);
+    }
+    given_half_skins_.clear();
+    half_skin2_.resize(nb);
+    for (int k = 0; k < nb; ++k) half_skin2_[k] = half_skin_[k] * half_skin_[k];
+}
+
+template <int Dim>
+void NeighborList<Dim>::grow_half_skins(const Bodies<Dim>& b) {
+    const int nb = b.n_bodies();
+    const double base = 0.5 * skin;
+    half_skin_.assign(nb, base);
     double growth = skin_growth;
     if (growth > 1.0 && periodic_.any) {
         // The periodic grid needs 3 cells per axis of at least 2 r_max + 2 sigma_max.
@@ -155,8 +170,6 @@ void NeighborList<Dim>::set_half_skins(const Bodies<Dim>& b) {
                 half_skin_max_ = std::max(half_skin_max_, sigma);
             }
     }
-    half_skin2_.resize(nb);
-    for (int k = 0; k < nb; ++k) half_skin2_[k] = half_skin_[k] * half_skin_[k];
 }
 
 template <int Dim>

@@ -26,14 +26,12 @@ T get_raw(std::string_view in, std::size_t& pos) {
 }  // namespace detail
 
 template <int Dim>
-void Domain<Dim>::set_reach(const Solver<Dim>& s) {
+void Domain<Dim>::set_reach(const Solver<Dim>& s, double half_skin_max) {
     const auto& B = s.bodies_;
     double body_reach = 0.0;
     for (int k = 0; k < B.n_spheres(); ++k)
         body_reach = std::max(body_reach, std::abs(B.sphere_offset[k]) + B.sphere_r[k] + B.sphere_half_length[k]);
     body_reach = comm_.max(body_reach);
-    // A body's half skin grows to skin_growth half skins at most (NeighborList::set_half_skins).
-    const double half_skin_max = 0.5 * s.neighbors_.skin * s.neighbors_.skin_growth;
     // Pairs across sheared faces are listed within the shear margin more.
     const double margin = s.periodic_.shear ? s.neighbors_.shear_margin : 0.0;
     reach_ = (2.0 * body_reach + 2.0 * half_skin_max + margin) * (1.0 + 1e-9);
@@ -61,8 +59,8 @@ std::vector<std::vector<int>> Domain<Dim>::springs_by_body(const Solver<Dim>& s)
 }
 
 template <int Dim>
-void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, const std::vector<std::vector<int>>& pairs_of,
-                       std::string& out) const {
+void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, double half_skin,
+                       const std::vector<std::vector<int>>& pairs_of, std::string& out) const {
     using detail::put_raw;
     const auto& B = s.bodies_;
     const auto& L = s.neighbors_;
@@ -70,6 +68,7 @@ void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, const std::vecto
     put_raw(out, std::uint32_t{0});  // the package's length, written at the end
     put_raw(out, B.id[b]);
     put_raw(out, static_cast<char>(owned));
+    put_raw(out, half_skin);
     Bodies<Dim>::each_body_field(B, [&](const auto& f) { put_raw(out, f[b]); });
     s.each_solver_body_field([&](const auto& f) { put_raw(out, f[b]); });
     const int k0 = B.first_sphere[b], k1 = B.first_sphere[b + 1];
@@ -95,13 +94,14 @@ void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, const std::vecto
 }
 
 template <int Dim>
-void Domain<Dim>::unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<PairSpring>& pair_springs,
-                         std::vector<WallSpring>& wall_springs) const {
+void Domain<Dim>::unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<double>& half_skins,
+                         std::vector<PairSpring>& pair_springs, std::vector<WallSpring>& wall_springs) const {
     using detail::get_raw;
     auto& B = s.bodies_;
     const int b = B.n_bodies();
     pos += sizeof(int);  // (the id, read again with the fields)
     const bool owned = get_raw<char>(in, pos) != 0;
+    half_skins.push_back(get_raw<double>(in, pos));
     Bodies<Dim>::each_body_field(B, [&](auto& f) {
         f.push_back(get_raw<typename std::decay_t<decltype(f)>::value_type>(in, pos));
     });

@@ -10,10 +10,7 @@ void Domain<Dim>::distribute(Solver<Dim>& s) {
     // Every process holds the whole scene: each gives the cut every size-th body, so that each
     // body counts once, then sends on the bodies that fall in its own box.
     const auto& B = s.bodies_;
-    // One skin for every body: a grown half skin depends on the neighbours a process sees
-    // (NeighborList::set_half_skins), and the lists need not be a serial run's, only complete.
-    s.neighbors_.skin_growth = 1.0;
-    set_reach(s);
+    set_reach(s, 0.5 * s.neighbors_.skin);  // (the thinnest cut allowed: by the ungrown skin)
     std::vector<Point> points;
     std::vector<double> weights;
     std::vector<long> ids;
@@ -49,7 +46,6 @@ void Domain<Dim>::check_thickness(const Solver<Dim>& s) const {
 
 template <int Dim>
 void Domain<Dim>::redistribute(Solver<Dim>& s) {
-    set_reach(s);
     if (builds_ > 0 && builds_ % rebalance_every == 0) rebalance(s, false);
     share(s, false);
 }
@@ -60,16 +56,25 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     auto& B = s.bodies_;
     const int me = comm_.rank(), n_ranks = comm_.size();
     const auto pairs_of = springs_by_body(s);
+    // Each body's half skin for the next lists, set by the process that sends it (its owner),
+    // so that every process lists its pairs within the same skins (each grows with the body's
+    // speed, NeighborList::set_half_skins; the lists need not be a serial run's, only complete).
+    // The ghosts reach as far as the largest.
+    const std::vector<double> half_skins = s.neighbors_.next_half_skins(B);
+    auto sent = [&](int b) { return !(B.fixed[b] >= 2 || (first && partition_.owner(detail::point_of<Dim>(B.x[b])) != me)); };
+    double half_skin_max = 0.5 * s.neighbors_.skin;
+    for (int b = 0; b < B.n_bodies(); ++b)
+        if (sent(b)) half_skin_max = std::max(half_skin_max, half_skins[b]);
+    set_reach(s, comm_.max(half_skin_max));
     std::vector<std::string> to(n_ranks);
     std::vector<int> near;
     for (int b = 0; b < B.n_bodies(); ++b) {
-        const auto x = detail::point_of<Dim>(B.x[b]);
-        const int owner = partition_.owner(x);
         // This process sends the bodies it owns now (at the start: those in its box).
-        if (B.fixed[b] >= 2 || (first && owner != me)) continue;
+        if (!sent(b)) continue;
+        const int owner = partition_.owner(detail::point_of<Dim>(B.x[b]));
         ranks_near(s, B.x[b], near);
         if (std::find(near.begin(), near.end(), owner) == near.end()) near.push_back(owner);
-        for (int d : near) pack(s, b, d == owner, pairs_of, to[d]);
+        for (int d : near) pack(s, b, d == owner, half_skins[b], pairs_of, to[d]);
     }
     std::vector<parallel::Comm::Message> out;
     for (int d = 0; d < n_ranks; ++d)
@@ -94,11 +99,13 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     clear_bodies(s);
     std::vector<PairSpring> pair_springs;
     std::vector<WallSpring> wall_springs;
+    std::vector<double> skins;
     for (const Package& p : packages) {
         std::size_t pos = p.pos;
-        unpack(s, received[p.message].second, pos, pair_springs, wall_springs);
+        unpack(s, received[p.message].second, pos, skins, pair_springs, wall_springs);
     }
     install(s, pair_springs, wall_springs);
+    s.neighbors_.give_half_skins(std::move(skins));
     s.pass_.forget_lists();
     list_ghosts(s);
 }
@@ -167,7 +174,7 @@ void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
     std::string mine;
     for (int b = 0; b < B.n_bodies(); ++b)
         if (B.fixed[b] < 2)  // (owned here since the last share, wherever it has moved since)
-            pack(s, b, true, pairs_of, mine);
+            pack(s, b, true, 0.0, pairs_of, mine);  // (a gathered state lists afresh)
     const auto all = comm_.gather(mine);
     if (!comm_.root()) return;
     std::vector<std::pair<int, std::string_view>> packages;  // (id, package after its length)
@@ -182,9 +189,10 @@ void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
     clear_bodies(whole);
     std::vector<PairSpring> ps;
     std::vector<WallSpring> ws;
+    std::vector<double> skins;
     for (const auto& [id, in] : packages) {
         std::size_t pos = 0;
-        unpack(whole, in, pos, ps, ws);
+        unpack(whole, in, pos, skins, ps, ws);
     }
     whole.t_ = s.t_, whole.steps_ = s.steps_, whole.next_id_ = s.next_id_;
     // The box (a pressure control moves it, a shear its images), and the springs, as one
