@@ -22,6 +22,26 @@ option(RODEM_BUILD_PYTHON "Build the Python module (python/) when pybind11 and N
 option(RODEM_PASS_CYCLES "Measurement build: count the force blocks' cycles (one thread), printed at exit" OFF)
 option(RODEM_MPI "Build the distributed (MPI) engine" OFF)
 
+# The instruction set, chosen at configure time (docs/performance.md#instruction-sets):
+# "generic" (the default: x86-64 with SSE2, the code Debian's LAMMPS and LIGGGHTS are built
+# as), "native" (this machine's, as detected by the compiler), or any -march level
+# (x86-64-v3: AVX2 and FMA; x86-64-v4: AVX-512). Wider vectors change no bits: the compiler
+# vectorises without reordering a sum, and products are not fused into FMAs unless RODEM_FMA
+# is on (a fused product rounds once: results then move in the last bits).
+set(RODEM_SIMD "generic" CACHE STRING "Instruction set: generic, native, or a -march level (x86-64-v3, x86-64-v4)")
+option(RODEM_FMA "Let the compiler fuse products and sums into FMA instructions (moves the last bits)" OFF)
+if(NOT RODEM_SIMD STREQUAL "generic")
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag("-march=${RODEM_SIMD}" RODEM_SIMD_OK)
+  if(NOT RODEM_SIMD_OK)
+    message(FATAL_ERROR "RODEM_SIMD=${RODEM_SIMD}: the compiler does not take -march=${RODEM_SIMD}")
+  endif()
+  add_compile_options(-march=${RODEM_SIMD})
+endif()
+if(NOT RODEM_FMA)
+  add_compile_options(-ffp-contract=off)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(PkgConfig REQUIRED)

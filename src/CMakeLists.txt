@@ -64,5 +64,6 @@ endif()
 
 add_executable(rodem cli/main.cpp)
 target_link_libraries(rodem PRIVATE rodem::core CLI11::CLI11 rodem_warnings)
-target_compile_definitions(rodem PRIVATE RODEM_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(rodem PRIVATE RODEM_VERSION="${PROJECT_VERSION}" RODEM_SIMD_NAME="${RODEM_SIMD}"
+                          RODEM_FMA_ON=$<BOOL:${RODEM_FMA}>)
 set_target_properties(rodem PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

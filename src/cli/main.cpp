@@ -62,7 +62,9 @@ std::string build_features() {
 #endif
     const std::string mpi = rodem::parallel::Comm::features();
     if (!mpi.empty()) f += (f.empty() ? "" : " ") + mpi;
-    return f.empty() ? "none" : f;
+    // The instruction set (CMake's RODEM_SIMD) and whether products may be fused.
+    f += (f.empty() ? "" : " ") + std::string("SIMD=") + RODEM_SIMD_NAME + (RODEM_FMA_ON ? "+FMA" : "");
+    return f;
 }
 
 /// What the command line gave.

@@ -141,6 +141,20 @@ class NeighborList {
     /// Sets block_spheres from the blocks and the bodies' shapes (each build; a loaded state).
     void mark_sphere_blocks(const Bodies<Dim>& b);
 
+    /// The contact pass's work on each body (the first body of its pairs), as add(body, work):
+    /// a listed pair costs its distance test every step, one that touches now the whole contact
+    /// too, about ten times more (silo profile); wall contacts likewise. Positions only.
+    template <class Add>
+    void each_load(const Bodies<Dim>& b, const std::vector<Wall<Dim>>& walls, Add&& add) const {
+        constexpr long touch_weight = 8;
+        for (const auto& p : pairs) add(b.sphere_body[p.i], 1 + touch_weight * within(b, p, 0.0));
+        for (const auto& w : wall_contacts) {
+            Vec n;
+            const double r = b.sphere_r[w.sphere] + b.sphere_half_length[w.sphere];
+            add(b.sphere_body[w.sphere], 1 + touch_weight * (walls[w.wall].overlap(b.sphere_x[w.sphere], r, n) > 0.0));
+        }
+    }
+
     /// The half skins [m] a build now would give the bodies (set_half_skins). A distributed
     /// run's owners send them with their bodies, so that every process lists a body's pairs
     /// within the same skin (its own count of neighbours would differ).

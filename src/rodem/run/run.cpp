@@ -81,8 +81,9 @@ void step_to(Simulation<Dim>& sim, RunOutputs<Dim>& outputs, long n_steps) {
 /// What a distributed run does not do yet: refused before anything runs, with the key that asks.
 void refuse_unshared(const Scene& scene, int n_ranks) {
     const auto& sim = scene.simulation;
-    // A periodic box wraps bodies at rebuilds, so its bits follow the rebuilds: one skin for all,
-    // as a distributed run lists (Domain::distribute), gives the same rebuilds.
+    // A periodic box wraps bodies at rebuilds, so its bits follow the rebuilds, and only one skin
+    // for all gives every process count the same rebuilds (a grown half skin follows the
+    // neighbours and speeds its owner sees, Domain::share).
     if (sim.any_periodic() && sim.skin_growth != 1.0)
         scene.fail(sim.line, "simulation.skin_growth",
                    fmt::format("a periodic box on {} processes needs 1 (got {})", n_ranks, sim.skin_growth));

@@ -232,20 +232,10 @@ void NeighborList<Dim>::build_blocks(const Bodies<Dim>& b, const std::vector<Wal
     // dense bottom of a pile is not one thread's share; wall contacts likewise (weighing
     // them all as half touching gave the first thread, which holds the silo floor's rods,
     // 30 % vs 24 % of the pass's samples). Deterministic: positions only.
-    constexpr long touch_weight = 8;
     auto& load = load_;  // members, so a rebuild allocates nothing once the sizes settle
     load.assign(nb + 1, 0);
     long total = 0;
-    for (const auto& p : pairs) {
-        const long w = 1 + touch_weight * within(b, p, 0.0);
-        load[p.bi] += w, total += w;
-    }
-    for (const auto& w : wall_contacts) {
-        Vec n;
-        const double r = b.sphere_r[w.sphere] + b.sphere_half_length[w.sphere];
-        const long wt = 1 + touch_weight * (walls[w.wall].overlap(b.sphere_x[w.sphere], r, n) > 0.0);
-        load[b.sphere_body[w.sphere]] += wt, total += wt;
-    }
+    each_load(b, walls, [&](int k, long w) { load[k] += w, total += w; });
     const long count = static_cast<long>(pairs.size() + wall_contacts.size());
     // A multiple of 4 once there are several, so that a static share over 2 or 4 threads
     // (the slot loop; the contact loop beyond 2 threads) is even: 15 blocks on 2 threads

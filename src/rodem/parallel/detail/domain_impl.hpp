@@ -164,10 +164,15 @@ void Domain<Dim>::rebalance(Solver<Dim>& s, bool always) {
     std::vector<double> weights;
     std::vector<long> ids;
     double mine = 0.0;
+    // The cost of a body: its contacts computed here, as the force blocks weigh them (a pair's
+    // test 1, a touching contact 9), and the sweeps over it, about 2 a sphere (the silo's
+    // profile: the kick-drift sweep a fifth of the contact pass, whose work is some 10 per
+    // sphere). The lists are the last build's, on these bodies.
+    std::vector<double> contacts(B.n_bodies(), 0.0);
+    s.neighbors_.each_load(B, s.walls_, [&](int k, long w) { contacts[k] += static_cast<double>(w); });
     for (int b = 0; b < B.n_bodies(); ++b) {
         if (B.fixed[b] >= 2) continue;
-        // The cost of a body: its spheres (their contacts come with them).
-        const double w = 1.0 + B.shape[b].N;
+        const double w = 1.0 + 2.0 * B.shape[b].N + contacts[b];
         points.push_back(detail::point_of<Dim>(B.x[b]));
         weights.push_back(w);
         ids.push_back(B.id[b]);

@@ -16,7 +16,7 @@ void Domain<Dim>::distribute(Solver<Dim>& s) {
     std::vector<long> ids;
     for (int b = comm_.rank(); b < B.n_bodies(); b += comm_.size()) {
         points.push_back(detail::point_of<Dim>(B.x[b]));
-        weights.push_back(1.0 + B.shape[b].N);
+        weights.push_back(1.0 + 2.0 * B.shape[b].N);  // (no lists yet: see rebalance)
         ids.push_back(B.id[b]);
     }
     partition_.balance(comm_, points, weights, ids);
