@@ -25,9 +25,10 @@ option(RODEM_MPI "Build the distributed (MPI) engine" OFF)
 # The instruction set, chosen at configure time (docs/performance.md#instruction-sets):
 # "generic" (the default: x86-64 with SSE2, the code Debian's LAMMPS and LIGGGHTS are built
 # as), "native" (this machine's, as detected by the compiler), or any -march level
-# (x86-64-v3: AVX2 and FMA; x86-64-v4: AVX-512). Wider vectors change no bits: the compiler
-# vectorises without reordering a sum, and products are not fused into FMAs unless RODEM_FMA
-# is on (a fused product rounds once: results then move in the last bits).
+# (x86-64-v3: AVX2 and FMA; x86-64-v4: AVX-512). Each build is deterministic, but a wider one
+# moves results in the last bits (Eigen's 3x3 matrix-vector products round in another order
+# with wider packets), as does RODEM_FMA (a fused product rounds once); bench/bench_simd.sh measures
+# by how much.
 set(RODEM_SIMD "generic" CACHE STRING "Instruction set: generic, native, or a -march level (x86-64-v3, x86-64-v4)")
 option(RODEM_FMA "Let the compiler fuse products and sums into FMA instructions (moves the last bits)" OFF)
 if(NOT RODEM_SIMD STREQUAL "generic")
