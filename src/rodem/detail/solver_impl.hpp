@@ -552,6 +552,7 @@ void Solver<Dim>::update_neighbors() {
     neighbors_.block_contacts = block_contacts;
     neighbors_.rod_search = rod_search;
     neighbors_.build(B, walls_, t_);
+    if (domain_) domain_->prune_ghosts(*this);
 }
 
 template <int Dim>

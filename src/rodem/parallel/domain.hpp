@@ -61,6 +61,10 @@ class Domain {
     void redistribute(Solver<Dim>& s);
     /// Between rebuilds, after the bodies moved: the ghosts' new motion from their owners.
     void refresh(Solver<Dim>& s);
+    /// After the lists are built (Solver::update_neighbors), collective: each process keeps
+    /// refreshing only the ghosts its lists pair with; the others travel at the next share only
+    /// (no listed contact reads them). Both ends of each route cut their lists alike.
+    void prune_ghosts(const Solver<Dim>& s);
     /// After a force pass: each ghost's share of the forces of the contacts computed here (every
     /// pair is computed on one process: where its first body, the lower id, is owned) goes to
     /// the body's owner, which adds it to its own exact sums; the ghosts' sums are zeroed.

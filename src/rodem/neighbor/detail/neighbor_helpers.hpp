@@ -18,6 +18,8 @@ namespace rodem {
 template <int Dim>
 bool NeighborList<Dim>::any_within(const Bodies<Dim>& b, const Vec& x, const Vec& a, double h, double reach) {
     auto hit = [&](int k) {
+        // (A distributed run's mobile ghost is tested by its owner, where it is current.)
+        if (b.fixed[b.sphere_body[k]] == 2) return false;
         const double d = reach + b.sphere_r[k];
         const double hk = b.sphere_half_length[k];
         if (h == 0.0 && hk == 0.0) return (b.sphere_x[k] - x).squaredNorm() < d * d;

@@ -150,6 +150,40 @@ void Domain<Dim>::list_ghosts(const Solver<Dim>& s) {
 }
 
 template <int Dim>
+void Domain<Dim>::prune_ghosts(const Solver<Dim>& s) {
+    const auto& B = s.bodies_;
+    std::vector<char> paired(B.n_bodies(), 0);
+    for (const auto* list : {&s.neighbors_.pairs, &s.neighbors_.extra_pairs})
+        for (const auto& p : *list) paired[p.bi] = paired[p.bj] = 1;
+    // To each source, a flag per ghost of its route, in its order: whether it is still wanted.
+    std::vector<parallel::Comm::Message> out;
+    for (int r : ghost_sources_) {
+        auto& from = ghost_from_[r];
+        std::string wanted(from.size(), '\0');
+        std::size_t kept = 0;
+        for (std::size_t m = 0; m < from.size(); ++m)
+            if ((wanted[m] = paired[from[m]])) from[kept++] = from[m];
+        from.resize(kept);
+        out.push_back({r, std::move(wanted)});
+    }
+    for (const auto& [sink, wanted] : comm_.exchange_with(out, ghost_sinks_)) {
+        auto& to = ghost_to_[sink];
+        if (wanted.size() != to.size())
+            throw std::logic_error(fmt::format("process {}: {} ghost flags from process {}, expected {}", comm_.rank(),
+                                               wanted.size(), sink, to.size()));
+        std::size_t kept = 0;
+        for (std::size_t m = 0; m < to.size(); ++m)
+            if (wanted[m]) to[kept++] = to[m];
+        to.resize(kept);
+    }
+    ghost_sources_.clear(), ghost_sinks_.clear();
+    for (int r = 0; r < comm_.size(); ++r) {
+        if (!ghost_from_[r].empty()) ghost_sources_.push_back(r);
+        if (!ghost_to_[r].empty()) ghost_sinks_.push_back(r);
+    }
+}
+
+template <int Dim>
 void Domain<Dim>::ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int>& out) const {
     // In a periodic box also the processes near each image (the lists find ghosts across the
     // faces as images of where they are).
