@@ -6,8 +6,8 @@
 # steps from the cached fill), the LAMMPS chute (bench_chute, 1000 steps) and the sheared box of
 # spheres against the hopper bed (bench_shear, 4096 spheres). Also whether each build gives the
 # generic build's bits: the 3D hopper's final_state.csv (0.3 s) and the verification tables
-# (rodem_verify errors dt stiffness overlap flat_landing, its run times left out).
-# Writes results/bench/simd.md.
+# (rodem_verify errors dt stiffness overlap flat_landing, its run times left out), and whether
+# the verification tests (ctest -L verify) pass in each build. Writes results/bench/simd.md.
 #   bench/bench_simd.sh                            # LEVELS="x86-64-v3 x86-64-v3+fma" REPEATS=3
 #   LEVELS="x86-64-v3 x86-64-v4 native" bench/bench_simd.sh
 # A level "L+fma" builds -march=L with RODEM_FMA=ON. Builds go to build-simd-<level>/.
@@ -28,9 +28,12 @@ builds=(generic $LEVELS)
 for level in "${builds[@]}"; do
   simd=${level%+fma}; fma=OFF; [ "$simd" != "$level" ] && fma=ON
   dir=build-simd-$level
-  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release -DRODEM_SIMD="$simd" -DRODEM_FMA=$fma -DRODEM_BUILD_TESTS=OFF \
+  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release -DRODEM_SIMD="$simd" -DRODEM_FMA=$fma -DRODEM_BUILD_TESTS=ON \
     -DRODEM_BUILD_PYTHON=OFF >/dev/null
-  cmake --build "$dir" -j2 --target rodem rodem_verify bench_chute bench_shear >/dev/null
+  cmake --build "$dir" -j2 --target rodem rodem_verify bench_chute bench_shear rodem_verify_tests \
+    rodem_flat_landing_tests rodem_conservation >/dev/null
+  # The verification targets in this build (ctest -L verify): met or not.
+  (cd "$dir" && ctest -L verify >/dev/null 2>&1) && echo "$level met" >> "$tmp/verify" || echo "$level missed" >> "$tmp/verify"
 done
 silo_fill build-simd-generic/rodem
 
@@ -93,6 +96,7 @@ def largest_difference(a, b, names):
             elif abs(u - v) / max(abs(u), abs(v)) > rel:
                 rel, where = abs(u - v) / max(abs(u), abs(v)), n
     return rel, small, where
+verify = dict(line.split() for line in open(os.path.join(tmp, "verify")))
 rows = []
 for level in builds:
     med = {c: statistics.median(t[(c, level)]) for c in ("silo", "chute", "shear")}
@@ -107,10 +111,11 @@ for level in builds:
         ([f"{len(diff)} of {len(os.listdir(os.path.join(tmp, 'verify_generic')))} tables, by at most {rel:.2g} "
           f"relative ({where}), residuals below 1e-9 by at most {small:.2g}"] if diff else []))
     rows.append(f"| {level} | {med['silo']:.3f} ({base['silo'] / med['silo']:.3f}x) | {med['chute']:.3f} ({base['chute'] / med['chute']:.3f}x) "
-                f"| {med['shear']:.1f} ({base['shear'] / med['shear']:.3f}x) | {bits} |")
+                f"| {med['shear']:.1f} ({base['shear'] / med['shear']:.3f}x) | {bits} | {verify[level]} |")
 text = (f"`bench/bench_simd.sh`, one thread, {repeats} alternating rounds, medians (speed-up over the generic build):\n\n"
-        "| build | silo discharge [s] | chute, 1000 steps [s] | sheared box [ns per sphere-step] | bits against the generic build |\n"
-        "|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
+        "| build | silo discharge [s] | chute, 1000 steps [s] | sheared box [ns per sphere-step] | bits against the generic build "
+        "| verification targets (`ctest -L verify`) |\n"
+        "|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
         "Bits: the 3D hopper's final_state.csv (0.3 s), the silo's final_state.csv, and the verification tables "
         "(rodem_verify errors dt stiffness overlap flat_landing, run times left out).\n")
 open(dest + ".tmp", "w").write(text)
