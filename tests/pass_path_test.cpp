@@ -58,7 +58,8 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(spheres_path_gives_the_general_paths_bits, T, Dims
     constexpr int D = T::value;
     for (const std::string damping : {"contact", "isolated", "body"}) {
         typename Solver<D>::PassPath on{}, off{};
-        const std::string a = run_heap<D>(false, damping, true, 2, &on), b = run_heap<D>(false, damping, false, 1, &off);
+        const std::string a = run_heap<D>(false, damping, true, 2, &on);
+        const std::string b = run_heap<D>(false, damping, false, 1, &off);
         BOOST_TEST((a == b), damping);
         BOOST_TEST(on.blocks > 3);  // several blocks a pass
         BOOST_TEST(on.sphere_blocks == on.blocks);

@@ -362,8 +362,8 @@ template <bool Staged>
     const Vec c = xa + (ri - 0.5 * delta) * n;
     if (ri != g.ri || rj != g.rj) g.ri = ri, g.rj = rj, g.r_star_ij = ri * rj / rs;
     stage<Staged>(st, p.bi, p.bj, p.i, p.j, Vec(B.x[p.bj] + sh), lists_.vshift[p.image], c, n, delta, g.r_star_ij,
-          std::min(ri, rj), B.material[p.bi] * nm + B.material[p.bj], detail::pair_key(p.bi, p.bj, p.image, n_images),
-          xi, slot, g);
+                  std::min(ri, rj), B.material[p.bi] * nm + B.material[p.bj],
+                  detail::pair_key(p.bi, p.bj, p.image, n_images), xi, slot, g);
 }
 
 RODEM_SWEEP
@@ -383,9 +383,9 @@ RODEM_SWEEP
     const Vec c = x - (r - 0.5 * delta) * n;
     // The sphere's body is the first body and the wall (-1) the second, so the normal passed
     // points from the sphere into the wall.
-    stage<true>(st, b, -1, sphere, static_cast<int>(&w - in_.walls.data()), Vec::Zero(), w.surface_velocity(c, in_.t), c,
-          Vec(-n), delta, r, r,
-          B.material[b] * nm + w.material, detail::wall_key(b, w.floor_id()), xi, nullptr, g);
+    stage<true>(st, b, -1, sphere, static_cast<int>(&w - in_.walls.data()), Vec::Zero(), w.surface_velocity(c, in_.t),
+                c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, detail::wall_key(b, w.floor_id()), xi,
+                nullptr, g);
 }
 
 // A listed pair: one contact of two spheres, or one or two of capsules (the ends of the common

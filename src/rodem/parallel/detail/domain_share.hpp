@@ -61,7 +61,9 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     // speed, NeighborList::set_half_skins; the lists need not be a serial run's, only complete).
     // The ghosts reach as far as the largest.
     const std::vector<double> half_skins = s.neighbors_.next_half_skins(B);
-    auto sent = [&](int b) { return !(B.fixed[b] >= 2 || (first && partition_.owner(detail::point_of<Dim>(B.x[b])) != me)); };
+    auto sent = [&](int b) {
+        return !(B.fixed[b] >= 2 || (first && partition_.owner(detail::point_of<Dim>(B.x[b])) != me));
+    };
     double half_skin_max = 0.5 * s.neighbors_.skin;
     for (int b = 0; b < B.n_bodies(); ++b)
         if (sent(b)) half_skin_max = std::max(half_skin_max, half_skins[b]);
