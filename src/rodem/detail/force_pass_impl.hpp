@@ -76,8 +76,7 @@ template <int Dim>
 typename Solver<Dim>::PassPath Solver<Dim>::pass_path() const {
     std::string_view law;
     std::visit([&](const auto& table) { law = std::decay_t<decltype(table)>::value_type::keyword; }, normal_);
-    constexpr std::string_view damping[] = {"contact", "body", "isolated"};  // (DampingMassKind's order)
-    return {law, damping[static_cast<int>(damping_mass_)], frictional_, has_capsules_, !walls_.empty(),
+    return {law, keyword(damping_mass_), frictional_, has_capsules_, !walls_.empty(),
             pass_.blocks_run(), pass_.sphere_blocks_run()};
 }
 

@@ -137,7 +137,7 @@ class NeighborList {
     /// Per block, 1 when its bodies and every second body of its pairs are single spheres: the
     /// force pass takes its compiled path for spheres there (no cores, no compound contacts).
     std::vector<std::uint8_t> block_spheres;
-    int n_sphere_blocks() const { return static_cast<int>(std::count(block_spheres.begin(), block_spheres.end(), 1)); }
+    int n_sphere_blocks() const { return n_sphere_blocks_; }
     /// Sets block_spheres from the blocks and the bodies' shapes (each build; a loaded state).
     void mark_sphere_blocks(const Bodies<Dim>& b);
 
@@ -329,6 +329,7 @@ class NeighborList {
     std::vector<double> half_skin2_;     ///< their squares [m^2]
     double half_skin_max_ = 0.0;         ///< the largest (at least skin / 2) [m]
     std::vector<double> speed_scratch_;
+    int n_sphere_blocks_ = 0;  ///< the 1s of block_spheres (mark_sphere_blocks)
     std::vector<double> given_half_skins_;  ///< for the next build (give_half_skins), or empty
     std::vector<int> n_close_;
     static constexpr int crowd_limit = 4;

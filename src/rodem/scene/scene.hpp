@@ -26,6 +26,9 @@ struct SceneError : std::runtime_error {
 /// masses, as most codes do; `isolated`, the effective mass at the contact point with every sphere
 /// contact tuned alone (the classic multi-sphere damping, kept for comparison).
 enum class DampingMassKind { contact, body, isolated };
+/// The keyword of each policy (material `damping_mass`), in the enum's order.
+inline constexpr const char* damping_mass_keywords[] = {"contact", "body", "isolated"};
+inline const char* keyword(DampingMassKind k) { return damping_mass_keywords[static_cast<int>(k)]; }
 
 struct MaterialSpec {
     std::string name;

@@ -173,10 +173,10 @@ void read_material(Scene& s, Reader& r) {
     if (!(m.restitution > 0.0 && m.restitution <= 1.0))
         r.fail("restitution", fmt::format("must be in (0, 1] (got {})", m.restitution));
     m.friction = r.non_negative("friction", 0.0);
-    const std::string dm = r.choice("damping_mass", {"contact", "body", "isolated"}, "contact");
-    m.damping_mass = dm == "contact" ? DampingMassKind::contact
-                     : dm == "body"  ? DampingMassKind::body
-                                     : DampingMassKind::isolated;
+    const auto& dk = damping_mass_keywords;
+    const std::string dm = r.choice("damping_mass", {dk[0], dk[1], dk[2]}, "contact");
+    for (int k = 0; k < 3; ++k)
+        if (dm == dk[k]) m.damping_mass = static_cast<DampingMassKind>(k);
     if (r.has("tangential_stiffness_ratio")) m.tangential_stiffness_ratio = r.positive("tangential_stiffness_ratio");
     m.tangential_damping_ratio = r.non_negative("tangential_damping_ratio", 0.0);
     r.finish();

@@ -289,6 +289,7 @@ void NeighborList<Dim>::mark_sphere_blocks(const Bodies<Dim>& b) {
     const int nbl = n_blocks(), nb = b.n_bodies();
     const long np = static_cast<long>(pairs.size());
     block_spheres.assign(std::max(nbl, 0), 0);
+    n_sphere_blocks_ = 0;
     if (static_cast<int>(block_pair_first.size()) != nbl + 1) return;  // (loaded lists not yet checked: none)
     auto sphere = [&](long q) { return q >= 0 && q < nb && b.shape[q].is_sphere(); };
     for (int k = 0; k < nbl; ++k) {
@@ -297,6 +298,7 @@ void NeighborList<Dim>::mark_sphere_blocks(const Bodies<Dim>& b) {
         for (long m = std::max(block_pair_first[k], 0); all && m < std::min<long>(block_pair_first[k + 1], np); ++m)
             all = sphere(pairs[m].bj);
         block_spheres[k] = all;
+        n_sphere_blocks_ += all;
     }
 }
 
