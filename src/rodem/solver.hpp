@@ -276,6 +276,9 @@ class Solver {
     double closing_kick(int b);
     /// Wraps the bodies into the periodic box and rebuilds the neighbour lists, when needed.
     void update_neighbors();
+    /// The rebuild's last phase: the lists from the bodies as they are (and a distributed run's
+    /// ghost routes cut to what they pair with).
+    void build_lists();
     /// Whether the contact pass runs on a thread team (more than one block and thread).
     bool pass_parallel() const;
     /// Sets up a contact pass (one thread, from the lists only), then run_pass (every thread of

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # A distributed run gives the serial run's bytes: final_state.csv of the frictional piles (2D, 3D)
 # and the hoppers' discharge.csv, orientation.csv, final_state.csv, wall_forces.csv and
-# contacts.csv, and the sheared periodic boxes' files (contacts' VTK frames too) on 1, 2 and 3
-# processes; a checkpoint continued on another number of processes (more than the cores: --oversubscribe) against the same binary run
+# contacts.csv, the sheared periodic boxes' files (contacts' VTK frames too), and periodic boxes
+# with grown skins on 1, 2 and 3 processes; a checkpoint continued on another number of processes (more than the cores: --oversubscribe) against the same binary run
 # alone; bad input under mpirun says one line, exits 2 on every process and writes nothing; a
 # cut thinner than the contact reach is refused naming the process count the scene allows.
 #   tests/mpi/run_mpi.sh RODEM MPIEXEC SOURCE_DIR WORK_DIR
@@ -67,6 +67,20 @@ for dim in 2 3; do
       fail "${dim}D sheared box on $np processes differs from the serial run"
     echo "${dim}D sheared box, $np processes: $(files "$work/serial_shear_$dim" | wc -l) files byte-identical" \
          "(bodies.csv, stress.csv, VTK frames, snapshots, final_state.csv, ...)"
+  done
+done
+# Periodic boxes of rods in free flight, a few fast (the skins grow, simulation.skin_growth =
+# 16): the rebuilds, and so the wraps across the faces, follow the skins each body's owner sets.
+for dim in 2 3; do
+  scene=$src/tests/mpi/gas_${dim}d.toml
+  "$rodem" run "$scene" --out "$work/serial_gas_$dim" --quiet --threads 1 --set output.every=500
+  for np in 2 3; do
+    "$mpiexec" --oversubscribe -np $np "$rodem" run "$scene" --out "$work/np${np}_gas_$dim" --quiet --threads 1 \
+      --set output.every=500
+    for f in bodies.csv final_state.csv; do
+      cmp "$work/serial_gas_$dim/$f" "$work/np${np}_gas_$dim/$f" || fail "${dim}D periodic gas on $np processes: $f differs"
+    done
+    echo "${dim}D periodic box, grown skins, $np processes: bodies.csv, final_state.csv byte-identical"
   done
 done
 # Restarts across process counts (the discharging 2D hopper, checkpoints every 0.1 s): the serial

@@ -549,9 +549,14 @@ void Solver<Dim>::update_neighbors() {
         wrap_bodies();
     }
     if (domain_) domain_->redistribute(*this);
+    build_lists();
+}
+
+template <int Dim>
+void Solver<Dim>::build_lists() {
     neighbors_.block_contacts = block_contacts;
     neighbors_.rod_search = rod_search;
-    neighbors_.build(B, walls_, t_);
+    neighbors_.build(bodies_, walls_, t_);
     if (domain_) domain_->prune_ghosts(*this);
 }
 

@@ -70,6 +70,22 @@ struct WallContact {
     typename Space<Dim>::Vec xi, xi2;
 };
 
+/// What the rule of the grown skins (NeighborList::set_half_skins) needs from the processes of
+/// a distributed run, so that each body's skin is the one a single process holding every body
+/// gives it: its close partners counted wherever its pairs are listed, and the reference speed
+/// taken over every process's mobile bodies. Collective: every process calls each in the same
+/// order. Null where one process holds every body.
+struct SkinCensus {
+    virtual ~SkinCensus() = default;
+    /// Adds to each body this process owns what other processes counted for it (their ghosts of
+    /// it); a ghost's own count here goes to its owner.
+    virtual void add_counts(std::vector<int>& per_body) = 0;
+    virtual double max(double value) = 0;
+    virtual long sum(long value) = 0;
+    /// The k-th smallest (from 0) of every process's values together (finite, non-negative).
+    virtual double select(const std::vector<double>& values, long k) = 0;
+};
+
 template <int Dim>
 class NeighborList {
   public:
@@ -158,10 +174,13 @@ class NeighborList {
     /// The half skins [m] a build now would give the bodies (set_half_skins). A distributed
     /// run's owners send them with their bodies, so that every process lists a body's pairs
     /// within the same skin (its own count of neighbours would differ).
-    std::vector<double> next_half_skins(const Bodies<Dim>& b) {
+    /// With a census, of the bodies this process owns (the others' are not meaningful).
+    std::vector<double> next_half_skins(const Bodies<Dim>& b, SkinCensus* census = nullptr) {
         given_half_skins_.clear();  // (by the rule, from the bodies now)
         set_reaches(b);
-        set_half_skins(b);
+        census_ = census;
+        grow_half_skins(b);  // (on every process, with no bodies too: the census is collective)
+        census_ = nullptr;
         return half_skin_;
     }
     /// The half skins of the next build, per body (each given by the body's owner).
@@ -300,8 +319,12 @@ class NeighborList {
     /// the lists and rebuilds are those of the classic uniform skin, bit for bit.
     /// (A distributed run: the half skins its owners gave, given_half_skins_, when there are.)
     void set_half_skins(const Bodies<Dim>& b);
-    /// The rule above, into half_skin_ (and half_skin_max_).
+    /// The rule above, into half_skin_ (and half_skin_max_), over every process's bodies
+    /// through census_ when there is one.
     void grow_half_skins(const Bodies<Dim>& b);
+    /// u_ref of the rule for the speeds u of the mobile bodies here, of n_mobile in all
+    /// (collective with census_); 0 when some speed is not finite.
+    double reference_speed(std::vector<double>& u, long n_mobile, double growth) const;
     /// Per body, its furthest sphere point from the axis centre (reach_).
     void set_reaches(const Bodies<Dim>& b);
 
@@ -332,6 +355,7 @@ class NeighborList {
     int n_sphere_blocks_ = 0;  ///< the 1s of block_spheres (mark_sphere_blocks)
     std::vector<double> given_half_skins_;  ///< for the next build (give_half_skins), or empty
     std::vector<int> n_close_;
+    SkinCensus* census_ = nullptr;  ///< during next_half_skins only
     static constexpr int crowd_limit = 4;
     std::vector<int> cell_start_, cell_items_, sphere_cell_, body_block_, fill_;
     std::vector<long> load_;

@@ -167,6 +167,11 @@ class Domain {
     void ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int>& out) const;
     /// Refuses (DomainError) a cut with a box thinner than the reach.
     void check_thickness(const Solver<Dim>& s) const;
+    /// The grown skins' census over the processes (NeighborList::next_half_skins): the counts of
+    /// close partners go from the ghosts to their owners along the refresh's routes, the
+    /// reference speed is selected over every process's speeds.
+    class Census;
+    friend class Census;
 
     parallel::Comm& comm_;
     parallel::Partition<Dim> partition_;

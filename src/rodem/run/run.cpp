@@ -78,17 +78,6 @@ void step_to(Simulation<Dim>& sim, RunOutputs<Dim>& outputs, long n_steps) {
     }
 }
 
-/// What a distributed run does not do yet: refused before anything runs, with the key that asks.
-void refuse_unshared(const Scene& scene, int n_ranks) {
-    const auto& sim = scene.simulation;
-    // A periodic box wraps bodies at rebuilds, so its bits follow the rebuilds, and only one skin
-    // for all gives every process count the same rebuilds (a grown half skin follows the
-    // neighbours and speeds its owner sees, Domain::share).
-    if (sim.any_periodic() && sim.skin_growth != 1.0)
-        scene.fail(sim.line, "simulation.skin_growth",
-                   fmt::format("a periodic box on {} processes needs 1 (got {})", n_ranks, sim.skin_growth));
-}
-
 /// summary.json's "processes" of a distributed run: per process, the bodies it owns and the
 /// ghosts it holds at the end, what it sent per step (point-to-point messages and bytes), and how
 /// often the bodies were shared out afresh (rebuilds per step).
@@ -109,7 +98,6 @@ std::string processes_json(const Domain<Dim>& domain, parallel::Comm& comm, long
 /// gathered to it.
 template <int Dim>
 RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& comm) {
-    refuse_unshared(scene, comm.size());
     // Step 1 on a copy, on process 0 alone (a copy of the whole scene is memory every process
     // would hold at once); its refusal ends every process alike.
     std::string refused;

@@ -127,16 +127,20 @@ void NeighborList<Dim>::grow_half_skins(const Bodies<Dim>& b) {
     const int nb = b.n_bodies();
     const double base = 0.5 * skin;
     half_skin_.assign(nb, base);
+    half_skin_max_ = base;
     double growth = skin_growth;
     if (growth > 1.0 && periodic_.any) {
         // The periodic grid needs 3 cells per axis of at least 2 r_max + 2 sigma_max.
         double r_max = 0.0, l_min = std::numeric_limits<double>::infinity();
         for (int k = 0; k < b.n_spheres(); ++k) r_max = std::max(r_max, b.sphere_r[k] + b.sphere_half_length[k]);
+        if (census_) r_max = census_->max(r_max);
         for (int a = 0; a < Dim; ++a)
             if (periodic_.axis[a]) l_min = std::min(l_min, periodic_.length(a));
         growth = std::min(growth, (l_min / 3.0 * (1.0 - 1e-9) - 2.0 * r_max) / skin);
     }
-    if (growth > 1.0 && !b.mobile.empty() && base > 0.0) {
+    const auto n_here = static_cast<long>(b.mobile.size());
+    const long n_mobile = census_ ? census_->sum(n_here) : n_here;
+    if (growth > 1.0 && n_mobile > 0 && base > 0.0) {
         // Crowded bodies keep skin/2: in a dense flow a grown skin would list many more
         // pairs (a shell of width 2 sigma holds ~(1 + 2 sigma/d)^3 times the neighbours),
         // while a body in free flight has few around it. Crowded: more than crowd_limit
@@ -150,18 +154,12 @@ void NeighborList<Dim>::grow_half_skins(const Bodies<Dim>& b) {
         // a pair's spheres but not its bodies, which the build rewrites.)
         for (const auto& p : pairs)
             if (within(b, p, skin)) ++n_close[b.sphere_body[p.i]], ++n_close[b.sphere_body[p.j]];
+        if (census_) census_->add_counts(n_close);  // (each pair is listed on one process)
         auto speed = [&](int k) { return b.v[k].norm() + std::sqrt(Space<Dim>::dot(b.w[k], b.w[k])) * reach_[k]; };
         auto& u = speed_scratch_;
         u.resize(b.mobile.size());
-        double u_sum = 0.0;  // (finite iff every speed is: the selection needs numbers)
-        for (std::size_t m = 0; m < b.mobile.size(); ++m) u[m] = speed(b.mobile[m]), u_sum += u[m];
-        const auto q = static_cast<std::ptrdiff_t>(skin_quantile * static_cast<double>(u.size() - 1));
-        double u_ref = 0.0;
-        if (std::isfinite(u_sum)) {
-            const double u_max = *std::max_element(u.begin(), u.end());
-            std::nth_element(u.begin(), u.begin() + q, u.end());
-            u_ref = std::max(u[q], u_max / growth);
-        }
+        for (std::size_t m = 0; m < b.mobile.size(); ++m) u[m] = speed(b.mobile[m]);
+        const double u_ref = reference_speed(u, n_mobile, growth);
         if (u_ref > 0.0)
             for (int k : b.mobile) {
                 if (n_close[k] > crowd_limit * b.n_spheres_of(k)) continue;
@@ -170,6 +168,26 @@ void NeighborList<Dim>::grow_half_skins(const Bodies<Dim>& b) {
                 half_skin_max_ = std::max(half_skin_max_, sigma);
             }
     }
+}
+
+template <int Dim>
+double NeighborList<Dim>::reference_speed(std::vector<double>& u, long n_mobile, double growth) const {
+    double u_sum = 0.0;  // (finite iff every speed is: the selection needs numbers)
+    for (double v : u) u_sum += v;
+    bool finite = std::isfinite(u_sum);
+    if (census_) finite = census_->max(finite ? 0.0 : 1.0) == 0.0;  // (finite on every process)
+    if (!finite) return 0.0;
+    const auto q = static_cast<long>(skin_quantile * static_cast<double>(n_mobile - 1));
+    double u_max = u.empty() ? 0.0 : *std::max_element(u.begin(), u.end());
+    double u_q = 0.0;
+    if (census_) {
+        u_max = census_->max(u_max);
+        u_q = census_->select(u, q);
+    } else {
+        std::nth_element(u.begin(), u.begin() + q, u.end());
+        u_q = u[q];
+    }
+    return std::max(u_q, u_max / growth);
 }
 
 template <int Dim>

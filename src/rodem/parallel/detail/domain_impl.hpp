@@ -184,4 +184,5 @@ void Domain<Dim>::rebalance(Solver<Dim>& s, bool always) {
 
 }  // namespace rodem
 
+#include "rodem/parallel/detail/domain_census.hpp"
 #include "rodem/parallel/detail/domain_share.hpp"

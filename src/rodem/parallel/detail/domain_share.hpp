@@ -23,6 +23,10 @@ void Domain<Dim>::distribute(Solver<Dim>& s) {
     check_thickness(s);
     share(s, true);
     s.domain_ = this;
+    // The lists at once, at the state the whole scene's were built at (or restored), with its
+    // skins: so the rebuilds come at the steps a single process's would, and a periodic box
+    // wraps its bodies at the same steps (a wrap moves a centre's last bits).
+    s.build_lists();
 }
 
 template <int Dim>
@@ -58,9 +62,17 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     const auto pairs_of = springs_by_body(s);
     // Each body's half skin for the next lists, set by the process that sends it (its owner),
     // so that every process lists its pairs within the same skins (each grows with the body's
-    // speed, NeighborList::set_half_skins; the lists need not be a serial run's, only complete).
-    // The ghosts reach as far as the largest.
-    const std::vector<double> half_skins = s.neighbors_.next_half_skins(B);
+    // speed and its partners, NeighborList::set_half_skins): a single process's, through the
+    // census over the processes. At the start every process holds every body: the skins of the
+    // whole scene's lists when they are current, else the rule without a census. The ghosts
+    // reach as far as the largest.
+    Census census(*this);
+    std::vector<double> half_skins;
+    if (first && !s.neighbors_.stale(B)) {
+        for (int b = 0; b < B.n_bodies(); ++b) half_skins.push_back(s.neighbors_.half_skin(b));
+    } else {
+        half_skins = s.neighbors_.next_half_skins(B, first ? nullptr : &census);
+    }
     auto sent = [&](int b) {
         return !(B.fixed[b] >= 2 || (first && partition_.owner(detail::point_of<Dim>(B.x[b])) != me));
     };
