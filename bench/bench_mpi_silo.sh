@@ -34,7 +34,7 @@ for r in $(seq "$REPEATS"); do
     [ "$np" = 1 ] && launch=()
     GOMP_SPINCOUNT=30000 "${launch[@]}" "$RODEM" run bench/silo/silo.toml --out "$d" --quiet \
       --threads "$th" --fixed-threads --restart "$SILO_CKPT" --allow-unstable "${sets[@]}"
-    s=$(python3 -c "import json; print(json.load(open('$d/summary.json'))['wall_seconds'])")
+    s=$(python3 -c "import json; j = json.load(open('$d/summary.json')); print(j['wall_seconds'], j['neighbor_builds'])")
     echo "$layout $s $(md5sum < "$d/final_state.csv" | cut -c1-12)" >> "$tmp/times"
     echo "round $r: $np process(es) x $th thread(s): $s s" >&2
   done
@@ -42,17 +42,19 @@ done
 python3 - "$tmp/times" "$REPEATS" "$out/silo.md" <<'PY'
 import statistics, sys
 src, repeats, dest = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-t, md5 = {}, set()
+t, md5, builds = {}, set(), {}
 for line in open(src):
-    layout, s, h = line.split()
+    layout, s, n, h = line.split()
     t.setdefault(layout, []).append(float(s))
+    builds[layout] = int(n)
     md5.add(h)
 base = statistics.median(t["1x1"])
 rows = [f"Rod silo discharge (3000 rods of 11 spheres, 2000 steps from the settled fill), medians of {repeats} "
-        "alternating rounds:", "", "| processes x threads | stepping [s] | speed-up |", "|---|---|---|"]
+        "alternating rounds:", "",
+        "| processes x threads | stepping [s] | speed-up | neighbour builds (summary.json) |", "|---|---|---|---|"]
 for layout in ("1x1", "2x1", "1x2"):
     m = statistics.median(t[layout])
-    rows.append(f"| {layout.replace('x', ' x ')} | {m:.2f} | {base / m:.2f} |")
+    rows.append(f"| {layout.replace('x', ' x ')} | {m:.2f} | {base / m:.2f} | {builds[layout]} |")
 rows += ["", "Every run's final_state.csv: " + ("the same bytes." if len(md5) == 1 else f"{len(md5)} different ones.")]
 open(dest, "w").write("\n".join(rows) + "\n")
 print("\n".join(rows))

@@ -150,7 +150,8 @@ class Solver {
     TeamGovernor team;
     double speed_limit = 1e300;
     /// Scenes of at least sort_threshold spheres renumber their bodies in cell order at every
-    /// sort_every-th neighbour rebuild, so that spheres close in space are close in memory.
+    /// sort_every-th neighbour rebuild, so that spheres close in space are close in memory (a
+    /// distributed run's processes, theirs at every share).
     /// Body ids stay; body indices change then (outputs are written in id order).
     long sort_threshold = 4096;
     long sort_every = 10;
@@ -262,6 +263,8 @@ class Solver {
     /// Keeps the bodies order[0], order[1], ... (old indices) as the new 0, 1, ...
     void reorder_bodies(const std::vector<int>& order);
     void sort_bodies();
+    /// The bodies in cell order (sort_bodies' renumbering): order[k] is the body to put at k.
+    std::vector<int> cell_order() const;
 
     void compute_forces();
     /// The contact part of a force pass (after prepare_force on every mobile body, the fastest

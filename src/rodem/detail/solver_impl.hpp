@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <limits>
 #include <numbers>
+#include <numeric>
 
 #include "rodem/detail/closing_kick.hpp"
 #include "rodem/geometry/segment.hpp"
@@ -311,9 +312,18 @@ void Solver<Dim>::reorder_bodies(const std::vector<int>& order) {
 
 template <int Dim>
 void Solver<Dim>::sort_bodies() {
+    if (bodies_.n_bodies() >= 2) reorder_bodies(cell_order());
+}
+
+template <int Dim>
+std::vector<int> Solver<Dim>::cell_order() const {
     const auto& B = bodies_;
     const int nb = B.n_bodies();
-    if (nb < 2) return;
+    std::vector<int> order(nb);
+    if (nb < 2) {
+        std::iota(order.begin(), order.end(), 0);
+        return order;
+    }
     double r_max = 0.0;
     for (int k = 0; k < B.n_spheres(); ++k) r_max = std::max(r_max, B.sphere_r[k]);
     const double h = 2.0 * r_max + neighbors_.skin;
@@ -329,9 +339,8 @@ void Solver<Dim>::sort_bodies() {
         key[b] = {idx, b};
     }
     std::sort(key.begin(), key.end());
-    std::vector<int> order(nb);
     for (int b = 0; b < nb; ++b) order[b] = key[b].second;
-    reorder_bodies(order);
+    return order;
 }
 
 template <int Dim>
@@ -541,7 +550,7 @@ void Solver<Dim>::update_neighbors() {
         throw SimulationError(fmt::format("body {} at t = {:.9g} s (step {}): non-finite position",
                                           static_cast<long>(bad_id), t_, steps_));
     // Neighbours close in memory: renumber the bodies in cell order now and then (large scenes;
-    // a distributed run keeps every process's bodies in id order).
+    // a distributed run's processes at every share, Domain::share).
     if (!domain_ && B.n_spheres() >= sort_threshold && neighbors_.n_builds % sort_every == 0) sort_bodies();
     if (periodic_.any) {
         periodic_.reduce_offset();  // (the lists about to be built fix the images' meaning)

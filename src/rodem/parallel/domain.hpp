@@ -10,8 +10,9 @@
 // At every neighbour rebuild the bodies are shared out afresh (redistribute): each owner sends
 // each of its bodies, whole, to every process that will hold it, with the springs of its
 // contacts with bodies of higher id (the lower id's owner always evaluates that contact, so its
-// spring is current there); every process then holds its bodies in id order, as a serial run
-// does. Between rebuilds only the ghosts' motion travels (refresh).
+// spring is current there); every process then holds its bodies in id order, or in cell order
+// in a large scene, as a serial run renumbers them. Between rebuilds only the ghosts' motion
+// travels (refresh).
 #pragma once
 #include <algorithm>
 #include <cstring>
@@ -158,7 +159,7 @@ class Domain {
     void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws) const;
     void rebalance(Solver<Dim>& s, bool always);
     /// Sends every body this process owns (first: every body in its box) to whoever will hold
-    /// it, and keeps what it receives, in id order.
+    /// it, and keeps what it receives, in id order (cell order from Solver::sort_threshold spheres).
     void share(Solver<Dim>& s, bool first);
     void clear_bodies(Solver<Dim>& s) const;
     /// The refresh's routes, from the bodies now held.
@@ -178,8 +179,8 @@ class Domain {
     double reach_ = 0.0;
     long builds_ = 0;
     long n_ghosts_ = 0, n_owned_ = 0;
-    /// Per process: the owned bodies (indices) whose ghosts it holds, in id order; and the
-    /// ghosts here (indices) from each process, in the order it sends them.
+    /// Per process: the owned bodies (indices) whose ghosts it holds, and the ghosts here
+    /// (indices) from each process, both in id order (so both ends agree on a route's order).
     std::vector<std::vector<int>> ghost_to_, ghost_from_;
     std::vector<int> ghost_sources_;  ///< the processes ghost_from_ names, ascending (refresh's sources)
     std::vector<int> ghost_sinks_;    ///< the processes ghost_to_ names, ascending (return_forces' sources)

@@ -94,7 +94,7 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     for (int d = 0; d < n_ranks; ++d)
         if (!to[d].empty()) out.push_back({d, std::move(to[d])});
     const auto received = comm_.exchange(out);
-    // Every package, in id order (each source sent its own in id order): [bytes][id][...].
+    // Every package, in id order: [bytes][id][...].
     struct Package {
         int id, message;
         std::size_t pos;
@@ -119,6 +119,15 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
         unpack(s, received[p.message].second, pos, skins, pair_springs, wall_springs);
     }
     install(s, pair_springs, wall_springs);
+    if (B.n_spheres() >= s.sort_threshold) {
+        // Neighbours close in memory, as a single process renumbers them: the bodies here in
+        // cell order (ids name them between processes; the routes list them in id order).
+        const std::vector<int> order = s.cell_order();
+        s.reorder_bodies(order);
+        std::vector<double> sorted(order.size());
+        for (std::size_t k = 0; k < order.size(); ++k) sorted[k] = skins[order[k]];
+        skins = std::move(sorted);
+    }
     s.neighbors_.give_half_skins(std::move(skins));
     s.pass_.forget_lists();
     list_ghosts(s);
@@ -156,6 +165,10 @@ void Domain<Dim>::list_ghosts(const Solver<Dim>& s) {
         for (int d : near)
             if (d != me) ghost_to_[d].push_back(b);
     }
+    // Both ends of a route in id order, whatever the order of the bodies here.
+    auto by_id = [&](int a, int c) { return B.id[a] < B.id[c]; };
+    for (auto* routes : {&ghost_to_, &ghost_from_})
+        for (auto& route : *routes) std::sort(route.begin(), route.end(), by_id);
     ghost_sources_.clear(), ghost_sinks_.clear();
     for (int r = 0; r < comm_.size(); ++r) {
         if (!ghost_from_[r].empty()) ghost_sources_.push_back(r);
@@ -243,6 +256,8 @@ void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
         unpack(whole, in, pos, skins, ps, ws);
     }
     whole.t_ = s.t_, whole.steps_ = s.steps_, whole.next_id_ = s.next_id_;
+    // (Less the build at the share-out (distribute), which a single process does not make.)
+    whole.neighbors_.n_builds = s.neighbors_.n_builds - 1;
     // The box (a pressure control moves it, a shear its images), and the springs, as one
     // process's lists before a rebuild: what a checkpoint holds.
     whole.periodic_ = s.periodic_;
