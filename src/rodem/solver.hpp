@@ -279,9 +279,14 @@ class Solver {
     double closing_kick(int b);
     /// Wraps the bodies into the periodic box and rebuilds the neighbour lists, when needed.
     void update_neighbors();
-    /// The rebuild's last phase: the lists from the bodies as they are (and a distributed run's
-    /// ghost routes cut to what they pair with).
-    void build_lists();
+    /// The rebuild's last phase: the lists from the bodies as they are, with the walls at
+    /// t_walls [s] (and a distributed run's ghost routes cut to what they pair with).
+    void build_lists(double t_walls);
+    /// The lists the last build made, built again from its reference (every body's centre and
+    /// axis there, per body in ref_x and ref_a; the box and walls then; the half skins given to
+    /// the lists): for a restart, whose rebuilds then come at the uninterrupted run's steps. The
+    /// bodies, box and walls are left as they are now.
+    void build_at_reference(const std::vector<Vec>& ref_x, const std::vector<Vec>& ref_a);
     /// Whether the contact pass runs on a thread team (more than one block and thread).
     bool pass_parallel() const;
     /// Sets up a contact pass (one thread, from the lists only), then run_pass (every thread of

@@ -2,8 +2,9 @@
 # A distributed run gives the serial run's bytes: final_state.csv of the frictional piles (2D, 3D)
 # and the hoppers' discharge.csv, orientation.csv, final_state.csv, wall_forces.csv and
 # contacts.csv, the sheared periodic boxes' files (contacts' VTK frames too), and periodic boxes
-# with grown skins on 1, 2 and 3 processes; a checkpoint continued on another number of processes (more than the cores: --oversubscribe) against the same binary run
-# alone; bad input under mpirun says one line, exits 2 on every process and writes nothing; a
+# with grown skins on 1, 2 and 3 processes (more than the cores: --oversubscribe), against the
+# same binary run alone; checkpoints of hoppers and periodic boxes continued on other numbers of
+# processes end as the uninterrupted run; bad input under mpirun says one line, exits 2 on every process and writes nothing; a
 # cut thinner than the contact reach is refused naming the process count the scene allows.
 #   tests/mpi/run_mpi.sh RODEM MPIEXEC SOURCE_DIR WORK_DIR
 set -euo pipefail
@@ -98,6 +99,27 @@ for case in "1:ck_np3" "2:ck_np3" "2:ck_serial" "3:ck_serial"; do
     cmp "$work/ck_serial/$f" "$work/restart_${np}_$from/$f" || fail "restart of $from on $np processes: $f differs"
   done
   echo "restart of $from's checkpoint on $np process(es): discharge.csv, final_state.csv as the uninterrupted run"
+done
+# Periodic boxes continued across process counts: a restart builds its lists again as the last
+# build made them (NeighborList::springs_only), so its rebuilds and wraps come at the
+# uninterrupted run's steps. The sheared 2D box (a pressure control moves its height) and the
+# 3D gas (grown skins), checkpointed at 0.01 s by one process and by three.
+for name in shear_2d gas_3d; do
+  scene=$src/tests/mpi/$name.toml
+  ck=(--set output.checkpoint_every=0.01)
+  "$rodem" run "$scene" --out "$work/ck_serial_$name" --quiet --threads 1 "${ck[@]}"
+  "$mpiexec" --oversubscribe -np 3 "$rodem" run "$scene" --out "$work/ck_np3_$name" --quiet --threads 1 "${ck[@]}"
+  cmp "$work/ck_serial_$name/final_state.csv" "$work/ck_np3_$name/final_state.csv" || fail "$name on 3 processes differs"
+  for case in "0:ck_np3" "2:ck_np3" "2:ck_serial" "3:ck_serial"; do
+    IFS=: read -r np from <<< "$case"
+    launch=("$mpiexec" --oversubscribe -np "$np")
+    [ "$np" = 0 ] && launch=()  # (alone, without the launcher)
+    "${launch[@]}" "$rodem" run "$scene" --out "$work/restart_${np}_${from}_$name" --quiet --threads 1 "${ck[@]}" \
+      --restart "$work/${from}_$name/checkpoints/t_0000.010000.ckpt"
+    cmp "$work/ck_serial_$name/final_state.csv" "$work/restart_${np}_${from}_$name/final_state.csv" ||
+      fail "$name: restart of $from on $np processes differs"
+    echo "$name: restart of $from's checkpoint on $np process(es) (0: without mpirun): final_state.csv as the uninterrupted run"
+  done
 done
 # Bad input: one line, exit 2, nothing written (mpirun --quiet: without it mpirun adds its own
 # notice of a process that exited non-zero).

@@ -558,15 +558,38 @@ void Solver<Dim>::update_neighbors() {
         wrap_bodies();
     }
     if (domain_) domain_->redistribute(*this);
-    build_lists();
+    build_lists(t_);
 }
 
 template <int Dim>
-void Solver<Dim>::build_lists() {
+void Solver<Dim>::build_lists(double t_walls) {
     neighbors_.block_contacts = block_contacts;
     neighbors_.rod_search = rod_search;
-    neighbors_.build(bodies_, walls_, t_);
+    neighbors_.build(bodies_, walls_, t_walls);
     if (domain_) domain_->prune_ghosts(*this);
+}
+
+template <int Dim>
+void Solver<Dim>::build_at_reference(const std::vector<Vec>& ref_x, const std::vector<Vec>& ref_a) {
+    auto& B = bodies_;
+    // The poses of the reference build, their spheres placed as the drift placed them then.
+    std::vector<Vec> x = ref_x, a = ref_a, sphere_x = B.sphere_x;
+    std::swap(x, B.x), std::swap(a, B.a);
+    for (int b = 0; b < B.n_bodies(); ++b)
+        for (int k = B.first_sphere[b]; k < B.first_sphere[b + 1]; ++k)
+            B.sphere_x[k] = B.shape[b].is_sphere() ? B.x[b] : Vec(B.x[b] + B.sphere_offset[k] * B.a[b]);
+    // Its box (the lists' images and cells) and walls.
+    const double t_build = neighbors_.built_t;
+    Periodic<Dim> box = periodic_;
+    box.hi = neighbors_.built_hi, box.offset = neighbors_.built_offset;
+    if (periodic_.any) neighbors_.set_box(box);
+    place_walls(t_build);
+    const long n_builds = neighbors_.n_builds;  // (the same build, not one more)
+    build_lists(t_build);
+    neighbors_.n_builds = n_builds;
+    std::swap(x, B.x), std::swap(a, B.a), std::swap(sphere_x, B.sphere_x);
+    if (periodic_.any) neighbors_.set_box(periodic_);
+    place_walls(t_);
 }
 
 template <int Dim>

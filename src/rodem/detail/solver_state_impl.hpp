@@ -42,7 +42,7 @@ std::string Solver<Dim>::save_state() const {
     // The layout is read back by load_state and checked field by field by io/checkpoint.cpp.
     ByteWriter w;
     const auto& B = bodies_;
-    w.bytes = "RODEMST6";
+    w.bytes = "RODEMST7";
     w.put(Dim);
     w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
     Bodies<Dim>::each_body_field(B, [&](const auto& field) { detail::put_field(w, field); });
@@ -62,9 +62,9 @@ template <int Dim>
 void Solver<Dim>::load_state(std::string_view bytes) {
     pass_.forget_lists();  // (the slots belong to the lists being replaced)
     const std::string_view magic = bytes.substr(0, 8);
-    if (magic.substr(0, 7) == "RODEMST" && magic != "RODEMST6")
+    if (magic.substr(0, 7) == "RODEMST" && magic != "RODEMST7")
         throw std::runtime_error("a rodem state of an older format: rerun from the start");
-    if (magic != "RODEMST6") throw std::runtime_error("not a rodem state (bad magic)");
+    if (magic != "RODEMST7") throw std::runtime_error("not a rodem state (bad magic)");
     ByteReader r{bytes, 8};
     int dim = 0;
     r.get(dim);
@@ -103,6 +103,12 @@ void Solver<Dim>::load_state(std::string_view bytes) {
     if (r.pos != bytes.size()) throw std::runtime_error("state has trailing bytes");
     neighbors_.mark_sphere_blocks(B);  // (not saved: it follows from the blocks and the shapes)
     place_walls(t_);
+    if (neighbors_.springs_only) {
+        // A gathered state: its lists as they were built, from the reference of that build.
+        neighbors_.give_half_skins(neighbors_.half_skins());
+        const std::vector<Vec> ref_x = neighbors_.built_positions(), ref_a = neighbors_.built_axes();
+        build_at_reference(ref_x, ref_a);
+    }
 }
 
 }  // namespace rodem

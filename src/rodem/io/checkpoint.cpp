@@ -369,6 +369,12 @@ void check_neighbor_state(Walk& w, const StateFacts& facts, int n_walls, const s
     if (w.get<long>() < 0) fail("solver state: bad neighbour list");
     const char stale = w.get<char>();
     if (stale != 0 && stale != 1) fail("solver state: bad neighbour list");
+    const Vec built_hi = w.get<Vec>();
+    const double built_t = w.get<double>();
+    const char springs_only = w.get<char>();
+    if (!built_hi.allFinite() || !std::isfinite(built_t) || (springs_only != 0 && springs_only != 1) ||
+        (springs_only && (built_x.size() != static_cast<std::size_t>(n) || !bb.empty())))
+        fail("solver state: bad build reference");
     const long n_slots = static_cast<long>(slot_body.size());
     check_pairs<Dim>(pairs, sphere_body, stale, false, n_slots);
     check_pairs<Dim>(extras, sphere_body, stale, true, n_slots);
@@ -391,7 +397,7 @@ std::string check_state(std::string_view bytes, int n_materials, int n_walls, St
     using S = Space<Dim>;
     using Vec = typename S::Vec;
     try {
-        if (bytes.substr(0, 8) != "RODEMST6") fail("solver state of an unknown format");
+        if (bytes.substr(0, 8) != "RODEMST7") fail("solver state of an unknown format");
         Walk w{bytes, 8};
         if (w.get<int>() != Dim) fail("solver state of the other dimension");
         facts.time = w.get<double>(), facts.dt = w.get<double>(), facts.steps = w.get<long>();

@@ -125,6 +125,21 @@ class NeighborList {
     double shear_margin = 0.0;
     /// The image offset and the box height at the last build [m] (see Periodic::offset).
     double built_offset = 0.0, built_height = 0.0;
+    /// The box's upper corner [m] and the time [s] at the last build: with built_offset, the box
+    /// and the walls the lists were built in.
+    Vec built_hi = Vec::Zero();
+    double built_t = 0.0;
+    /// 1: the lists hold the springs alone, and the last build's reference (each body's pose
+    /// and half skin, the box and the time) is kept, so that a build there (Solver's
+    /// build_at_reference) gives that build's lists: a distributed run's gathered state.
+    char springs_only = 0;
+    /// Per body at the last build: centre [m], axis, half skin [m].
+    const std::vector<Vec>& built_positions() const { return built_x_; }
+    const std::vector<Vec>& built_axes() const { return built_a_; }
+    const std::vector<double>& half_skins() const { return half_skin_; }
+    /// After install_springs: the reference of the build those springs come from, per body of b
+    /// (springs_only becomes 1).
+    void set_reference(const Bodies<Dim>& b, std::vector<Vec> x, std::vector<Vec> a, std::vector<double> h);
     /// Whether image `image` lies across the sheared (gradient) faces.
     bool crosses(int image) const {
         constexpr int place = n_images / 3;  // 3^gradient

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -166,6 +167,18 @@ class Domain {
     void list_ghosts(const Solver<Dim>& s);
     /// The processes within reach of a body at x (of any of its periodic images), its owner among them.
     void ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int>& out) const;
+    /// A body's reference at the last build: its pose and half skin [m] there.
+    struct Reference {
+        int id;
+        Vec x, a;
+        double h;
+    };
+    /// Every owner's references, on process 0 by id; none where some list is stale (the next
+    /// step rebuilds anyway). Collective.
+    std::optional<std::vector<Reference>> gather_reference(const Solver<Dim>& s) const;
+    /// Into the gathered `whole`: the last build's reference, so that a restart builds those
+    /// lists again (NeighborList::springs_only).
+    void set_reference(const Solver<Dim>& s, const std::vector<Reference>& refs, Solver<Dim>& whole) const;
     /// Refuses (DomainError) a cut with a box thinner than the reach.
     void check_thickness(const Solver<Dim>& s) const;
     /// The grown skins' census over the processes (NeighborList::next_half_skins): the counts of

@@ -46,6 +46,7 @@ void NeighborList<Dim>::build(const Bodies<Dim>& b, const std::vector<Wall<Dim>>
     stale_ = 0;
     set_shifts();
     built_offset = periodic_.offset, built_height = periodic_.length(Periodic<Dim>::gradient);
+    built_hi = periodic_.hi, built_t = t, springs_only = 0;
     built_x_ = b.x;
     built_a_ = b.a;
     set_reaches(b);

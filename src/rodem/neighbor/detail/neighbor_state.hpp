@@ -25,6 +25,7 @@ void NeighborList<Dim>::save(ByteWriter& out) const {
     out.put(block_slot_first), out.put(slot_body);
     out.put(n_builds);
     out.put(stale_);
+    out.put(built_hi), out.put(built_t), out.put(springs_only);
 }
 
 template <int Dim>
@@ -54,6 +55,11 @@ void NeighborList<Dim>::load(ByteReader& in) {
     in.get(block_slot_first), in.get(slot_body);
     in.get(n_builds);
     in.get(stale_);
+    in.get(built_hi), in.get(built_t), in.get(springs_only);
+    if (!built_hi.allFinite() || !std::isfinite(built_t) || (springs_only != 0 && springs_only != 1))
+        throw std::runtime_error("state has a bad build reference");
+    if (springs_only && (built_x_.size() != reach_.size() || !block_body_first.empty()))
+        throw std::runtime_error("state has a bad build reference");
     for (const auto& p : pairs)
         if (p.image < 0 || p.image >= n_images) throw std::runtime_error("state has a bad pair image");
     for (const auto& p : extra_pairs)

@@ -23,6 +23,18 @@ void NeighborList<Dim>::install_springs(std::vector<PairContact<Dim>> springs, s
 }
 
 template <int Dim>
+void NeighborList<Dim>::set_reference(const Bodies<Dim>& b, std::vector<Vec> x, std::vector<Vec> a,
+                                      std::vector<double> h) {
+    built_x_ = std::move(x), built_a_ = std::move(a), half_skin_ = std::move(h);
+    set_reaches(b);
+    half_skin2_.resize(half_skin_.size());
+    half_skin_max_ = 0.5 * skin;
+    for (std::size_t k = 0; k < half_skin_.size(); ++k)
+        half_skin2_[k] = half_skin_[k] * half_skin_[k], half_skin_max_ = std::max(half_skin_max_, half_skin_[k]);
+    springs_only = 1;
+}
+
+template <int Dim>
 void NeighborList<Dim>::remap(const std::vector<int>& new_index) {
     fold_extras();
     pair_first_valid_ = false;

@@ -21,12 +21,24 @@ void Domain<Dim>::distribute(Solver<Dim>& s) {
     }
     partition_.balance(comm_, points, weights, ids);
     check_thickness(s);
+    // The lists at once, as the whole scene's were built (at the start, or restored), from that
+    // build's reference (each body's pose then) with its skins: so the rebuilds come at the
+    // steps a single process's would, and a periodic box wraps its bodies at the same steps (a
+    // wrap moves a centre's last bits).
+    const bool current = !s.neighbors_.stale(B);
+    std::vector<std::pair<Vec, Vec>> reference_by_id;  // (centre, axis) at the build
+    if (current) {
+        reference_by_id.resize(s.next_id_);
+        for (int b = 0; b < B.n_bodies(); ++b)
+            reference_by_id[B.id[b]] = {s.neighbors_.built_positions()[b], s.neighbors_.built_axes()[b]};
+    }
     share(s, true);
     s.domain_ = this;
-    // The lists at once, at the state the whole scene's were built at (or restored), with its
-    // skins: so the rebuilds come at the steps a single process's would, and a periodic box
-    // wraps its bodies at the same steps (a wrap moves a centre's last bits).
-    s.build_lists();
+    if (!current) return;  // (the first step builds them)
+    std::vector<Vec> ref_x, ref_a;
+    for (int b = 0; b < B.n_bodies(); ++b)
+        ref_x.push_back(reference_by_id[B.id[b]].first), ref_a.push_back(reference_by_id[B.id[b]].second);
+    s.build_at_reference(ref_x, ref_a);
 }
 
 template <int Dim>
@@ -232,6 +244,7 @@ template <int Dim>
 void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
     const auto& B = s.bodies_;
     const auto pairs_of = springs_by_body(s);
+    const auto refs = gather_reference(s);
     std::string mine;
     for (int b = 0; b < B.n_bodies(); ++b)
         if (B.fixed[b] < 2)  // (owned here since the last share, wherever it has moved since)
@@ -265,6 +278,52 @@ void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
     if (whole.periodic_.any) whole.neighbors_.set_box(whole.periodic_);
     install(whole, ps, ws);
     whole.pass_.forget_lists();
+    if (refs) set_reference(s, *refs, whole);
+}
+
+template <int Dim>
+std::optional<std::vector<typename Domain<Dim>::Reference>> Domain<Dim>::gather_reference(const Solver<Dim>& s) const {
+    // Every process built its lists at the same step: each owner's pose and half skin of its
+    // bodies there, and that build's box and time, let a restart build those lists again (a
+    // stale list anywhere: the next step rebuilds, and so does the restart's first).
+    using detail::get_raw;
+    using detail::put_raw;
+    const auto& B = s.bodies_;
+    const auto& nl = s.neighbors_;
+    const bool stale = comm_.any(nl.stale(B));
+    std::string mine;
+    if (!stale)
+        for (int b = 0; b < B.n_bodies(); ++b)
+            if (B.fixed[b] < 2)
+                put_raw(mine, B.id[b]), put_raw(mine, nl.built_positions()[b]), put_raw(mine, nl.built_axes()[b]),
+                    put_raw(mine, nl.half_skins()[b]);
+    const auto all = comm_.gather(mine);
+    if (!comm_.root() || stale) return std::nullopt;
+    std::vector<Reference> refs;
+    for (const std::string& in : all)
+        for (std::size_t pos = 0; pos < in.size();) {
+            Reference r;
+            r.id = get_raw<int>(in, pos), r.x = get_raw<Vec>(in, pos), r.a = get_raw<Vec>(in, pos);
+            r.h = get_raw<double>(in, pos);
+            refs.push_back(r);
+        }
+    std::sort(refs.begin(), refs.end(), [](const Reference& p, const Reference& q) { return p.id < q.id; });
+    return refs;
+}
+
+template <int Dim>
+void Domain<Dim>::set_reference(const Solver<Dim>& s, const std::vector<Reference>& refs, Solver<Dim>& whole) const {
+    const auto& W = whole.bodies_;
+    if (static_cast<int>(refs.size()) != W.n_bodies())
+        throw std::logic_error(fmt::format("{} build references gathered for {} bodies", refs.size(), W.n_bodies()));
+    std::vector<Vec> x, a;
+    std::vector<double> h;
+    for (int b = 0; b < W.n_bodies(); ++b) {
+        if (refs[b].id != W.id[b]) throw std::logic_error(fmt::format("build reference of body {} missing", W.id[b]));
+        x.push_back(refs[b].x), a.push_back(refs[b].a), h.push_back(refs[b].h);
+    }
+    whole.neighbors_.built_hi = s.neighbors_.built_hi, whole.neighbors_.built_t = s.neighbors_.built_t;
+    whole.neighbors_.set_reference(W, std::move(x), std::move(a), std::move(h));
 }
 
 template <int Dim>
