@@ -269,8 +269,7 @@ void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
         unpack(whole, in, pos, skins, ps, ws);
     }
     whole.t_ = s.t_, whole.steps_ = s.steps_, whole.next_id_ = s.next_id_;
-    // (Less the build at the share-out (distribute), which a single process does not make.)
-    whole.neighbors_.n_builds = s.neighbors_.n_builds - 1;
+    whole.neighbors_.n_builds = s.neighbors_.n_builds;  // (the share-out's build counts none: build_at_reference)
     // The box (a pressure control moves it, a shear its images), and the springs, as one
     // process's lists before a rebuild: what a checkpoint holds.
     whole.periodic_ = s.periodic_;
