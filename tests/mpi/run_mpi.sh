@@ -3,9 +3,10 @@
 # and the hoppers' discharge.csv, orientation.csv, final_state.csv, wall_forces.csv and
 # contacts.csv, the sheared periodic boxes' files (contacts' VTK frames too), and periodic boxes
 # with grown skins on 1, 2 and 3 processes (more than the cores: --oversubscribe), against the
-# same binary run alone; checkpoints of hoppers and periodic boxes continued on other numbers of
-# processes end as the uninterrupted run; bad input under mpirun says one line, exits 2 on every process and writes nothing; a
-# cut thinner than the contact reach is refused naming the process count the scene allows.
+# same binary run alone; their checkpoints are the same files, and continued on other numbers of
+# processes end as the uninterrupted run; bad input under mpirun says one line, exits 2 on every
+# process and writes nothing; a cut thinner than the contact reach is refused naming the process
+# count the scene allows.
 #   tests/mpi/run_mpi.sh RODEM MPIEXEC SOURCE_DIR WORK_DIR
 set -euo pipefail
 rodem=$1 mpiexec=$2 src=$3 work=$4
@@ -91,6 +92,11 @@ hop=$src/tests/mpi/hopper_2d.toml
 ck=(--set output.checkpoint_every=0.1)
 "$rodem" run "$hop" --out "$work/ck_serial" --quiet --threads 1 "${ck[@]}"
 "$mpiexec" --oversubscribe -np 3 "$rodem" run "$hop" --out "$work/ck_np3" --quiet --threads 1 "${ck[@]}"
+# One file whatever the number of processes: the checkpoints themselves byte for byte.
+for f in "$work"/ck_serial/checkpoints/*.ckpt; do
+  cmp "$f" "$work/ck_np3/checkpoints/$(basename "$f")" || fail "checkpoint $(basename "$f") of 3 processes differs"
+done
+echo "2D hopper: $(ls "$work"/ck_serial/checkpoints/*.ckpt | wc -l) checkpoints of 3 processes byte-identical to one process's"
 for case in "1:ck_np3" "2:ck_np3" "2:ck_serial" "3:ck_serial"; do
   IFS=: read -r np from <<< "$case"
   "$mpiexec" --oversubscribe -np "$np" "$rodem" run "$hop" --out "$work/restart_${np}_$from" --quiet --threads 1 \
@@ -110,6 +116,9 @@ for name in shear_2d gas_3d; do
   "$rodem" run "$scene" --out "$work/ck_serial_$name" --quiet --threads 1 "${ck[@]}"
   "$mpiexec" --oversubscribe -np 3 "$rodem" run "$scene" --out "$work/ck_np3_$name" --quiet --threads 1 "${ck[@]}"
   cmp "$work/ck_serial_$name/final_state.csv" "$work/ck_np3_$name/final_state.csv" || fail "$name on 3 processes differs"
+  for f in "$work/ck_serial_$name"/checkpoints/*.ckpt; do
+    cmp "$f" "$work/ck_np3_$name/checkpoints/$(basename "$f")" || fail "$name: checkpoint $(basename "$f") differs"
+  done
   for case in "0:ck_np3" "2:ck_np3" "2:ck_serial" "3:ck_serial"; do
     IFS=: read -r np from <<< "$case"
     launch=("$mpiexec" --oversubscribe -np "$np")

@@ -366,7 +366,6 @@ void check_neighbor_state(Walk& w, const StateFacts& facts, int n_walls, const s
     expect_finite(built_x, "build position"), expect_finite(built_a, "build axis"), expect_finite(reach, "reach");
     const auto bb = w.array<int>(), bp = w.array<int>(), bw = w.array<int>(), bs = w.array<int>();
     const auto slot_body = w.array<int>();
-    if (w.get<long>() < 0) fail("solver state: bad neighbour list");
     const char stale = w.get<char>();
     if (stale != 0 && stale != 1) fail("solver state: bad neighbour list");
     const Vec built_hi = w.get<Vec>();

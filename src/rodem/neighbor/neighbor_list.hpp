@@ -140,6 +140,9 @@ class NeighborList {
     /// After install_springs: the reference of the build those springs come from, per body of b
     /// (springs_only becomes 1).
     void set_reference(const Bodies<Dim>& b, std::vector<Vec> x, std::vector<Vec> a, std::vector<double> h);
+    /// After install_springs, without a reference: the per-body records sized to the bodies of
+    /// b (the reaches, the ungrown half skins), the positions of no build (stale).
+    void drop_reference(const Bodies<Dim>& b);
     /// Whether image `image` lies across the sheared (gradient) faces.
     bool crosses(int image) const {
         constexpr int place = n_images / 3;  // 3^gradient

@@ -75,6 +75,9 @@ class Domain {
     /// scene, for the outputs and checkpoints; its lists hold the springs alone, to be rebuilt),
     /// with s's time, step and box. Collective.
     void gather(const Solver<Dim>& s, Solver<Dim>& whole) const;
+    /// The same of one process's solver `s` that holds every body (no Comm): so a single
+    /// process's checkpoint is the one a distributed run writes, byte for byte.
+    static void gather_alone(const Solver<Dim>& s, Solver<Dim>& whole);
 
     /// What every process holds of `mine`, (id, value) pairs of plain values, on every process in
     /// id order: for sums over bodies in the order a serial run takes them.
@@ -149,20 +152,20 @@ class Domain {
     void set_reach(const Solver<Dim>& s, double half_skin_max);
     /// The owner's bytes of body b: every field, its spheres, its half skin [m] for the next
     /// lists, its springs with later bodies.
-    void pack(const Solver<Dim>& s, int b, bool owned, double half_skin, const std::vector<std::vector<int>>& pairs_of,
-              std::string& out) const;
+    static void pack(const Solver<Dim>& s, int b, bool owned, double half_skin,
+                     const std::vector<std::vector<int>>& pairs_of, std::string& out);
     /// Appends the body of `in` at `pos` (after its length) to the bodies, its half skin to
     /// half_skins, its springs to the lists.
-    void unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<double>& half_skins,
-                std::vector<PairSpring>& pair_springs, std::vector<WallSpring>& wall_springs) const;
+    static void unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<double>& half_skins,
+                       std::vector<PairSpring>& pair_springs, std::vector<WallSpring>& wall_springs);
     /// Per body, its listed pairs with a spring held (as the first body).
-    std::vector<std::vector<int>> springs_by_body(const Solver<Dim>& s) const;
-    void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws) const;
+    static std::vector<std::vector<int>> springs_by_body(const Solver<Dim>& s);
+    static void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws);
     void rebalance(Solver<Dim>& s, bool always);
     /// Sends every body this process owns (first: every body in its box) to whoever will hold
     /// it, and keeps what it receives, in id order (cell order from Solver::sort_threshold spheres).
     void share(Solver<Dim>& s, bool first);
-    void clear_bodies(Solver<Dim>& s) const;
+    static void clear_bodies(Solver<Dim>& s);
     /// The refresh's routes, from the bodies now held.
     void list_ghosts(const Solver<Dim>& s);
     /// The processes within reach of a body at x (of any of its periodic images), its owner among them.
@@ -176,9 +179,19 @@ class Domain {
     /// Every owner's references, on process 0 by id; none where some list is stale (the next
     /// step rebuilds anyway). Collective.
     std::optional<std::vector<Reference>> gather_reference(const Solver<Dim>& s) const;
+    /// The references of the bodies s owns, into out (id, centre, axis, half skin).
+    static void own_references(const Solver<Dim>& s, std::string& out);
+    /// References from every process's bytes (own_references), by id.
+    static std::vector<Reference> parse_references(const std::vector<std::string>& all);
+    /// The bodies s owns, packed for a gather.
+    static std::string own_packages(const Solver<Dim>& s);
+    /// Process 0's part of a gather: every process's packages into `whole`, in id order, with
+    /// s's time, step and box, and the references when there are.
+    static void assemble(const Solver<Dim>& s, const std::vector<std::string>& parts,
+                         const std::optional<std::vector<Reference>>& refs, Solver<Dim>& whole);
     /// Into the gathered `whole`: the last build's reference, so that a restart builds those
     /// lists again (NeighborList::springs_only).
-    void set_reference(const Solver<Dim>& s, const std::vector<Reference>& refs, Solver<Dim>& whole) const;
+    static void set_reference(const Solver<Dim>& s, const std::vector<Reference>& refs, Solver<Dim>& whole);
     /// Refuses (DomainError) a cut with a box thinner than the reach.
     void check_thickness(const Solver<Dim>& s) const;
     /// The grown skins' census over the processes (NeighborList::next_half_skins): the counts of

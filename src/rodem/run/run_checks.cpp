@@ -338,12 +338,13 @@ void check_energy(const Solver<Dim>& solver, EnergyBudget& e) {
     const double w = std::numbers::pi / solver.contact_time_min();
     double energy = 0.0, budget = 0.0, worst = -1e300;
     int worst_id = -1;
+    std::vector<double> fresh;  // (id, gx, ke) of the references taken here now
     for (int b : B.mobile) {
         const auto id = static_cast<std::size_t>(B.id[b]);
         if (2 * id + 1 >= e.ref.size()) e.ref.resize(2 * id + 2, std::numeric_limits<double>::quiet_NaN());
         const double ke = 0.5 * B.mass[b] * B.v[b].squaredNorm() + 0.5 * Space<Dim>::dot(B.w[b], B.l[b]);
         const double gx = g.dot(B.x[b]);
-        if (std::isnan(e.ref[2 * id])) e.ref[2 * id] = gx, e.ref[2 * id + 1] = ke;
+        if (std::isnan(e.ref[2 * id])) e.ref[2 * id] = gx, e.ref[2 * id + 1] = ke, fresh.insert(fresh.end(), {double(id), gx, ke});
         const double mine = ke - B.mass[b] * (gx - e.ref[2 * id]);
         const double d = B.shape[b].d;
         const double v = w * std::max(e.overlap, 1e-3 * d);
@@ -356,15 +357,23 @@ void check_energy(const Solver<Dim>& solver, EnergyBudget& e) {
     if (const auto* domain = solver.domain()) {
         // Distributed: the totals of every process, summed in process order on each, and the
         // worst body of them all, so that every process decides alike.
-        std::string mine(4 * sizeof(double), '\0');
+        // The references a process took go to every process: a body keeps the one its owner took
+        // when it first saw it, wherever it goes since, as one process's table has it.
+        std::string mine((4 + fresh.size()) * sizeof(double), '\0');
         const double part[4] = {energy, budget, worst, static_cast<double>(worst_id)};
         std::memcpy(mine.data(), part, sizeof part);
+        if (!fresh.empty()) std::memcpy(mine.data() + sizeof part, fresh.data(), fresh.size() * sizeof(double));
         energy = budget = 0.0, worst = -1e300, worst_id = -1;
         for (const std::string& p : domain->comm().all_gather(mine)) {
-            double q[4];
-            std::memcpy(q, p.data(), sizeof q);
+            std::vector<double> q(p.size() / sizeof(double));
+            std::memcpy(q.data(), p.data(), p.size());
             energy += q[0], budget += q[1];
             if (q[3] >= 0.0 && (q[2] > worst || worst_id < 0)) worst = q[2], worst_id = static_cast<int>(q[3]);
+            for (std::size_t k = 4; k + 2 < q.size(); k += 3) {
+                const auto id = static_cast<std::size_t>(q[k]);
+                if (2 * id + 1 >= e.ref.size()) e.ref.resize(2 * id + 2, std::numeric_limits<double>::quiet_NaN());
+                e.ref[2 * id] = q[k + 1], e.ref[2 * id + 1] = q[k + 2];
+            }
         }
     }
     if (energy > 2.0 * budget || !std::isfinite(energy))

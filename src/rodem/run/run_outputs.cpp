@@ -141,9 +141,15 @@ template <int Dim>
 void RunOutputs<Dim>::save(Simulation<Dim>& sim, const std::filesystem::path& path) {
     LoopState& st = sim.state();
     if (series_) series_->sync(), st.series_bytes = series_->bytes(), st.series_crc = series_->crc();
-    // (A distributed run's: every body gathered, one file, read back by any number of processes.)
-    const Solver<Dim>& whole = view(sim);
-    if (writes_) write_file_atomic(path, checkpoint_file(sim.scene(), whole, st));
+    // A distributed run's: every body gathered, one file, read back by any number of processes.
+    // One process writes the same form (Domain::gather_alone), so the bytes are the same.
+    const Solver<Dim>* whole = &view(sim);
+    if (!sim.solver().domain()) {
+        if (!whole_) whole_ = std::make_unique<Solver<Dim>>(sim.scene());
+        Domain<Dim>::gather_alone(sim.solver(), *whole_);
+        whole = whole_.get();
+    }
+    if (writes_) write_file_atomic(path, checkpoint_file(sim.scene(), *whole, st));
 }
 
 template <int Dim>

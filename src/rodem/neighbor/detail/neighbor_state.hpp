@@ -23,8 +23,7 @@ void NeighborList<Dim>::save(ByteWriter& out) const {
     out.put(half_skin_);
     out.put(block_body_first), out.put(block_pair_first), out.put(block_wall_first);
     out.put(block_slot_first), out.put(slot_body);
-    out.put(n_builds);
-    out.put(stale_);
+    out.put(stale_);  // (n_builds is not state: a restart counts its own builds)
     out.put(built_hi), out.put(built_t), out.put(springs_only);
 }
 
@@ -53,7 +52,6 @@ void NeighborList<Dim>::load(ByteReader& in) {
     }
     in.get(block_body_first), in.get(block_pair_first), in.get(block_wall_first);
     in.get(block_slot_first), in.get(slot_body);
-    in.get(n_builds);
     in.get(stale_);
     in.get(built_hi), in.get(built_t), in.get(springs_only);
     if (!built_hi.allFinite() || !std::isfinite(built_t) || (springs_only != 0 && springs_only != 1))

@@ -35,6 +35,18 @@ void NeighborList<Dim>::set_reference(const Bodies<Dim>& b, std::vector<Vec> x, 
 }
 
 template <int Dim>
+void NeighborList<Dim>::drop_reference(const Bodies<Dim>& b) {
+    built_x_.clear(), built_a_.clear();
+    set_reaches(b);
+    half_skin_.assign(b.n_bodies(), 0.5 * skin);
+    half_skin2_.assign(b.n_bodies(), 0.25 * skin * skin);
+    half_skin_max_ = 0.5 * skin;
+    built_hi = Vec::Zero(), built_t = 0.0;  // (of no build)
+    springs_only = 0;
+    stale_ = 1;
+}
+
+template <int Dim>
 void NeighborList<Dim>::remap(const std::vector<int>& new_index) {
     fold_extras();
     pair_first_valid_ = false;

@@ -38,7 +38,7 @@ void Domain<Dim>::set_reach(const Solver<Dim>& s, double half_skin_max) {
 }
 
 template <int Dim>
-std::vector<std::vector<int>> Domain<Dim>::springs_by_body(const Solver<Dim>& s) const {
+std::vector<std::vector<int>> Domain<Dim>::springs_by_body(const Solver<Dim>& s) {
     const auto& L = s.neighbors_;
     const auto& B = s.bodies_;
     std::vector<std::vector<int>> of(B.n_bodies());
@@ -60,7 +60,7 @@ std::vector<std::vector<int>> Domain<Dim>::springs_by_body(const Solver<Dim>& s)
 
 template <int Dim>
 void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, double half_skin,
-                       const std::vector<std::vector<int>>& pairs_of, std::string& out) const {
+                       const std::vector<std::vector<int>>& pairs_of, std::string& out) {
     using detail::put_raw;
     const auto& B = s.bodies_;
     const auto& L = s.neighbors_;
@@ -95,7 +95,7 @@ void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, double half_skin
 
 template <int Dim>
 void Domain<Dim>::unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<double>& half_skins,
-                         std::vector<PairSpring>& pair_springs, std::vector<WallSpring>& wall_springs) const {
+                         std::vector<PairSpring>& pair_springs, std::vector<WallSpring>& wall_springs) {
     using detail::get_raw;
     auto& B = s.bodies_;
     const int b = B.n_bodies();
@@ -127,7 +127,7 @@ void Domain<Dim>::unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, 
 }
 
 template <int Dim>
-void Domain<Dim>::install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws) const {
+void Domain<Dim>::install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws) {
     const auto& B = s.bodies_;
     auto sphere_of = [&](int id, int k) {
         const auto it = std::lower_bound(B.id.begin(), B.id.end(), id);

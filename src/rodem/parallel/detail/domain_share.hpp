@@ -146,7 +146,7 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
 }
 
 template <int Dim>
-void Domain<Dim>::clear_bodies(Solver<Dim>& s) const {
+void Domain<Dim>::clear_bodies(Solver<Dim>& s) {
     auto& B = s.bodies_;
     Bodies<Dim>::each_body_field(B, [](auto& f) { f.clear(); });
     Bodies<Dim>::each_sphere_field(B, [](auto& f) { f.clear(); });
@@ -242,15 +242,36 @@ void Domain<Dim>::ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int
 
 template <int Dim>
 void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
+    const auto refs = gather_reference(s);
+    const auto all = comm_.gather(own_packages(s));
+    if (comm_.root()) assemble(s, all, refs, whole);
+}
+
+template <int Dim>
+void Domain<Dim>::gather_alone(const Solver<Dim>& s, Solver<Dim>& whole) {
+    std::optional<std::vector<Reference>> refs;
+    if (s.periodic_.any && !s.neighbors_.stale(s.bodies_)) {
+        std::string mine;
+        own_references(s, mine);
+        refs = parse_references({mine});
+    }
+    assemble(s, {own_packages(s)}, refs, whole);
+}
+
+template <int Dim>
+std::string Domain<Dim>::own_packages(const Solver<Dim>& s) {
     const auto& B = s.bodies_;
     const auto pairs_of = springs_by_body(s);
-    const auto refs = gather_reference(s);
     std::string mine;
     for (int b = 0; b < B.n_bodies(); ++b)
         if (B.fixed[b] < 2)  // (owned here since the last share, wherever it has moved since)
             pack(s, b, true, 0.0, pairs_of, mine);  // (a gathered state lists afresh)
-    const auto all = comm_.gather(mine);
-    if (!comm_.root()) return;
+    return mine;
+}
+
+template <int Dim>
+void Domain<Dim>::assemble(const Solver<Dim>& s, const std::vector<std::string>& all,
+                           const std::optional<std::vector<Reference>>& refs, Solver<Dim>& whole) {
     std::vector<std::pair<int, std::string_view>> packages;  // (id, package after its length)
     for (const std::string& in : all)
         for (std::size_t pos = 0; pos < in.size();) {
@@ -270,6 +291,7 @@ void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
     }
     whole.t_ = s.t_, whole.steps_ = s.steps_, whole.next_id_ = s.next_id_;
     whole.neighbors_.n_builds = s.neighbors_.n_builds;  // (the share-out's build counts none: build_at_reference)
+    whole.has_capsules_ = s.has_capsules_;  // (every process adds every poured body: capsules poured count too)
     // The box (a pressure control moves it, a shear its images), and the springs, as one
     // process's lists before a rebuild: what a checkpoint holds.
     whole.periodic_ = s.periodic_;
@@ -277,27 +299,26 @@ void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
     if (whole.periodic_.any) whole.neighbors_.set_box(whole.periodic_);
     install(whole, ps, ws);
     whole.pass_.forget_lists();
-    if (refs) set_reference(s, *refs, whole);
+    if (refs)
+        set_reference(s, *refs, whole);
+    else
+        whole.neighbors_.drop_reference(whole.bodies_);
 }
 
 template <int Dim>
-std::optional<std::vector<typename Domain<Dim>::Reference>> Domain<Dim>::gather_reference(const Solver<Dim>& s) const {
-    // Every process built its lists at the same step: each owner's pose and half skin of its
-    // bodies there, and that build's box and time, let a restart build those lists again (a
-    // stale list anywhere: the next step rebuilds, and so does the restart's first).
-    using detail::get_raw;
+void Domain<Dim>::own_references(const Solver<Dim>& s, std::string& out) {
     using detail::put_raw;
     const auto& B = s.bodies_;
     const auto& nl = s.neighbors_;
-    const bool stale = comm_.any(nl.stale(B));
-    std::string mine;
-    if (!stale)
-        for (int b = 0; b < B.n_bodies(); ++b)
-            if (B.fixed[b] < 2)
-                put_raw(mine, B.id[b]), put_raw(mine, nl.built_positions()[b]), put_raw(mine, nl.built_axes()[b]),
-                    put_raw(mine, nl.half_skins()[b]);
-    const auto all = comm_.gather(mine);
-    if (!comm_.root() || stale) return std::nullopt;
+    for (int b = 0; b < B.n_bodies(); ++b)
+        if (B.fixed[b] < 2)
+            put_raw(out, B.id[b]), put_raw(out, nl.built_positions()[b]), put_raw(out, nl.built_axes()[b]),
+                put_raw(out, nl.half_skins()[b]);
+}
+
+template <int Dim>
+std::vector<typename Domain<Dim>::Reference> Domain<Dim>::parse_references(const std::vector<std::string>& all) {
+    using detail::get_raw;
     std::vector<Reference> refs;
     for (const std::string& in : all)
         for (std::size_t pos = 0; pos < in.size();) {
@@ -311,7 +332,23 @@ std::optional<std::vector<typename Domain<Dim>::Reference>> Domain<Dim>::gather_
 }
 
 template <int Dim>
-void Domain<Dim>::set_reference(const Solver<Dim>& s, const std::vector<Reference>& refs, Solver<Dim>& whole) const {
+std::optional<std::vector<typename Domain<Dim>::Reference>> Domain<Dim>::gather_reference(const Solver<Dim>& s) const {
+    // Every process built its lists at the same step: each owner's pose and half skin of its
+    // bodies there, and that build's box and time, let a restart build those lists again (a
+    // stale list anywhere: the next step rebuilds, and so does the restart's first). Only a
+    // periodic box needs them: elsewhere the bits do not follow the rebuilds, and a restart
+    // rebuilds at its first step (one process, which lists a poured body without a rebuild,
+    // and several, which rebuild for it, then save the same).
+    const bool stale = !s.periodic_.any || comm_.any(s.neighbors_.stale(s.bodies_));
+    std::string mine;
+    if (!stale) own_references(s, mine);
+    const auto all = comm_.gather(mine);
+    if (!comm_.root() || stale) return std::nullopt;
+    return parse_references(all);
+}
+
+template <int Dim>
+void Domain<Dim>::set_reference(const Solver<Dim>& s, const std::vector<Reference>& refs, Solver<Dim>& whole) {
     const auto& W = whole.bodies_;
     if (static_cast<int>(refs.size()) != W.n_bodies())
         throw std::logic_error(fmt::format("{} build references gathered for {} bodies", refs.size(), W.n_bodies()));
