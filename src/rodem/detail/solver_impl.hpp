@@ -557,8 +557,12 @@ void Solver<Dim>::update_neighbors() {
         neighbors_.set_box(periodic_);
         wrap_bodies();
     }
+    // Lists of springs alone (a restart) cannot count each body's crowding partners: their
+    // first build takes the ungrown skins, and a second at once the grown ones.
+    const bool blind = neighbors_.springs_alone();
     if (domain_) domain_->redistribute(*this);
     build_lists(t_);
+    if (blind) update_neighbors();
 }
 
 template <int Dim>

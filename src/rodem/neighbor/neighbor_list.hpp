@@ -140,6 +140,9 @@ class NeighborList {
     /// After install_springs: the reference of the build those springs come from, per body of b
     /// (springs_only becomes 1).
     void set_reference(const Bodies<Dim>& b, std::vector<Vec> x, std::vector<Vec> a, std::vector<double> h);
+    /// Whether the lists hold springs alone (installed or restored, not built): the next build's
+    /// skins cannot grow (no crowding counts), and the one after can.
+    bool springs_alone() const { return springs_alone_; }
     /// After install_springs, without a reference: the per-body records sized to the bodies of
     /// b (the reaches, the ungrown half skins), the positions of no build (stale).
     void drop_reference(const Bodies<Dim>& b);
@@ -374,6 +377,9 @@ class NeighborList {
     std::vector<double> given_half_skins_;  ///< for the next build (give_half_skins), or empty
     std::vector<int> n_close_;
     SkinCensus* census_ = nullptr;  ///< during next_half_skins only
+    /// The lists hold springs alone (installed or restored, not built): they cannot count a
+    /// body's crowding partners, so the next build's skins do not grow.
+    bool springs_alone_ = false;
     static constexpr int crowd_limit = 4;
     std::vector<int> cell_start_, cell_items_, sphere_cell_, body_block_, fill_;
     std::vector<long> load_;

@@ -51,6 +51,7 @@ void NeighborList<Dim>::build(const Bodies<Dim>& b, const std::vector<Wall<Dim>>
     built_a_ = b.a;
     set_reaches(b);
     set_half_skins(b);
+    springs_alone_ = false;
     build_pairs(b);
     build_walls(b, walls, t);
     build_blocks(b, walls);

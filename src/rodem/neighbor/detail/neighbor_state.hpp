@@ -53,6 +53,8 @@ void NeighborList<Dim>::load(ByteReader& in) {
     in.get(block_body_first), in.get(block_pair_first), in.get(block_wall_first);
     in.get(block_slot_first), in.get(slot_body);
     in.get(stale_);
+    springs_alone_ = stale_;  // (a stale state's lists carry springs to the next build only)
+    n_builds = 0;               // (a restart counts its own: its first build renumbers the bodies)
     in.get(built_hi), in.get(built_t), in.get(springs_only);
     if (!built_hi.allFinite() || !std::isfinite(built_t) || (springs_only != 0 && springs_only != 1))
         throw std::runtime_error("state has a bad build reference");

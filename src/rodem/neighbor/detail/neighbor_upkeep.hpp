@@ -19,6 +19,7 @@ void NeighborList<Dim>::install_springs(std::vector<PairContact<Dim>> springs, s
     pair_first_valid_ = false;
     grid_valid_ = false;
     n_built_spheres_ = -1;
+    springs_alone_ = true;
     invalidate();
 }
 
@@ -164,7 +165,8 @@ void NeighborList<Dim>::grow_half_skins(const Bodies<Dim>& b) {
     }
     const auto n_here = static_cast<long>(b.mobile.size());
     const long n_mobile = census_ ? census_->sum(n_here) : n_here;
-    if (growth > 1.0 && n_mobile > 0 && base > 0.0) {
+    // (After lists of springs alone, e.g. a restart, every body counts as crowded until a build.)
+    if (growth > 1.0 && n_mobile > 0 && base > 0.0 && !springs_alone_) {
         // Crowded bodies keep skin/2: in a dense flow a grown skin would list many more
         // pairs (a shell of width 2 sigma holds ~(1 + 2 sigma/d)^3 times the neighbours),
         // while a body in free flight has few around it. Crowded: more than crowd_limit
