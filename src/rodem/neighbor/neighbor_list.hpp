@@ -346,6 +346,8 @@ class NeighborList {
     /// u_ref of the rule for the speeds u of the mobile bodies here, of n_mobile in all
     /// (collective with census_); 0 when some speed is not finite.
     double reference_speed(std::vector<double>& u, long n_mobile, double growth) const;
+    /// half_skin2_ and half_skin_max_ from half_skin_.
+    void derive_half_skins();
     /// Per body, its furthest sphere point from the axis centre (reach_).
     void set_reaches(const Bodies<Dim>& b);
 

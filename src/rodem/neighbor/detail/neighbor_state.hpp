@@ -43,13 +43,9 @@ void NeighborList<Dim>::load(ByteReader& in) {
     if (half_skin_.size() != reach_.size()) throw std::runtime_error("state has a bad list of skins");
     if (!built_x_.empty() && built_x_.size() != reach_.size())  // (the lists are current only then)
         throw std::runtime_error("state has bad build positions");
-    half_skin2_.resize(half_skin_.size());
-    half_skin_max_ = 0.5 * skin;
-    for (std::size_t k = 0; k < half_skin_.size(); ++k) {
-        if (!(half_skin_[k] >= 0.0) || !std::isfinite(half_skin_[k])) throw std::runtime_error("state has a bad skin");
-        half_skin2_[k] = half_skin_[k] * half_skin_[k];
-        half_skin_max_ = std::max(half_skin_max_, half_skin_[k]);
-    }
+    for (double h : half_skin_)
+        if (!(h >= 0.0) || !std::isfinite(h)) throw std::runtime_error("state has a bad skin");
+    derive_half_skins();
     in.get(block_body_first), in.get(block_pair_first), in.get(block_wall_first);
     in.get(block_slot_first), in.get(slot_body);
     in.get(stale_);

@@ -28,10 +28,7 @@ void NeighborList<Dim>::set_reference(const Bodies<Dim>& b, std::vector<Vec> x, 
                                       std::vector<double> h) {
     built_x_ = std::move(x), built_a_ = std::move(a), half_skin_ = std::move(h);
     set_reaches(b);
-    half_skin2_.resize(half_skin_.size());
-    half_skin_max_ = 0.5 * skin;
-    for (std::size_t k = 0; k < half_skin_.size(); ++k)
-        half_skin2_[k] = half_skin_[k] * half_skin_[k], half_skin_max_ = std::max(half_skin_max_, half_skin_[k]);
+    derive_half_skins();
     springs_only = 1;
 }
 
@@ -40,8 +37,7 @@ void NeighborList<Dim>::drop_reference(const Bodies<Dim>& b) {
     built_x_.clear(), built_a_.clear();
     set_reaches(b);
     half_skin_.assign(b.n_bodies(), 0.5 * skin);
-    half_skin2_.assign(b.n_bodies(), 0.25 * skin * skin);
-    half_skin_max_ = 0.5 * skin;
+    derive_half_skins();
     built_hi = Vec::Zero(), built_t = 0.0;  // (of no build)
     springs_only = 0;
     stale_ = 1;
@@ -133,18 +129,20 @@ void NeighborList<Dim>::add_body(const Bodies<Dim>& b, int k, const std::vector<
 
 template <int Dim>
 void NeighborList<Dim>::set_half_skins(const Bodies<Dim>& b) {
-    const int nb = b.n_bodies();
-    const double base = 0.5 * skin;
-    half_skin_max_ = base;
-    if (static_cast<int>(given_half_skins_.size()) == nb) {
+    if (static_cast<int>(given_half_skins_.size()) == b.n_bodies())
         half_skin_ = std::move(given_half_skins_);
-        for (double h : half_skin_) half_skin_max_ = std::max(half_skin_max_, h);
-    } else {
+    else
         grow_half_skins(b);
-    }
     given_half_skins_.clear();
-    half_skin2_.resize(nb);
-    for (int k = 0; k < nb; ++k) half_skin2_[k] = half_skin_[k] * half_skin_[k];
+    derive_half_skins();
+}
+
+template <int Dim>
+void NeighborList<Dim>::derive_half_skins() {
+    half_skin2_.resize(half_skin_.size());
+    half_skin_max_ = 0.5 * skin;
+    for (std::size_t k = 0; k < half_skin_.size(); ++k)
+        half_skin2_[k] = half_skin_[k] * half_skin_[k], half_skin_max_ = std::max(half_skin_max_, half_skin_[k]);
 }
 
 template <int Dim>
