@@ -69,9 +69,10 @@ void Solver<Dim>::check_guards_everywhere(bool local_bad) {
 
 template <int Dim>
 void Solver<Dim>::reduce_step(double& v_max, double& over_skin, double& spin, bool& stale) const {
-    auto& comm = domain_->comm();
-    v_max = comm.max(v_max), over_skin = comm.max(over_skin), spin = comm.max(spin);
-    stale = comm.any(stale);
+    // One reduction a step: each one is a wait for the slowest process.
+    double all[4] = {v_max, over_skin, spin, stale ? 1.0 : 0.0};
+    domain_->comm().max(all, 4);
+    v_max = all[0], over_skin = all[1], spin = all[2], stale = all[3] > 0.0;
 }
 
 }  // namespace rodem

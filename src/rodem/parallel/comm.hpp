@@ -43,6 +43,8 @@ class Comm {
 
     /// Reductions over all ranks. max/min: NaN if any rank's value is NaN, +0 above -0.
     double max(double value);
+    /// Element-wise max in place (as max), in one reduction; every rank passes the same n.
+    void max(double* values, int n);
     double min(double value);
     long sum(long value);
     bool any(bool value);
@@ -67,10 +69,14 @@ class Comm {
     /// to know who sends to it. A destination outside [0, size()) throws std::out_of_range before
     /// anything is sent (on that rank only: a program error).
     std::vector<Message> exchange(const std::vector<Message>& out);
-    /// The same between known neighbours: `sources` (ascending) are the ranks that send to this
-    /// one, each exactly one message in this call (e.g. ghosts' motion along routes both sides
-    /// know); no count exchange, so its cost does not grow with size(). Itself may be among them.
-    std::vector<Message> exchange_with(const std::vector<Message>& out, const std::vector<int>& sources);
+    /// Between known neighbours (e.g. ghosts' motion along routes both sides know): out[r] goes
+    /// to each rank r of `sinks`, and in[r] receives the one message of each rank r of `sources`
+    /// (both ascending; itself may be among them; out and in have size() entries, the others left
+    /// as they are). No count exchange, so its cost does not grow with size(); the caller keeps
+    /// the buffers from call to call, so that an exchange every step allocates nothing once they
+    /// have grown.
+    void exchange_with(const std::vector<int>& sinks, const std::vector<std::string>& out,
+                       const std::vector<int>& sources, std::vector<std::string>& in);
 
     void barrier();
     /// Ends every rank of the run with exit_code (MPI_Abort; std::exit in the serial build).

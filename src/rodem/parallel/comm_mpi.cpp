@@ -175,6 +175,10 @@ double Comm::max(double value) {
     return value;
 }
 
+void Comm::max(double* values, int n) {
+    if (n > 0) MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, mpi.max_op, mpi.comm);
+}
+
 double Comm::min(double value) {
     MPI_Allreduce(MPI_IN_PLACE, &value, 1, MPI_DOUBLE, mpi.min_op, mpi.comm);
     return value;
@@ -325,32 +329,35 @@ std::vector<Comm::Message> Comm::exchange(const std::vector<Message>& out) {
     return arrived(requests, received, blocks[rank_], rank_);
 }
 
-std::vector<Comm::Message> Comm::exchange_with(const std::vector<Message>& out, const std::vector<int>& sources) {
-    const auto by_rank = by_destination(out, size_, "exchange_with");
+void Comm::exchange_with(const std::vector<int>& sinks, const std::vector<std::string>& out,
+                         const std::vector<int>& sources, std::vector<std::string>& in) {
+    for (int r : sinks) check_rank(r, size_, "exchange_with");
+    for (int r : sources) check_rank(r, size_, "exchange_with");
     // Its own tag: its messages never meet exchange()'s, and MPI keeps each pair's order, so one
     // call's message from a source is the first one waiting from it.
     constexpr int tag = 2;
-    std::vector<std::string> blocks(size_), received(size_);
-    std::vector<MPI_Request> requests;
-    for (int r = 0; r < size_; ++r) {
-        if (by_rank[r].empty()) continue;
-        pack(blocks[r], by_rank[r]);
+    static std::vector<MPI_Request> requests;  // (kept: no allocation per call)
+    requests.clear();
+    for (int r : sinks) {
         if (r == rank_) continue;
         requests.emplace_back();
-        MPI_Isend(blocks[r].data(), count_of(static_cast<long long>(blocks[r].size()), "exchange_with"), MPI_BYTE, r,
-                  tag, mpi.comm, &requests.back());
-        count(1, static_cast<long>(blocks[r].size()));
+        MPI_Isend(out[r].data(), count_of(static_cast<long long>(out[r].size()), "exchange_with"), MPI_BYTE, r, tag,
+                  mpi.comm, &requests.back());
+        count(1, static_cast<long>(out[r].size()));
     }
     for (int r : sources) {
-        if (r == rank_) continue;
+        if (r == rank_) {
+            in[r] = out[r];
+            continue;
+        }
         MPI_Status status;
         MPI_Probe(r, tag, mpi.comm, &status);
         int bytes = 0;
         MPI_Get_count(&status, MPI_BYTE, &bytes);
-        received[r].resize(static_cast<std::size_t>(bytes));
-        MPI_Recv(received[r].data(), bytes, MPI_BYTE, r, tag, mpi.comm, MPI_STATUS_IGNORE);
+        in[r].resize(static_cast<std::size_t>(bytes));
+        MPI_Recv(in[r].data(), bytes, MPI_BYTE, r, tag, mpi.comm, MPI_STATUS_IGNORE);
     }
-    return arrived(requests, received, blocks[rank_], rank_);
+    MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
 }
 
 void Comm::barrier() { MPI_Barrier(mpi.comm); }

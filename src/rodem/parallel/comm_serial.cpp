@@ -23,6 +23,7 @@ Comm& Comm::world() {
 }
 
 double Comm::max(double value) { return value; }
+void Comm::max(double*, int) {}
 double Comm::min(double value) { return value; }
 long Comm::sum(long value) { return value; }
 bool Comm::any(bool value) { return value; }
@@ -41,9 +42,11 @@ std::vector<std::string> Comm::all_gather(const std::string& bytes) { return {by
 
 bool Comm::launched() { return false; }
 
-std::vector<Comm::Message> Comm::exchange_with(const std::vector<Message>& out, const std::vector<int>& sources) {
-    (void)sources;
-    return exchange(out);
+void Comm::exchange_with(const std::vector<int>& sinks, const std::vector<std::string>& out,
+                         const std::vector<int>& sources, std::vector<std::string>& in) {
+    for (int r : sinks) check_rank(r, "exchange_with");
+    for (int r : sources) check_rank(r, "exchange_with");
+    if (!sources.empty()) in[0] = out[0];  // (only itself, which sends when it receives)
 }
 
 std::vector<Comm::Message> Comm::exchange(const std::vector<Message>& out) {

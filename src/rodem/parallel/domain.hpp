@@ -152,14 +152,19 @@ class Domain {
     void set_reach(const Solver<Dim>& s, double half_skin_max);
     /// The owner's bytes of body b: every field, its spheres, its half skin [m] for the next
     /// lists, its springs with later bodies.
-    static void pack(const Solver<Dim>& s, int b, bool owned, double half_skin,
-                     const std::vector<std::vector<int>>& pairs_of, std::string& out);
+    /// Per body, the listed contacts whose spring is held: its pairs as the first body (m >= 0:
+    /// pairs[m], else extra_pairs[-1 - m]) and its wall contacts (the same for wall_contacts and
+    /// extra_walls), each in list order; body b's are [first[b], first[b + 1]).
+    struct BodySprings {
+        std::vector<int> pair_first, pairs, wall_first, walls;
+    };
+    static void pack(const Solver<Dim>& s, int b, bool owned, double half_skin, const BodySprings& springs,
+                     std::string& out);
     /// Appends the body of `in` at `pos` (after its length) to the bodies, its half skin to
     /// half_skins, its springs to the lists.
     static void unpack(Solver<Dim>& s, std::string_view in, std::size_t& pos, std::vector<double>& half_skins,
                        std::vector<PairSpring>& pair_springs, std::vector<WallSpring>& wall_springs);
-    /// Per body, its listed pairs with a spring held (as the first body).
-    static std::vector<std::vector<int>> springs_by_body(const Solver<Dim>& s);
+    static BodySprings springs_by_body(const Solver<Dim>& s);
     static void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws);
     void rebalance(Solver<Dim>& s, bool always);
     /// Sends every body this process owns (first: every body in its box) to whoever will hold
@@ -210,6 +215,14 @@ class Domain {
     std::vector<std::vector<int>> ghost_to_, ghost_from_;
     std::vector<int> ghost_sources_;  ///< the processes ghost_from_ names, ascending (refresh's sources)
     std::vector<int> ghost_sinks_;    ///< the processes ghost_to_ names, ascending (return_forces' sources)
+    /// The routes' messages, one per process, kept from step to step (their capacity with them).
+    std::vector<std::string> route_out_, route_in_;
+    /// route_out_, each emptied, for the processes `to`.
+    std::vector<std::string>& routes_to(const std::vector<int>& to) {
+        route_out_.resize(static_cast<std::size_t>(comm_.size())), route_in_.resize(route_out_.size());
+        for (int r : to) route_out_[r].clear();
+        return route_out_;
+    }
 };
 
 // Compiled once per dimension beside the solver (instantiate_2d.cpp, instantiate_3d.cpp).

@@ -102,7 +102,7 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     // would hold at once); its refusal ends every process alike.
     std::string refused;
     try {
-        if (comm.root()) check_first_step<Dim>(scene, opt.force);
+        if (comm.root() && opt.restart.empty()) check_first_step<Dim>(scene, opt.force);  // (as a serial run)
     } catch (const SceneError& e) {
         refused = e.what();
     }

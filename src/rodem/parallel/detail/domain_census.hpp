@@ -18,13 +18,12 @@ class Domain<Dim>::Census final : public SkinCensus {
         // Backwards along the refresh's routes, as return_forces: a ghost's count to its owner,
         // in the order the owner sent it. The routes hold every ghost the lists pair with.
         auto& comm = d_.comm_;
-        std::vector<parallel::Comm::Message> out;
-        for (int r : d_.ghost_sources_) {
-            std::string bytes;
-            for (int b : d_.ghost_from_[r]) detail::put_raw(bytes, per_body[b]), per_body[b] = 0;
-            out.push_back({r, std::move(bytes)});
-        }
-        for (const auto& [source, bytes] : comm.exchange_with(out, d_.ghost_sinks_)) {
+        auto& out = d_.routes_to(d_.ghost_sources_);
+        for (int r : d_.ghost_sources_)
+            for (int b : d_.ghost_from_[r]) detail::put_raw(out[r], per_body[b]), per_body[b] = 0;
+        comm.exchange_with(d_.ghost_sources_, out, d_.ghost_sinks_, d_.route_in_);
+        for (int source : d_.ghost_sinks_) {
+            const std::string& bytes = d_.route_in_[source];
             const auto& owned = d_.ghost_to_[source];
             if (bytes.size() != owned.size() * sizeof(int))
                 throw std::logic_error(fmt::format("process {}: {} bytes of counts from process {}, expected {} bodies",

@@ -37,30 +37,56 @@ void Domain<Dim>::set_reach(const Solver<Dim>& s, double half_skin_max) {
     reach_ = (2.0 * body_reach + 2.0 * half_skin_max + margin) * (1.0 + 1e-9);
 }
 
+namespace detail {
+/// Indices grouped by key in their order (a counting sort): keys[m] < n_keys, or -1 to leave m out.
+inline void group_by_key(const std::vector<int>& keys, const std::vector<int>& index, int n_keys,
+                         std::vector<int>& first, std::vector<int>& grouped) {
+    first.assign(static_cast<std::size_t>(n_keys) + 1, 0);
+    for (int key : keys)
+        if (key >= 0) ++first[key + 1];
+    for (int k = 0; k < n_keys; ++k) first[k + 1] += first[k];
+    grouped.resize(static_cast<std::size_t>(first[n_keys]));
+    std::vector<int> at(first.begin(), first.end() - 1);
+    for (std::size_t m = 0; m < keys.size(); ++m)
+        if (keys[m] >= 0) grouped[at[keys[m]]++] = index[m];
+}
+}  // namespace detail
+
 template <int Dim>
-std::vector<std::vector<int>> Domain<Dim>::springs_by_body(const Solver<Dim>& s) {
+typename Domain<Dim>::BodySprings Domain<Dim>::springs_by_body(const Solver<Dim>& s) {
     const auto& L = s.neighbors_;
     const auto& B = s.bodies_;
-    std::vector<std::vector<int>> of(B.n_bodies());
     // By the first sphere's body (the lower id; its spring is oriented from it): a pair's bodies
     // are rewritten at builds only, its spheres also when bodies are removed (NeighborList::remap).
+    // Grouped once per share: a body's package then costs its own contacts, not the lists'.
+    std::vector<int> keys, index;
+    auto held = [](const Vec& xi, const Vec& xi2) { return xi.squaredNorm() != 0.0 || xi2.squaredNorm() != 0.0; };
     const bool two = !L.pair_xi2.empty();
     for (std::size_t m = 0; m < L.pairs.size(); ++m) {
         const auto& p = L.pairs[m];
-        if (p.xi.squaredNorm() != 0.0 || (two && L.pair_xi2[m].squaredNorm() != 0.0))
-            of[B.sphere_body[p.i]].push_back(static_cast<int>(m));
+        keys.push_back(held(p.xi, two ? L.pair_xi2[m] : Vec(Vec::Zero())) ? B.sphere_body[p.i] : -1);
+        index.push_back(static_cast<int>(m));
     }
     for (std::size_t m = 0; m < L.extra_pairs.size(); ++m) {
-        const auto& p = L.extra_pairs[m];
-        if (p.xi.squaredNorm() != 0.0 || L.extra_xi2[m].squaredNorm() != 0.0)
-            of[B.sphere_body[p.i]].push_back(-1 - static_cast<int>(m));
+        keys.push_back(held(L.extra_pairs[m].xi, L.extra_xi2[m]) ? B.sphere_body[L.extra_pairs[m].i] : -1);
+        index.push_back(-1 - static_cast<int>(m));
     }
-    return of;
+    BodySprings out;
+    detail::group_by_key(keys, index, B.n_bodies(), out.pair_first, out.pairs);
+    keys.clear(), index.clear();
+    for (const auto* list : {&L.wall_contacts, &L.extra_walls})
+        for (std::size_t m = 0; m < list->size(); ++m) {
+            const auto& w = (*list)[m];
+            keys.push_back(held(w.xi, w.xi2) ? B.sphere_body[w.sphere] : -1);
+            index.push_back(list == &L.wall_contacts ? static_cast<int>(m) : -1 - static_cast<int>(m));
+        }
+    detail::group_by_key(keys, index, B.n_bodies(), out.wall_first, out.walls);
+    return out;
 }
 
 template <int Dim>
-void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, double half_skin,
-                       const std::vector<std::vector<int>>& pairs_of, std::string& out) {
+void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, double half_skin, const BodySprings& springs,
+                       std::string& out) {
     using detail::put_raw;
     const auto& B = s.bodies_;
     const auto& L = s.neighbors_;
@@ -74,21 +100,21 @@ void Domain<Dim>::pack(const Solver<Dim>& s, int b, bool owned, double half_skin
     const int k0 = B.first_sphere[b], k1 = B.first_sphere[b + 1];
     for (int k = k0; k < k1; ++k) Bodies<Dim>::each_sphere_field(B, [&](const auto& f) { put_raw(out, f[k]); });
     // Springs of its contacts with later bodies, and with the walls.
-    put_raw(out, static_cast<int>(pairs_of[b].size()));
-    for (int m : pairs_of[b]) {
+    put_raw(out, springs.pair_first[b + 1] - springs.pair_first[b]);
+    for (int n = springs.pair_first[b]; n < springs.pair_first[b + 1]; ++n) {
+        const int m = springs.pairs[n];
         const auto& p = m >= 0 ? L.pairs[m] : L.extra_pairs[-1 - m];
         const Vec xi2 = m >= 0 ? (L.pair_xi2.empty() ? Vec(Vec::Zero()) : L.pair_xi2[m]) : L.extra_xi2[-1 - m];
         const int i = p.i, j = p.j;
         const int bj = B.sphere_body[j];
         put_raw(out, PairSpring{B.id[b], i - k0, B.id[bj], j - B.first_sphere[bj], p.xi, xi2});
     }
-    std::vector<WallSpring> ws;
-    for (const auto* list : {&L.wall_contacts, &L.extra_walls})
-        for (const auto& w : *list)
-            if (w.sphere >= k0 && w.sphere < k1 && (w.xi.squaredNorm() != 0.0 || w.xi2.squaredNorm() != 0.0))
-                ws.push_back({w.sphere - k0, w.wall, w.xi, w.xi2});
-    put_raw(out, static_cast<int>(ws.size()));
-    for (const auto& w : ws) put_raw(out, w);
+    put_raw(out, springs.wall_first[b + 1] - springs.wall_first[b]);
+    for (int n = springs.wall_first[b]; n < springs.wall_first[b + 1]; ++n) {
+        const int m = springs.walls[n];
+        const auto& w = m >= 0 ? L.wall_contacts[m] : L.extra_walls[-1 - m];
+        put_raw(out, WallSpring{w.sphere - k0, w.wall, w.xi, w.xi2});
+    }
     const auto bytes = static_cast<std::uint32_t>(out.size() - start - sizeof(std::uint32_t));
     std::memcpy(out.data() + start, &bytes, sizeof(bytes));
 }

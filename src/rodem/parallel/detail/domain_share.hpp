@@ -71,7 +71,7 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     ++builds_;
     auto& B = s.bodies_;
     const int me = comm_.rank(), n_ranks = comm_.size();
-    const auto pairs_of = springs_by_body(s);
+    const BodySprings springs = springs_by_body(s);
     // Each body's half skin for the next lists, set by the process that sends it (its owner),
     // so that every process lists its pairs within the same skins (each grows with the body's
     // speed and its partners, NeighborList::set_half_skins): a single process's, through the
@@ -100,7 +100,7 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
         const int owner = partition_.owner(detail::point_of<Dim>(B.x[b]));
         ranks_near(s, B.x[b], near);
         if (std::find(near.begin(), near.end(), owner) == near.end()) near.push_back(owner);
-        for (int d : near) pack(s, b, d == owner, half_skins[b], pairs_of, to[d]);
+        for (int d : near) pack(s, b, d == owner, half_skins[b], springs, to[d]);
     }
     std::vector<parallel::Comm::Message> out;
     for (int d = 0; d < n_ranks; ++d)
@@ -195,17 +195,19 @@ void Domain<Dim>::prune_ghosts(const Solver<Dim>& s) {
     for (const auto* list : {&s.neighbors_.pairs, &s.neighbors_.extra_pairs})
         for (const auto& p : *list) paired[p.bi] = paired[p.bj] = 1;
     // To each source, a flag per ghost of its route, in its order: whether it is still wanted.
-    std::vector<parallel::Comm::Message> out;
+    auto& out = routes_to(ghost_sources_);
     for (int r : ghost_sources_) {
         auto& from = ghost_from_[r];
-        std::string wanted(from.size(), '\0');
+        std::string& wanted = out[r];
+        wanted.assign(from.size(), '\0');
         std::size_t kept = 0;
         for (std::size_t m = 0; m < from.size(); ++m)
             if ((wanted[m] = paired[from[m]])) from[kept++] = from[m];
         from.resize(kept);
-        out.push_back({r, std::move(wanted)});
     }
-    for (const auto& [sink, wanted] : comm_.exchange_with(out, ghost_sinks_)) {
+    comm_.exchange_with(ghost_sources_, out, ghost_sinks_, route_in_);
+    for (int sink : ghost_sinks_) {
+        const std::string& wanted = route_in_[sink];
         auto& to = ghost_to_[sink];
         if (wanted.size() != to.size())
             throw std::logic_error(fmt::format("process {}: {} ghost flags from process {}, expected {}", comm_.rank(),
@@ -261,11 +263,11 @@ void Domain<Dim>::gather_alone(const Solver<Dim>& s, Solver<Dim>& whole) {
 template <int Dim>
 std::string Domain<Dim>::own_packages(const Solver<Dim>& s) {
     const auto& B = s.bodies_;
-    const auto pairs_of = springs_by_body(s);
+    const BodySprings springs = springs_by_body(s);
     std::string mine;
     for (int b = 0; b < B.n_bodies(); ++b)
         if (B.fixed[b] < 2)  // (owned here since the last share, wherever it has moved since)
-            pack(s, b, true, 0.0, pairs_of, mine);  // (a gathered state lists afresh)
+            pack(s, b, true, 0.0, springs, mine);  // (a gathered state lists afresh)
     return mine;
 }
 
@@ -367,20 +369,20 @@ void Domain<Dim>::refresh(Solver<Dim>& s) {
     using detail::get_raw;
     using detail::put_raw;
     auto& B = s.bodies_;
-    std::vector<parallel::Comm::Message> out;
-    for (int d = 0; d < comm_.size(); ++d) {
-        if (ghost_to_[d].empty()) continue;
-        std::string bytes;
+    auto& out = routes_to(ghost_sinks_);
+    for (int d : ghost_sinks_) {
+        std::string& bytes = out[d];
         for (int b : ghost_to_[d]) {
             put_raw(bytes, B.id[b]);  // (checked on arrival: the routes must agree)
             put_raw(bytes, B.x[b]), put_raw(bytes, B.q[b]), put_raw(bytes, B.v[b]), put_raw(bytes, B.l[b]);
             put_raw(bytes, B.w[b]), put_raw(bytes, s.v_pred_[b]), put_raw(bytes, s.w_pred_[b]);
             put_raw(bytes, s.speed_bound_[b]), put_raw(bytes, s.spin_bound_[b]);
         }
-        out.push_back({d, std::move(bytes)});
     }
+    comm_.exchange_with(ghost_sinks_, out, ghost_sources_, route_in_);
     std::size_t heard = 0;
-    for (const auto& [source, bytes] : comm_.exchange_with(out, ghost_sources_)) {
+    for (int source : ghost_sources_) {
+        const std::string& bytes = route_in_[source];
         heard += ghost_from_[source].size();
         std::size_t pos = 0;
         if (bytes.size() != ghost_from_[source].size() * (sizeof(int) + record_bytes()))
@@ -417,14 +419,12 @@ void Domain<Dim>::return_forces(Solver<Dim>& s) {
     Sum* const sums = s.pass_.sums();
     // Along the refresh's routes backwards: to each process whose ghosts this one holds, their
     // sums in the order it sent them; from each process holding ghosts of this one's bodies.
-    std::vector<parallel::Comm::Message> out;
-    for (int r : ghost_sources_) {
-        std::string bytes;
-        bytes.reserve(ghost_from_[r].size() * sizeof(Sum));
-        for (int b : ghost_from_[r]) put_raw(bytes, sums[b]), sums[b] = Sum::zero();
-        out.push_back({r, std::move(bytes)});
-    }
-    for (const auto& [source, bytes] : comm_.exchange_with(out, ghost_sinks_)) {
+    auto& out = routes_to(ghost_sources_);
+    for (int r : ghost_sources_)
+        for (int b : ghost_from_[r]) put_raw(out[r], sums[b]), sums[b] = Sum::zero();
+    comm_.exchange_with(ghost_sources_, out, ghost_sinks_, route_in_);
+    for (int source : ghost_sinks_) {
+        const std::string& bytes = route_in_[source];
         const auto& owned = ghost_to_[source];
         if (bytes.size() != owned.size() * sizeof(Sum))
             throw std::logic_error(fmt::format("process {}: {} bytes of forces from process {}, expected {} bodies",
