@@ -56,6 +56,9 @@ struct PassInputs {
     bool record;                   ///< list the contacts that push
     bool sphere_path;              ///< blocks of single spheres on their own path (Solver)
     double speed_limit;            ///< the speed guard of the closing kick [m/s]
+    /// Per body, whether its kick waits for other processes' shares of its force (a
+    /// distributed run's bodies with ghosts elsewhere: Domain::return_forces); null: none waits.
+    const char* kick_later = nullptr;
 };
 
 /// One force pass's loop over the contacts, for one normal law, with or without friction, one
@@ -554,8 +557,9 @@ void RODEM_SWEEP_T::received(int k) {
     if (kick) {
         const auto& bbf = lists_.block_body_first;
         double bad = 0.0;
+        const char* later = in_.kick_later;
         for (int b = bbf[k]; b < bbf[k + 1]; ++b)
-            if (!B.fixed[b]) {
+            if (!B.fixed[b] && !(later && later[b])) {
                 pass_.finish(B, b);
                 bad = std::max(bad, detail::closing_kick(B, b, 0.5 * dt, in_.speed_limit));
             }

@@ -69,7 +69,8 @@ PassInputs<Dim> Solver<Dim>::pass_inputs() {
             .virial = virial_on_,
             .record = record_contacts,
             .sphere_path = sphere_path,
-            .speed_limit = speed_limit};
+            .speed_limit = speed_limit,
+            .kick_later = domain_ ? domain_->kick_later().data() : nullptr};
 }
 
 template <int Dim>

@@ -120,6 +120,11 @@ class Domain {
     /// `imbalance` (the most loaded process over the mean).
     long rebalance_every = 20;
     double imbalance = 1.1;
+    /// Per body held, whether it is a mobile body owned here with ghosts elsewhere that the
+    /// lists pair with (set by prune_ghosts): its force is whole only after return_forces, so
+    /// its closing kick waits until then; and those bodies, ascending.
+    const std::vector<char>& kick_later() const { return kick_later_; }
+    const std::vector<int>& kicked_later() const { return kicked_later_; }
     /// Ghosts this process holds, and bodies it owns.
     long n_ghosts() const { return n_ghosts_; }
     long n_owned() const { return n_owned_; }
@@ -215,6 +220,8 @@ class Domain {
     std::vector<std::vector<int>> ghost_to_, ghost_from_;
     std::vector<int> ghost_sources_;  ///< the processes ghost_from_ names, ascending (refresh's sources)
     std::vector<int> ghost_sinks_;    ///< the processes ghost_to_ names, ascending (return_forces' sources)
+    std::vector<char> kick_later_;
+    std::vector<int> kicked_later_;
     /// The routes' messages, one per process, kept from step to step (their capacity with them).
     std::vector<std::string> route_out_, route_in_;
     /// route_out_, each emptied, for the processes `to`.

@@ -222,6 +222,12 @@ void Domain<Dim>::prune_ghosts(const Solver<Dim>& s) {
         if (!ghost_from_[r].empty()) ghost_sources_.push_back(r);
         if (!ghost_to_[r].empty()) ghost_sinks_.push_back(r);
     }
+    kick_later_.assign(B.n_bodies(), 0);
+    for (int r : ghost_sinks_)
+        for (int b : ghost_to_[r]) kick_later_[b] = B.fixed[b] == 0;
+    kicked_later_.clear();
+    for (int b = 0; b < B.n_bodies(); ++b)
+        if (kick_later_[b]) kicked_later_.push_back(b);
 }
 
 template <int Dim>
