@@ -28,7 +28,7 @@ import sys
 ALPHA = 2e-6        # s: point-to-point latency (InfiniBand HDR class)
 BETA = 12.5e9       # B/s: bandwidth (100 Gb/s)
 ALPHA_A = 0.5e-6    # s per process: an MPI_Alltoall of one number each, per process
-REDUCTIONS = 5      # per step: the step's 3 maxima and whether to rebuild, the guard flag
+REDUCTIONS = 2      # per step: the step's maxima with whether to rebuild (one), the guard flag
 SPHERES_PER_ROD = 20
 
 src = sys.argv[1] if len(sys.argv) > 1 else "results/bench/mpi/mpi.md"

@@ -22,13 +22,19 @@ bool NeighborList<Dim>::any_within(const Bodies<Dim>& b, const Vec& x, const Vec
         if (b.fixed[b.sphere_body[k]] == 2) return false;
         const double d = reach + b.sphere_r[k];
         const double hk = b.sphere_half_length[k];
-        if (h == 0.0 && hk == 0.0) return (b.sphere_x[k] - x).squaredNorm() < d * d;
+        // In a periodic box the nearest image of the sphere (a rod poured at a face meets those
+        // across it).
+        const Vec xk = periodic_.any ? Vec(x + periodic_.min_image_of(Vec(b.sphere_x[k] - x))) : b.sphere_x[k];
+        if (h == 0.0 && hk == 0.0) return (xk - x).squaredNorm() < d * d;
         const Vec ak = b.a[b.sphere_body[k]];
-        const Vec p0 = x - h * a, u = 2.0 * h * a, q0 = b.sphere_x[k] - hk * ak, v = 2.0 * hk * ak;
+        const Vec p0 = x - h * a, u = 2.0 * h * a, q0 = xk - hk * ak, v = 2.0 * hk * ak;
         return geometry::segment_distance2(p0, u, q0, v) < d * d;
     };
     int k0 = 0;
-    if (grid_valid_ && !stale_ && n_built_spheres_ >= 0 && static_cast<int>(built_x_.size()) == b.n_bodies()) {
+    // (The grid does not wrap: a periodic box tests every sphere; its lists are stale after the
+    // first body poured anyway, add_body.)
+    if (!periodic_.any && grid_valid_ && !stale_ && n_built_spheres_ >= 0 &&
+        static_cast<int>(built_x_.size()) == b.n_bodies()) {
         gather_near(x, reach + h);
         for (int k : found_)
             if (hit(k)) return true;
