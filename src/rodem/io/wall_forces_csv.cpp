@@ -15,7 +15,8 @@ std::vector<ContactRecord<Dim>> contacts_by_id(const Solver<Dim>& solver) {
     // (A pair is computed from its lower id's side, NeighborList: already a < b.)
     std::vector<std::pair<int, ContactRecord<Dim>>> mine;
     for (const ContactRecord<Dim>& c : solver.recorded_contacts()) mine.emplace_back(c.body_i, c);
-    if (const auto* domain = solver.domain()) mine = domain->all_by_id(mine);
+    // (Process 0 alone writes them: the frames' contacts, wall_forces.csv, contacts.csv.)
+    if (const auto* domain = solver.domain()) mine = domain->root_by_id(mine);
     std::vector<ContactRecord<Dim>> rows;
     rows.reserve(mine.size());
     for (const auto& [id, c] : mine) rows.push_back(c);

@@ -13,9 +13,10 @@ namespace rodem {
 inline constexpr const char* wall_forces_header = "t,wall,fx,fy,fz,tx,ty,tz\n";
 inline constexpr const char* contacts_header = "a,b,x,y,z,nx,ny,nz,fn,ft\n";
 
-/// The recorded contacts, every one once over the processes of a distributed run and on each of
-/// them (the lower id first, as the lists pair them), in order of (ids, spheres): the same rows
-/// for any list layout, thread count or decomposition. Collective.
+/// The recorded contacts, every one once over the processes of a distributed run, on process 0
+/// (which alone writes them; the others get none), the lower id first as the lists pair them, in
+/// order of (ids, spheres): the same rows for any list layout, thread count or decomposition.
+/// Collective.
 template <int Dim>
 std::vector<ContactRecord<Dim>> contacts_by_id(const Solver<Dim>& solver);
 

@@ -83,17 +83,12 @@ class Domain {
     /// id order: for sums over bodies in the order a serial run takes them.
     template <class T>
     std::vector<std::pair<int, T>> all_by_id(const std::vector<std::pair<int, T>>& mine) const {
-        using Item = std::pair<int, T>;
-        std::string bytes(mine.size() * sizeof(Item), '\0');
-        if (!mine.empty()) std::memcpy(bytes.data(), static_cast<const void*>(mine.data()), bytes.size());
-        std::vector<Item> all;
-        for (const std::string& part : comm_.all_gather(bytes)) {
-            const std::size_t n = part.size() / sizeof(Item), at = all.size();
-            all.resize(at + n);
-            if (n) std::memcpy(static_cast<void*>(all.data() + at), part.data(), part.size());
-        }
-        std::sort(all.begin(), all.end(), [](const Item& a, const Item& b) { return a.first < b.first; });
-        return all;
+        return by_id(mine, true);
+    }
+    /// The same on process 0 only (what only it writes); empty on the others.
+    template <class T>
+    std::vector<std::pair<int, T>> root_by_id(const std::vector<std::pair<int, T>>& mine) const {
+        return by_id(mine, false);
     }
 
     /// An exact sum over the processes (its parts summed exactly, so in any order).
@@ -138,6 +133,22 @@ class Domain {
     }
 
   private:
+    /// all_by_id, root_by_id.
+    template <class T>
+    std::vector<std::pair<int, T>> by_id(const std::vector<std::pair<int, T>>& mine, bool everywhere) const {
+        using Item = std::pair<int, T>;
+        std::string bytes(mine.size() * sizeof(Item), '\0');
+        if (!mine.empty()) std::memcpy(bytes.data(), static_cast<const void*>(mine.data()), bytes.size());
+        std::vector<Item> all;
+        for (const std::string& part : everywhere ? comm_.all_gather(bytes) : comm_.gather(bytes)) {
+            const std::size_t n = part.size() / sizeof(Item), at = all.size();
+            all.resize(at + n);
+            if (n) std::memcpy(static_cast<void*>(all.data() + at), part.data(), part.size());
+        }
+        std::sort(all.begin(), all.end(), [](const Item& a, const Item& b) { return a.first < b.first; });
+        return all;
+    }
+
     /// A contact spring on the way, named by the bodies' ids and the spheres' places in them.
     struct PairSpring {
         int id_i, k_i, id_j, k_j;
