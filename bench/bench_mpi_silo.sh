@@ -3,8 +3,8 @@
 # The rod silo's discharge (bench/bench_silo.sh's 3000 rods of 11 spheres, 2000 steps from the
 # cached fill) distributed: 1 process x 1 thread, 2 processes x 1 thread and 1 process x 2
 # threads (hybrid: ranks x threads), alternating, REPEATS rounds; the stepping's seconds
-# (summary.json's wall_seconds), medians and ratios, and whether every layout ends with the same
-# final_state.csv. Writes results/bench/mpi/silo.md.
+# (summary.json's wall_seconds), medians and ratios, whether every layout ends with the same
+# final_state.csv, and where two processes' time goes by phase. Writes results/bench/mpi/silo.md.
 #   bench/bench_mpi_silo.sh                  # RODEM=build/rodem (built with -DRODEM_MPI=ON) REPEATS=3
 # One process runs without the launcher (the serial run). The fill (about 6 min on one thread)
 # is poured once and reused (bench/silo_common.sh).
@@ -35,13 +35,17 @@ for r in $(seq "$REPEATS"); do
     GOMP_SPINCOUNT=30000 "${launch[@]}" "$RODEM" run bench/silo/silo.toml --out "$d" --quiet \
       --threads "$th" --fixed-threads --restart "$SILO_CKPT" --allow-unstable "${sets[@]}"
     s=$(python3 -c "import json; j = json.load(open('$d/summary.json')); print(j['wall_seconds'], j['neighbor_builds'])")
+    # Where each process's time went (summary.json's processes[].seconds).
+    python3 -c "import json; print(json.dumps([p['seconds'] for p in json.load(open('$d/summary.json')).get('processes', [])]))" \
+      >> "$tmp/phases_$layout"
+
     echo "$layout $s $(md5sum < "$d/final_state.csv" | cut -c1-12)" >> "$tmp/times"
     echo "round $r: $np process(es) x $th thread(s): $s s" >&2
   done
 done
-python3 - "$tmp/times" "$REPEATS" "$out/silo.md" <<'PY'
-import statistics, sys
-src, repeats, dest = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+python3 - "$tmp/times" "$REPEATS" "$out/silo.md" "$tmp/phases_2x1" <<'PY'
+import json, statistics, sys
+src, repeats, dest, phases = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4]
 t, md5, builds = {}, set(), {}
 for line in open(src):
     layout, s, n, h = line.split()
@@ -56,6 +60,14 @@ for layout in ("1x1", "2x1", "1x2"):
     m = statistics.median(t[layout])
     rows.append(f"| {layout.replace('x', ' x ')} | {m:.2f} | {base / m:.2f} | {builds[layout]} |")
 rows += ["", "Every run's final_state.csv: " + ("the same bytes." if len(md5) == 1 else f"{len(md5)} different ones.")]
+runs = [json.loads(line) for line in open(phases)]
+if runs and runs[0]:
+    rows += ["", "Two processes: each one's seconds by phase of the step (summary.json's processes[].seconds), "
+             "medians of the rounds:", "", "| phase | " + " | ".join(f"process {k}" for k in range(len(runs[0]))) + " |",
+             "|---|" + "---|" * len(runs[0])]
+    for name in runs[0][0]:
+        rows.append(f"| {name} | " + " | ".join(f"{statistics.median(r[k][name] for r in runs):.3f}"
+                                               for k in range(len(runs[0]))) + " |")
 open(dest, "w").write("\n".join(rows) + "\n")
 print("\n".join(rows))
 PY

@@ -64,8 +64,8 @@ def efficiency(n, P, neighbour_only):
 
 out = [f"Measured: c = {c * 1e9:.1f} ns per sphere-step (one process); d = {d * 1e9:.1f} ns per owned rod "
        f"and step (two processes); at 8 processes of the 1e6-sphere bed, "
-       f"{g8:.3f} ghosts per owned body, {m8:.2f} messages and {b8 / 1e3:.1f} kB per step, a share every "
-       f"{1.0 / max(per_share, 1e-12):.0f} steps.",
+       f"{g8:.3f} ghosts per owned body, {m8:.2f} messages and {b8 / 1e3:.1f} kB per step, "
+       + (f"a share every {1.0 / per_share:.0f} steps." if per_share > 0 else "no share in the steps measured."),
        f"Network: latency {ALPHA * 1e6:g} us, bandwidth {BETA / 1e9:g} GB/s, Alltoall {ALPHA_A * 1e6:g} us per process.",
        "", "Weak scaling, 1e8 / 1024 spheres per process (efficiency against one process of the same size):", "",
        "| processes | spheres | efficiency now | with a neighbour-only share too |", "|---|---|---|---|"]

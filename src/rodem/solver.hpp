@@ -2,6 +2,7 @@
 // Solver<Dim>: owns the state of a scene and advances it (docs/model.md). The one engine used by the
 // command line, the verification harness and the benchmarks.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -34,6 +35,15 @@ struct SimulationError : std::runtime_error {
 
 template <int Dim>
 class Domain;
+
+/// The phases of a distributed run's step, each timed (Domain::timed, summary.json's
+/// "processes"): the kick-drift sweep, the step's reductions and guard, the ghosts' refresh, the
+/// rebuilds (with their shares), the force pass, and the forces sent back (with the wait for the
+/// slowest process).
+namespace phase {
+enum Phase : int { sweep, reduce, refresh, rebuild, pass, forces_back, count };
+inline constexpr std::array<const char*, count> names = {"sweep", "reduce", "refresh", "rebuild", "pass", "return"};
+}  // namespace phase
 template <int Dim>
 struct PassInputs;
 
@@ -216,6 +226,9 @@ class Solver {
     void set_sum_grids();
     /// After a pass that gave no closing kicks: every mobile body's sums into its force.
     void finish_forces();
+    /// Runs `work`; a distributed run times it as phase p of its step.
+    template <class Work>
+    void in_phase(phase::Phase p, Work&& work);
     std::vector<Vec> ext_force_;
     std::vector<AngVel> ext_torque_;
     int next_id_ = 0;

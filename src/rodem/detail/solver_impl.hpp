@@ -364,15 +364,18 @@ void Solver<Dim>::step() {
             kicked = pass_.kicked();
         }
     } else {
-        if (parallel) {
+        in_phase(phase::sweep, [&] {
+            if (parallel) {
 #pragma omp parallel for schedule(static) reduction(max : v_max, over_skin, spin)
-            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
-        } else {
-            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
-        }
-        if (domain_) reduce_step(v_max, over_skin, spin, stale);
+                for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
+            } else {
+                for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
+            }
+        });
+        if (domain_) domain_->timed(phase::reduce, [&] { reduce_step(v_max, over_skin, spin, stale); });
         const bool rebuild = stale || over_skin > 0.0;
-        if (domain_ && !rebuild) domain_->refresh(*this);  // (a rebuild shares the bodies out afresh)
+        // (A rebuild shares the bodies out afresh.)
+        if (domain_ && !rebuild) domain_->timed(phase::refresh, [&] { domain_->refresh(*this); });
         kicked = contact_forces(v_max, spin, rebuild, true);
     }
     // (A rebuild of a distributed run may have shared the bodies out afresh: the mobile ones now.)
@@ -386,7 +389,8 @@ void Solver<Dim>::step() {
     }
     ++steps_;
     if (domain_)
-        check_guards_everywhere(bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit);
+        domain_->timed(phase::reduce,
+                       [&] { check_guards_everywhere(bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit); });
     else if (bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit)
         check_guards();
     if (control) control_pressure();
@@ -494,22 +498,33 @@ void Solver<Dim>::build_at_reference(const std::vector<Vec>& ref_x, const std::v
 template <int Dim>
 bool Solver<Dim>::contact_forces(double v_max, double spin_max, bool rebuild, bool kick) {
     if (rebuild) {
-        update_neighbors();
+        in_phase(phase::rebuild, [&] { update_neighbors(); });
         v_max += periodic_.image_speed();  // (a body wrapped across the sheared faces changed speed)
     }
     // (A distributed run's bodies with ghosts elsewhere are whole only once the ghosts' shares
     // came back: their kicks wait, Domain::kick_later.)
     begin_pass(kick);
-    if (pass_parallel()) {
+    in_phase(phase::pass, [&] {
+        if (pass_parallel()) {
 #pragma omp parallel
-        run_pass(v_max, spin_max);
-    } else {
-        run_pass(v_max, spin_max);
-    }
-    if (domain_) domain_->return_forces(*this);
+            run_pass(v_max, spin_max);
+        } else {
+            run_pass(v_max, spin_max);
+        }
+    });
+    if (domain_) domain_->timed(phase::forces_back, [&] { domain_->return_forces(*this); });
     finish_forces();
     if (domain_ && virial_on_) pass_.set_pair_virial(domain_->sum(pass_.pair_virial_sum()));
     return pass_.kicked();
+}
+
+template <int Dim>
+template <class Work>
+void Solver<Dim>::in_phase(phase::Phase p, Work&& work) {
+    if (domain_)
+        domain_->timed(p, work);
+    else
+        work();
 }
 
 template <int Dim>

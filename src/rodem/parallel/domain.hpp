@@ -15,6 +15,8 @@
 // travels (refresh).
 #pragma once
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -115,6 +117,16 @@ class Domain {
     /// `imbalance` (the most loaded process over the mean).
     long rebalance_every = 20;
     double imbalance = 1.1;
+    /// Runs `work`, adding its seconds to this process's phase p (phase::Phase; summary.json's
+    /// "processes": where the stepping time goes).
+    template <class Work>
+    void timed(phase::Phase p, Work&& work) {
+        const auto began = std::chrono::steady_clock::now();
+        work();
+        seconds_[p] += std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+    }
+    const std::array<double, phase::count>& phase_seconds() const { return seconds_; }
+    void reset_phases() { seconds_.fill(0.0); }
     /// Per body held, whether it is a mobile body owned here with ghosts elsewhere that the
     /// lists pair with (set by prune_ghosts): its force is whole only after return_forces, so
     /// its closing kick waits until then; and those bodies, ascending.
@@ -231,6 +243,7 @@ class Domain {
     std::vector<std::vector<int>> ghost_to_, ghost_from_;
     std::vector<int> ghost_sources_;  ///< the processes ghost_from_ names, ascending (refresh's sources)
     std::vector<int> ghost_sinks_;    ///< the processes ghost_to_ names, ascending (return_forces' sources)
+    std::array<double, phase::count> seconds_{};
     std::vector<char> kick_later_;
     std::vector<int> kicked_later_;
     /// The routes' messages, one per process, kept from step to step (their capacity with them).

@@ -80,14 +80,19 @@ void step_to(Simulation<Dim>& sim, RunOutputs<Dim>& outputs, long n_steps) {
 
 /// summary.json's "processes" of a distributed run: per process, the bodies it owns and the
 /// ghosts it holds at the end, what it sent per step (point-to-point messages and bytes), and how
-/// often the bodies were shared out afresh (rebuilds per step).
+/// often the bodies were shared out afresh (rebuilds per step), and the seconds of each phase of
+/// its steps (phase::Phase).
 template <int Dim>
 std::string processes_json(const Domain<Dim>& domain, parallel::Comm& comm, long steps, long shares) {
     const double per = 1.0 / static_cast<double>(std::max(1L, steps));
+    std::string seconds;
+    for (int p = 0; p < phase::count; ++p)
+        seconds += fmt::format("{}\"{}\": {:.6g}", p ? ", " : "", phase::names[p], domain.phase_seconds()[p]);
     const std::string mine = fmt::format("{{\"owned\": {}, \"ghosts\": {}, \"messages_per_step\": {:.6g}, "
-                                         "\"bytes_per_step\": {:.6g}, \"shares_per_step\": {:.6g}}}",
+                                         "\"bytes_per_step\": {:.6g}, \"shares_per_step\": {:.6g}, "
+                                         "\"seconds\": {{{}}}}}",
                                          domain.n_owned(), domain.n_ghosts(), comm.messages_sent() * per,
-                                         comm.bytes_sent() * per, static_cast<double>(shares) * per);
+                                         comm.bytes_sent() * per, static_cast<double>(shares) * per, seconds);
     std::string all;
     for (const std::string& p : comm.gather(mine)) all += (all.empty() ? "" : ",\n    ") + p;
     return fmt::format("  \"processes\": [\n    {}\n  ],\n", all);
@@ -132,6 +137,7 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     progress.progress.reset(sim.solver().time(), sim.solver().steps());
     const long first_step = sim.solver().steps(), first_share = domain.shares();
     comm.reset_traffic();
+    domain.reset_phases();
     sim.advance(n_steps);
     const std::string processes =
         processes_json(domain, comm, sim.solver().steps() - first_step, domain.shares() - first_share);
