@@ -244,6 +244,7 @@ class Domain {
     std::vector<int> ghost_sources_;  ///< the processes ghost_from_ names, ascending (refresh's sources)
     std::vector<int> ghost_sinks_;    ///< the processes ghost_to_ names, ascending (return_forces' sources)
     std::array<double, phase::count> seconds_{};
+    std::vector<std::string> share_out_;  ///< share's packages per process, kept for their capacity
     std::vector<char> kick_later_;
     std::vector<int> kicked_later_;
     /// The routes' messages, one per process, kept from step to step (their capacity with them).

@@ -92,7 +92,10 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     for (int b = 0; b < B.n_bodies(); ++b)
         if (sent(b)) half_skin_max = std::max(half_skin_max, half_skins[b]);
     set_reach(s, comm_.max(half_skin_max));
-    std::vector<std::string> to(n_ranks);
+    // (Kept from share to share: the megabytes of packages reuse their pages.)
+    auto& to = share_out_;
+    to.resize(static_cast<std::size_t>(n_ranks));
+    for (auto& bytes : to) bytes.clear();
     std::vector<int> near;
     for (int b = 0; b < B.n_bodies(); ++b) {
         // This process sends the bodies it owns now (at the start: those in its box).
@@ -102,18 +105,23 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
         if (std::find(near.begin(), near.end(), owner) == near.end()) near.push_back(owner);
         for (int d : near) pack(s, b, d == owner, half_skins[b], springs, to[d]);
     }
+    // The others' packages travel; this process's own stay where they were packed.
     std::vector<parallel::Comm::Message> out;
     for (int d = 0; d < n_ranks; ++d)
-        if (!to[d].empty()) out.push_back({d, std::move(to[d])});
+        if (d != me && !to[d].empty()) out.push_back({d, {}}), out.back().second.swap(to[d]);
     const auto received = comm_.exchange(out);
+    for (auto& [d, bytes] : out) to[d].swap(bytes);  // (their capacity back)
+    std::vector<std::string_view> in_all;
+    for (const auto& m : received) in_all.push_back(m.second);
+    in_all.push_back(to[me]);
     // Every package, in id order: [bytes][id][...].
     struct Package {
         int id, message;
         std::size_t pos;
     };
     std::vector<Package> packages;
-    for (std::size_t m = 0; m < received.size(); ++m) {
-        std::string_view in = received[m].second;
+    for (std::size_t m = 0; m < in_all.size(); ++m) {
+        std::string_view in = in_all[m];
         for (std::size_t pos = 0; pos < in.size();) {
             std::size_t at = pos;
             const auto bytes = detail::get_raw<std::uint32_t>(in, at);
@@ -128,7 +136,7 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     std::vector<double> skins;
     for (const Package& p : packages) {
         std::size_t pos = p.pos;
-        unpack(s, received[p.message].second, pos, skins, pair_springs, wall_springs);
+        unpack(s, in_all[p.message], pos, skins, pair_springs, wall_springs);
     }
     install(s, pair_springs, wall_springs);
     if (B.n_spheres() >= s.sort_threshold) {
