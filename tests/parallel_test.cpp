@@ -213,6 +213,30 @@ BOOST_AUTO_TEST_CASE(self_and_empty) {
     BOOST_CHECK_THROW(c.exchange({{-1, "x"}}), std::out_of_range);
 }
 
+BOOST_AUTO_TEST_CASE(between_known_neighbours) {
+    // exchange_with: each rank sends to the next and to itself, and hears from the previous and
+    // itself (one rank: itself twice over, as a periodic box's own images); an empty message and
+    // one large enough for MPI's rendezvous; the buffers keep their capacity from call to call.
+    Comm& c = Comm::world();
+    const int n = c.size(), r = c.rank(), next = (r + 1) % n, prev = (r + n - 1) % n;
+    auto ascending = [](int a, int b) { return a < b ? std::vector<int>{a, b} : std::vector<int>{b, a}; };
+    const std::vector<int> sinks = next == r ? std::vector<int>{r} : ascending(r, next);
+    const std::vector<int> sources = prev == r ? std::vector<int>{r} : ascending(r, prev);
+    std::vector<std::string> out(n), in(n);
+    bool all_right = true;
+    const char* capacity_at = nullptr;
+    for (std::size_t size : {std::size_t{5}, std::size_t{0}, std::size_t{3} << 20, std::size_t{7}}) {
+        for (int d : sinks) out[d].assign(size, static_cast<char>('A' + r + (d == r ? 10 : 0)));
+        c.exchange_with(sinks, out, sources, in);
+        for (int s : sources)
+            all_right = all_right && in[s] == std::string(size, static_cast<char>('A' + s + (s == r ? 10 : 0)));
+        if (size == std::size_t{3} << 20) capacity_at = in[prev].data();
+    }
+    BOOST_TEST(all_right);
+    BOOST_TEST(static_cast<const void*>(in[prev].data()) == static_cast<const void*>(capacity_at));
+    BOOST_CHECK_THROW(c.exchange_with({n}, out, {}, in), std::out_of_range);
+}
+
 BOOST_AUTO_TEST_CASE(back_to_back) {
     Comm& c = Comm::world();
     const int n = c.size(), r = c.rank();
