@@ -5,7 +5,8 @@
 //   bench_mesh [triangles=100000] [half_width=0.05] [spheres=4096] [steps=400] [repeats=5]
 // Prints one CSV row per floor: floor,triangles,spheres,wall_contacts (listed),seconds_per_step,
 // ns_per_wall_contact (listed), ns_per_sphere. With the default 0.05 m the triangles (0.45 mm) are
-// smaller than the spheres (1 mm): each sphere lists about 16 of them.
+// smaller than the spheres (1 mm): within reach of a sphere are about 16 of them, of which it
+// lists the few its projection onto the floor can reach before the next build.
 #include <fmt/format.h>
 
 #include <cstdint>
@@ -36,8 +37,9 @@ void write_floor(const std::string& path, long n, double h) {
     const double s = 2.0 * h / static_cast<double>(m);
     for (long i = 0; i < m; ++i)
         for (long j = 0; j < m; ++j) {
-            const float x0 = static_cast<float>(-h + s * i), y0 = static_cast<float>(-h + s * j);
-            const float x1 = static_cast<float>(x0 + s), y1 = static_cast<float>(y0 + s);
+            // Each grid point rounded once, as a CAD export writes a shared vertex: the cells meet.
+            auto at = [&](long k) { return static_cast<float>(-h + s * static_cast<double>(k)); };
+            const float x0 = at(i), y0 = at(j), x1 = at(i + 1), y1 = at(j + 1);
             tri(x0, y0, x1, y0, x1, y1), tri(x0, y0, x1, y1, x0, y1);
         }
 }

@@ -51,11 +51,11 @@ void write_binary(const fs::path& p, const std::vector<Tri>& tris) {
 }
 
 /// A flat floor z = 0 over [-4, 4]^2 (mm), 4 x 4 squares each cut along a diagonal.
-std::vector<Tri> floor_grid() {
+std::vector<Tri> floor_grid(double cell = 2.0, int half_cells = 2) {
     std::vector<Tri> t;
-    for (int i = -2; i < 2; ++i)
-        for (int j = -2; j < 2; ++j) {
-            const double x0 = 2.0 * i, y0 = 2.0 * j, x1 = x0 + 2.0, y1 = y0 + 2.0;
+    for (int i = -half_cells; i < half_cells; ++i)
+        for (int j = -half_cells; j < half_cells; ++j) {
+            const double x0 = cell * i, y0 = cell * j, x1 = x0 + cell, y1 = y0 + cell;
             t.push_back({{{x0, y0, 0}, {x1, y0, 0}, {x1, y1, 0}}});
             t.push_back({{{x0, y0, 0}, {x1, y1, 0}, {x0, y1, 0}}});
         }
@@ -96,9 +96,38 @@ std::array<Eigen::Vector3d, 3> drop(const std::string& walls, double x, double y
     return {s.bodies().x[0], s.bodies().v[0], s.bodies().w[0]};
 }
 
+/// A body sliding fast over the floor `walls` (resting on it, friction, a sideways velocity):
+/// its centre, velocity and angular velocity after a while.
+std::array<Eigen::Vector3d, 3> slide(const std::string& walls, int spheres) {
+    const std::string t = simulation(3, 1.0, "gravity = [0.0, 0.0, -9.81]") + material("friction = 0.3", 0.6) + walls +
+                          "[[rod]]\nmaterial = \"m\"\ndiameter = 1e-3\nspheres = " + std::to_string(spheres) +
+                          "\nspacing = 0.5e-3\nposition = [0.0001, 0.0002, 0.0005]\naxis = [1.0, 0.3, 0.0]\n"
+                          "velocity = [0.3, 0.17, 0.0]\n";
+    auto s = make_solver<3>(t);
+    while (s.time() < 8e-3) s.step();
+    return {s.bodies().x[0], s.bodies().v[0], s.bodies().w[0]};
+}
+
 }  // namespace
 
 BOOST_AUTO_TEST_SUITE(mesh_walls)
+
+BOOST_AUTO_TEST_CASE(sliding_over_triangles_smaller_than_the_spheres_equals_the_plane) {
+    // A sphere and a rod slide 2.4 mm over a floor of 0.25 mm triangles: each sphere lists only
+    // the triangles its projection can reach before the next build (MeshTopology::flat_inside),
+    // and crosses many between builds' lists without losing its contact.
+    const fs::path fine = temp_file("floor_slide.stl");
+    write_binary(fine, floor_grid(0.25, 24));
+    const std::string plane = plane_wall("[0.0, 0.0, 0.0]", "[0.0, 0.0, 1.0]");
+    for (int spheres : {1, 7}) {
+        const auto [xa, va, wa] = slide(plane, spheres);
+        const auto [xb, vb, wb] = slide(mesh_wall(fine), spheres);
+        BOOST_TEST_REQUIRE((xa.head<2>() - Eigen::Vector2d(0.0001, 0.0002)).norm() > 1e-3);  // (it slid)
+        BOOST_TEST((xb - xa).norm() <= 1e-12);
+        BOOST_TEST((vb - va).norm() <= 1e-9 * (va.norm() + 1e-3));
+        BOOST_TEST((wb - wa).norm() <= 1e-9 * (wa.norm() + 1.0));
+    }
+}
 
 BOOST_AUTO_TEST_CASE(flat_mesh_pushes_as_a_plane_on_faces_edges_and_vertices) {
     const fs::path p = temp_file("floor.stl");
@@ -130,17 +159,21 @@ BOOST_AUTO_TEST_CASE(flat_mesh_pushes_as_a_plane_on_faces_edges_and_vertices) {
 }
 
 BOOST_AUTO_TEST_CASE(flat_mesh_with_friction_and_spin_equals_the_plane) {
-    const fs::path p = temp_file("floor2.stl");
+    // Triangles larger than the spheres, and smaller (0.25 mm: a sphere lists only those its
+    // projection onto the floor can reach before the next build, MeshTopology::flat_inside).
+    const fs::path p = temp_file("floor2.stl"), fine = temp_file("floor_fine.stl");
     write_ascii(p, floor_grid());
+    write_binary(fine, floor_grid(0.25, 24));
     const std::string plane = plane_wall("[0.0, 0.0, 0.0]", "[0.0, 0.0, 1.0]");
-    for (int spheres : {1, 7})
-        for (const auto& xy : {std::array<double, 2>{0.0, 0.0}, {0.0, 1e-3}, {1e-3, 1e-3}}) {
-            const auto [xa, va, wa] = drop(plane, xy[0], xy[1], spheres);
-            const auto [xb, vb, wb] = drop(mesh_wall(p), xy[0], xy[1], spheres);
-            BOOST_TEST((xb - xa).norm() <= 1e-12);
-            BOOST_TEST((vb - va).norm() <= 1e-9 * (va.norm() + 1e-3));
-            BOOST_TEST((wb - wa).norm() <= 1e-9 * (wa.norm() + 1.0));
-        }
+    for (const auto& floor : {p, fine})
+        for (int spheres : {1, 7})
+            for (const auto& xy : {std::array<double, 2>{0.0, 0.0}, {0.0, 1e-3}, {1e-3, 1e-3}}) {
+                const auto [xa, va, wa] = drop(plane, xy[0], xy[1], spheres);
+                const auto [xb, vb, wb] = drop(mesh_wall(floor), xy[0], xy[1], spheres);
+                BOOST_TEST((xb - xa).norm() <= 1e-12);
+                BOOST_TEST((vb - va).norm() <= 1e-9 * (va.norm() + 1e-3));
+                BOOST_TEST((wb - wa).norm() <= 1e-9 * (wa.norm() + 1.0));
+            }
 }
 
 BOOST_AUTO_TEST_CASE(cube_edge_and_corner_push_once) {

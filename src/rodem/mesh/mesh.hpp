@@ -17,9 +17,14 @@ struct MeshTopology {
     std::vector<std::array<int, 3>> edge_neighbor;  ///< the triangle across edge k, -1 on the boundary
     std::vector<int> fan_first, fan;  ///< triangles around each vertex (compressed rows)
     std::vector<int> patch;  ///< per triangle, the lowest triangle of its coplanar connected patch
+    /// Per triangle, whether every triangle around each of its corners lies in its patch and has
+    /// all three edge neighbours: a sphere's contact is then this triangle's only while the
+    /// sphere's projection onto the plane lies in it (Wall::mesh_defers: elsewhere a coplanar
+    /// neighbour reaches closer), which the lists use to leave out the others.
+    std::vector<char> flat_inside;
     double tol = 0.0;  ///< [m] points closer than this are one point (1e-9 of the mesh's size)
 
-    /// Fills edge_neighbor, fan and patch from the triangles and their unit normals.
+    /// Fills edge_neighbor, fan, patch and flat_inside from the triangles and their unit normals.
     template <class Normals>
     void connect(int n_vertices, const Normals& normal);
 };
@@ -62,6 +67,13 @@ void MeshTopology::connect(int n_vertices, const Normals& normal) {
                 if (p < patch[t] || p < patch[o]) changed = true, patch[t] = patch[o] = p;
             }
     }
+    flat_inside.assign(nt, 1);
+    for (int t = 0; t < nt; ++t)
+        for (int v : triangles[t])
+            for (int e = fan_first[v]; e < fan_first[v + 1]; ++e) {
+                const auto& en = edge_neighbor[fan[e]];
+                if (patch[fan[e]] != patch[t] || en[0] < 0 || en[1] < 0 || en[2] < 0) flat_inside[t] = 0;
+            }
 }
 
 }  // namespace rodem

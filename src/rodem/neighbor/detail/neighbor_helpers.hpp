@@ -86,7 +86,20 @@ bool NeighborList<Dim>::wall_listed(const Bodies<Dim>& b, int k, const Wall<Dim>
     if (!w.active(t)) return false;
     if (w.unbounded()) return true;
     Vec nrm;
-    return w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) > -2.0 * half_skin_[b.sphere_body[k]];
+    const double gap = 2.0 * half_skin_[b.sphere_body[k]];  // (the sphere and the wall may close it till the next build)
+    if (!(w.overlap(b.sphere_x[k], b.sphere_r[k] + b.sphere_half_length[k], nrm) > -gap)) return false;
+    if (w.mesh && w.mesh->flat_inside[w.tri] && b.sphere_half_length[k] == 0.0) {
+        // Inside a flat patch a triangle takes a sphere's contact only while the sphere's
+        // projection onto the plane lies in it (MeshTopology::flat_inside): listed only where the
+        // projection can reach it before the next build, a half skin away (the sphere's motion),
+        // or the whole gap if the mesh moves too (at most 0.4 skin: Solver::walls_due). (A floor
+        // of triangles smaller than the spheres lists a few of them, not every one within reach.)
+        const Vec& x = b.sphere_x[k];
+        const Vec p = x - (x - w.vertices[0]).dot(w.normal) * w.normal;
+        const double reach = (w.moving ? gap : 0.5 * gap) * (1.0 + 1e-9) + w.mesh->tol;
+        return (w.closest_point(p) - p).squaredNorm() <= reach * reach;
+    }
+    return true;
 }
 
 template <int Dim>
