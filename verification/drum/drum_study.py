@@ -8,11 +8,13 @@ after the bed has settled (a line fitted through the highest rod centre of each 
 the drum, over its middle half). Writes RESULTS/drum.csv (one row per run and sample time) and
 RESULTS/drum_summary.csv (mean and spread of the angle per run), and draws RESULTS/drum.png.
 
-  verification/drum/drum_study.py [--build build] [--out results/drum] [--quick | --full]
+  verification/drum/drum_study.py [--build build] [--out results/drum] [--quick | --froude | --models | --full]
 
 --quick (the default): superposed rods, Fr = 0.01 and its reversed rotation, in a small drum
   with few rods and a soft contact: a few minutes on 2 cores.
 --froude: the quick preset at Fr = 0.003, 0.01 (and reversed) and 0.03: about 15 minutes.
+--models: the quick preset's drum with bumpy, superposed and spherocylinder rods at Fr = 0.01:
+  about 12 minutes.
 --full: bumpy (alpha 0.5), superposed and spherocylinder rods at Fr = 0.003, 0.01, 0.03, 0.1,
   each also reversed at Fr = 0.01: hours on 2 cores.
 """
@@ -123,6 +125,7 @@ def main():
     g.add_argument("--quick", action="store_true")
     g.add_argument("--full", action="store_true")
     g.add_argument("--froude", action="store_true")
+    g.add_argument("--models", action="store_true", help="the quick drum with each rod model at Fr = 0.01")
     p.add_argument("--no-run", action="store_true", help="analyse the runs already in --out")
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
@@ -137,6 +140,8 @@ def main():
         cases = [("superposed", 0.01, 1), ("superposed", 0.01, -1)]
         if a.froude:  # and two more rotation rates
             cases = [("superposed", 0.003, 1)] + cases + [("superposed", 0.03, 1)]
+        if a.models:  # bumpy, superposed and spherocylinder rods, forward
+            cases = [(m, 0.01, 1) for m in MODELS]
         p = dict(scale=0.0005, region_min=(-0.007, -0.0015, -0.005), region_max=(0.007, 0.0015, 0.007), duration=1.2,
                  rate=1500.0, stop=0.2, stiffness=5.0e2, every=10000, t_settle=0.5)
     rows, summary = [], []
