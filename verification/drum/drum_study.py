@@ -13,8 +13,8 @@ RESULTS/drum_summary.csv (mean and spread of the angle per run), and draws RESUL
 --quick (the default): superposed rods, Fr = 0.01 and its reversed rotation, in a small drum
   with few rods and a soft contact: a few minutes on 2 cores.
 --froude: the quick preset at Fr = 0.003, 0.01 (and reversed) and 0.03: about 15 minutes.
---models: the quick preset's drum with bumpy, superposed and spherocylinder rods at Fr = 0.01:
-  about 12 minutes.
+--models: the quick preset's drum with bumpy, superposed and spherocylinder rods at Fr = 0.003,
+  0.01 (and reversed) and 0.03: about 20 minutes.
 --full: bumpy (alpha 0.5), superposed and spherocylinder rods at Fr = 0.003, 0.01, 0.03, 0.1,
   each also reversed at Fr = 0.01: hours on 2 cores.
 """
@@ -125,7 +125,7 @@ def main():
     g.add_argument("--quick", action="store_true")
     g.add_argument("--full", action="store_true")
     g.add_argument("--froude", action="store_true")
-    g.add_argument("--models", action="store_true", help="the quick drum with each rod model at Fr = 0.01")
+    g.add_argument("--models", action="store_true", help="the quick drum with each rod model at three rates")
     p.add_argument("--no-run", action="store_true", help="analyse the runs already in --out")
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
@@ -140,8 +140,8 @@ def main():
         cases = [("superposed", 0.01, 1), ("superposed", 0.01, -1)]
         if a.froude:  # and two more rotation rates
             cases = [("superposed", 0.003, 1)] + cases + [("superposed", 0.03, 1)]
-        if a.models:  # bumpy, superposed and spherocylinder rods, forward
-            cases = [(m, 0.01, 1) for m in MODELS]
+        if a.models:  # bumpy, superposed and spherocylinder rods at three rates, and reversed
+            cases = [(m, fr, 1) for m in MODELS for fr in (0.003, 0.01, 0.03)] + [(m, 0.01, -1) for m in MODELS]
         p = dict(scale=0.0005, region_min=(-0.007, -0.0015, -0.005), region_max=(0.007, 0.0015, 0.007), duration=1.2,
                  rate=1500.0, stop=0.2, stiffness=5.0e2, every=10000, t_settle=0.5)
     rows, summary = [], []

@@ -178,14 +178,14 @@ class Domain {
 
     /// The ghosts' reach for bodies whose half skins are at most half_skin_max [m].
     void set_reach(const Solver<Dim>& s, double half_skin_max);
-    /// The owner's bytes of body b: every field, its spheres, its half skin [m] for the next
-    /// lists, its springs with later bodies.
     /// Per body, the listed contacts whose spring is held: its pairs as the first body (m >= 0:
     /// pairs[m], else extra_pairs[-1 - m]) and its wall contacts (the same for wall_contacts and
     /// extra_walls), each in list order; body b's are [first[b], first[b + 1]).
     struct BodySprings {
         std::vector<int> pair_first, pairs, wall_first, walls;
     };
+    /// The owner's bytes of body b: every field, its spheres, its half skin [m] for the next
+    /// lists, its springs with later bodies.
     static void pack(const Solver<Dim>& s, int b, bool owned, double half_skin, const BodySprings& springs,
                      std::string& out);
     /// Appends the body of `in` at `pos` (after its length) to the bodies, its half skin to
