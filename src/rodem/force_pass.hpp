@@ -49,6 +49,14 @@ inline int thread_index() {
     return 0;
 #endif
 }
+/// Threads in the running team (1 outside a parallel region).
+inline int team_threads() {
+#ifdef _OPENMP
+    return omp_get_num_threads();
+#else
+    return 1;
+#endif
+}
 inline int max_threads() {
 #ifdef _OPENMP
     return omp_get_max_threads();

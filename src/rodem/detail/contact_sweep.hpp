@@ -154,6 +154,10 @@ class ContactSweep {
     const bool virial;  ///< sum the pair forces' moments for the stress (stress.hpp)
     const bool record;
     const bool kick;
+    // A pass on one thread adds each contact's share straight into the second body's sums: the
+    // sums are exact, so the order does not matter, and the slots (there only so that two
+    // threads never write one body's sums) are neither written nor read.
+    const bool direct;
 };
 
 #define RODEM_SWEEP template <int Dim, class Normal, bool Frictional, class DampingMass, bool Capsules>
@@ -179,7 +183,8 @@ RODEM_SWEEP_T::ContactSweep(const PassInputs<Dim>& in, const std::vector<Normal>
       sheared(in.sheared),
       virial(in.virial),
       record(in.record),
-      kick(in.pass.kick()) {
+      kick(in.pass.kick()),
+      direct(detail::team_threads() == 1) {
     const double rot = 0.5 * dt * spin_max;
     bound_scale = rot < 0.5 ? 0.5 * dt / (1.0 - rot) * (1.0 + 1e-9) : 1e150;
 }
@@ -396,7 +401,7 @@ RODEM_SWEEP
 RODEM_SWEEP
 template <bool Spheres>
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::one_pair_at(Staging& st, PairContact<Dim>& p, Vec* xi2, Tally& g) {
-    Slot* const slot = p.slot >= 0 ? pass_.slots() + p.slot : nullptr;  // (zero at the start of the pass)
+    Slot* const slot = p.slot >= 0 && !direct ? pass_.slots() + p.slot : nullptr;  // (zero at the start of the pass)
     const Vec& sh = lists_.shift[p.image];
     if constexpr (Capsules && !Spheres) {
         const double ha = B.sphere_half_length[p.i], hb = B.sphere_half_length[p.j];
@@ -463,6 +468,14 @@ template <bool Spheres>
         if constexpr (cored) {
             cores = B.sphere_half_length[p.i] + B.sphere_half_length[p.j];
             reach += cores;
+        } else {
+            // The contact's own test (pair_contact) with the centres' relative speed, loosened
+            // so that it keeps every pair that test keeps: the 1-norm bounds the speed from
+            // above (no root here), and the slack covers the rounding of squares against roots.
+            // In a flow most neighbours move together: half the candidates go here.
+            const Vec dv = in_.v_pred[p.bj] - in_.v_pred[p.bi];
+            const double rel = dv.cwiseAbs().sum() + vs + spin_bound[p.bi] + spin_bound[p.bj];
+            reach = std::min(reach, (rs * (1.0 + 1e-12) + bound_scale * rel) * (1.0 + 1e-9));
         }
         const bool near = d.squaredNorm() < reach * reach;
         cand[nc] = static_cast<int>(m);
@@ -546,7 +559,7 @@ void RODEM_SWEEP_T::received(int k) {
     const auto& bs = lists_.block_slot_first;
     const auto& slot_body = lists_.slot_body;
     Slot* const slots = pass_.slots();
-    for (int e = bs[k]; e < bs[k + 1]; ++e) {
+    for (int e = direct ? bs[k + 1] : bs[k]; e < bs[k + 1]; ++e) {
         const int b = slot_body[e];
         if (!(B.fixed[b] & 1)) {
             sums[b].f.add(slots[e].f);

@@ -290,9 +290,10 @@ template <int Dim, class B_, class V_, class W_, class E_, class T_>
     w_pred[b] = S::apply(B.inv_inertia_world[b], typename S::AngVel(B.l[b] + h * B.torque[b]));
     const double lever = 0.5 * B.shape[b].L();
     const double w_norm = std::sqrt(S::dot(w_pred[b], w_pred[b]));
-    const double speed = v_pred[b].norm() + w_norm * lever;
+    const double v_norm = v_pred[b].norm();  // (once: the stores below may alias it for the compiler)
+    const double speed = v_norm + w_norm * lever;
     spin_bound[b] = w_norm * (lever + B.shape[b].r());
-    speed_bound[b] = v_pred[b].norm() + spin_bound[b];
+    speed_bound[b] = v_norm + spin_bound[b];
     spin = std::max(spin, w_norm);
     B.force[b] = B.mass[b] * gravity + ext_force[b];
     B.torque[b] = ext_torque[b];
