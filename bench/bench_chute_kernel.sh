@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # The chute target (docs/performance.md) probed (bench/chute_kernel.cpp, docs/design.md): rodem's
-# solver, a kernel written for single spheres only with rodem's window-averaged contact law, the
-# same kernel with LAMMPS's midpoint force, and Debian's LAMMPS, one thread each, alternating in
+# solver, a kernel written for single spheres only with rodem's window-averaged contact law (with
+# plain sums, and with the solver's exact sums), the same kernel with LAMMPS's midpoint force, and
+# Debian's LAMMPS, one thread each, alternating in
 # one invocation. Writes results/bench/chute_kernel.csv and chute_kernel.md (medians, ratios to
 # LAMMPS, and each code's kinetic energies at the last step as the physics check).
 #
@@ -34,10 +35,11 @@ last_ke() {  # the kinetic energies printed at the last step: "ke,erot"
   awk -v s="$CHUTE_STEPS" '$1 == s && NF == 3 {print $2 "," $3}' "$1" | tail -1
 }
 for rep in $(seq 1 "$REPEATS"); do
-  for who in solver kernel_window kernel_midpoint lammps; do
+  for who in solver kernel_window kernel_exact kernel_midpoint lammps; do
     case $who in
       solver) OMP_NUM_THREADS=1 "$bin/bench_chute" data="$tmp/data.chute" steps="$CHUTE_STEPS" > "$tmp/log" ;;
       kernel_window) "$bin/bench_chute_kernel" data="$tmp/data.chute" steps="$CHUTE_STEPS" window=1 > "$tmp/log" ;;
+      kernel_exact) "$bin/bench_chute_kernel" data="$tmp/data.chute" steps="$CHUTE_STEPS" window=1 exact=1 > "$tmp/log" ;;
       kernel_midpoint) "$bin/bench_chute_kernel" data="$tmp/data.chute" steps="$CHUTE_STEPS" window=0 > "$tmp/log" ;;
     esac
     if [ "$who" = lammps ]; then
@@ -60,6 +62,7 @@ rows = list(csv.DictReader(open(sys.argv[1])))
 names = {
     "solver": "rodem's solver (bench_chute)",
     "kernel_window": "single-sphere kernel, rodem's window-averaged law",
+    "kernel_exact": "the same with the solver's exact sums (any order, same bits)",
     "kernel_midpoint": "single-sphere kernel, LAMMPS's midpoint force",
     "lammps": "LAMMPS gran/hooke/history (Debian)",
 }

@@ -3,8 +3,9 @@
 # (bench/mpi_bed.py) on 1 and 2 processes of one thread, alternating, REPEATS rounds (the
 # stepping's seconds, summary.json's wall_seconds; median and ratio); then what a process sends
 # per step, messages and bytes (summary.json's "processes"), for a bed of 1e6 spheres on 2, 4 and
-# 8 processes (more processes than cores: --oversubscribe; the volume is real, the time is not).
-# Writes results/bench/mpi/mpi.md.
+# 8 processes (more processes than cores: --oversubscribe; the volume is real, the time is not),
+# and the memory each process held at its peak (summary.json's peak_memory_bytes), beside the
+# same bed on one process. Writes results/bench/mpi/mpi.md.
 #   bench/bench_mpi.sh                      # RODEM=build/rodem REPEATS=3 STEPS=1000
 #   TIME_RODS=4000 TRAFFIC_RODS=5000 bench/bench_mpi.sh   # a quick look
 set -euo pipefail
@@ -37,7 +38,7 @@ for r in $(seq "$REPEATS"); do
     echo "round $r: $np process(es): $(tail -1 "$tmp/times" | cut -d' ' -f2) s" >&2
   done
 done
-for np in 2 4 8; do
+for np in 1 2 4 8; do
   run "$np" "$tmp/traffic.toml" "$tmp/m$np"
   cp "$tmp/m$np/summary.json" "$tmp/traffic_$np.json"
 done
@@ -64,6 +65,19 @@ for np_ in (2, 4, 8):
     kb = [q["bytes_per_step"] / 1e3 for q in p]
     rows.append(f"| {np_} | {min(own)}-{max(own)} | {min(gh)}-{max(gh)} | {statistics.mean(msg):.2f} | "
                 f"{statistics.mean(kb):.1f}, {max(kb):.1f} | {p[0]['shares_per_step']:.3f} |")
+mb = lambda b: b / 1e6
+serial = json.load(open(f"{tmp}/traffic_1.json"))
+rows += ["", f"The same bed: the memory each process held at its peak (summary.json's peak_memory_bytes; "
+         "process 0 builds the scene and gathers every body for the outputs, the others hold their share "
+         "from the start):", "",
+         "| processes | process 0 [MB] | each other process, max [MB] | bodies held at once, max of the others | "
+         "other / serial memory |", "|---|---|---|---|---|",
+         f"| 1 | {mb(serial['peak_memory_bytes']):.0f} | - | - | - |"]
+for np_ in (2, 4, 8):
+    p = json.load(open(f"{tmp}/traffic_{np_}.json"))["processes"]
+    other = max(q["peak_memory_bytes"] for q in p[1:])
+    rows.append(f"| {np_} | {mb(p[0]['peak_memory_bytes']):.0f} | {mb(other):.0f} | "
+                f"{max(q['held_max'] for q in p[1:])} of {traffic_rods} | {other / serial['peak_memory_bytes']:.2f} |")
 open(dest, "w").write("\n".join(rows) + "\n")
 print("\n".join(rows))
 PY

@@ -9,18 +9,19 @@
 // for the body masses, CundallStrack's spring, velocities predicted at the force time, velocity
 // Verlet; pairs are kept for the law only where the window can reach an overlap (within
 // 2 v_max dt and within dt/2 of the pair's relative speed; the solver's own bounds are per body
-// in its first sweep, per pair after it). window=0: the
+// in its first sweep, per pair after it). exact=1: the forces and torques summed as rodem's
+// solver sums them (exact_sum.hpp: the same bits in any order), else plain sums. window=0: the
 // force sampled at the step's midpoint and only for overlapping pairs, as LAMMPS's
 // gran/hooke/history does (cheaper, first order at a contact's start and end).
 // Left out, as only a rigid-body code of any shape or a guarded solver needs them: bodies made
 // of spheres (orientation, world inertia, sphere placement), walls, guards (overlap, speed,
-// finiteness), grown skins, thread-independent sums and their slots, the state format. One
+// finiteness), grown skins, the slots of a team's blocks, the state format. One
 // thread; a half list rebuilt once a sphere has moved half the skin (LAMMPS's criterion),
 // springs carried over by merging the sorted old and new lists, spheres sorted along the bins
 // once at the start; what a pair reads of its second sphere (position, radius, predicted
 // velocity, spin speed) in one 64-byte record.
 //
-//   bench_chute_kernel [data=/path/data.chute] steps=1000 [ke_every=100] [window=0]
+//   bench_chute_kernel [data=/path/data.chute] steps=1000 [ke_every=100] [window=0] [exact=1]
 // Without data=, the data file is $RODEM_CHUTE_DIR/data.chute (bench/README.md).
 // Prints the kinetic energies every ke_every steps (to compare with bench_chute and LAMMPS's log)
 // and `RESULT code=kernel window=W ... sphere_steps_per_s=...`; bench/bench_chute_kernel.sh
@@ -36,6 +37,7 @@
 
 #include "chute_common.hpp"
 #include "rodem/contact/tangential.hpp"
+#include "rodem/exact_sum.hpp"
 
 using namespace rodem;
 using V3 = Eigen::Vector3d;
@@ -61,6 +63,10 @@ struct Probe {
     };
     std::vector<Hot> hot;
     std::vector<V3> v, w, f, t, wp, x_built;
+    // exact: the contact sums kept apart in exact parts (fine steps far below the chute's forces).
+    bool exact = false;
+    std::vector<ExactSum<V3>> f_sum, t_sum;
+    const SumGrid grid_f = SumGrid::with_fine_step(1e-20), grid_t = SumGrid::with_fine_step(1e-22);
     std::vector<double> inv_m, inv_i, m;
     V3 lo, hi, g;
     double dt = 1e-4, skin = 0.1;
@@ -266,9 +272,20 @@ struct Probe {
             const V3 v_t = v_rel - v_rel.dot(nrm) * nrm;
             const V3 fc = nr.force * nrm +
                           CundallStrack::force(xi[k], nrm, v_t, kt_ratio * nr.stiffness, 0.0, mu, nr.force, dt, nr.active);
-            if (i < n_mobile) f[i] -= fc, t[i] -= ra.cross(fc);
-            if (!base) f[j] += fc, t[j] += rb.cross(fc);
+            if (exact) {
+                const auto fs = split(grid_f, fc);
+                if (i < n_mobile) f_sum[i].subtract(fs), t_sum[i].subtract(split(grid_t, V3(ra.cross(fc))));
+                if (!base) f_sum[j].add(fs), t_sum[j].add(split(grid_t, V3(rb.cross(fc))));
+            } else {
+                if (i < n_mobile) f[i] -= fc, t[i] -= ra.cross(fc);
+                if (!base) f[j] += fc, t[j] += rb.cross(fc);
+            }
         }
+        if (exact)
+            for (int i = 0; i < n_mobile; ++i) {
+                f[i] += f_sum[i].value(), t[i] += t_sum[i].value();
+                f_sum[i] = ExactSum<V3>::zero(), t_sum[i] = ExactSum<V3>::zero();
+            }
     }
 
     void step() {
@@ -340,6 +357,9 @@ int main(int argc, char** argv) try {
     for (int k = 0; k < P.n; ++k) P.hot[k].vp = P.v[k];
     P.wp = P.w;
     P.window = args.integer("window", 1) != 0;
+    P.exact = args.integer("exact", 0) != 0;
+    P.f_sum.assign(P.n, ExactSum<V3>::zero());
+    P.t_sum.assign(P.n, ExactSum<V3>::zero());
     P.sort_spheres();
     P.window ? P.forces<true>() : P.forces<false>();
 
@@ -359,7 +379,7 @@ int main(int argc, char** argv) try {
     fmt::print("  loop {:.3f} s, {} neighbour builds, {} listed pairs; per step {:.0f} pairs given to the law, {:.0f} pushing, "
                "v_max {:.3g}\n", loop_s, P.builds - builds0, P.pairs.size(), double(P.n_law) / (steps + 1),
                double(P.n_active) / (steps + 1), P.v_max_sum / (steps + 1));
-    fmt::print("RESULT code=kernel window={} threads=1 steps={} loop_s={:.6f} sphere_steps_per_s={:.6g}\n", P.window ? 1 : 0, steps,
+    fmt::print("RESULT code=kernel window={} exact={} threads=1 steps={} loop_s={:.6f} sphere_steps_per_s={:.6g}\n", P.window ? 1 : 0, P.exact ? 1 : 0, steps,
                loop_s, rate);
     return 0;
 } catch (const std::exception& e) {

@@ -2,9 +2,9 @@
 # A run killed with SIGKILL at a random moment leaves every output file complete or absent (only
 # temporary files may be partial), and --restart from its last checkpoint reproduces the
 # uninterrupted run's outputs byte for byte: every file, bodies.csv and the checkpoints included
-# (summary.json but for its wall time, its records of the thread team and the force pass's paths
-# since the start of this process, its count of neighbour builds, which a restart counts afresh,
-# and the checkpoint it restarted from), and no temporary file
+# (summary.json but for its wall time and peak memory, its records of the thread team and the
+# force pass's paths since the start of this process, its count of neighbour builds, which a
+# restart counts afresh, and the checkpoint it restarted from), and no temporary file
 # is left. Usage: kill_restart.sh RODEM SOURCE_DIR
 set -euo pipefail
 rodem=$1
@@ -45,8 +45,8 @@ diff "$work/full.list" "$work/killed.list"
 while read -r f; do
   case "$f" in
     ./summary.json)
-      cmp <(grep -v -e wall_seconds -e restarted_from -e '"team"' -e '"path"' -e neighbor_builds "$work/full/$f") \
-          <(grep -v -e wall_seconds -e restarted_from -e '"team"' -e '"path"' -e neighbor_builds "$work/killed/$f") ;;
+      cmp <(grep -v -e wall_seconds -e peak_memory_bytes -e restarted_from -e '"team"' -e '"path"' -e neighbor_builds "$work/full/$f") \
+          <(grep -v -e wall_seconds -e peak_memory_bytes -e restarted_from -e '"team"' -e '"path"' -e neighbor_builds "$work/killed/$f") ;;
     *) cmp "$work/full/$f" "$work/killed/$f" ;;
   esac
 done < "$work/full.list"

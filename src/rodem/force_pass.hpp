@@ -161,6 +161,12 @@ class ForcePass {
     /// The lists are being replaced or renumbered: their slots go (the recorded contacts, by
     /// id, stay).
     void forget_lists() { slots_builds_ = -1; }
+    /// forget_lists, and the memory of the last lists' slots, sums and tallies returned.
+    void release_memory() {
+        auto free = [](auto&... v) { ((std::decay_t<decltype(v)>().swap(v)), ...); };
+        free(slots_, sums_, candidates_, block_guard_, block_virial_, block_records_, block_bad_, contacts_);
+        forget_lists();
+    }
 
     /// Runs own(k) for every block, then received(k) (its slots and kicks), shared out over the
     /// calling team (every thread calls this) or all on one thread.
@@ -174,6 +180,8 @@ class ForcePass {
     long blocks_run() const { return blocks_run_; }
     long sphere_blocks_run() const { return sphere_blocks_run_; }
     void count_blocks(long blocks, long sphere_blocks) { blocks_run_ += blocks, sphere_blocks_run_ += sphere_blocks; }
+    /// (A gathered solver's: the counts of every process's passes, Domain::gather.)
+    void set_blocks_run(long blocks, long sphere_blocks) { blocks_run_ = blocks, sphere_blocks_run_ = sphere_blocks; }
 
     bool kick() const { return kick_; }
     bool kicked() const { return kicked_; }

@@ -58,6 +58,12 @@ class Solver {
     /// Builds the state from a validated scene; throws SceneError for what only the physics can
     /// check (a time step above the stability limit).
     explicit Solver(const Scene& scene);
+    /// The same scene without its bodies, taking what a solver derives from them (skin, time
+    /// step and contact times, the exact sums' grids, the pressure control's limits: the bytes
+    /// of another's built_constants()): a distributed run's other processes, to which process 0
+    /// sends the bodies (Domain::distribute).
+    Solver(const Scene& scene, std::string_view constants);
+    std::string built_constants() const;
 
     /// One velocity-Verlet step: kick + drift, force pass, kick.
     void step();
@@ -175,8 +181,10 @@ class Solver {
     bool sphere_path = true;
 
     /// The complete dynamic state (bodies, spheres, contact histories, time) as bytes; restoring
-    /// it into a Solver built from the same scene continues bit for bit.
-    std::string save_state() const;
+    /// it into a Solver built from the same scene continues bit for bit. Without bodies: the
+    /// same less every body, sphere and list (what a distributed run's other processes restore
+    /// before the bodies reach them, Domain::distribute).
+    std::string save_state(bool with_bodies = true) const;
     void load_state(std::string_view bytes);
 
     /// What the force pass is compiled for, chosen once per pass from what the scene has
@@ -248,6 +256,10 @@ class Solver {
     void advance_box();
     void control_pressure();
     bool has_capsules_ = false;  ///< some primitive is a swept sphere: segment geometry needed
+    /// The constructors' phases: the scene's bodies (unless adopting), walls and tables, then
+    /// what follows from the bodies (computed, or adopted from built_constants' bytes).
+    void build(const Scene& scene, const std::string_view* constants);
+    void adopt_constants(std::string_view bytes);
     Vec lo_hint_, hi_hint_;
 
     /// The solver's own per-body fields, listed once (reorder, save, load), as Bodies' are.

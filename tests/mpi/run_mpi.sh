@@ -106,6 +106,13 @@ for case in "1:ck_np3" "2:ck_np3" "2:ck_serial" "3:ck_serial"; do
   done
   echo "restart of $from's checkpoint on $np process(es): discharge.csv, final_state.csv as the uninterrupted run"
 done
+# Process 0 alone restores the checkpoint's bodies: the others never hold more than their share.
+python3 - "$work/restart_3_ck_serial/summary.json" <<'PY' || fail "a restart on 3 processes: another process held every body"
+import json, sys
+held = [p["held_max"] for p in json.load(open(sys.argv[1]))["processes"]]
+print(f"restart on 3 processes: the most bodies each process held at once: {held}")
+sys.exit(0 if held[0] > 0 and max(held[1:]) < held[0] else 1)
+PY
 # Periodic boxes continued across process counts: a restart builds its lists again as the last
 # build made them (NeighborList::springs_only), so its rebuilds and wraps come at the
 # uninterrupted run's steps. The sheared 2D box (a pressure control moves its height) and the

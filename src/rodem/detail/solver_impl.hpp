@@ -61,6 +61,16 @@ typename Space<Dim>::AngVel to_angvel(const Vec3& a) {
 
 template <int Dim>
 Solver<Dim>::Solver(const Scene& scene) {
+    build(scene, nullptr);
+}
+
+template <int Dim>
+Solver<Dim>::Solver(const Scene& scene, std::string_view constants) {
+    build(scene, &constants);
+}
+
+template <int Dim>
+void Solver<Dim>::build(const Scene& scene, const std::string_view* constants) {
     const auto& sim = scene.simulation;
     gravity_ = detail::to_vec<Dim>(sim.gravity);
     n_materials_ = static_cast<int>(scene.materials.size());
@@ -75,7 +85,8 @@ Solver<Dim>::Solver(const Scene& scene) {
     materials_ = scene.materials;
     thickness_ = sim.thickness;
     bodies_.first_sphere.push_back(0);
-    for (const auto& rod : scene.rods) add_body(rod);
+    if (!constants)
+        for (const auto& rod : scene.rods) add_body(rod);
 
     walls_ = make_walls<Dim>(scene.walls);
     for (const auto& w : walls_) {
@@ -86,18 +97,22 @@ Solver<Dim>::Solver(const Scene& scene) {
     // Rods still to come count as present (twice: they will meet each other) while the time
     // step and skin are chosen.
     const int n_scene = bodies_.n_bodies();
-    for (int copy = 0; copy < 2; ++copy)
-        for (const auto& rod : scene.expected_rods) add_body(rod);
-    double d_min = 1e300;
-    for (const auto& s : bodies_.shape) d_min = std::min(d_min, s.d);
-    neighbors_.skin = sim.skin >= 0.0 ? sim.skin : 0.2 * d_min;
     neighbors_.skin_growth = sim.skin_growth;
-    choose_time_step(scene);
-    set_sum_grids();
-    std::vector<int> expected;
-    for (int b = n_scene; b < bodies_.n_bodies(); ++b) expected.push_back(b);
-    remove_bodies(expected);
-    next_id_ = n_scene;
+    double d_min = 1e300;
+    if (!constants) {
+        for (int copy = 0; copy < 2; ++copy)
+            for (const auto& rod : scene.expected_rods) add_body(rod);
+        for (const auto& s : bodies_.shape) d_min = std::min(d_min, s.d);
+        neighbors_.skin = sim.skin >= 0.0 ? sim.skin : 0.2 * d_min;
+        choose_time_step(scene);
+        set_sum_grids();
+        std::vector<int> expected;
+        for (int b = n_scene; b < bodies_.n_bodies(); ++b) expected.push_back(b);
+        remove_bodies(expected);
+        next_id_ = n_scene;
+    } else {
+        adopt_constants(*constants);
+    }
     if (sim.any_periodic()) {
         std::array<bool, Dim> axes{};
         for (int a = 0; a < Dim; ++a) axes[a] = sim.periodic[a];
@@ -112,12 +127,14 @@ Solver<Dim>::Solver(const Scene& scene) {
             for (int b = 0; b < n_scene; ++b)
                 if (!scene.rods[b].velocity_given) start_on_profile(b);
         }
-        if (sim.pressure > 0.0) {
+        if (sim.pressure > 0.0 && !constants) {
             // Default time of the control: 20 inertial times d sqrt(rho / p) of the thinnest rod.
             const double rho = mats.front().density;
             set_pressure_control(sim.pressure,
                                  sim.pressure_time > 0.0 ? sim.pressure_time : 20.0 * d_min * std::sqrt(rho / sim.pressure),
                                  sim.pressure_each_axis);
+        } else if (sim.pressure > 0.0) {
+            target_pressure_ = sim.pressure, pressure_each_axis_ = sim.pressure_each_axis;  // (the rest adopted)
         }
     }
     virial_every = scene.output.stress_every;

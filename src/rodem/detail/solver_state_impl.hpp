@@ -38,10 +38,19 @@ inline void get_field(ByteReader& r, std::vector<RodShape>& shapes) {
 }  // namespace detail
 
 template <int Dim>
-std::string Solver<Dim>::save_state() const {
+std::string Solver<Dim>::save_state(bool with_bodies) const {
     // The layout is read back by load_state and checked field by field by io/checkpoint.cpp.
     ByteWriter w;
-    const auto& B = bodies_;
+    Bodies<Dim> none;
+    none.first_sphere.assign(1, 0);
+    const auto& B = with_bodies ? bodies_ : none;
+    // (Without bodies, each per-body field of the solver goes as an empty one of its type.)
+    auto per_body = [&](const auto& field) {
+        if (with_bodies)
+            w.put(field);
+        else
+            w.put(std::decay_t<decltype(field)>{});
+    };
     w.bytes = "RODEMST7";
     w.put(Dim);
     w.put(t_), w.put(dt_), w.put(steps_), w.put(next_id_), w.put(gravity_);
@@ -49,12 +58,12 @@ std::string Solver<Dim>::save_state() const {
     w.put(B.first_sphere), w.put(B.mobile);
     Bodies<Dim>::each_sphere_field(B, [&](const auto& field) { w.put(field); });
     w.put(has_capsules_);
-    w.put(v_pred_), w.put(w_pred_), w.put(ext_force_), w.put(ext_torque_);
+    per_body(v_pred_), per_body(w_pred_), per_body(ext_force_), per_body(ext_torque_);
     // The box: its bounds (a pressure control moves them), the Lees-Edwards offset now and at
     // the last build, and the bodies' unwrap shifts.
     w.put(periodic_.lo), w.put(periodic_.hi), w.put(periodic_.offset), w.put(periodic_.turns), w.put(neighbors_.built_offset);
-    w.put(neighbors_.built_height), w.put(unwrap_);
-    neighbors_.save(w);
+    w.put(neighbors_.built_height), per_body(unwrap_);
+    neighbors_.save(w, with_bodies);
     return w.bytes;
 }
 
@@ -109,6 +118,25 @@ void Solver<Dim>::load_state(std::string_view bytes) {
         const std::vector<Vec> ref_x = neighbors_.built_positions(), ref_a = neighbors_.built_axes();
         build_at_reference(ref_x, ref_a);
     }
+}
+
+// What a solver derives from the scene's bodies when it is built (Solver(scene, constants)).
+template <int Dim>
+std::string Solver<Dim>::built_constants() const {
+    ByteWriter w;
+    w.put(neighbors_.skin), w.put(dt_), w.put(t_c_min_), w.put(t_c_single_), w.put(t_c_compound_), w.put(dt_limit_);
+    w.put(force_grid_.round_hi), w.put(force_grid_.round_lo), w.put(torque_grid_.round_hi), w.put(torque_grid_.round_lo);
+    w.put(next_id_), w.put(has_capsules_), w.put(pressure_time_), w.put(min_height_);
+    return w.bytes;
+}
+
+template <int Dim>
+void Solver<Dim>::adopt_constants(std::string_view bytes) {
+    ByteReader r{bytes, 0};
+    r.get(neighbors_.skin), r.get(dt_), r.get(t_c_min_), r.get(t_c_single_), r.get(t_c_compound_), r.get(dt_limit_);
+    r.get(force_grid_.round_hi), r.get(force_grid_.round_lo), r.get(torque_grid_.round_hi), r.get(torque_grid_.round_lo);
+    r.get(next_id_), r.get(has_capsules_), r.get(pressure_time_), r.get(min_height_);
+    if (r.pos != bytes.size()) throw std::logic_error("Solver: constants of another layout");
 }
 
 }  // namespace rodem

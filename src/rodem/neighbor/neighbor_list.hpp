@@ -232,10 +232,14 @@ class NeighborList {
     void install_springs(std::vector<PairContact<Dim>> springs, std::vector<Vec> springs2,
                          std::vector<WallContact<Dim>> walls);
 
-    /// The lists and their reference positions, for checkpoints (neighbor/detail/neighbor_state.hpp).
-    void save(ByteWriter& out) const;
+    /// The lists and their reference positions, for checkpoints (neighbor/detail/neighbor_state.hpp);
+    /// without bodies: empty lists, to be built (Solver::save_state).
+    void save(ByteWriter& out, bool with_bodies = true) const;
     /// Restores what save wrote, checking what the force pass and the next build index by.
     void load(ByteReader& in);
+    /// Empty lists to be built, their memory returned (a distributed run's process dropping the
+    /// whole scene it built: Domain::distribute).
+    void release_memory();
 
     /// Whether some sphere or capsule comes closer to the core x +- h a (h = 0: the point x)
     /// than reach + its radius: the insertion test, with each body's core (a sphere's centre, a

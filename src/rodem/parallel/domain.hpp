@@ -57,8 +57,9 @@ class Domain {
     explicit Domain(parallel::Comm& comm) : comm_(comm) {}
     parallel::Comm& comm() const { return comm_; }
 
-    /// Once, on every process holding the whole scene (a Solver just built from it, or restored):
-    /// cuts space by the bodies' costs and keeps this process's share. Collective.
+    /// Once, at the start, process 0 holding the whole scene (a Solver built from it, or
+    /// restored) and the others at most what they built of it, which they drop: cuts space by
+    /// the bodies' costs, and process 0 sends each process its share. Collective.
     void distribute(Solver<Dim>& s);
     /// At every neighbour rebuild, before the lists are built: bodies to their owners, ghosts to
     /// whoever needs them, with their springs. Collective.
@@ -132,6 +133,9 @@ class Domain {
     /// its closing kick waits until then; and those bodies, ascending.
     const std::vector<char>& kick_later() const { return kick_later_; }
     const std::vector<int>& kicked_later() const { return kicked_later_; }
+    /// The most bodies this process has held at once: what it built or restored of the scene
+    /// before the share-out (process 0 all of them), and its share, owned and ghosts, since.
+    long held_max() const { return held_max_; }
     /// Ghosts this process holds, and bodies it owns.
     long n_ghosts() const { return n_ghosts_; }
     long n_owned() const { return n_owned_; }
@@ -198,17 +202,22 @@ class Domain {
     /// Sends every body this process owns (first: every body in its box) to whoever will hold
     /// it, and keeps what it receives, in id order (cell order from Solver::sort_threshold spheres).
     void share(Solver<Dim>& s, bool first);
-    static void clear_bodies(Solver<Dim>& s);
-    /// The refresh's routes, from the bodies now held.
-    void list_ghosts(const Solver<Dim>& s);
-    /// The processes within reach of a body at x (of any of its periodic images), its owner among them.
-    void ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int>& out) const;
     /// A body's reference at the last build: its pose and half skin [m] there.
     struct Reference {
         int id;
         Vec x, a;
         double h;
     };
+    static void clear_bodies(Solver<Dim>& s);
+    /// clear_bodies, and the memory of the bodies and of the lists returned.
+    static void release_bodies(Solver<Dim>& s);
+    /// The share-out's build references of the bodies s holds, in their order, from process 0's
+    /// (by id there; empty elsewhere). Collective.
+    std::vector<Reference> references_from_root(const Solver<Dim>& s, const std::vector<Reference>& by_id);
+    /// The refresh's routes, from the bodies now held.
+    void list_ghosts(const Solver<Dim>& s);
+    /// The processes within reach of a body at x (of any of its periodic images), its owner among them.
+    void ranks_near(const Solver<Dim>& s, const Vec& x, std::vector<int>& out) const;
     /// Every owner's references, on process 0 by id; none where some list is stale (the next
     /// step rebuilds anyway). Collective.
     std::optional<std::vector<Reference>> gather_reference(const Solver<Dim>& s) const;
@@ -237,7 +246,7 @@ class Domain {
     parallel::Partition<Dim> partition_;
     double reach_ = 0.0;
     long builds_ = 0;
-    long n_ghosts_ = 0, n_owned_ = 0;
+    long n_ghosts_ = 0, n_owned_ = 0, held_max_ = 0;
     /// Per process: the owned bodies (indices) whose ghosts it holds, and the ghosts here
     /// (indices) from each process, both in id order (so both ends agree on a route's order).
     std::vector<std::vector<int>> ghost_to_, ghost_from_;

@@ -100,6 +100,7 @@ std::string fixed_scene_text(const Scene& s, double t) {
 }
 
 std::string fixed_scene_differences(const std::string& checkpoint, const std::string& scene) {
+    if (checkpoint == scene) return "";  // (the usual case: no maps of a long rod list)
     auto lines = [](const std::string& text) {
         std::map<std::string, std::string> m;
         std::istringstream in(text);

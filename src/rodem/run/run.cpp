@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 #include "rodem/io/progress.hpp"
 #include "rodem/parallel/domain.hpp"
@@ -79,28 +80,51 @@ void step_to(Simulation<Dim>& sim, RunOutputs<Dim>& outputs, long n_steps) {
 }
 
 /// summary.json's "processes" of a distributed run: per process, the bodies it owns and the
-/// ghosts it holds at the end, what it sent per step (point-to-point messages and bytes), and how
-/// often the bodies were shared out afresh (rebuilds per step), and the seconds of each phase of
-/// its steps (phase::Phase).
+/// ghosts it holds at the end, the most it held at once and its peak memory, what it sent per
+/// step (point-to-point messages and bytes), and how often the bodies were shared out afresh
+/// (rebuilds per step), and the seconds of each phase of its steps (phase::Phase).
 template <int Dim>
 std::string processes_json(const Domain<Dim>& domain, parallel::Comm& comm, long steps, long shares) {
     const double per = 1.0 / static_cast<double>(std::max(1L, steps));
     std::string seconds;
     for (int p = 0; p < phase::count; ++p)
         seconds += fmt::format("{}\"{}\": {:.6g}", p ? ", " : "", phase::names[p], domain.phase_seconds()[p]);
-    const std::string mine = fmt::format("{{\"owned\": {}, \"ghosts\": {}, \"messages_per_step\": {:.6g}, "
+    const std::string mine = fmt::format("{{\"owned\": {}, \"ghosts\": {}, \"held_max\": {}, "
+                                         "\"peak_memory_bytes\": {}, \"messages_per_step\": {:.6g}, "
                                          "\"bytes_per_step\": {:.6g}, \"shares_per_step\": {:.6g}, "
                                          "\"seconds\": {{{}}}}}",
-                                         domain.n_owned(), domain.n_ghosts(), comm.messages_sent() * per,
+                                         domain.n_owned(), domain.n_ghosts(), domain.held_max(), peak_memory_bytes(),
+                                         comm.messages_sent() * per,
                                          comm.bytes_sent() * per, static_cast<double>(shares) * per, seconds);
     std::string all;
     for (const std::string& p : comm.gather(mine)) all += (all.empty() ? "" : ",\n    ") + p;
     return fmt::format("  \"processes\": [\n    {}\n  ],\n", all);
 }
 
-/// `rodem run` on several processes (parallel/domain.hpp): every process checks and builds the
-/// whole scene, keeps its share, and steps it; process 0 writes the outputs, of every body
-/// gathered to it.
+/// A restart on several processes: process 0 reads the checkpoint and restores every body; the
+/// others restore the rest of its state (time, box, sources, output series) without the bodies,
+/// which reach them in the share-out (Domain::distribute). Process 0's refusal ends every
+/// process alike.
+template <int Dim>
+void restore_shared(Simulation<Dim>& sim, const std::string& path, long n_steps, parallel::Comm& comm) {
+    std::string refused, rest;
+    if (comm.root()) {
+        try {
+            sim.restore(path, n_steps);
+            rest = sim.checkpoint_without_bodies();
+        } catch (const SceneError& e) {
+            refused = e.what();
+        }
+    }
+    comm.broadcast(refused);
+    if (!refused.empty()) throw SceneError(refused);
+    comm.broadcast(rest);
+    if (!comm.root()) sim.restore_bytes(rest, path, n_steps);
+}
+
+/// `rodem run` on several processes (parallel/domain.hpp): every process checks the whole scene;
+/// process 0 alone builds or restores its bodies and shares them out; each process steps its
+/// share; process 0 writes the outputs, of every body gathered to it.
 template <int Dim>
 RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& comm) {
     // Step 1 on a copy, on process 0 alone (a copy of the whole scene is memory every process
@@ -113,11 +137,27 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     }
     comm.broadcast(refused);
     if (!refused.empty()) throw SceneError(refused);
-    Simulation<Dim> sim(scene, opt.force);
+    // Process 0 builds the scene's bodies; the others build the rest of it with what process 0
+    // derived from them (the time step, the skin, the plan), so that no process but 0 ever holds
+    // every body.
+    std::unique_ptr<Simulation<Dim>> made;
+    std::string facts;
+    if (comm.root()) {
+        try {
+            made = std::make_unique<Simulation<Dim>>(scene, opt.force);
+            facts = made->built_facts();
+        } catch (const SceneError& e) {
+            refused = e.what();
+        }
+    }
+    comm.broadcast(refused);
+    if (!refused.empty()) throw SceneError(refused);
+    comm.broadcast(facts);
+    if (!comm.root()) made = std::make_unique<Simulation<Dim>>(scene, opt.force, facts);
+    Simulation<Dim>& sim = *made;
     const long n_steps = sim.plan().steps;
-    // A checkpoint holds every body, whoever wrote it: each process restores it whole, then
-    // keeps its share.
-    if (!opt.restart.empty()) sim.restore(opt.restart, n_steps);
+    // A checkpoint holds every body, whoever wrote it: process 0 restores them.
+    if (!opt.restart.empty()) restore_shared(sim, opt.restart, n_steps, comm);
     Domain<Dim> domain(comm);
     try {
         domain.distribute(sim.solver());
@@ -144,7 +184,7 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     progress.progress.done();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     // The outputs of the end read every body: process 0 holds them all from here on.
-    auto whole = std::make_unique<Solver<Dim>>(sim.scene());
+    auto whole = sim.bodiless_solver();
     domain.gather(sim.solver(), *whole);
     sim.adopt(std::move(whole));
     RunReport rep = report_of(sim, wall, out_dir);

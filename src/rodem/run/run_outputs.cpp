@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "rodem/run/run_outputs.hpp"
 
+#include <sys/resource.h>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -145,7 +147,7 @@ void RunOutputs<Dim>::save(Simulation<Dim>& sim, const std::filesystem::path& pa
     // One process writes the same form (Domain::gather_alone), so the bytes are the same.
     const Solver<Dim>* whole = &view(sim);
     if (!sim.solver().domain()) {
-        if (!whole_) whole_ = std::make_unique<Solver<Dim>>(sim.scene());
+        if (!whole_) whole_ = sim.bodiless_solver();
         Domain<Dim>::gather_alone(sim.solver(), *whole_);
         whole = whole_.get();
     }
@@ -203,7 +205,7 @@ template <int Dim>
 const Solver<Dim>& RunOutputs<Dim>::view(Simulation<Dim>& sim) {
     auto* domain = sim.solver().domain();
     if (!domain) return sim.solver();
-    if (!whole_) whole_ = std::make_unique<Solver<Dim>>(sim.scene());
+    if (!whole_) whole_ = sim.bodiless_solver();
     domain->gather(sim.solver(), *whole_);
     return writes_ ? *whole_ : sim.solver();
 }
@@ -216,8 +218,9 @@ void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
     for (const auto& s : st.sources) inserted += s.inserted, dropped += s.dropped;
     const std::string extra = fmt::format(
         "  \"restarted_from\": \"{}\",\n  \"inserted\": {},\n  \"dropped\": {},\n  \"discharged_count\": {},\n"
-        "  \"discharged_mass\": {:.17g},\n  \"in_hopper_count\": {},\n",
-        restart_, inserted, dropped, st.discharged_count, st.discharged_mass, sim.in_hopper()) + summary_extra_;
+        "  \"discharged_mass\": {:.17g},\n  \"in_hopper_count\": {},\n  \"peak_memory_bytes\": {},\n",
+        restart_, inserted, dropped, st.discharged_count, st.discharged_mass, sim.in_hopper(), peak_memory_bytes()) +
+        summary_extra_;
     // A frame at the end too (unless the last one is of this time).
     if (vtk_stride_ > 0 && (st.frames.empty() || st.frames.back().first != solver.time())) write_frame(sim, solver);
     write_series();
@@ -226,6 +229,12 @@ void RunOutputs<Dim>::finish(Simulation<Dim>& sim, double wall_seconds) {
     write_file_atomic(dir_ / "summary.json", summary_json(solver, wall_seconds, extra));
     if (contacts_) write_file_atomic(dir_ / "contacts.csv", contacts_header + contact_rows(last_contacts_, solver.walls()));
     if (series_) series_->commit();
+}
+
+long peak_memory_bytes() {
+    rusage use{};
+    if (getrusage(RUSAGE_SELF, &use) != 0) return 0;
+    return static_cast<long>(use.ru_maxrss) * 1024;  // (Linux gives kB)
 }
 
 template class RunOutputs<2>;

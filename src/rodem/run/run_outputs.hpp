@@ -20,6 +20,10 @@
 
 namespace rodem {
 
+/// The most memory this process has held at once (its peak resident set) [bytes]; 0 where the
+/// system does not say. summary.json's peak_memory_bytes (and each process's).
+long peak_memory_bytes();
+
 template <int Dim>
 class RunOutputs : public StepObserver<Dim> {
   public:

@@ -28,7 +28,7 @@ std::string get_string(ByteReader& r) {
 }  // namespace
 
 template <int Dim>
-std::string checkpoint_file(const Scene& scene, const Solver<Dim>& solver, const LoopState& st) {
+std::string checkpoint_file(const Scene& scene, const Solver<Dim>& solver, const LoopState& st, bool with_bodies) {
     ByteWriter w;
     put_string(w, fixed_scene_text(scene, solver.time()));
     w.put(static_cast<std::uint64_t>(st.sources.size()));
@@ -41,13 +41,14 @@ std::string checkpoint_file(const Scene& scene, const Solver<Dim>& solver, const
     put_string(w, st.orientation_rows);
     w.put(st.series_every), w.put(st.series_bytes), w.put(st.series_crc);
     w.put(st.energy.ref);
-    put_string(w, solver.save_state());
+    put_string(w, solver.save_state(with_bodies));
     return seal_checkpoint(Dim, w.bytes);
 }
 
+namespace {
 template <int Dim>
-void restore_checkpoint(const std::string& path, const Scene& scene, long n_steps, Solver<Dim>& solver, LoopState& st) {
-    const std::string payload = read_checkpoint(path, Dim);
+void restore_payload(const std::string& payload, const std::string& path, const Scene& scene, long n_steps,
+                     Solver<Dim>& solver, LoopState& st) {
     auto bad = [&](const std::string& why) { throw SceneError(path + ": " + why); };
     std::string state, fixed;
     LoopState in = st;
@@ -102,9 +103,25 @@ void restore_checkpoint(const std::string& path, const Scene& scene, long n_step
     }
     st = std::move(in);
 }
+}  // namespace
 
-template std::string checkpoint_file<2>(const Scene&, const Solver<2>&, const LoopState&);
-template std::string checkpoint_file<3>(const Scene&, const Solver<3>&, const LoopState&);
+template <int Dim>
+void restore_checkpoint(const std::string& path, const Scene& scene, long n_steps, Solver<Dim>& solver, LoopState& st) {
+    restore_payload(read_checkpoint(path, Dim), path, scene, n_steps, solver, st);
+}
+
+template <int Dim>
+void restore_checkpoint_bytes(std::string_view file, const std::string& path, const Scene& scene, long n_steps,
+                              Solver<Dim>& solver, LoopState& st) {
+    restore_payload(unseal_checkpoint(file, Dim, path), path, scene, n_steps, solver, st);
+}
+
+template std::string checkpoint_file<2>(const Scene&, const Solver<2>&, const LoopState&, bool);
+template std::string checkpoint_file<3>(const Scene&, const Solver<3>&, const LoopState&, bool);
+template void restore_checkpoint_bytes<2>(std::string_view, const std::string&, const Scene&, long, Solver<2>&,
+                                          LoopState&);
+template void restore_checkpoint_bytes<3>(std::string_view, const std::string&, const Scene&, long, Solver<3>&,
+                                          LoopState&);
 template void restore_checkpoint<2>(const std::string&, const Scene&, long, Solver<2>&, LoopState&);
 template void restore_checkpoint<3>(const std::string&, const Scene&, long, Solver<3>&, LoopState&);
 

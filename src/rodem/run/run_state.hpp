@@ -30,14 +30,20 @@ struct LoopState {
     EnergyBudget energy;
 };
 
-/// The sealed checkpoint file of this state.
+/// The sealed checkpoint file of this state; without bodies, that of the same state less every
+/// body (Solver::save_state): what a distributed run's other processes restore.
 template <int Dim>
-std::string checkpoint_file(const Scene& scene, const Solver<Dim>& solver, const LoopState& st);
+std::string checkpoint_file(const Scene& scene, const Solver<Dim>& solver, const LoopState& st,
+                            bool with_bodies = true);
 
 /// Restores the checkpoint at `path` into a solver and loop state built from `scene`; refuses
 /// (SceneError `path: problem`) a file that is corrupt, of another format, of a scene that
 /// differs in its fixed part, or at or past the end of the run (`n_steps`).
 template <int Dim>
 void restore_checkpoint(const std::string& path, const Scene& scene, long n_steps, Solver<Dim>& solver, LoopState& st);
+/// The same from a checkpoint file's bytes (`path` names it in the refusals).
+template <int Dim>
+void restore_checkpoint_bytes(std::string_view file, const std::string& path, const Scene& scene, long n_steps,
+                              Solver<Dim>& solver, LoopState& st);
 
 }  // namespace rodem

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <numbers>
 
+#include "rodem/io/state_bytes.hpp"
 #include "rodem/parallel/domain.hpp"
 #include "rodem/run/insert.hpp"
 
@@ -97,9 +98,61 @@ Simulation<Dim>::Simulation(Scene scene, bool force)
     stats_stride_ = stride(scene_.output.stats_every);
 }
 
+namespace {
+// RunPlan field by field (built_facts): equal plans give equal bytes.
+template <class Io, class Plan>
+void plan_fields(Io&& io, Plan& p) {
+    io(p.dimension), io(p.dt), io(p.stability_limit), io(p.contact_time_min), io(p.duration), io(p.steps);
+    io(p.bodies), io(p.spheres), io(p.bodies_max), io(p.spheres_max), io(p.output_bytes), io(p.memory_bytes);
+    io(p.max_overlap);
+}
+std::string_view constants_of(std::string_view facts) {
+    ByteReader r{facts, 0};
+    std::uint64_t n = 0;
+    r.get(n);
+    r.need(n);
+    return facts.substr(r.pos, n);
+}
+RunPlan plan_of(std::string_view facts) {
+    ByteReader r{facts, 0};
+    std::uint64_t n = 0;
+    r.get(n);
+    r.pos += n;
+    RunPlan p;
+    plan_fields([&](auto& v) { r.get(v); }, p);
+    return p;
+}
+}  // namespace
+
+template <int Dim>
+Simulation<Dim>::Simulation(Scene scene, bool force, std::string_view facts)
+    : scene_(checked(std::move(scene), force)),
+      solver_(std::make_unique<Solver<Dim>>(scene_, constants_of(facts))),
+      plan_(plan_of(facts)) {
+    for (const auto& src : scene_.sources) st_.sources.push_back({Rng(src.seed), 0, 0, 0});
+    stats_stride_ = stride(scene_.output.stats_every);
+}
+
+template <int Dim>
+std::string Simulation<Dim>::built_facts() const {
+    ByteWriter w;
+    const std::string constants = solver_->built_constants();
+    w.put(static_cast<std::uint64_t>(constants.size()));
+    w.bytes += constants;
+    RunPlan p = plan_;
+    plan_fields([&](const auto& v) { w.put(v); }, p);
+    return w.bytes;
+}
+
 template <int Dim>
 void Simulation<Dim>::restore(const std::string& path, long n_steps) {
     restore_checkpoint(path, scene_, n_steps, *solver_, st_);
+    restarted_ = true;
+}
+
+template <int Dim>
+void Simulation<Dim>::restore_bytes(std::string_view file, const std::string& path, long n_steps) {
+    restore_checkpoint_bytes(file, path, scene_, n_steps, *solver_, st_);
     restarted_ = true;
 }
 

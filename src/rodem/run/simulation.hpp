@@ -11,6 +11,7 @@
 #pragma once
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "rodem/run/run_checks.hpp"
@@ -40,6 +41,16 @@ class Simulation {
     /// Builds the solver of a validated scene and runs every check `rodem run` makes before
     /// step 1 (SceneError; `force` lifts the forceable limits).
     Simulation(Scene scene, bool force);
+    /// The same scene without its bodies, built with another simulation's built_facts(): a
+    /// distributed run's other processes, to which process 0 sends the bodies (Domain::distribute).
+    Simulation(Scene scene, bool force, std::string_view facts);
+    /// What follows from the scene's bodies: the solver's built constants and the plan.
+    std::string built_facts() const;
+    /// A solver of the scene without bodies, with this one's built constants: to gather a
+    /// distributed run's bodies into (Domain::gather), or the serial solver's for a checkpoint.
+    std::unique_ptr<Solver<Dim>> bodiless_solver() const {
+        return std::make_unique<Solver<Dim>>(scene_, solver_->built_constants());
+    }
     // Observers keep references to it (RunOutputs its state): it stays where it was built.
     Simulation(const Simulation&) = delete;
     Simulation& operator=(const Simulation&) = delete;
@@ -47,6 +58,8 @@ class Simulation {
     /// Continues from a checkpoint of this scene instead of step 0 (SceneError when it is not
     /// one, see restore_checkpoint); `n_steps`: the step the run ends at. Before start().
     void restore(const std::string& path, long n_steps);
+    /// The same from a checkpoint file's bytes (`path` names it in the refusals).
+    void restore_bytes(std::string_view file, const std::string& path, long n_steps);
     /// Runs `observer` after each step from now on (not owned; it outlives the simulation's use).
     void observe(StepObserver<Dim>& observer) { observers_.push_back(&observer); }
     /// Step 0: a fresh run's phases after the sink, then the energy guard's references. Once,
@@ -71,6 +84,8 @@ class Simulation {
     int in_hopper() const;
     /// The sealed checkpoint of the state now (rodem/run/run_state.hpp).
     std::string checkpoint() const { return checkpoint_file(scene_, *solver_, st_); }
+    /// The same less every body (what a distributed run's other processes restore).
+    std::string checkpoint_without_bodies() const { return checkpoint_file(scene_, *solver_, st_, false); }
 
   private:
     void after_step(bool first);

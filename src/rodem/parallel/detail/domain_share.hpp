@@ -7,14 +7,18 @@ namespace rodem {
 
 template <int Dim>
 void Domain<Dim>::distribute(Solver<Dim>& s) {
-    // Every process holds the whole scene: each gives the cut every size-th body, so that each
-    // body counts once, then sends on the bodies that fall in its own box.
+    // Process 0 holds the scene (built, or restored from a checkpoint): it gives the cut every
+    // body, then sends each to its owner and to the processes within reach. The others drop what
+    // they built of it (a fresh start builds the scene everywhere: its checks, time step and
+    // first forces are every process's), memory and all, before anything reaches them.
+    held_max_ = s.bodies_.n_bodies();
+    if (!comm_.root()) release_bodies(s);
     const auto& B = s.bodies_;
     set_reach(s, 0.5 * s.neighbors_.skin);  // (the thinnest cut allowed: by the ungrown skin)
     std::vector<Point> points;
     std::vector<double> weights;
     std::vector<long> ids;
-    for (int b = comm_.rank(); b < B.n_bodies(); b += comm_.size()) {
+    for (int b = 0; b < B.n_bodies(); ++b) {
         points.push_back(detail::point_of<Dim>(B.x[b]));
         weights.push_back(1.0 + 2.0 * B.shape[b].N);  // (no lists yet: see rebalance)
         ids.push_back(B.id[b]);
@@ -25,31 +29,81 @@ void Domain<Dim>::distribute(Solver<Dim>& s) {
     // build's reference (each body's pose then) with its skins: so the rebuilds come at the
     // steps a single process's would, and a periodic box wraps its bodies at the same steps (a
     // wrap moves a centre's last bits).
-    const bool current = !s.neighbors_.stale(B);
-    std::vector<std::pair<Vec, Vec>> reference_by_id;  // (centre, axis) at the build
-    if (current) {
-        reference_by_id.resize(s.next_id_);
+    const bool current = comm_.any(comm_.root() && !s.neighbors_.stale(B));
+    std::vector<Reference> reference;  // (process 0: by id)
+    if (current && comm_.root()) {
+        reference.resize(s.next_id_);
         for (int b = 0; b < B.n_bodies(); ++b)
-            reference_by_id[B.id[b]] = {s.neighbors_.built_positions()[b], s.neighbors_.built_axes()[b]};
+            reference[B.id[b]] = {B.id[b], s.neighbors_.built_positions()[b], s.neighbors_.built_axes()[b], 0.0};
     }
     share(s, true);
     s.domain_ = this;
     if (!current) return;  // (the first step builds them)
+    const std::vector<Reference> mine = references_from_root(s, reference);
     std::vector<Vec> ref_x, ref_a;
-    for (int b = 0; b < B.n_bodies(); ++b)
-        ref_x.push_back(reference_by_id[B.id[b]].first), ref_a.push_back(reference_by_id[B.id[b]].second);
+    for (int b = 0; b < B.n_bodies(); ++b) ref_x.push_back(mine[b].x), ref_a.push_back(mine[b].a);
     s.build_at_reference(ref_x, ref_a);
+}
+
+template <int Dim>
+std::vector<typename Domain<Dim>::Reference> Domain<Dim>::references_from_root(const Solver<Dim>& s,
+                                                                              const std::vector<Reference>& by_id) {
+    using detail::get_raw;
+    using detail::put_raw;
+    const auto& B = s.bodies_;
+    // Each process asks for the bodies it holds, by id; process 0 answers each in that order.
+    std::string ask;
+    for (int b = 0; b < B.n_bodies(); ++b) put_raw(ask, B.id[b]);
+    const std::vector<std::string> asked = comm_.gather(ask);
+    std::vector<parallel::Comm::Message> out;
+    for (std::size_t r = 0; r < asked.size(); ++r) {
+        std::string answer;
+        for (std::size_t pos = 0; pos < asked[r].size();) {
+            const Reference& ref = by_id.at(static_cast<std::size_t>(get_raw<int>(asked[r], pos)));
+            put_raw(answer, ref.x), put_raw(answer, ref.a);
+        }
+        out.push_back({static_cast<int>(r), std::move(answer)});
+    }
+    const auto in = comm_.exchange(out);
+    const std::string none;
+    const std::string& bytes = in.empty() ? none : in.front().second;
+    if (bytes.size() != static_cast<std::size_t>(B.n_bodies()) * 2 * sizeof(Vec))
+        throw std::logic_error(fmt::format("process {}: build references for {} bytes, {} bodies held", comm_.rank(),
+                                           bytes.size(), B.n_bodies()));
+    std::vector<Reference> mine(B.n_bodies());
+    std::size_t pos = 0;
+    for (int b = 0; b < B.n_bodies(); ++b) {
+        mine[b].id = B.id[b], mine[b].h = 0.0;
+        mine[b].x = get_raw<Vec>(bytes, pos), mine[b].a = get_raw<Vec>(bytes, pos);
+    }
+    return mine;
+}
+
+template <int Dim>
+void Domain<Dim>::release_bodies(Solver<Dim>& s) {
+    clear_bodies(s);
+    auto free = [](auto& field) { std::decay_t<decltype(field)>().swap(field); };
+    Bodies<Dim>::each_body_field(s.bodies_, free);
+    Bodies<Dim>::each_sphere_field(s.bodies_, free);
+    free(s.bodies_.mobile);
+    s.each_solver_body_field(free);
+    s.neighbors_.release_memory();
+    s.pass_.release_memory();
 }
 
 template <int Dim>
 void Domain<Dim>::check_thickness(const Solver<Dim>& s) const {
     const auto& B = s.bodies_;
-    if (comm_.size() < 2 || B.n_bodies() == 0) return;
-    Point lo, hi;
-    lo.fill(std::numeric_limits<double>::infinity()), hi.fill(-std::numeric_limits<double>::infinity());
+    // The bodies' extent over every process (process 0 alone holds them here), so that every
+    // process finds the same and refuses alike.
+    std::array<double, 2 * Dim> ext;
+    ext.fill(-std::numeric_limits<double>::infinity());
     for (int b = 0; b < B.n_bodies(); ++b)
-        for (int a = 0; a < Dim; ++a) lo[a] = std::min(lo[a], B.x[b][a]), hi[a] = std::max(hi[a], B.x[b][a]);
-    for (int a = 0; a < Dim; ++a) lo[a] -= 0.5 * reach_, hi[a] += 0.5 * reach_;  // (the bodies' extent, roughly)
+        for (int a = 0; a < Dim; ++a) ext[a] = std::max(ext[a], -B.x[b][a]), ext[Dim + a] = std::max(ext[Dim + a], B.x[b][a]);
+    comm_.max(ext.data(), 2 * Dim);
+    if (comm_.size() < 2 || !(ext[Dim] >= -ext[0])) return;  // (no bodies)
+    Point lo, hi;
+    for (int a = 0; a < Dim; ++a) lo[a] = -ext[a] - 0.5 * reach_, hi[a] = ext[Dim + a] + 0.5 * reach_;  // (roughly)
     const double thin = partition_.thinnest(lo, hi);
     if (thin >= reach_) return;
     // Boxes at least a reach wide: about as many as fit along each axis.
@@ -85,9 +139,8 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     } else {
         half_skins = s.neighbors_.next_half_skins(B, first ? nullptr : &census);
     }
-    auto sent = [&](int b) {
-        return !(B.fixed[b] >= 2 || (first && partition_.owner(detail::point_of<Dim>(B.x[b])) != me));
-    };
+    // This process sends the bodies it owns (at the start process 0 holds and sends them all).
+    auto sent = [&](int b) { return B.fixed[b] < 2 && (!first || comm_.root()); };
     double half_skin_max = 0.5 * s.neighbors_.skin;
     for (int b = 0; b < B.n_bodies(); ++b)
         if (sent(b)) half_skin_max = std::max(half_skin_max, half_skins[b]);
@@ -98,7 +151,6 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     for (auto& bytes : to) bytes.clear();
     std::vector<int> near;
     for (int b = 0; b < B.n_bodies(); ++b) {
-        // This process sends the bodies it owns now (at the start: those in its box).
         if (!sent(b)) continue;
         const int owner = partition_.owner(detail::point_of<Dim>(B.x[b]));
         ranks_near(s, B.x[b], near);
@@ -151,6 +203,7 @@ void Domain<Dim>::share(Solver<Dim>& s, bool first) {
     s.neighbors_.give_half_skins(std::move(skins));
     s.pass_.forget_lists();
     list_ghosts(s);
+    held_max_ = std::max(held_max_, static_cast<long>(B.n_bodies()));
 }
 
 template <int Dim>
@@ -260,7 +313,11 @@ template <int Dim>
 void Domain<Dim>::gather(const Solver<Dim>& s, Solver<Dim>& whole) const {
     const auto refs = gather_reference(s);
     const auto all = comm_.gather(own_packages(s));
-    if (comm_.root()) assemble(s, all, refs, whole);
+    long blocks[2] = {s.pass_.blocks_run(), s.pass_.sphere_blocks_run()};  // (summary.json's path)
+    comm_.sum(blocks, 2);
+    if (!comm_.root()) return;
+    assemble(s, all, refs, whole);
+    whole.pass_.set_blocks_run(blocks[0], blocks[1]);
 }
 
 template <int Dim>
