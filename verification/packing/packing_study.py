@@ -13,7 +13,7 @@ fit of phi against p d / k_n over the stages at p d / k_n <= 1e-3 extrapolated t
 contacts: phi - phi_J is proportional to p), its error the standard error over the packings.
 
   verification/packing/packing_study.py --preset quick --out results     # main job (~3 min on 2 cores)
-  verification/packing/packing_study.py --preset medium --out results/packing_medium   # (~30 min)
+  verification/packing/packing_study.py --preset medium --out results/packing_medium   # (~1 h)
   verification/packing/packing_study.py --preset full --out results/packing_full   # the whole study (10-20 h)
 Options: --models (a subset, by label), --packings, --min-bodies, --compression (a slower first
 quench), --settle (longer stages), --reuse (keep the stages that finished).
@@ -54,13 +54,14 @@ PRESETS = {
                           ("superposed", 0.45, 0.75)],
                   packings=3, min_bodies=100, stages=[1e-2, 1e-3, 1e-4], settle=0.5),
     # What this machine ran (docs/verification.md): spherocylinders up to L/D = 2, the sphere
-    # models at L/D = 1 (alpha 0 = bumpy, 0.5, 0.75, 0.9) and 0.45, dimers, 3 packings down to
-    # p d / k_n = 1e-4.
+    # models at L/D = 2 and 1 (alpha 0 = bumpy, 0.25 (L/D = 2 only: at 1 it is the bumpy
+    # dimer), 0.5, 0.75, 0.9) and 0.45, dimers, 3 packings down to p d / k_n = 1e-4.
     "medium": dict(models=[("sphere", 0.0, None)]
                    + [("spherocylinder", a, None) for a in (0.25, 0.45, 0.75, 1.0, 1.5, 2.0)]
                    + [("superposed", 0.45, al) for al in (0.5, 0.75)]
                    + [("superposed", 1.0, al) for al in (0.5, 0.75, 0.9)]
-                   + [("bumpy", 1.0, None)] + [("dimer", a, None) for a in (0.25, 0.75)],
+                   + [("superposed", 2.0, al) for al in (0.25, 0.5, 0.75, 0.9)]
+                   + [("bumpy", a, None) for a in (1.0, 2.0)] + [("dimer", a, None) for a in (0.25, 0.75)],
                    packings=3, min_bodies=100, stages=[1e-2, 1e-3, 1e-4]),
     "full": dict(models=[("sphere", 0.0, None)]
                  + [("spherocylinder", a, None) for a in (0.25, 0.45, 0.75, 1.0, 1.5, 2.0)]

@@ -122,6 +122,29 @@ void restore_shared(Simulation<Dim>& sim, const std::string& path, long n_steps,
     if (!comm.root()) sim.restore_bytes(rest, path, n_steps);
 }
 
+/// The simulation of a run on several processes: process 0 builds the scene's bodies; the others
+/// build the rest of it with what process 0 derived from them (the time step, the skin, the
+/// plan), so that no process but 0 ever holds every body. Process 0's refusal ends every process
+/// alike.
+template <int Dim>
+std::unique_ptr<Simulation<Dim>> build_shared(const Scene& scene, bool force, parallel::Comm& comm) {
+    std::unique_ptr<Simulation<Dim>> made;
+    std::string refused, facts;
+    if (comm.root()) {
+        try {
+            made = std::make_unique<Simulation<Dim>>(scene, force);
+            facts = made->built_facts();
+        } catch (const SceneError& e) {
+            refused = e.what();
+        }
+    }
+    comm.broadcast(refused);
+    if (!refused.empty()) throw SceneError(refused);
+    comm.broadcast(facts);
+    if (!comm.root()) made = std::make_unique<Simulation<Dim>>(scene, force, facts);
+    return made;
+}
+
 /// `rodem run` on several processes (parallel/domain.hpp): every process checks the whole scene;
 /// process 0 alone builds or restores its bodies and shares them out; each process steps its
 /// share; process 0 writes the outputs, of every body gathered to it.
@@ -137,23 +160,7 @@ RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& 
     }
     comm.broadcast(refused);
     if (!refused.empty()) throw SceneError(refused);
-    // Process 0 builds the scene's bodies; the others build the rest of it with what process 0
-    // derived from them (the time step, the skin, the plan), so that no process but 0 ever holds
-    // every body.
-    std::unique_ptr<Simulation<Dim>> made;
-    std::string facts;
-    if (comm.root()) {
-        try {
-            made = std::make_unique<Simulation<Dim>>(scene, opt.force);
-            facts = made->built_facts();
-        } catch (const SceneError& e) {
-            refused = e.what();
-        }
-    }
-    comm.broadcast(refused);
-    if (!refused.empty()) throw SceneError(refused);
-    comm.broadcast(facts);
-    if (!comm.root()) made = std::make_unique<Simulation<Dim>>(scene, opt.force, facts);
+    const std::unique_ptr<Simulation<Dim>> made = build_shared<Dim>(scene, opt.force, comm);
     Simulation<Dim>& sim = *made;
     const long n_steps = sim.plan().steps;
     // A checkpoint holds every body, whoever wrote it: process 0 restores them.

@@ -8,9 +8,9 @@ namespace rodem {
 template <int Dim>
 void Domain<Dim>::distribute(Solver<Dim>& s) {
     // Process 0 holds the scene (built, or restored from a checkpoint): it gives the cut every
-    // body, then sends each to its owner and to the processes within reach. The others drop what
-    // they built of it (a fresh start builds the scene everywhere: its checks, time step and
-    // first forces are every process's), memory and all, before anything reaches them.
+    // body, then sends each to its owner and to the processes within reach. The others built the
+    // scene without its bodies (Solver(scene, constants)); whatever they hold they drop, memory
+    // and all, before anything reaches them.
     held_max_ = s.bodies_.n_bodies();
     if (!comm_.root()) release_bodies(s);
     const auto& B = s.bodies_;
@@ -99,7 +99,8 @@ void Domain<Dim>::check_thickness(const Solver<Dim>& s) const {
     std::array<double, 2 * Dim> ext;
     ext.fill(-std::numeric_limits<double>::infinity());
     for (int b = 0; b < B.n_bodies(); ++b)
-        for (int a = 0; a < Dim; ++a) ext[a] = std::max(ext[a], -B.x[b][a]), ext[Dim + a] = std::max(ext[Dim + a], B.x[b][a]);
+        for (int a = 0; a < Dim; ++a)
+            ext[a] = std::max(ext[a], -B.x[b][a]), ext[Dim + a] = std::max(ext[Dim + a], B.x[b][a]);
     comm_.max(ext.data(), 2 * Dim);
     if (comm_.size() < 2 || !(ext[Dim] >= -ext[0])) return;  // (no bodies)
     Point lo, hi;
