@@ -199,8 +199,9 @@ class Domain {
     static BodySprings springs_by_body(const Solver<Dim>& s);
     static void install(Solver<Dim>& s, const std::vector<PairSpring>& ps, const std::vector<WallSpring>& ws);
     void rebalance(Solver<Dim>& s, bool always);
-    /// Sends every body this process owns (first: every body in its box) to whoever will hold
-    /// it, and keeps what it receives, in id order (cell order from Solver::sort_threshold spheres).
+    /// Sends every body this process owns (first: process 0 sends every body) to whoever will
+    /// hold it, and keeps what it receives, in id order (cell order from Solver::sort_threshold
+    /// spheres).
     void share(Solver<Dim>& s, bool first);
     /// A body's reference at the last build: its pose and half skin [m] there.
     struct Reference {
