@@ -163,8 +163,8 @@ class ForcePass {
     void forget_lists() { slots_builds_ = -1; }
     /// forget_lists, and the memory of the last lists' slots, sums and tallies returned.
     void release_memory() {
-        auto free = [](auto&... v) { ((std::decay_t<decltype(v)>().swap(v)), ...); };
-        free(slots_, sums_, candidates_, block_guard_, block_virial_, block_records_, block_bad_, contacts_);
+        auto give_back = [](auto&... v) { ((std::decay_t<decltype(v)>().swap(v)), ...); };
+        give_back(slots_, sums_, candidates_, block_guard_, block_virial_, block_records_, block_bad_, contacts_);
         forget_lists();
     }
 

@@ -80,12 +80,12 @@ void NeighborList<Dim>::load(ByteReader& in) {
 
 template <int Dim>
 void NeighborList<Dim>::release_memory() {
-    auto free = [](auto&... v) { ((std::decay_t<decltype(v)>().swap(v)), ...); };
-    free(pairs, pair_xi2, wall_contacts, extra_pairs, extra_xi2, extra_walls, built_x_, built_a_, reach_, half_skin_,
-         half_skin2_, speed_scratch_, given_half_skins_, n_close_, found_, merged_, with_xi2_);
-    free(block_body_first, block_pair_first, block_wall_first, block_slot_first, slot_body, block_spheres);
-    free(cell_start_, cell_items_, sphere_cell_, body_block_, fill_, load_, wrapped_, cells_, old_pairs_, old_xi2_,
-         thread_found_, thread_offset_, old_first_, old_walls_, thread_walls_, thread_wall_offset_);
+    auto give_back = [](auto&... v) { ((std::decay_t<decltype(v)>().swap(v)), ...); };
+    give_back(pairs, pair_xi2, wall_contacts, extra_pairs, extra_xi2, extra_walls, built_x_, built_a_, reach_,
+              half_skin_, half_skin2_, speed_scratch_, given_half_skins_, n_close_, found_, merged_, with_xi2_);
+    give_back(block_body_first, block_pair_first, block_wall_first, block_slot_first, slot_body, block_spheres);
+    give_back(cell_start_, cell_items_, sphere_cell_, body_block_, fill_, load_, wrapped_, cells_, old_pairs_,
+              old_xi2_, thread_found_, thread_offset_, old_first_, old_walls_, thread_walls_, thread_wall_offset_);
     stale_ = 1, springs_only = 0, springs_alone_ = false;
     n_built_spheres_ = -1, n_sphere_blocks_ = 0;
     grid_valid_ = false, pair_first_valid_ = false;

@@ -82,11 +82,11 @@ std::vector<typename Domain<Dim>::Reference> Domain<Dim>::references_from_root(c
 template <int Dim>
 void Domain<Dim>::release_bodies(Solver<Dim>& s) {
     clear_bodies(s);
-    auto free = [](auto& field) { std::decay_t<decltype(field)>().swap(field); };
-    Bodies<Dim>::each_body_field(s.bodies_, free);
-    Bodies<Dim>::each_sphere_field(s.bodies_, free);
-    free(s.bodies_.mobile);
-    s.each_solver_body_field(free);
+    auto give_back = [](auto& field) { std::decay_t<decltype(field)>().swap(field); };
+    Bodies<Dim>::each_body_field(s.bodies_, give_back);
+    Bodies<Dim>::each_sphere_field(s.bodies_, give_back);
+    give_back(s.bodies_.mobile);
+    s.each_solver_body_field(give_back);
     s.neighbors_.release_memory();
     s.pass_.release_memory();
 }
