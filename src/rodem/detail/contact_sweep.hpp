@@ -472,7 +472,7 @@ template <bool Spheres>
             // The contact's own test (pair_contact) with the centres' relative speed, loosened
             // so that it keeps every pair that test keeps: the 1-norm bounds the speed from
             // above (no root here), and the slack covers the rounding of squares against roots.
-            // In a flow most neighbours move together: half the candidates go here.
+            // In a flow most neighbours move together: about half the candidates drop out here.
             const Vec dv = in_.v_pred[p.bj] - in_.v_pred[p.bi];
             const double rel = dv.cwiseAbs().sum() + vs + spin_bound[p.bi] + spin_bound[p.bj];
             reach = std::min(reach, (rs * (1.0 + 1e-12) + bound_scale * rel) * (1.0 + 1e-9));
