@@ -161,12 +161,6 @@ class ForcePass {
     /// The lists are being replaced or renumbered: their slots go (the recorded contacts, by
     /// id, stay).
     void forget_lists() { slots_builds_ = -1; }
-    /// forget_lists, and the memory of the last lists' slots, sums and tallies returned.
-    void release_memory() {
-        auto give_back = [](auto&... v) { ((std::decay_t<decltype(v)>().swap(v)), ...); };
-        give_back(slots_, sums_, candidates_, block_guard_, block_virial_, block_records_, block_bad_, contacts_);
-        forget_lists();
-    }
 
     /// Runs own(k) for every block, then received(k) (its slots and kicks), shared out over the
     /// calling team (every thread calls this) or all on one thread.

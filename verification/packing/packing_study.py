@@ -13,7 +13,7 @@ fit of phi against p d / k_n over the stages at p d / k_n <= 1e-3 extrapolated t
 contacts: phi - phi_J is proportional to p), its error the standard error over the packings.
 
   verification/packing/packing_study.py --preset quick --out results     # main job (~3 min on 2 cores)
-  verification/packing/packing_study.py --preset medium --out results/packing_medium   # (~1 h)
+  verification/packing/packing_study.py --preset medium --out results/packing_medium   # (~30 min)
   verification/packing/packing_study.py --preset full --out results/packing_full   # the whole study (10-20 h)
 Options: --models (a subset, by label), --packings, --min-bodies, --compression (a slower first
 quench), --settle (longer stages), --reuse (keep the stages that finished).

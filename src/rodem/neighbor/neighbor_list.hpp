@@ -237,9 +237,6 @@ class NeighborList {
     void save(ByteWriter& out, bool with_bodies = true) const;
     /// Restores what save wrote, checking what the force pass and the next build index by.
     void load(ByteReader& in);
-    /// Empty lists to be built, their memory returned (a distributed run's process dropping the
-    /// whole scene it built: Domain::distribute).
-    void release_memory();
 
     /// Whether some sphere or capsule comes closer to the core x +- h a (h = 0: the point x)
     /// than reach + its radius: the insertion test, with each body's core (a sphere's centre, a

@@ -58,8 +58,8 @@ class Domain {
     parallel::Comm& comm() const { return comm_; }
 
     /// Once, at the start, process 0 holding the whole scene (a Solver built from it, or
-    /// restored) and the others at most what they built of it, which they drop: cuts space by
-    /// the bodies' costs, and process 0 sends each process its share. Collective.
+    /// restored) and the others no body (Solver(scene, constants)): cuts space by the bodies'
+    /// costs, and process 0 sends each process its share. Collective.
     void distribute(Solver<Dim>& s);
     /// At every neighbour rebuild, before the lists are built: bodies to their owners, ghosts to
     /// whoever needs them, with their springs. Collective.
@@ -210,8 +210,6 @@ class Domain {
         double h;
     };
     static void clear_bodies(Solver<Dim>& s);
-    /// clear_bodies, and the memory of the bodies and of the lists returned.
-    static void release_bodies(Solver<Dim>& s);
     /// The share-out's build references of the bodies s holds, in their order, from process 0's
     /// (by id there; empty elsewhere). Collective.
     std::vector<Reference> references_from_root(const Solver<Dim>& s, const std::vector<Reference>& by_id);

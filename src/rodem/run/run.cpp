@@ -101,45 +101,46 @@ std::string processes_json(const Domain<Dim>& domain, parallel::Comm& comm, long
     return fmt::format("  \"processes\": [\n    {}\n  ],\n", all);
 }
 
-/// A restart on several processes: process 0 reads the checkpoint and restores every body; the
-/// others restore the rest of its state (time, box, sources, output series) without the bodies,
-/// which reach them in the share-out (Domain::distribute). Process 0's refusal ends every
-/// process alike.
-template <int Dim>
-void restore_shared(Simulation<Dim>& sim, const std::string& path, long n_steps, parallel::Comm& comm) {
-    std::string refused, rest;
+/// Runs `work` on process 0 alone; its refusal (SceneError) ends every process alike.
+template <class Work>
+void on_root(parallel::Comm& comm, Work&& work) {
+    std::string refused;
     if (comm.root()) {
         try {
-            sim.restore(path, n_steps);
-            rest = sim.checkpoint_without_bodies();
+            work();
         } catch (const SceneError& e) {
             refused = e.what();
         }
     }
     comm.broadcast(refused);
     if (!refused.empty()) throw SceneError(refused);
+}
+
+/// A restart on several processes: process 0 reads the checkpoint and restores every body; the
+/// others restore the rest of its state (time, box, sources, output series) without the bodies,
+/// which reach them in the share-out (Domain::distribute).
+template <int Dim>
+void restore_shared(Simulation<Dim>& sim, const std::string& path, long n_steps, parallel::Comm& comm) {
+    std::string rest;
+    on_root(comm, [&] {
+        sim.restore(path, n_steps);
+        rest = sim.checkpoint_without_bodies();
+    });
     comm.broadcast(rest);
     if (!comm.root()) sim.restore_bytes(rest, path, n_steps);
 }
 
 /// The simulation of a run on several processes: process 0 builds the scene's bodies; the others
 /// build the rest of it with what process 0 derived from them (the time step, the skin, the
-/// plan), so that no process but 0 ever holds every body. Process 0's refusal ends every process
-/// alike.
+/// plan), so that no process but 0 ever holds every body.
 template <int Dim>
 std::unique_ptr<Simulation<Dim>> build_shared(const Scene& scene, bool force, parallel::Comm& comm) {
     std::unique_ptr<Simulation<Dim>> made;
-    std::string refused, facts;
-    if (comm.root()) {
-        try {
-            made = std::make_unique<Simulation<Dim>>(scene, force);
-            facts = made->built_facts();
-        } catch (const SceneError& e) {
-            refused = e.what();
-        }
-    }
-    comm.broadcast(refused);
-    if (!refused.empty()) throw SceneError(refused);
+    std::string facts;
+    on_root(comm, [&] {
+        made = std::make_unique<Simulation<Dim>>(scene, force);
+        facts = made->built_facts();
+    });
     comm.broadcast(facts);
     if (!comm.root()) made = std::make_unique<Simulation<Dim>>(scene, force, facts);
     return made;
@@ -151,15 +152,10 @@ std::unique_ptr<Simulation<Dim>> build_shared(const Scene& scene, bool force, pa
 template <int Dim>
 RunReport run_shared(const Scene& scene, const RunOptions& opt, parallel::Comm& comm) {
     // Step 1 on a copy, on process 0 alone (a copy of the whole scene is memory every process
-    // would hold at once); its refusal ends every process alike.
-    std::string refused;
-    try {
-        if (comm.root() && opt.restart.empty()) check_first_step<Dim>(scene, opt.force);  // (as a serial run)
-    } catch (const SceneError& e) {
-        refused = e.what();
-    }
-    comm.broadcast(refused);
-    if (!refused.empty()) throw SceneError(refused);
+    // would hold at once).
+    on_root(comm, [&] {
+        if (opt.restart.empty()) check_first_step<Dim>(scene, opt.force);  // (as a serial run)
+    });
     const std::unique_ptr<Simulation<Dim>> made = build_shared<Dim>(scene, opt.force, comm);
     Simulation<Dim>& sim = *made;
     const long n_steps = sim.plan().steps;

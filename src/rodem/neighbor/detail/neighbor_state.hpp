@@ -14,19 +14,10 @@ namespace rodem {
 
 template <int Dim>
 void NeighborList<Dim>::save(ByteWriter& out, bool with_bodies) const {
-    if (!with_bodies) {
-        const std::vector<PairContact<Dim>> no_pairs;
-        const std::vector<WallContact<Dim>> no_walls;
-        const std::vector<Vec> no_vecs;
-        const std::vector<double> no_doubles;
-        const std::vector<int> no_ints;
-        save_lists(out, no_pairs, no_vecs, no_walls);
-        save_lists(out, no_pairs, no_vecs, no_walls);
-        out.put(-1);  // (n_built_spheres_: none)
-        out.put(no_vecs), out.put(no_vecs), out.put(no_doubles), out.put(no_doubles);
-        for (int k = 0; k < 5; ++k) out.put(no_ints);
-        out.put(char{1});  // (stale: built when the bodies come)
-        out.put(built_hi), out.put(built_t), out.put(char{0});
+    if (!with_bodies) {  // (lists never built, at this build's box and time)
+        NeighborList none;
+        none.built_hi = built_hi, none.built_t = built_t;
+        none.save(out);
         return;
     }
     save_lists(out, pairs, pair_xi2, wall_contacts);
@@ -76,19 +67,6 @@ void NeighborList<Dim>::load(ByteReader& in) {
     for (const auto& p : extra_pairs)
         if (p.image != 0) throw std::runtime_error("state has a bad pair image");
     set_shifts();
-}
-
-template <int Dim>
-void NeighborList<Dim>::release_memory() {
-    auto give_back = [](auto&... v) { ((std::decay_t<decltype(v)>().swap(v)), ...); };
-    give_back(pairs, pair_xi2, wall_contacts, extra_pairs, extra_xi2, extra_walls, built_x_, built_a_, reach_,
-              half_skin_, half_skin2_, speed_scratch_, given_half_skins_, n_close_, found_, merged_, with_xi2_);
-    give_back(block_body_first, block_pair_first, block_wall_first, block_slot_first, slot_body, block_spheres);
-    give_back(cell_start_, cell_items_, sphere_cell_, body_block_, fill_, load_, wrapped_, cells_, old_pairs_,
-              old_xi2_, thread_found_, thread_offset_, old_first_, old_walls_, thread_walls_, thread_wall_offset_);
-    stale_ = 1, springs_only = 0, springs_alone_ = false;
-    n_built_spheres_ = -1, n_sphere_blocks_ = 0;
-    grid_valid_ = false, pair_first_valid_ = false;
 }
 
 template <int Dim>

@@ -9,11 +9,11 @@ template <int Dim>
 void Domain<Dim>::distribute(Solver<Dim>& s) {
     // Process 0 holds the scene (built, or restored from a checkpoint): it gives the cut every
     // body, then sends each to its owner and to the processes within reach. The others built the
-    // scene without its bodies (Solver(scene, constants)); whatever they hold they drop, memory
-    // and all, before anything reaches them.
-    held_max_ = s.bodies_.n_bodies();
-    if (!comm_.root()) release_bodies(s);
+    // scene without its bodies (Solver(scene, constants)) and restored none.
     const auto& B = s.bodies_;
+    if (!comm_.root() && B.n_bodies() > 0)
+        throw std::logic_error(fmt::format("process {}: {} bodies before the share-out", comm_.rank(), B.n_bodies()));
+    held_max_ = B.n_bodies();
     set_reach(s, 0.5 * s.neighbors_.skin);  // (the thinnest cut allowed: by the ungrown skin)
     std::vector<Point> points;
     std::vector<double> weights;
@@ -77,18 +77,6 @@ std::vector<typename Domain<Dim>::Reference> Domain<Dim>::references_from_root(c
         mine[b].x = get_raw<Vec>(bytes, pos), mine[b].a = get_raw<Vec>(bytes, pos);
     }
     return mine;
-}
-
-template <int Dim>
-void Domain<Dim>::release_bodies(Solver<Dim>& s) {
-    clear_bodies(s);
-    auto give_back = [](auto& field) { std::decay_t<decltype(field)>().swap(field); };
-    Bodies<Dim>::each_body_field(s.bodies_, give_back);
-    Bodies<Dim>::each_sphere_field(s.bodies_, give_back);
-    give_back(s.bodies_.mobile);
-    s.each_solver_body_field(give_back);
-    s.neighbors_.release_memory();
-    s.pass_.release_memory();
 }
 
 template <int Dim>
