@@ -19,8 +19,6 @@ source bench/silo_common.sh
 ckpt=$(ls results/bench/silo_fill/*-r3000-f24000-e0.5/rodem/checkpoints/t_0000.120000.ckpt 2>/dev/null | head -1 || true)
 [ -n "$ckpt" ] || { echo "ab_silo: no cached fill; run bench/bench_silo.sh or bench/bench_threads.sh first" >&2; exit 2; }
 sets=("${SILO_SETS[@]}" --set simulation.duration=0.13)  # 2000 timed steps
-# (The checkpoint carries the fill's build count; the rebuilds printed are the discharge's.)
-fill_builds=$(python3 -c "import json; print(json.load(open('$(dirname "$(dirname "$ckpt")")/summary.json'))['neighbor_builds'])")
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for r in $(seq "$REPEATS"); do
@@ -33,7 +31,7 @@ for r in $(seq "$REPEATS"); do
     # --allow-unstable: LIGGGHTS's dt (5e-6 s) is 0.084 of the stiffest compound contact's
     # duration, just above rodem's Hertz limit of 0.08 (docs/model.md, Compound contacts).
     env -u OMP_WAIT_POLICY GOMP_SPINCOUNT="$SPINCOUNT" "$b" run bench/silo/silo.toml --out "$d" --quiet --threads "$THREADS" --fixed-threads --restart "$ckpt" --allow-unstable "${sets[@]}" "${extra[@]}"
-    read -r s builds < <(python3 -c "import json; j = json.load(open('$d/summary.json')); print(j['wall_seconds'], j['neighbor_builds'] - $fill_builds)")
+    read -r s builds < <(python3 -c "import json; j = json.load(open('$d/summary.json')); print(j['wall_seconds'], j['neighbor_builds'])")  # (a restart counts its own builds)
     echo "round $r $arg loop_s=$s neighbor_builds=$builds final_state_md5=$(md5sum < "$d/final_state.csv" | cut -c1-12)"
   done
 done

@@ -270,8 +270,11 @@ struct Probe {
             p.touch = 1;
             ++n_active;
             const V3 v_t = v_rel - v_rel.dot(nrm) * nrm;
-            const V3 fc = nr.force * nrm +
-                          CundallStrack::force(xi[k], nrm, v_t, kt_ratio * nr.stiffness, 0.0, mu, nr.force, dt, nr.active);
+            // The spring stretches with the half-step velocities (the base's are zero), as in the solver.
+            const V3 u_rel = v[j] + w[j].cross(rb) - v[i] - w[i].cross(ra);
+            const V3 u_t = u_rel - u_rel.dot(nrm) * nrm;
+            const V3 fc = nr.force * nrm + CundallStrack::force(xi[k], nrm, u_t, v_t, kt_ratio * nr.stiffness, 0.0, mu,
+                                                                nr.force, dt, nr.active);
             if (exact) {
                 const auto fs = split(grid_f, fc);
                 if (i < n_mobile) f_sum[i].subtract(fs), t_sum[i].subtract(split(grid_t, V3(ra.cross(fc))));

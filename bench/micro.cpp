@@ -126,7 +126,7 @@ void BM_CundallStrack_force(benchmark::State& state) {
     const double k_t = 2.0 / 7.0 * 2.0e3, gamma_t = 0.0, mu = 0.5, dt = 5e-6;
     int i = 0;
     for (auto _ : state) {
-        V f = CundallStrack::force(xi[i], n[i], vt[i], k_t, gamma_t, mu, fn[i], dt, 1.0);
+        V f = CundallStrack::force(xi[i], n[i], vt[i], vt[i], k_t, gamma_t, mu, fn[i], dt, 1.0);
         benchmark::DoNotOptimize(f);
         if ((i & 511) == 0) xi[i] = 1e-7 * n[(i + 1) & (kInputs - 1)].cross(n[i]);  // keep some sticking
         i = (i + 1) & (kInputs - 1);

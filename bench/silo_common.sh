@@ -2,7 +2,8 @@
 # Sourced by the silo scripts (ab_silo.sh, bench_threads.sh): the discharge settings of
 # bench/bench_silo.sh at its defaults (3000 rods, 24 000 fill steps of 5e-6 s), and the cached
 # fill they restart from.
-SILO_FILL_T=0.12
+# 24 000 x 5e-6 s as bench_silo.sh computes it (a restart compares the walls' remove_at exactly).
+SILO_FILL_T=$(python3 -c "print(repr(24000 * 5e-6))")
 SILO_SETS=(--set source.0.rate=60000.0 --set source.0.stop=0.05
            --set "source.0.region_min=[-0.0145, -0.0145, 0.0285]" --set "source.0.region_max=[0.0145, 0.0145, 0.0915]"
            --set wall.8.remove_at=$SILO_FILL_T --set output.checkpoint_every=0)

@@ -221,6 +221,11 @@ class Solver {
     // second-order velocity instead of the half-step one.
     std::vector<Vec> v_pred_;
     std::vector<AngVel> w_pred_;
+    // With friction, the half-step velocities the bodies drifted with: the springs stretch by
+    // what the contact points moved over the step (midpoint rule, second order). Set by every
+    // sweep before the force pass, as the predicted ones; not saved.
+    std::vector<Vec> v_step_;
+    std::vector<AngVel> w_step_;
     /// Per body, a bound on the speed of any point of its surface at the force time [m/s]
     /// (|v| + |w| (L/2 + r)); 0 for fixed bodies. Two spheres further apart than their bounds
     /// allow cannot touch within the step's window: the candidate sweep drops them.
@@ -265,11 +270,13 @@ class Solver {
     /// The solver's own per-body fields, listed once (reorder, save, load), as Bodies' are.
     template <class F>
     void each_solver_body_field(F&& f) {
-        f(v_pred_), f(w_pred_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_), f(unwrap_);
+        f(v_pred_), f(w_pred_), f(v_step_), f(w_step_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_),
+            f(unwrap_);
     }
     template <class F>
     void each_solver_body_field(F&& f) const {
-        f(v_pred_), f(w_pred_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_), f(unwrap_);
+        f(v_pred_), f(w_pred_), f(v_step_), f(w_step_), f(speed_bound_), f(spin_bound_), f(ext_force_), f(ext_torque_),
+            f(unwrap_);
     }
     void check_guards();
     /// The first mobile body (in index order) gone non-finite or faster than speed_limit: its

@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 // Single-body impacts against closed forms (docs/model.md), for both dimensions: restitution of a
 // normal impact (linear and Hertz) and its second order in dt, energy over many e = 1 impacts,
-// gross-sliding oblique impact, and the paper's drop-and-bounce at beta = 45 deg (Eq. 2/3).
+// gross-sliding oblique impact, a sphere rocking on its tangential spring (second order in dt),
+// and the paper's drop-and-bounce at beta = 45 deg (Eq. 2/3).
 #include <boost/test/unit_test.hpp>
 #include <cmath>
+#include <fmt/format.h>
 #include <numbers>
 
 #include "../helpers.hpp"
@@ -116,6 +118,53 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(gross_sliding_oblique_impact, T, Dims) {
     // costs O(delta / r), here about 0.2 %; the tangential impulse itself is exact to 1e-5.
     BOOST_TEST(w == w_theory, boost::test_tools::tolerance(4e-3));
     BOOST_TEST(s.bodies().v[0].dot(up<D>()) == e * vn, boost::test_tools::tolerance(1e-3));
+}
+
+namespace {
+/// A sphere resting on the floor (gravity g, at its static overlap) is given a tangential speed
+/// v0 and sticks: its spring k_t and its inertia make a harmonic oscillator of the contact
+/// point, omega^2 = k_t (1/m + l^2/I) with the lever l = r - delta/2, and the centre's speed is
+/// v0 (1 - kappa (1 - cos omega t)), kappa = k_t / (m omega^2). Returns the largest deviation
+/// from it over `periods` periods, relative to the swing 2 kappa v0.
+template <int D>
+double rocking_error(double spc, double periods) {
+    const double g = 100.0, v0 = 1e-4, r = 0.5e-3, k_n = 2.0e5;
+    auto text = [&](double z) {
+        return simulation(D, 1.0, fmt::format("steps_per_contact = {}\ngravity = {}", spc, vec(D, 0, -g))) +
+               material("friction = 0.5") + "[[rod]]\nmaterial = \"m\"\nmodel = \"sphere\"\ndiameter = 1e-3\n" +
+               fmt::format("position = {}\nvelocity = {}\n", D == 3 ? fmt::format("[0, 0, {:.17g}]", z)
+                                                                      : fmt::format("[0, {:.17g}]", z),
+                           vec(D, v0, 0)) +
+               floor_wall(D);
+    };
+    const double m = make_solver<D>(text(r)).bodies().mass[0];
+    const double delta = m * g / k_n;
+    auto s = make_solver<D>(text(r - delta));
+    double I;
+    if constexpr (D == 3)
+        I = s.bodies().inertia[0][0];
+    else
+        I = s.bodies().inertia[0];
+    const double l = r - 0.5 * delta, k_t = 2.0 / 7.0 * k_n;
+    const double omega = std::sqrt(k_t * (1.0 / m + l * l / I)), kappa = k_t / (m * omega * omega);
+    double worst = 0.0;
+    while (s.time() < periods * 2.0 * std::numbers::pi / omega) {
+        s.step();
+        const double v = v0 * (1.0 - kappa * (1.0 - std::cos(omega * s.time())));
+        worst = std::max(worst, std::abs(s.bodies().v[0][0] - v) / (2.0 * kappa * v0));
+    }
+    return worst;
+}
+}  // namespace
+
+// The spring stretches by what the contact points moved over the step (the half-step
+// velocities): the rocking is second order in dt. (The force time's velocity makes it first.)
+BOOST_AUTO_TEST_CASE_TEMPLATE(sticking_sphere_rocks_at_second_order, T, Dims) {
+    const double e20 = rocking_error<T::value>(20, 10), e40 = rocking_error<T::value>(40, 10);
+    BOOST_TEST_MESSAGE(T::value << "D rocking on the tangential spring, 10 periods: worst error " << e20
+                                << " of the swing (20 steps per contact), " << e40 << " (40)");
+    BOOST_TEST(e20 < 0.05);
+    BOOST_TEST(e20 / e40 > 3.0);
 }
 
 BOOST_AUTO_TEST_CASE_TEMPLATE(drop_bounce_paper_case_45_degrees, T, Dims) {

@@ -27,12 +27,14 @@ struct PairFriction {
 /// One contact as the force pass finds it: point c, unit normal n (from the first body into the
 /// second), the lever arms from the two centres (rb zero for a wall), the second body's velocity
 /// relative to the first's at c [m/s], the overlap [m] and its rate [m/s] (> 0 approaching), R*
-/// [m], and the contact's own inverse mass along n [1/kg] (by the damping-mass policy).
+/// [m], the contact's own inverse mass along n [1/kg] (by the damping-mass policy), and, with
+/// friction, the relative velocity at c over the step (the half-step velocities) [m/s].
 template <int Dim>
 struct ContactGeometry {
     using Vec = typename Space<Dim>::Vec;
     Vec c, n, ra, rb, v_rel;
     double delta, delta_dot, r_star, inv_m;
+    Vec u_rel = Vec::Zero();
 };
 
 /// The force of one contact of material pair `pair`, with its damping tuned to the inverse mass
@@ -73,10 +75,11 @@ struct ContactKernel {
             const PairFriction& fr = friction[pair];
             if (fr.mu > 0.0) {
                 const Vec v_t = g.v_rel - g.v_rel.dot(g.n) * g.n;
+                const Vec u_t = g.u_rel - g.u_rel.dot(g.n) * g.n;
                 // The law's own stiffness and damping at this overlap (no second evaluation).
                 const double k_t = fr.kt_ratio * nr.stiffness;
                 const double gamma_t = fr.gt_ratio > 0.0 ? fr.gt_ratio * nr.damping * nr.damping_scale : 0.0;
-                f += CundallStrack::force(xi, g.n, v_t, k_t, gamma_t, fr.mu, nr.force, dt, nr.active);
+                f += CundallStrack::force(xi, g.n, u_t, v_t, k_t, gamma_t, fr.mu, nr.force, dt, nr.active);
             }
         }
         return true;

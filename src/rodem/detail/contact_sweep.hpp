@@ -47,6 +47,8 @@ struct PassInputs {
     int n_materials;
     const Vec* v_pred;             ///< per body, the velocity predicted at the force time [m/s]
     const AngVel* w_pred;          ///< [rad/s]
+    const Vec* v_step;             ///< per body, the half-step velocity it drifted with [m/s] (friction)
+    const AngVel* w_step;          ///< [rad/s]
     const double* speed_bound;     ///< per body, a bound on its surface's speed [m/s] (Solver)
     const double* spin_bound;      ///< its rotation's part [m/s]
     double dt, t;                  ///< the step and the force time [s]
@@ -109,7 +111,8 @@ class ContactSweep {
                  double inv_m, Tally& g);
     /// Staged: the contact may share a compound (else its force is resolved at once).
     template <bool Staged>
-    void stage(Staging& st, int bi, int bj, int si, int sj, const Vec& xj_body, const Vec& vj_image, const Vec& c,
+    void stage(Staging& st, int bi, int bj, int si, int sj, const Vec& xj_body, const Vec& vj_image,
+               const Vec& uj_image, const Vec& c,
                const Vec& n, double delta, double r_star, double r_guard, int pair, std::uint64_t key, Vec& xi,
                Slot* slot, Tally& g);
     void flush(Staging& st, Tally& g);
@@ -235,11 +238,13 @@ RODEM_SWEEP
 // inverse mass (by the damping-mass policy); the contact is staged when its window reaches a
 // positive overlap (else the law gives no force: its spring is forgotten at once). Without
 // compound contacts the force follows at once. xj_body is the second body's centre in the
-// image of the contact (unused for a wall); vj_image the image's velocity (a wall: its surface's).
+// image of the contact (unused for a wall); vj_image the image's velocity (a wall: its surface's)
+// at the force time, uj_image over the step (the half step).
 RODEM_SWEEP
 template <bool Staged>
 [[gnu::always_inline]] inline void RODEM_SWEEP_T::stage(Staging& st, int bi, int bj, int si, int sj,
-                                                        const Vec& xj_body, const Vec& vj_image, const Vec& c,
+                                                        const Vec& xj_body, const Vec& vj_image,
+                                                        const Vec& uj_image, const Vec& c,
                                                         const Vec& n, double delta, double r_star, double r_guard,
                                                         int pair, std::uint64_t key, Vec& xi, Slot* slot, Tally& g) {
     const Vec ra = c - B.x[bi];
@@ -262,7 +267,17 @@ template <bool Staged>
     }
     // (The first test, slightly loose, keeps the division off most contacts.)
     if (delta >= g.ratio * r_guard * (2.0 - 1e-9)) g.take(delta / (2.0 * r_guard), bi);
-    const ContactGeometry<Dim> geo{c, n, ra, rb, v_rel, delta, delta_dot, r_star, inv_m};
+    ContactGeometry<Dim> geo{c, n, ra, rb, v_rel, delta, delta_dot, r_star, inv_m};
+    if constexpr (Frictional) {
+        // The spring stretches by what the contact points moved apart over the step.
+        const Vec ua = in_.v_step[bi] + S::cross(in_.w_step[bi], ra);
+        Vec ub = uj_image;
+        if (bj >= 0) {
+            ub = in_.v_step[bj] + S::cross(in_.w_step[bj], rb);
+            if (sheared) ub += uj_image;
+        }
+        geo.u_rel = ub - ua;
+    }
     if constexpr (!DampingMass::compound || !Staged) {
         (void)st, (void)key;
         resolve(geo, pair, bi, bj, si, sj, xi, slot, inv_m, g);
@@ -369,7 +384,8 @@ template <bool Staged>
     const double delta = rs - dist;
     const Vec c = xa + (ri - 0.5 * delta) * n;
     if (ri != g.ri || rj != g.rj) g.ri = ri, g.rj = rj, g.r_star_ij = ri * rj / rs;
-    stage<Staged>(st, p.bi, p.bj, p.i, p.j, Vec(B.x[p.bj] + sh), lists_.vshift[p.image], c, n, delta, g.r_star_ij,
+    stage<Staged>(st, p.bi, p.bj, p.i, p.j, Vec(B.x[p.bj] + sh), lists_.vshift[p.image], lists_.vshift[p.image], c, n,
+                  delta, g.r_star_ij,
                   std::min(ri, rj), B.material[p.bi] * nm + B.material[p.bj],
                   detail::pair_key(p.bi, p.bj, p.image, n_images), xi, slot, g);
 }
@@ -391,8 +407,10 @@ RODEM_SWEEP
     const Vec c = x - (r - 0.5 * delta) * n;
     // The sphere's body is the first body and the wall (-1) the second, so the normal passed
     // points from the sphere into the wall.
+    // (The surface's velocity over the step, for the spring: at the half step.)
+    const Vec u_wall = Frictional ? w.surface_velocity(c, in_.t - 0.5 * dt) : Vec::Zero();
     stage<true>(st, b, -1, sphere, static_cast<int>(&w - in_.walls.data()), Vec::Zero(), w.surface_velocity(c, in_.t),
-                c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, detail::wall_key(b, w.floor_id()), xi,
+                u_wall, c, Vec(-n), delta, r, r, B.material[b] * nm + w.material, detail::wall_key(b, w.floor_id()), xi,
                 nullptr, g);
 }
 

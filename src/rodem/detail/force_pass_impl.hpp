@@ -59,6 +59,8 @@ PassInputs<Dim> Solver<Dim>::pass_inputs() {
             .n_materials = n_materials_,
             .v_pred = v_pred_.data(),
             .w_pred = w_pred_.data(),
+            .v_step = v_step_.data(),
+            .w_step = w_step_.data(),
             .speed_bound = speed_bound_.data(),
             .spin_bound = spin_bound_.data(),
             .dt = dt_,

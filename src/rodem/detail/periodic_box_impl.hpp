@@ -41,6 +41,7 @@ void Solver<Dim>::start_on_profile(int b) {
     const double u = periodic_.profile(bodies_.x[b][g]);
     bodies_.v[b][f] += u;
     v_pred_[b][f] += u;
+    v_step_[b][f] += u;
 }
 
 template <int Dim>
@@ -69,6 +70,7 @@ void Solver<Dim>::wrap_bodies() {
         if (B.x[b] == x0) continue;
         if (dv != 0.0) {  // (the force pass about to run uses the predicted velocity)
             v_pred_[b][Periodic<Dim>::flow] += dv;
+            v_step_[b][Periodic<Dim>::flow] += dv;
             speed_bound_[b] += std::abs(dv);
         }
         if (B.shape[b].is_sphere())

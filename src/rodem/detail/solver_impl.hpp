@@ -182,6 +182,8 @@ int Solver<Dim>::add_body(const RodSpec& rod) {
     if (!rod.fixed) B.mobile.push_back(b);
     v_pred_.push_back(B.v[b]);
     w_pred_.push_back(w0);
+    v_step_.push_back(B.v[b]);
+    w_step_.push_back(w0);
     speed_bound_.push_back(0.0);  // (set by every force pass for a mobile body)
     spin_bound_.push_back(0.0);
     ext_force_.push_back(Vec::Zero());
@@ -294,20 +296,28 @@ void Solver<Dim>::set_inertia(int b, const typename S::Inertia& inertia) {
 
 // Per-body pieces of the step, shared by step() and compute_forces() so both give the same bits.
 namespace detail {
-/// Velocities predicted at the force time, the speed of the body's end sphere centres for the
-/// reject margin (returned), the bound on its surface speed, its angular speed (spin), and the
-/// force reset to the body's own loads.
+/// Velocities predicted at the force time (and, with friction, the half-step ones kept for the
+/// springs), the speed of the body's end sphere centres for the reject margin (returned), the
+/// bound on its surface speed, its angular speed (spin), and the force reset to the body's own
+/// loads.
 template <int Dim, class B_, class V_, class W_, class E_, class T_>
 [[gnu::always_inline]] inline double prepare_force(B_& B, int b, double h, const typename Space<Dim>::Vec& gravity,
-                                                   V_& v_pred, W_& w_pred, std::vector<double>& speed_bound,
-                                                   std::vector<double>& spin_bound, double& spin,
-                                                   const E_& ext_force, const T_& ext_torque) {
+                                                   V_& v_pred, W_& w_pred, V_* v_step, W_* w_step,
+                                                   std::vector<double>& speed_bound, std::vector<double>& spin_bound,
+                                                   double& spin, const E_& ext_force, const T_& ext_torque) {
     using S = Space<Dim>;
-    v_pred[b] = B.v[b] + (h * B.inv_mass[b]) * B.force[b];
-    w_pred[b] = S::apply(B.inv_inertia_world[b], typename S::AngVel(B.l[b] + h * B.torque[b]));
+    using AngVel = typename S::AngVel;
+    // (Locals: the stores below may alias the bodies' arrays for the compiler.)
+    const typename S::Vec v = B.v[b];
+    const AngVel l = B.l[b];
+    const auto& inv_i = B.inv_inertia_world[b];
+    const typename S::Vec vp = v + (h * B.inv_mass[b]) * B.force[b];
+    const AngVel wp = S::apply(inv_i, AngVel(l + h * B.torque[b]));
+    v_pred[b] = vp, w_pred[b] = wp;
+    if (v_step) (*v_step)[b] = v, (*w_step)[b] = S::apply(inv_i, l);
     const double lever = 0.5 * B.shape[b].L();
-    const double w_norm = std::sqrt(S::dot(w_pred[b], w_pred[b]));
-    const double v_norm = v_pred[b].norm();  // (once: the stores below may alias it for the compiler)
+    const double w_norm = std::sqrt(S::dot(wp, wp));
+    const double v_norm = vp.norm();
     const double speed = v_norm + w_norm * lever;
     spin_bound[b] = w_norm * (lever + B.shape[b].r());
     speed_bound[b] = v_norm + spin_bound[b];
@@ -335,6 +345,8 @@ void Solver<Dim>::step() {
     // (neighbour rebuild when positive).
     double over_skin = -std::numeric_limits<double>::infinity();
     double v_max = 0.0, spin = 0.0;
+    auto* const v_step = frictional_ ? &v_step_ : nullptr;
+    auto* const w_step = frictional_ ? &w_step_ : nullptr;
     auto sweep = [&](long m, double& vm, double& mv, double& sp) {
         const int b = B.mobile[m];
         B.v[b] += (h * B.inv_mass[b]) * B.force[b];
@@ -349,8 +361,8 @@ void Solver<Dim>::step() {
             B.update_inverse_inertia(b);
             B.update_spheres(b);
         }
-        vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, speed_bound_, spin_bound_,
-                                                     sp, ext_force_, ext_torque_));
+        vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, v_step, w_step, speed_bound_,
+                                                     spin_bound_, sp, ext_force_, ext_torque_));
         if (!stale) mv = std::max(mv, neighbors_.excess(B, b));
     };
     t_ += dt_;  // (the sweep does not read the time; the force pass does)
@@ -426,9 +438,14 @@ void Solver<Dim>::compute_forces() {
     const long n_mobile = static_cast<long>(B.mobile.size());
     double v_max = 0.0, spin = 0.0;
     place_walls(t_);
+    // No step has moved the bodies: the springs keep what they hold (nothing stretches them).
+    std::fill(v_step_.begin(), v_step_.end(), Vec::Zero());
+    std::fill(w_step_.begin(), w_step_.end(), S::zero_angvel());
+    std::vector<Vec>* const keep_v = nullptr;
+    std::vector<AngVel>* const keep_w = nullptr;
     for (long m = 0; m < n_mobile; ++m)  // (rare: at construction and set-up)
-        v_max = std::max(v_max, detail::prepare_force<Dim>(B, B.mobile[m], h, gravity_, v_pred_, w_pred_, speed_bound_,
-                                                           spin_bound_, spin, ext_force_, ext_torque_));
+        v_max = std::max(v_max, detail::prepare_force<Dim>(B, B.mobile[m], h, gravity_, v_pred_, w_pred_, keep_v, keep_w,
+                                                           speed_bound_, spin_bound_, spin, ext_force_, ext_torque_));
     contact_forces(v_max, spin, neighbors_.needs_rebuild(B));
 }
 

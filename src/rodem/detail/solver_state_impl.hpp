@@ -102,6 +102,7 @@ void Solver<Dim>::load_state(std::string_view bytes) {
         neighbors_.set_box(periodic_);
     }
     speed_bound_.assign(B.x.size(), 0.0);  // (set by every force pass for a mobile body)
+    v_step_ = B.v, w_step_ = B.w;          // (likewise)
     spin_bound_.assign(B.x.size(), 0.0);
     bool sizes = B.consistent();
     each_solver_body_field([&](const auto& field) { sizes = sizes && field.size() == B.x.size(); });

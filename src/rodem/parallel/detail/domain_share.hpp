@@ -464,6 +464,7 @@ void Domain<Dim>::refresh(Solver<Dim>& s) {
                 B.update_inverse_inertia(b);
                 B.update_spheres(b);
             }
+            s.v_step_[b] = B.v[b], s.w_step_[b] = S::apply(B.inv_inertia_world[b], B.l[b]);
         }
     }
     if (heard != static_cast<std::size_t>(n_ghosts_refreshed()))
