@@ -12,7 +12,7 @@
 #   BUILD (build-bench), OUT (results/bench), REPEATS (3), THREADS (2: timed blocks alternate 1..THREADS)
 #   micro:    MICRO_SPHERES (10000), MICRO_MIN_TIME (0.5 s per benchmark), MICRO_FILTER (all)
 #   hopper:   HOPPER_SIZES ("1000 10000 100000" spheres), HOPPER_SETTLE (longest settle, 0.08 s simulated),
-#             HOPPER_SETTLE_KE (0.01: the settle ends below this mean KE per rod, in m g d),
+#             HOPPER_SETTLE_KE (0.003: the settle ends below this mean KE per rod, in m g d),
 #             HOPPER_SETTLE_THREADS (1: threads of the untimed settle; the settled state is the same),
 #             HOPPER_BLOCK_S (1.0 s per timed block), HOPPER_OPEN (0: closed outlet; 1: discharging),
 #             STATE_DIR (out/bench_states: settled beds are cached there; empty = no cache)
@@ -76,7 +76,7 @@ for s in "${sections[@]}"; do
         state_dir="$STATE_DIR" csv="$OUT/hopper.csv"
       python3 bench/hopper_table.py "$OUT/hopper.csv" "$OUT/hopper.md" \
         "$(printf 'REPEATS=%s HOPPER_SIZES="%s" HOPPER_SETTLE=%s HOPPER_SETTLE_KE=%s HOPPER_BLOCK_S=%s HOPPER_SETTLE_THREADS=%s GOMP_SPINCOUNT=%s bench/bench_rods.sh hopper' \
-           "$REPEATS" "${HOPPER_SIZES:-1000 10000 100000}" "${HOPPER_SETTLE:-0.08}" "${HOPPER_SETTLE_KE:-0.01}" "${HOPPER_BLOCK_S:-1.0}" "${HOPPER_SETTLE_THREADS:-1}" "${GOMP_SPINCOUNT:-unset}")" >/dev/null
+           "$REPEATS" "${HOPPER_SIZES:-1000 10000 100000}" "${HOPPER_SETTLE:-0.08}" "${HOPPER_SETTLE_KE:-0.003}" "${HOPPER_BLOCK_S:-1.0}" "${HOPPER_SETTLE_THREADS:-1}" "${GOMP_SPINCOUNT:-unset}")" >/dev/null
       echo "wrote $OUT/hopper.csv, $OUT/hopper.md"
       ;;
     models)

@@ -18,7 +18,7 @@
 // Keys: sizes (spheres; comma list), rods (> 0: this many rods whatever the model, overrides
 // sizes), models (comma list: superposed, superposed:ALPHA, bumpy, spherocylinder), length_d
 // (L/d; default the scene's), settle [s] (0.08: longest settle), settle_min [s] (0.01), settle_ke
-// (0.01: the settle ends once the mean KE per rod < settle_ke m g d), steps (0 = auto: a block
+// (0.003: the settle ends once the mean KE per rod < settle_ke m g d), steps (0 = auto: a block
 // of about block_s seconds, at least min_steps = 50), block_s (1.0), repeats (3), threads (2),
 // settle_threads (1), settle_spc (10: steps per contact while settling), open (1: the outlet opens when the timing
 // starts and rods below the sink are removed; default 0, closed hopper), seed (7), toml,
@@ -91,10 +91,12 @@ int main(int argc, char** argv) try {
     // kinetic energy per rod is below settle_ke m g d (m, d of the first rod); bigger beds are
     // taller and take longer to come to rest. At 0.1 m g d the 1e5 bed was timed still
     // compacting (0.41 active contacts per sphere against 0.69 at rest, 0.76 in the 1e4 bed):
-    // cheaper per step, so its size comparison flattered it; at 0.01 every size is at rest.
+    // cheaper per step, so its size comparison flattered it. At 0.01 the 1e5 bed still
+    // rearranges (sticking contacts ring on their undamped tangential springs: 15 neighbour
+    // builds per 1000 steps, each step 1.1-1.25x dearer); at 0.003 every size is at rest.
     const double settle = args.num("settle", 0.08);
     const double settle_min = std::min(settle, args.num("settle_min", 0.01));
-    const double settle_ke = args.num("settle_ke", 0.01);
+    const double settle_ke = args.num("settle_ke", 0.003);
     const long min_steps = args.integer("min_steps", 50);
     const double settle_spc = args.num("settle_spc", 10.0);
     const long steps_arg = args.integer("steps", 0);
