@@ -226,6 +226,7 @@ class Solver {
     // sweep before the force pass, as the predicted ones; not saved.
     std::vector<Vec> v_step_;
     std::vector<AngVel> w_step_;
+    bool setting_up_ = false;  ///< compute_forces' pass: the springs keep what they hold
     /// Per body, a bound on the speed of any point of its surface at the force time [m/s]
     /// (|v| + |w| (L/2 + r)); 0 for fixed bodies. Two spheres further apart than their bounds
     /// allow cannot touch within the step's window: the candidate sweep drops them.

@@ -49,6 +49,7 @@ struct PassInputs {
     const AngVel* w_pred;          ///< [rad/s]
     const Vec* v_step;             ///< per body, the half-step velocity it drifted with [m/s] (friction)
     const AngVel* w_step;          ///< [rad/s]
+    bool stretch;                  ///< the springs stretch (false in the set-up pass: no step moved anything)
     const double* speed_bound;     ///< per body, a bound on its surface's speed [m/s] (Solver)
     const double* spin_bound;      ///< its rotation's part [m/s]
     double dt, t;                  ///< the step and the force time [s]
@@ -270,13 +271,15 @@ template <bool Staged>
     ContactGeometry<Dim> geo{c, n, ra, rb, v_rel, delta, delta_dot, r_star, inv_m};
     if constexpr (Frictional) {
         // The spring stretches by what the contact points moved apart over the step.
-        const Vec ua = in_.v_step[bi] + S::cross(in_.w_step[bi], ra);
-        Vec ub = uj_image;
-        if (bj >= 0) {
-            ub = in_.v_step[bj] + S::cross(in_.w_step[bj], rb);
-            if (sheared) ub += uj_image;
+        if (in_.stretch) {
+            const Vec ua = in_.v_step[bi] + S::cross(in_.w_step[bi], ra);
+            Vec ub = uj_image;
+            if (bj >= 0) {
+                ub = in_.v_step[bj] + S::cross(in_.w_step[bj], rb);
+                if (sheared) ub += uj_image;
+            }
+            geo.u_rel = ub - ua;
         }
-        geo.u_rel = ub - ua;
     }
     if constexpr (!DampingMass::compound || !Staged) {
         (void)st, (void)key;

@@ -61,6 +61,7 @@ PassInputs<Dim> Solver<Dim>::pass_inputs() {
             .w_pred = w_pred_.data(),
             .v_step = v_step_.data(),
             .w_step = w_step_.data(),
+            .stretch = !setting_up_,
             .speed_bound = speed_bound_.data(),
             .spin_bound = spin_bound_.data(),
             .dt = dt_,

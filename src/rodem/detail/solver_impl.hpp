@@ -438,14 +438,15 @@ void Solver<Dim>::compute_forces() {
     const long n_mobile = static_cast<long>(B.mobile.size());
     double v_max = 0.0, spin = 0.0;
     place_walls(t_);
-    // No step has moved the bodies: the springs keep what they hold (nothing stretches them).
-    std::fill(v_step_.begin(), v_step_.end(), Vec::Zero());
-    std::fill(w_step_.begin(), w_step_.end(), S::zero_angvel());
-    std::vector<Vec>* const keep_v = nullptr;
-    std::vector<AngVel>* const keep_w = nullptr;
     for (long m = 0; m < n_mobile; ++m)  // (rare: at construction and set-up)
-        v_max = std::max(v_max, detail::prepare_force<Dim>(B, B.mobile[m], h, gravity_, v_pred_, w_pred_, keep_v, keep_w,
-                                                           speed_bound_, spin_bound_, spin, ext_force_, ext_torque_));
+        v_max = std::max(v_max, detail::prepare_force<Dim>(B, B.mobile[m], h, gravity_, v_pred_, w_pred_, &v_step_,
+                                                           &w_step_, speed_bound_, spin_bound_, spin, ext_force_,
+                                                           ext_torque_));
+    // No step has moved the bodies (or the walls): the springs keep what they hold.
+    struct SetUp {
+        bool& on;
+        ~SetUp() { on = false; }
+    } set_up{setting_up_ = true};
     contact_forces(v_max, spin, neighbors_.needs_rebuild(B));
 }
 
