@@ -300,6 +300,11 @@ class Solver {
     std::vector<int> cell_order() const;
 
     void compute_forces();
+    // The phases of step(), see there.
+    void drift_body(long m, bool stale, double& vm, double& mv, double& sp);
+    bool step_in_one_team();
+    bool sweep_then_pass(bool parallel, bool stale);
+    void finish_step(bool parallel, bool kicked);
     /// The contact part of a force pass (after prepare_force on every mobile body, the fastest
     /// moving at v_max [m/s]); rebuilds the neighbour lists first when asked. With `kick`, the
     /// pass may also give each body its closing half kick as soon as its force is whole (in

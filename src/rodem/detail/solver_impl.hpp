@@ -328,86 +328,107 @@ template <int Dim, class B_, class V_, class W_, class E_, class T_>
 }
 }  // namespace detail
 
+// One step, in phases: the box and walls move to the step's end, every body is kicked, drifted,
+// rotated and prepared for the force pass (drift_body), the force pass runs (with the closing
+// kicks where it can give them), then the closing kicks and the guards (finish_step).
 template <int Dim>
 void Solver<Dim>::step() {
     const TeamGovernor::Step team_of_step(team);
-    auto& B = bodies_;
-    const double h = 0.5 * dt_;
-    const long n_mobile = static_cast<long>(B.mobile.size());
     const bool parallel = parallel_sweeps();
     advance_box();
     const bool control = target_pressure_ > 0.0 && (steps_ + 1) % pressure_every == 0;
     virial_on_ = control || (virial_every > 0 && (steps_ + 1) % virial_every == 0);
     place_walls(t_ + dt_);
-    bool stale = neighbors_.stale(B) || walls_due(steps_ + 1);
-    // Kick, drift, rotate, and prepare the force pass: one sweep over the bodies, which also
-    // finds the fastest body (reject margin) and the furthest moved beyond its half skin
-    // (neighbour rebuild when positive).
-    double over_skin = -std::numeric_limits<double>::infinity();
-    double v_max = 0.0, spin = 0.0;
-    auto* const v_step = frictional_ ? &v_step_ : nullptr;
-    auto* const w_step = frictional_ ? &w_step_ : nullptr;
-    auto sweep = [&](long m, double& vm, double& mv, double& sp) {
-        const int b = B.mobile[m];
-        B.v[b] += (h * B.inv_mass[b]) * B.force[b];
-        B.l[b] += h * B.torque[b];
-        B.x[b] += dt_ * B.v[b];
-        if (B.shape[b].is_sphere()) {
-            // A sphere: isotropic inertia, so its world inverse inertia never changes and its
-            // orientation has no effect on any force (not tracked; its axis stays as given).
-            B.sphere_x[B.first_sphere[b]] = B.x[b];
-        } else {
-            S::free_rotate(B.q[b], B.l[b], B.inertia[b], dt_);
-            B.update_inverse_inertia(b);
-            B.update_spheres(b);
-        }
-        vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, v_step, w_step, speed_bound_,
-                                                     spin_bound_, sp, ext_force_, ext_torque_));
-        if (!stale) mv = std::max(mv, neighbors_.excess(B, b));
-    };
+    const bool stale = neighbors_.stale(bodies_) || walls_due(steps_ + 1);
     t_ += dt_;  // (the sweep does not read the time; the force pass does)
     // The closing kick is given in the contact pass when it can; a non-finite or too fast body
     // raises the flag (the max), and then check_guards finds and names it.
-    bool kicked = false;
-    if (parallel && !stale && pass_parallel() && !domain_) {
-        // While the lists hold, one thread team for the whole step: the sweep, then the contact
-        // pass with the closing kick, joined by barriers only. Each team start wakes the
-        // sleeping threads, which costs tens of microseconds here: too much for short steps.
-        bool rebuild = false;
-        begin_pass(true);  // (depends on the lists only; redone after a rebuild)
-#pragma omp parallel
-        {
-#pragma omp for schedule(static) reduction(max : v_max, over_skin, spin)
-            for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
-            // After the loop's barrier every thread reads the same reduced values.
-            if (over_skin > 0.0) {
-#pragma omp single nowait
-                rebuild = true;
-            } else {
-                run_pass(v_max, spin);
-            }
-        }
-        if (rebuild) {
-            kicked = contact_forces(v_max, spin, true, true);
-        } else {
-            finish_forces();
-            kicked = pass_.kicked();
-        }
+    const bool kicked =
+        parallel && !stale && pass_parallel() && !domain_ ? step_in_one_team() : sweep_then_pass(parallel, stale);
+    finish_step(parallel, kicked);
+    if (control) control_pressure();
+}
+
+// Kick, drift, rotate, and prepare the force pass of mobile body m: raises vm to the fastest
+// body's speed (reject margin), mv to the furthest moved beyond its half skin (a rebuild when
+// positive; not tracked when the lists are stale anyway) and sp to the largest angular speed.
+template <int Dim>
+[[gnu::always_inline]] inline void Solver<Dim>::drift_body(long m, bool stale, double& vm, double& mv, double& sp) {
+    auto& B = bodies_;
+    const double h = 0.5 * dt_;
+    const int b = B.mobile[m];
+    B.v[b] += (h * B.inv_mass[b]) * B.force[b];
+    B.l[b] += h * B.torque[b];
+    B.x[b] += dt_ * B.v[b];
+    if (B.shape[b].is_sphere()) {
+        // A sphere: isotropic inertia, so its world inverse inertia never changes and its
+        // orientation has no effect on any force (not tracked; its axis stays as given).
+        B.sphere_x[B.first_sphere[b]] = B.x[b];
     } else {
-        in_phase(phase::sweep, [&] {
-            if (parallel) {
-#pragma omp parallel for schedule(static) reduction(max : v_max, over_skin, spin)
-                for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
-            } else {
-                for (long m = 0; m < n_mobile; ++m) sweep(m, v_max, over_skin, spin);
-            }
-        });
-        if (domain_) domain_->timed(phase::reduce, [&] { reduce_step(v_max, over_skin, spin, stale); });
-        const bool rebuild = stale || over_skin > 0.0;
-        // (A rebuild shares the bodies out afresh.)
-        if (domain_ && !rebuild) domain_->timed(phase::refresh, [&] { domain_->refresh(*this); });
-        kicked = contact_forces(v_max, spin, rebuild, true);
+        S::free_rotate(B.q[b], B.l[b], B.inertia[b], dt_);
+        B.update_inverse_inertia(b);
+        B.update_spheres(b);
     }
+    auto* const v_step = frictional_ ? &v_step_ : nullptr;
+    auto* const w_step = frictional_ ? &w_step_ : nullptr;
+    vm = std::max(vm, detail::prepare_force<Dim>(B, b, h, gravity_, v_pred_, w_pred_, v_step, w_step, speed_bound_,
+                                                 spin_bound_, sp, ext_force_, ext_torque_));
+    if (!stale) mv = std::max(mv, neighbors_.excess(B, b));
+}
+
+// While the lists hold, one thread team for the whole step: the sweep, then the contact pass
+// with the closing kick, joined by barriers only. Each team start wakes the sleeping threads,
+// which costs tens of microseconds here: too much for short steps.
+template <int Dim>
+bool Solver<Dim>::step_in_one_team() {
+    const long n_mobile = static_cast<long>(bodies_.mobile.size());
+    double over_skin = -std::numeric_limits<double>::infinity();
+    double v_max = 0.0, spin = 0.0;
+    bool rebuild = false;
+    begin_pass(true);  // (depends on the lists only; redone after a rebuild)
+#pragma omp parallel
+    {
+#pragma omp for schedule(static) reduction(max : v_max, over_skin, spin)
+        for (long m = 0; m < n_mobile; ++m) drift_body(m, false, v_max, over_skin, spin);
+        // After the loop's barrier every thread reads the same reduced values.
+        if (over_skin > 0.0) {
+#pragma omp single nowait
+            rebuild = true;
+        } else {
+            run_pass(v_max, spin);
+        }
+    }
+    if (rebuild) return contact_forces(v_max, spin, true, true);
+    finish_forces();
+    return pass_.kicked();
+}
+
+// The sweep on its own (a team of its own, or one thread), a distributed run's reductions and
+// ghost refresh, then the force pass with a rebuild first where one is due.
+template <int Dim>
+bool Solver<Dim>::sweep_then_pass(bool parallel, bool stale) {
+    const long n_mobile = static_cast<long>(bodies_.mobile.size());
+    double over_skin = -std::numeric_limits<double>::infinity();
+    double v_max = 0.0, spin = 0.0;
+    in_phase(phase::sweep, [&] {
+        if (parallel) {
+#pragma omp parallel for schedule(static) reduction(max : v_max, over_skin, spin)
+            for (long m = 0; m < n_mobile; ++m) drift_body(m, stale, v_max, over_skin, spin);
+        } else {
+            for (long m = 0; m < n_mobile; ++m) drift_body(m, stale, v_max, over_skin, spin);
+        }
+    });
+    if (domain_) domain_->timed(phase::reduce, [&] { reduce_step(v_max, over_skin, spin, stale); });
+    const bool rebuild = stale || over_skin > 0.0;
+    // (A rebuild shares the bodies out afresh.)
+    if (domain_ && !rebuild) domain_->timed(phase::refresh, [&] { domain_->refresh(*this); });
+    return contact_forces(v_max, spin, rebuild, true);
+}
+
+// The closing kicks the pass did not give, the step count, the guards.
+template <int Dim>
+void Solver<Dim>::finish_step(bool parallel, bool kicked) {
+    auto& B = bodies_;
     // (A rebuild of a distributed run may have shared the bodies out afresh: the mobile ones now.)
     const long n_kicked = static_cast<long>(B.mobile.size());
     double bad =
@@ -423,7 +444,6 @@ void Solver<Dim>::step() {
                        [&] { check_guards_everywhere(bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit); });
     else if (bad > 0.0 || pass_.max_overlap_ratio() > overlap_limit)
         check_guards();
-    if (control) control_pressure();
 }
 
 template <int Dim>
