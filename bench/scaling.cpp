@@ -30,31 +30,18 @@ using bench::set_threads;
 
 namespace {
 
+constexpr double d = 1e-3, s = 0.5e-3;  // sphere diameter and spacing [m]
+constexpr int N = 11;                    // spheres per rod
 
-}  // namespace
-
-int main(int argc, char** argv) try {
-    const bench::Args args(argc, argv);
-    const long target = args.integer("spheres", 10000);
-    const long steps = args.integer("steps", 1000);
-    const long warmup = args.integer("warmup", 400);
-    const int repeats = static_cast<int>(args.integer("repeats", 3));
-    const std::string model_name = args.str("model", "superposed");
-    const int max_threads = static_cast<int>(args.integer("threads", 2));
-
-    const double d = 1e-3, s = 0.5e-3;
-    const int N = 11;
-    const double len = (N - 1) * s + d;      // end to end
-    const double pitch = d + 0.02e-3;        // rows and layers
-    const double seg = len + 0.1e-3;         // rods along a row
-    const long n_rods = std::max(1L, std::lround(static_cast<double>(target) / N));
-    // Square box of k rod lengths; about as many layers as the box is wide in rods.
-    int k = 1;
-    while (static_cast<double>(k * k) * (seg / pitch) * (k * seg / pitch) < static_cast<double>(n_rods)) ++k;
-    const double W = k * seg;
-    const int rows = static_cast<int>(std::floor(W / pitch));
-
+/// The bed: its scene (a square box of k rod lengths, W wide [m]) and its rod count.
+struct Bed {
     Scene scene;
+    long n_rods = 0;
+    double W = 0.0;
+};
+
+/// The silo's material and step; the box's floor and four sides.
+void bed_setup(Scene& scene, double W) {
     scene.path = "bench_scaling";
     auto& sim = scene.simulation;
     sim.dimension = 3;
@@ -85,57 +72,69 @@ int main(int argc, char** argv) try {
     plane({W, 0, 0}, {-1, 0, 0});
     plane({0, 0, 0}, {0, 1, 0});
     plane({0, W, 0}, {0, -1, 0});
+}
 
+/// A rod of the model (the same length whatever the model), centred at p along `axis`.
+RodSpec rod_of(const std::string& model_name, const Vec3& p, const Vec3& axis) {
+    RodSpec r;
+    r.material = 0;
+    r.diameter = d;
+    r.spheres = N;
+    r.spacing = s;
+    if (model_name == "bumpy") {
+        r.model = RodModel::bumpy;  // same length: N' spheres at s = d
+        r.spheres = static_cast<int>(std::lround((N - 1) * s / d)) + 1;
+        r.spacing = d;
+    } else if (model_name == "spherocylinder") {
+        r.model = RodModel::spherocylinder;
+        r.spheres = 1;
+        r.length = (N - 1) * s;
+    } else {
+        r.model = RodModel::superposed;
+    }
+    r.position = p;
+    r.axis = axis;
+    return r;
+}
+
+/// About `target` spheres of rods as a jittered log pile: layers alternately along x and y.
+Bed make_bed(long target, const std::string& model_name) {
+    const double len = (N - 1) * s + d;  // end to end
+    const double pitch = d + 0.02e-3;    // rows and layers
+    const double seg = len + 0.1e-3;     // rods along a row
+    Bed bed;
+    bed.n_rods = std::max(1L, std::lround(static_cast<double>(target) / N));
+    // Square box of k rod lengths; about as many layers as the box is wide in rods.
+    int k = 1;
+    while (static_cast<double>(k * k) * (seg / pitch) * (k * seg / pitch) < static_cast<double>(bed.n_rods)) ++k;
+    bed.W = k * seg;
+    const int rows = static_cast<int>(std::floor(bed.W / pitch));
+    bed_setup(bed.scene, bed.W);
     Rng rng(7);
     long placed = 0;
-    for (int layer = 0; placed < n_rods; ++layer) {
+    for (int layer = 0; placed < bed.n_rods; ++layer) {
         const bool along_x = layer % 2 == 0;
-        for (int row = 0; row < rows && placed < n_rods; ++row)
-            for (int c = 0; c < k && placed < n_rods; ++c, ++placed) {
-                RodSpec r;
-                r.material = 0;
-                r.diameter = d;
-                r.spheres = N;
-                r.spacing = s;
-                if (model_name == "bumpy") {
-                    r.model = RodModel::bumpy;  // same length: N' spheres at s = d
-                    r.spheres = static_cast<int>(std::lround((N - 1) * s / d)) + 1;
-                    r.spacing = d;
-                } else if (model_name == "spherocylinder") {
-                    r.model = RodModel::spherocylinder;
-                    r.spheres = 1;
-                    r.length = (N - 1) * s;
-                } else {
-                    r.model = RodModel::superposed;
-                }
-                const double along = (c + 0.5) * seg, across = (row + 0.5) * pitch + 0.5 * (W - rows * pitch);
+        for (int row = 0; row < rows && placed < bed.n_rods; ++row)
+            for (int c = 0; c < k && placed < bed.n_rods; ++c, ++placed) {
+                const double along = (c + 0.5) * seg, across = (row + 0.5) * pitch + 0.5 * (bed.W - rows * pitch);
                 const double ang = (rng.uniform() - 0.5) * 0.01;  // +-0.3 deg in the plane
                 const double jit = (rng.uniform() - 0.5) * 0.01e-3;
                 const double z = 0.5 * d + 0.01e-3 + layer * pitch;
-                if (along_x) {
-                    r.position = {along + jit, across, z};
-                    r.axis = {std::cos(ang), std::sin(ang), 0};
-                } else {
-                    r.position = {across, along + jit, z};
-                    r.axis = {std::sin(ang), std::cos(ang), 0};
-                }
-                scene.rods.push_back(r);
+                bed.scene.rods.push_back(along_x ? rod_of(model_name, {along + jit, across, z},
+                                                          {std::cos(ang), std::sin(ang), 0})
+                                                 : rod_of(model_name, {across, along + jit, z},
+                                                          {std::sin(ang), std::cos(ang), 0}));
             }
     }
-    Solver<3> solver(scene);
-    solver.block_contacts = args.integer("block_contacts", solver.block_contacts);  // (contacts per force block)
-    const long n_spheres = solver.bodies().n_spheres();
-#ifdef _OPENMP
-    omp_set_num_threads(max_threads);
-#endif
-    fmt::print("rodem rod bed ({}): {} rods, {} spheres, box {:.1f} mm, dt = {:g} s, warm-up {} steps\n", model_name,
-               n_rods, n_spheres, W * 1e3, solver.dt(), warmup);
-    for (long i = 0; i < warmup; ++i) solver.step();
+    return bed;
+}
 
-    // Every timed run starts from the state after the warm-up: the bed is still settling (its
-    // contacts grow), so runs over successive intervals would not do the same work, and the
-    // later thread counts would always get the heavier ones. 1 and 2 threads are bit-identical,
-    // so the final states must agree: a check that the same work was timed.
+// Every timed run starts from the state after the warm-up: the bed is still settling (its
+// contacts grow), so runs over successive intervals would not do the same work, and the later
+// thread counts would always get the heavier ones. 1 and 2 threads are bit-identical, so the
+// final states must agree: a check that the same work was timed. Returns the wall seconds per
+// thread count, one per repeat.
+std::vector<std::vector<double>> time_blocks(Solver<3>& solver, long steps, int repeats, int max_threads) {
     const std::string start = solver.save_state();
     std::string end_state;
     std::vector<std::vector<double>> wall(max_threads + 1);
@@ -153,6 +152,31 @@ int main(int argc, char** argv) try {
             else if (state != end_state)
                 throw std::runtime_error(fmt::format("the run on {} thread(s) ended in another state", th));
         }
+    return wall;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+    const bench::Args args(argc, argv);
+    const long target = args.integer("spheres", 10000);
+    const long steps = args.integer("steps", 1000);
+    const long warmup = args.integer("warmup", 400);
+    const int repeats = static_cast<int>(args.integer("repeats", 3));
+    const std::string model_name = args.str("model", "superposed");
+    const int max_threads = static_cast<int>(args.integer("threads", 2));
+
+    const Bed bed = make_bed(target, model_name);
+    Solver<3> solver(bed.scene);
+    solver.block_contacts = args.integer("block_contacts", solver.block_contacts);  // (contacts per force block)
+    const long n_spheres = solver.bodies().n_spheres(), n_rods = bed.n_rods;
+#ifdef _OPENMP
+    omp_set_num_threads(max_threads);
+#endif
+    fmt::print("rodem rod bed ({}): {} rods, {} spheres, box {:.1f} mm, dt = {:g} s, warm-up {} steps\n", model_name,
+               n_rods, n_spheres, bed.W * 1e3, solver.dt(), warmup);
+    for (long i = 0; i < warmup; ++i) solver.step();
+    const auto wall = time_blocks(solver, steps, repeats, max_threads);
     fmt::print("  after {} steps: {} listed pairs, {} active contacts, {} neighbour builds, KE {:.4g} J\n",
                solver.steps(), solver.neighbors().pairs.size(), solver.n_active_contacts(),
                solver.neighbors().n_builds, solver.kinetic_energy());

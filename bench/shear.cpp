@@ -61,72 +61,68 @@ struct Case {
     long steps = 0;
     double builds = 0.0;  ///< neighbour builds per 1000 steps in the last block
 };
-}  // namespace
 
-int main(int argc, char** argv) try {
-    const bench::Args args(argc, argv);
-    const long spheres = args.integer("spheres", 10000);
-    const int repeats = static_cast<int>(args.integer("repeats", 3));
-    const int max_threads = static_cast<int>(args.integer("threads", 2));
-    const double block_s = args.num("block_s", 1.0);
-    const double settle = args.num("settle", 0.08), settle_ke = args.num("settle_ke", 0.01);
-    const double pressure = args.num("pressure", 200.0), inertial = args.num("inertial", 0.1);
-    const double warm = args.num("warm", 20.0);  // inertial times: a strain of 2 at I = 0.1
-    const std::string csv = args.str("csv", "");
+// The hopper bed settles on coarser steps (as bench_hopper), then carries on at the scene's dt.
+// At settle_ke = 0.01 m g d a bed's sticking contacts still ring on their undamped tangential
+// springs and the bed rearranges while it is timed (bench/hopper.cpp); 0.003 times it at rest.
+Case hopper_case(const bench::HopperBed& bed, double d, double settle, double settle_ke) {
+    Case c;
+    c.name = "hopper";
+    c.solver = std::make_unique<Solver<3>>(bed.scene);
+    Scene coarse = bed.scene;
+    coarse.simulation.time_step = 0.0;
+    coarse.simulation.steps_per_contact = std::min(10.0, bed.scene.simulation.steps_per_contact);
+    Solver<3> settler(coarse);
+    const auto& B = settler.bodies();
+    const double mgd = B.mass[0] * 9.81 * d;
+    const double t0 = bench::now_s();
+    for (long i = 0; settler.time() < settle; ++i) {
+        if (settler.time() > 0.01 && i % 50 == 0 && settler.kinetic_energy() / (B.n_bodies() * mgd) < settle_ke) break;
+        settler.step();
+    }
+    const double dt = c.solver->dt();
+    c.solver->load_state(settler.save_state());
+    c.solver->set_time_step(dt);
+    fmt::print("hopper: {} rods, {} spheres, settled {:.3g} s in {:.1f} s wall, dt = {:.4g} s\n", B.n_bodies(),
+               B.n_spheres(), settler.time(), bench::now_s() - t0, dt);
+    return c;
+}
 
-    bench::HopperOptions opt;
-    opt.spheres = spheres;
-    bench::HopperBed bed = bench::make_hopper_bed(opt);
-    const double d = bed.scene.expected_rods.front().diameter;
-    std::vector<Case> cases(3);
-    cases[0].name = "hopper";
-    cases[0].solver = std::make_unique<Solver<3>>(bed.scene);
-    {
-        // Settle on coarser steps (as bench_hopper), then carry on at the scene's dt.
-        Scene coarse = bed.scene;
-        coarse.simulation.time_step = 0.0;
-        coarse.simulation.steps_per_contact = std::min(10.0, bed.scene.simulation.steps_per_contact);
-        Solver<3> settler(coarse);
-        const auto& B = settler.bodies();
-        const double mgd = B.mass[0] * 9.81 * d;
-        const double t0 = bench::now_s();
-        for (long i = 0; settler.time() < settle; ++i) {
-            if (settler.time() > 0.01 && i % 50 == 0 && settler.kinetic_energy() / (B.n_bodies() * mgd) < settle_ke) break;
-            settler.step();
-        }
-        const double dt = cases[0].solver->dt();
-        cases[0].solver->load_state(settler.save_state());
-        cases[0].solver->set_time_step(dt);
-        fmt::print("hopper: {} rods, {} spheres, settled {:.3g} s in {:.1f} s wall, dt = {:.4g} s\n", B.n_bodies(),
-                   B.n_spheres(), settler.time(), bench::now_s() - t0, dt);
-    }
-    cases[1].name = "shear";
-    cases[1].solver = std::make_unique<Solver<3>>(shear_scene(bed.scene, d, spheres, pressure, inertial));
-    {
-        Solver<3>& s = *cases[1].solver;
-        const double t_i = d * std::sqrt(bed.scene.materials.front().density / pressure);
-        const double t0 = bench::now_s();
-        set_threads(max_threads);
-        while (s.time() < warm * t_i) s.step();
-        s.virial_every = 1;
-        s.step();
-        const auto st = box_stress(s);
-        fmt::print("shear: {} spheres, warmed {:.3g} s ({:g} inertial times) in {:.1f} s wall, dt = {:.4g} s: p = {:.4g} "
-                   "Pa, mu = {:.3f}, I = {:.3g}, phi = {:.3f}, {:.3g} active contacts per sphere\n",
-                   s.bodies().n_spheres(), s.time(), warm, bench::now_s() - t0, s.dt(), st.pressure, st.mu,
-                   st.inertial_number, st.packing_fraction, double(s.n_active_contacts()) / s.bodies().n_spheres());
-        s.virial_every = 0;
-    }
-    cases[2].name = "shear_constant_volume";
-    {
-        // The warmed state, with the box the control left: a scene of that box loads it.
-        Scene cv = shear_scene(bed.scene, d, spheres, pressure, inertial);
-        cv.simulation.box_max[2] = cases[1].solver->periodic().hi[2];
-        cv.simulation.pressure = 0.0;
-        for (auto& r : cv.rods) r.position[2] = std::min(r.position[2], 0.999 * cv.simulation.box_max[2]);
-        cases[2].solver = std::make_unique<Solver<3>>(cv);
-        cases[2].solver->load_state(cases[1].solver->save_state());
-    }
+/// The shear box warmed for `warm` inertial times t_i [s] on max_threads threads.
+Case shear_case(Scene scene, double t_i, double warm, int max_threads) {
+    Case c;
+    c.name = "shear";
+    c.solver = std::make_unique<Solver<3>>(scene);
+    Solver<3>& s = *c.solver;
+    const double t0 = bench::now_s();
+    set_threads(max_threads);
+    while (s.time() < warm * t_i) s.step();
+    s.virial_every = 1;
+    s.step();
+    const auto st = box_stress(s);
+    fmt::print("shear: {} spheres, warmed {:.3g} s ({:g} inertial times) in {:.1f} s wall, dt = {:.4g} s: p = {:.4g} "
+               "Pa, mu = {:.3f}, I = {:.3g}, phi = {:.3f}, {:.3g} active contacts per sphere\n",
+               s.bodies().n_spheres(), s.time(), warm, bench::now_s() - t0, s.dt(), st.pressure, st.mu,
+               st.inertial_number, st.packing_fraction, double(s.n_active_contacts()) / s.bodies().n_spheres());
+    s.virial_every = 0;
+    return c;
+}
+
+/// The warmed shear state without the pressure control, in the box the control left: a scene of
+/// that box loads it.
+Case constant_volume_case(Scene cv, const Case& shear) {
+    Case c;
+    c.name = "shear_constant_volume";
+    cv.simulation.box_max[2] = shear.solver->periodic().hi[2];
+    cv.simulation.pressure = 0.0;
+    for (auto& r : cv.rods) r.position[2] = std::min(r.position[2], 0.999 * cv.simulation.box_max[2]);
+    c.solver = std::make_unique<Solver<3>>(cv);
+    c.solver->load_state(shear.solver->save_state());
+    return c;
+}
+
+/// Each case's block: about block_s seconds on one thread, from its saved state.
+void choose_blocks(std::vector<Case>& cases, double block_s, int max_threads) {
     for (auto& c : cases) {
         c.start = c.solver->save_state();
         c.ns.resize(max_threads + 1);
@@ -136,6 +132,9 @@ int main(int argc, char** argv) try {
         while (bench::now_s() - t0 < 0.1 * block_s || n < 20) c.solver->step(), ++n;
         c.steps = std::max(20L, static_cast<long>(block_s * n / (bench::now_s() - t0)));
     }
+}
+
+void time_blocks(std::vector<Case>& cases, int repeats, int max_threads) {
     for (int r = 0; r < repeats; ++r)
         for (int th = 1; th <= max_threads; ++th)
             for (auto& c : cases) {
@@ -157,12 +156,15 @@ int main(int argc, char** argv) try {
                        c.name, st.pressure, st.mu, st.packing_fraction,
                        double(c.solver->n_active_contacts()) / c.solver->bodies().n_spheres());
     }
+}
+
+std::string rows_csv(const std::vector<Case>& cases, int repeats, int max_threads) {
     std::string rows =
         "case,threads,spheres,steps,repeats,ns_per_sphere_step,active_contacts_per_sphere,ns_per_contact_step,"
         "builds_per_1000_steps,ratio_to_hopper\n";
     for (int th = 1; th <= max_threads; ++th) {
         const double hop = median(cases[0].ns[th]);
-        for (auto& c : cases) {
+        for (const auto& c : cases) {
             const double ns = median(c.ns[th]);
             const auto& B = c.solver->bodies();
             const double contacts = double(c.solver->n_active_contacts()) / B.n_spheres();
@@ -172,6 +174,35 @@ int main(int argc, char** argv) try {
                        ns / hop);
         }
     }
+    return rows;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+    const bench::Args args(argc, argv);
+    const long spheres = args.integer("spheres", 10000);
+    const int repeats = static_cast<int>(args.integer("repeats", 3));
+    const int max_threads = static_cast<int>(args.integer("threads", 2));
+    const double block_s = args.num("block_s", 1.0);
+    const double settle = args.num("settle", 0.08), settle_ke = args.num("settle_ke", 0.003);
+    const double pressure = args.num("pressure", 200.0), inertial = args.num("inertial", 0.1);
+    const double warm = args.num("warm", 20.0);  // inertial times: a strain of 2 at I = 0.1
+    const std::string csv = args.str("csv", "");
+
+    bench::HopperOptions opt;
+    opt.spheres = spheres;
+    const bench::HopperBed bed = bench::make_hopper_bed(opt);
+    const double d = bed.scene.expected_rods.front().diameter;
+    const double t_i = d * std::sqrt(bed.scene.materials.front().density / pressure);
+    const Scene box = shear_scene(bed.scene, d, spheres, pressure, inertial);
+    std::vector<Case> cases;
+    cases.push_back(hopper_case(bed, d, settle, settle_ke));
+    cases.push_back(shear_case(box, t_i, warm, max_threads));
+    cases.push_back(constant_volume_case(box, cases[1]));
+    choose_blocks(cases, block_s, max_threads);
+    time_blocks(cases, repeats, max_threads);
+    const std::string rows = rows_csv(cases, repeats, max_threads);
     if (!csv.empty()) {
         const std::filesystem::path p(csv);
         if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
