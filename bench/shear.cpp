@@ -62,9 +62,8 @@ struct Case {
     double builds = 0.0;  ///< neighbour builds per 1000 steps in the last block
 };
 
-// The hopper bed settles on coarser steps (as bench_hopper), then carries on at the scene's dt.
-// At settle_ke = 0.01 m g d a bed's sticking contacts still ring on their undamped tangential
-// springs and the bed rearranges while it is timed (bench/hopper.cpp); 0.003 times it at rest.
+// The hopper bed settles on coarser steps, to the same settle_ke as bench_hopper's beds (0.003
+// m g d: see bench/hopper.cpp), then carries on at the scene's dt.
 Case hopper_case(const bench::HopperBed& bed, double d, double settle, double settle_ke) {
     Case c;
     c.name = "hopper";
