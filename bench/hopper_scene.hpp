@@ -132,21 +132,25 @@ inline double ray_to_walls(const std::vector<WallSpec>& walls, const Vec3& o, co
     return best;
 }
 
-}  // namespace detail
+/// What the packing needs of the scaled scene: the rod to pack, its diameter and axis length [m].
+struct PackedRod {
+    RodSpec proto;
+    double d = 0.0, L = 0.0;
+};
 
-/// Loads the hopper scene at the scale that gives about opt.spheres spheres at the scene's own
-/// fill (the source's rod count), and packs that many rods into it.
-inline HopperBed make_hopper_bed(const HopperOptions& opt) {
+/// The hopper scene at the scale that gives about opt.spheres spheres at the scene's own fill
+/// (the source's rod count), without its sources and rods and with the outlet plate closed; sets
+/// bed's model, rods, scale, sink and plate.
+inline Scene scaled_hopper(const HopperOptions& opt, HopperBed& bed, PackedRod& rod) {
     const Scene base = load_scene(opt.toml, opt.overrides);
     if (base.sources.empty()) throw std::runtime_error(opt.toml + ": no [[source]] to take the rod shape and count from");
     if (base.simulation.dimension != 3) throw std::runtime_error(opt.toml + ": not a 3D scene");
     const SourceSpec& src0 = base.sources.front();
-    const double d = src0.rod.diameter;
+    rod.d = src0.rod.diameter;
     const double L0 = src0.rod.model == RodModel::spherocylinder ? src0.rod.length
                                                                  : (src0.rod.spheres - 1) * src0.rod.spacing;
-    const double L = opt.length_d > 0.0 ? opt.length_d * d : L0;
-    HopperBed bed;
-    bed.model = choose_model(opt.model, d, L, src0.rod.spacing > 0 ? src0.rod.spacing : d);
+    rod.L = opt.length_d > 0.0 ? opt.length_d * rod.d : L0;
+    bed.model = choose_model(opt.model, rod.d, rod.L, src0.rod.spacing > 0 ? src0.rod.spacing : rod.d);
     // Rod count: spheres / N; container scale: rods / the scene's rods (same fill height).
     bed.rods = opt.rods > 0 ? opt.rods : std::max(1L, std::lround(static_cast<double>(opt.spheres) / bed.model.spheres));
     long scene_rods = 0;
@@ -155,7 +159,8 @@ inline HopperBed make_hopper_bed(const HopperOptions& opt) {
     std::vector<std::string> ov = opt.overrides;
     ov.push_back(fmt::format("simulation.scale={:.17g}", bed.scale));
     Scene scene = load_scene(opt.toml, ov);
-    RodSpec proto = scene.sources.front().rod;
+    RodSpec& proto = rod.proto;
+    proto = scene.sources.front().rod;
     proto.model = bed.model.model;
     proto.spheres = bed.model.spheres;
     proto.spacing = bed.model.spacing;
@@ -172,7 +177,24 @@ inline HopperBed make_hopper_bed(const HopperOptions& opt) {
             bed.plate = static_cast<int>(i);
             scene.walls[i].remove_at = std::numeric_limits<double>::infinity();  // closed while packing/settling
         }
+    return scene;
+}
 
+/// The lowest layer's height: just above the lowest wall vertex that is not the plate.
+inline double lowest_layer(const Scene& scene, int plate, double r, double gap) {
+    double zmin = 1e300;
+    for (std::size_t i = 0; i < scene.walls.size(); ++i)
+        if (static_cast<int>(i) != plate)
+            for (const auto& v : scene.walls[i].vertices) zmin = std::min(zmin, v[2]);
+    return zmin < 1e299 ? zmin + r + gap : r + gap;
+}
+
+/// Packs bed.rods rods into the scene: layers alternately along x and y, rows across the
+/// container's width at each height, jittered, each rod kept only where its spheres clear the
+/// walls (tested with the solver's own geometry).
+inline void pack_log_pile(Scene& scene, const HopperBed& bed, const PackedRod& rod, std::uint64_t seed) {
+    const RodSpec& proto = rod.proto;
+    const double d = rod.d, L = rod.L;
     // Probe: the walls only, to test sphere-wall clearance with the solver's own geometry.
     Solver<3> probe(scene);
     const double r = 0.5 * d, gap = 0.02 * d;
@@ -180,17 +202,7 @@ inline HopperBed make_hopper_bed(const HopperOptions& opt) {
     const double len = L + d;                         // tip to tip
     const double seg = len + 0.1 * d;                 // rods along a row
     const double jit = 0.1 * gap, ang = 0.2 * gap / (0.5 * len);
-    Rng rng(opt.seed);
-    const int up = 2;
-    double z = r + gap;
-    // Lowest point inside: just above the lowest wall vertex that is not the plate.
-    {
-        double zmin = 1e300;
-        for (std::size_t i = 0; i < scene.walls.size(); ++i)
-            if (static_cast<int>(i) != bed.plate)
-                for (const auto& v : scene.walls[i].vertices) zmin = std::min(zmin, v[up]);
-        if (zmin < 1e299) z = zmin + r + gap;
-    }
+    Rng rng(seed);
     // Points along the axis whose spheres of radius r must clear the walls: the sphere centres,
     // or for the capsule points at most r/2 apart along its core.
     std::vector<double> probe_offsets;
@@ -206,13 +218,14 @@ inline HopperBed make_hopper_bed(const HopperOptions& opt) {
         return true;
     };
     long placed = 0;
+    double z = lowest_layer(scene, bed.plate, r, gap);
     for (int layer = 0; placed < bed.rods; ++layer, z += pitch) {
         const bool along_x = layer % 2 == 0;
         // Half-widths of the container at this height, along and across the rods.
         const Vec3 o{0, 0, z};
         const Vec3 ex{1, 0, 0}, mex{-1, 0, 0}, ey{0, 1, 0}, mey{0, -1, 0};
-        const double hx = std::min(detail::ray_to_walls(scene.walls, o, ex), detail::ray_to_walls(scene.walls, o, mex));
-        const double hy = std::min(detail::ray_to_walls(scene.walls, o, ey), detail::ray_to_walls(scene.walls, o, mey));
+        const double hx = std::min(ray_to_walls(scene.walls, o, ex), ray_to_walls(scene.walls, o, mex));
+        const double hy = std::min(ray_to_walls(scene.walls, o, ey), ray_to_walls(scene.walls, o, mey));
         if (!std::isfinite(hx) || !std::isfinite(hy))
             throw std::runtime_error(fmt::format("hopper full at z = {:.4g} m with {} of {} rods placed", z, placed, bed.rods));
         const double h_along = along_x ? hx : hy, h_across = along_x ? hy : hx;
@@ -229,12 +242,23 @@ inline HopperBed make_hopper_bed(const HopperOptions& opt) {
                 else
                     x = {across, along, z + rng.uniform(-jit, jit)}, a = {std::sin(th), std::cos(th), 0.0};
                 if (!clear(x, a)) continue;
-                RodSpec rod = proto;
-                for (int k = 0; k < 3; ++k) rod.position[k] = x[k], rod.axis[k] = a[k];
-                scene.rods.push_back(rod);
+                RodSpec placed_rod = proto;
+                for (int k = 0; k < 3; ++k) placed_rod.position[k] = x[k], placed_rod.axis[k] = a[k];
+                scene.rods.push_back(placed_rod);
                 ++placed;
             }
     }
+}
+
+}  // namespace detail
+
+/// Loads the hopper scene at the scale that gives about opt.spheres spheres at the scene's own
+/// fill (the source's rod count), and packs that many rods into it.
+inline HopperBed make_hopper_bed(const HopperOptions& opt) {
+    HopperBed bed;
+    detail::PackedRod rod;
+    Scene scene = detail::scaled_hopper(opt, bed, rod);
+    detail::pack_log_pile(scene, bed, rod, opt.seed);
     scene.expected_rods.clear();
     bed.scene = std::move(scene);
     return bed;
