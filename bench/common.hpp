@@ -20,6 +20,7 @@
 #include <omp.h>
 #endif
 
+#include "rodem/io/output.hpp"
 #include "rodem/team.hpp"
 
 namespace rodem::bench {
@@ -90,6 +91,13 @@ struct Args {
         return it == kv.end() ? def : std::stol(it->second);
     }
 };
+
+/// Writes a whole file (rodem's temporary file + rename), its folder made first.
+inline void write_whole(const std::string& path, const std::string& text) {
+    const std::filesystem::path p(path);
+    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+    write_file_atomic(p, text);
+}
 
 /// Appends one row to a CSV file, writing the header first when the file is new or empty.
 inline void csv_append(const std::string& path, const std::string& header, const std::string& row) {

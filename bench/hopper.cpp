@@ -60,18 +60,6 @@ std::string read_text(const std::string& path) {
     return ss.str();
 }
 
-void write_atomic(const std::string& path, const std::string& text) {
-    const std::filesystem::path p(path);
-    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-    const std::filesystem::path tmp = p.string() + ".tmp";
-    {
-        std::ofstream out(tmp, std::ios::binary);
-        out << text;
-        if (!out) throw std::runtime_error("cannot write " + tmp.string());
-    }
-    std::filesystem::rename(tmp, p);
-}
-
 struct Block {
     double wall = 0.0;
     double sphere_steps = 0.0, rod_steps = 0.0;
@@ -252,8 +240,7 @@ void settled(Case& c, const Options& o, const std::string& cache) {
     settle_bed(c, o);
     c.solver->set_time_step(dt);
     if (!cache.empty()) {
-        std::filesystem::create_directories(o.state_dir);
-        write_atomic(cache, c.solver->save_state());
+        bench::write_whole(cache, c.solver->save_state());
     }
 }
 
@@ -411,7 +398,7 @@ int main(int argc, char** argv) try {
     std::vector<Summary> summary;
     for (const Case& c : cases)
         if (!c.failed) report(c, o, rows, summary);
-    if (!o.csv.empty()) write_atomic(o.csv, header + "\n" + rows);
+    if (!o.csv.empty()) bench::write_whole(o.csv, header + "\n" + rows);
     print_targets(o, summary);
     for (const auto& f : failures) fmt::print("{}: failed (unstable), see above\n", f);
     return failures.empty() ? 0 : 3;

@@ -202,12 +202,7 @@ int main(int argc, char** argv) try {
     choose_blocks(cases, block_s, max_threads);
     time_blocks(cases, repeats, max_threads);
     const std::string rows = rows_csv(cases, repeats, max_threads);
-    if (!csv.empty()) {
-        const std::filesystem::path p(csv);
-        if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-        std::ofstream(csv + ".tmp") << rows;
-        std::filesystem::rename(csv + ".tmp", csv);
-    }
+    if (!csv.empty()) bench::write_whole(csv, rows);
     return 0;
 } catch (const std::exception& e) {
     fmt::print(stderr, "bench_shear: {}\n", e.what());
